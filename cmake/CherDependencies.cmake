@@ -1,0 +1,31 @@
+# Every external dependency, found once here. All come from Debian bookworm packages, which
+# deploy/cher installs; nothing is downloaded or vendored.
+include_guard(GLOBAL)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(GTest REQUIRED)
+find_package(mujoco 2.2 REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(Threads REQUIRED)
+
+# LCM: its lcm.pc names glib, which Debian does not pull in, so the library is linked directly.
+find_library(CHER_LCM_LIBRARY lcm REQUIRED)
+find_path(CHER_LCM_INCLUDE_DIR lcm/lcm-cpp.hpp REQUIRED)
+find_program(CHER_LCM_GEN lcm-gen REQUIRED)
+add_library(cher_lcm INTERFACE)
+target_link_libraries(cher_lcm INTERFACE ${CHER_LCM_LIBRARY})
+target_include_directories(cher_lcm INTERFACE ${CHER_LCM_INCLUDE_DIR})
+add_library(cher::lcm ALIAS cher_lcm)
+
+# libsumo (SUMO's in-process C++ API) from the sumo package.
+find_library(CHER_SUMO_LIBRARY sumocpp REQUIRED)
+find_path(CHER_SUMO_INCLUDE_DIR libsumo/Simulation.h REQUIRED)
+add_library(cher_sumo INTERFACE)
+target_link_libraries(cher_sumo INTERFACE ${CHER_SUMO_LIBRARY})
+target_include_directories(cher_sumo INTERFACE ${CHER_SUMO_INCLUDE_DIR})
+add_library(cher::sumo ALIAS cher_sumo)
+
+# Java (for the lcm-spy types jar) is optional.
+find_package(Java COMPONENTS Development QUIET)

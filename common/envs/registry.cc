@@ -1,0 +1,41 @@
+#include "common/envs/registry.h"
+
+#include <algorithm>
+#include <functional>
+#include <map>
+
+#include "common/util/check.h"
+
+namespace cher::envs {
+namespace {
+
+using Factory = std::function<std::unique_ptr<Environment>(const EnvOptions&)>;
+
+// Each task family adds its entries here.
+const std::map<std::string, Factory>& Factories() {
+  static const std::map<std::string, Factory> factories = {};
+  return factories;
+}
+
+}  // namespace
+
+std::vector<std::string> EnvironmentNames() {
+  std::vector<std::string> names;
+  for (const auto& [name, factory] : Factories()) names.push_back(name);
+  return names;
+}
+
+std::unique_ptr<Environment> MakeEnvironment(const std::string& name, const EnvOptions& options) {
+  const auto& factories = Factories();
+  const auto it = factories.find(name);
+  if (it == factories.end()) {
+    std::string known;
+    for (const auto& [known_name, factory] : factories) {
+      known += known.empty() ? known_name : ", " + known_name;
+    }
+    CHER_THROW_UNLESS(false, "unknown environment '", name, "'; known: ", known);
+  }
+  return it->second(options);
+}
+
+}  // namespace cher::envs

@@ -1,0 +1,111 @@
+#pragma once
+/// @file
+/// A float32 multilayer perceptron on Eigen: batched forward with cached activations, backward
+/// giving parameter and input gradients, and a flat parameter vector (what Adam, Polyak averaging,
+/// checkpoints and the weights payload act on).
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "common/util/rng.h"
+
+namespace cher::nn {
+
+/// Column-major float matrix; a batch holds one sample per column.
+using Matrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor>;
+using Vector = Eigen::VectorXf;
+
+/// What the last layer does with its affine output.
+enum class OutputActivation {
+  kLinear,      ///< identity (critics)
+  kTanhScaled,  ///< low + (tanh(z) + 1)/2·(high − low), per output (actors)
+};
+
+/// The shape of an MLP: ReLU hidden layers, then one output activation.
+struct MlpShape {
+  int input_dim = 0;
+  std::vector<int> hidden = {256, 256};
+  int output_dim = 0;
+  OutputActivation output = OutputActivation::kLinear;
+  std::vector<float> output_low;   ///< kTanhScaled only: per-output lower bound
+  std::vector<float> output_high;  ///< kTanhScaled only: per-output upper bound
+
+  bool operator==(const MlpShape&) const = default;
+};
+
+/// Which gradients Backward computes.
+enum BackwardFlags : unsigned {
+  kParamGrads = 1u,  ///< accumulate into grads()
+  kInputGrads = 2u,  ///< return dL/dinput
+};
+
+/// A multilayer perceptron. Parameters live in one contiguous vector, layer by layer, each layer
+/// its weight matrix (column-major, out × in) then its bias. Once a batch size has been seen,
+/// Forward and Backward at that size allocate nothing.
+class Mlp {
+ public:
+  /// @throws cher::Error for a non-positive size or mismatched output bounds.
+  explicit Mlp(const MlpShape& shape);
+
+  /// The authors' initialisation: hidden layers variance-scaling(1/3, fan-in, uniform), i.e.
+  /// U(±sqrt(1/fan_in)), output layer U(±3e-3); biases zero.
+  void Initialize(Rng& rng);
+
+  const MlpShape& shape() const { return shape_; }
+  int input_dim() const { return shape_.input_dim; }
+  int output_dim() const { return shape_.output_dim; }
+  int64_t num_params() const { return static_cast<int64_t>(params_.size()); }
+
+  /// Forward pass over a batch (input_dim × batch); caches what Backward needs.
+  /// @returns the output (output_dim × batch), valid until the next Forward.
+  const Matrix& Forward(const Eigen::Ref<const Matrix>& input);
+
+  /// Backward pass for the last Forward, given dL/doutput (output_dim × batch). With kParamGrads
+  /// the parameter gradients are added to grads(); with kInputGrads dL/dinput is returned
+  /// (input_dim × batch, valid until the next Backward), otherwise the returned matrix is empty.
+  const Matrix& Backward(const Eigen::Ref<const Matrix>& grad_output, unsigned flags = kParamGrads);
+
+  /// Single-sample inference that touches no cache: `input` has input_dim values, `output`
+  /// output_dim. Allocates nothing.
+  void Infer(std::span<const float> input, std::span<float> output) const;
+
+  /// Sets grads() to zero.
+  void ZeroGrad() { grads_.setZero(); }
+
+  /// The flat parameters and their gradients (same layout).
+  Vector& params() { return params_; }
+  const Vector& params() const { return params_; }
+  Vector& grads() { return grads_; }
+  const Vector& grads() const { return grads_; }
+
+  /// Copies parameters from `flat` (num_params values). @throws cher::Error on a size mismatch.
+  void SetParams(std::span<const float> flat);
+
+ private:
+  // implementation-private state (layers, cached activations, workspaces)
+  struct Layer {
+    int in = 0;
+    int out = 0;
+    int64_t weight_offset = 0;  // into params_/grads_
+    int64_t bias_offset = 0;
+  };
+  MlpShape shape_;
+  std::vector<Layer> layers_;
+  Vector params_;
+  Vector grads_;
+  Vector out_scale_;                 // (high − low)/2 per output, kTanhScaled
+  Vector out_center_;                // (high + low)/2 per output, kTanhScaled
+  std::vector<Matrix> activations_;  // activations_[0] = input, then each layer's output
+  std::vector<Matrix> deltas_;       // backward workspaces
+  Matrix input_grad_;
+  Matrix empty_;
+};
+
+/// target ← τ·source + (1 − τ)·target, parameter by parameter.
+/// @throws cher::Error when the two networks differ in size.
+void PolyakUpdate(const Mlp& source, float tau, Mlp* target);
+
+}  // namespace cher::nn

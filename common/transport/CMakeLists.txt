@@ -1,0 +1,2 @@
+# Plain message structs (no LCM), shared with common/rl.
+cher_add_library(messages SOURCES messages.cc)

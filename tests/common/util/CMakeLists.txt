@@ -1,0 +1,1 @@
+cher_add_test(util_test SOURCES rng_test.cc LIBS cher::util)
