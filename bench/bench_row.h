@@ -1,0 +1,39 @@
+#pragma once
+/// @file
+/// One benchmark figure beside its reference, as `deploy/cher bench --csv` prints it
+/// (DESIGN.md §4: benchmark,ours,reference,ratio,unit).
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace cher::bench {
+
+/// A figure's unit; decides which way the ratio goes.
+enum class Unit { kPerS, kUs, kMs, kS, kPct, kBytes, kCount };
+
+/// One row: our figure, and where one exists the reference measured in the same run.
+struct BenchRow {
+  std::string name;  ///< says shape and batch, e.g. "critic_fwd_bwd_adam_b128"
+  double ours = 0.0;
+  std::optional<double> reference;
+  Unit unit = Unit::kPerS;
+};
+
+/// Options every suite receives.
+struct BenchOptions {
+  double min_time_s = 1.0;  ///< least time to spend timing each figure
+  int repetitions = 5;      ///< timed repetitions; the median is reported
+};
+
+/// A suite: measures its figures and returns their rows (progress goes to standard error).
+using SuiteFunction = std::vector<BenchRow> (*)(const BenchOptions&);
+
+/// Unit name as in the CSV: per_s, us, ms, s, pct, bytes, count.
+const char* UnitName(Unit unit);
+
+/// How many times better ours is: ours/reference for rates, reference/ours for times and costs;
+/// empty without a reference.
+std::optional<double> Ratio(const BenchRow& row);
+
+}  // namespace cher::bench
