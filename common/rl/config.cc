@@ -1,0 +1,61 @@
+#include "common/rl/config.h"
+
+#include "common/util/check.h"
+
+namespace cher::rl {
+
+Algo ParseAlgo(const std::string& name) {
+  if (name == "td3") return Algo::kTd3;
+  if (name == "hrl") return Algo::kHrl;
+  if (name == "cher") return Algo::kCher;
+  CHER_THROW_UNLESS(false, "unknown algorithm '", name, "'; known: td3, hrl, cher");
+  return Algo::kCher;
+}
+
+const char* AlgoName(Algo algo) {
+  switch (algo) {
+    case Algo::kTd3:
+      return "td3";
+    case Algo::kHrl:
+      return "hrl";
+    case Algo::kCher:
+      return "cher";
+  }
+  return "?";
+}
+
+CooperativeGradientForm ParseCgForm(const std::string& name) {
+  if (name == "paper") return CooperativeGradientForm::kPaper;
+  if (name == "code") return CooperativeGradientForm::kCode;
+  CHER_THROW_UNLESS(false, "unknown cg_form '", name, "'; known: paper, code");
+  return CooperativeGradientForm::kPaper;
+}
+
+const char* CgFormName(CooperativeGradientForm form) {
+  return form == CooperativeGradientForm::kPaper ? "paper" : "code";
+}
+
+void RlConfig::Validate() const {
+  CHER_THROW_UNLESS(meta_period >= 1, "meta_period must be at least 1, got ", meta_period);
+  CHER_THROW_UNLESS(batch_size >= 1, "batch_size must be at least 1, got ", batch_size);
+  CHER_THROW_UNLESS(buffer_transitions >= meta_period, "buffer_transitions (", buffer_transitions,
+                    ") must hold at least one meta-period of ", meta_period);
+  CHER_THROW_UNLESS(learning_starts >= 0, "learning_starts must be >= 0, got ", learning_starts);
+  CHER_THROW_UNLESS(updates_per_step > 0, "updates_per_step must be positive, got ",
+                    updates_per_step);
+  CHER_THROW_UNLESS(worker_actor_every >= 1 && manager_critic_every >= 1 &&
+                        manager_actor_every >= 1,
+                    "update periods must be at least 1");
+  CHER_THROW_UNLESS(reward_scale > 0, "reward_scale must be positive, got ", reward_scale);
+  CHER_THROW_UNLESS(lambda >= 0, "lambda must be >= 0, got ", lambda);
+  for (const Td3Config* level : {&worker, &manager}) {
+    CHER_THROW_UNLESS(level->gamma > 0 && level->gamma <= 1, "gamma must be in (0, 1], got ",
+                      level->gamma);
+    CHER_THROW_UNLESS(level->tau > 0 && level->tau <= 1, "tau must be in (0, 1], got ",
+                      level->tau);
+    CHER_THROW_UNLESS(level->actor_lr > 0 && level->critic_lr > 0, "learning rates must be > 0");
+    CHER_THROW_UNLESS(!level->hidden.empty(), "a network needs at least one hidden layer");
+  }
+}
+
+}  // namespace cher::rl

@@ -1,0 +1,75 @@
+#pragma once
+/// @file
+/// Configuration of the learning core: one plain struct per part, SI units, the paper's and the
+/// authors' code's defaults (DESIGN.md §6).
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace cher::rl {
+
+/// Which learning algorithm: flat TD3, or the hierarchy without (hrl) or with (cher) the
+/// cooperative gradient.
+enum class Algo { kTd3, kHrl, kCher };
+
+/// Parses "td3", "hrl", "cher". @throws cher::Error naming the known ones.
+Algo ParseAlgo(const std::string& name);
+/// The name ParseAlgo reads.
+const char* AlgoName(Algo algo);
+
+/// Which CHER manager-actor loss (DESIGN.md §6).
+enum class CooperativeGradientForm {
+  kPaper,  ///< the theorem: through r_w and π_w(s_w, g) into Q_w's action input, goal input held
+  kCode,   ///< the authors' code: through r_w and Q_w's goal input with the stored action
+};
+
+/// Parses "paper" or "code". @throws cher::Error otherwise.
+CooperativeGradientForm ParseCgForm(const std::string& name);
+const char* CgFormName(CooperativeGradientForm form);
+
+/// TD3 for one level (paper appendix D; noise figures from the authors' code).
+struct Td3Config {
+  std::vector<int> hidden = {256, 256};
+  float actor_lr = 3e-4f;
+  float critic_lr = 3e-4f;
+  float gamma = 0.99f;
+  float tau = 5e-3f;
+  float target_noise = 0.2f;       ///< target policy smoothing σ, as a fraction of the half-range
+  float target_noise_clip = 0.5f;  ///< its clip, as a fraction of the half-range
+  float huber_delta = 1.0f;        ///< Huber loss threshold of the critic loss
+};
+
+/// The whole learning core.
+struct RlConfig {
+  Algo algo = Algo::kCher;
+  uint64_t seed = 0;
+  int meta_period = 10;         ///< k: worker steps per manager goal
+  int batch_size = 128;
+  int64_t buffer_transitions = 200000;  ///< worker transitions held (as meta-periods of k)
+  int64_t learning_starts = 1000;       ///< worker transitions in replay before updates start
+  double updates_per_step = 1.0;        ///< worker critic updates per ingested environment step
+  int worker_actor_every = 2;           ///< worker actor and targets every this many critic updates
+  int manager_critic_every = 10;        ///< manager critic every this many environment steps
+  int manager_actor_every = 20;         ///< manager actor and targets every this many steps
+  double reward_scale = 1.0;            ///< applied once to the environment reward
+  Td3Config worker;
+  Td3Config manager;
+
+  /// Fixed λ (CHER); hrl forces 0. Ignored when delta is set.
+  double lambda = 0.01;
+  /// Target worker value δ for dynamic λ (intrinsic return units, usually negative).
+  std::optional<double> delta;
+  double lambda_log_init = -4.2;        ///< ℓ₀, λ = exp(ℓ)
+  float lambda_lr = 3e-4f;              ///< Adam learning rate on ℓ
+  int64_t lambda_start_updates = 1000;  ///< manager critic updates before λ adapts
+  CooperativeGradientForm cg_form = CooperativeGradientForm::kPaper;
+
+  bool hierarchical() const { return algo != Algo::kTd3; }
+
+  /// @throws cher::Error naming the first impossible value.
+  void Validate() const;
+};
+
+}  // namespace cher::rl

@@ -1,0 +1,139 @@
+// Tests common/rl/td3.cc: target and loss values against a hand computation on a tiny batch.
+#include "common/rl/td3.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "common/util/check.h"
+
+namespace cher::rl {
+namespace {
+
+// A hand evaluation of an MLP from its flat parameters (layout documented in mlp.h: per layer
+// the column-major out × in weights, then the bias), independent of the library's kernels.
+std::vector<double> HandForward(const nn::Mlp& net, std::vector<double> x) {
+  const nn::MlpShape& shape = net.shape();
+  std::vector<int> sizes = {shape.input_dim};
+  sizes.insert(sizes.end(), shape.hidden.begin(), shape.hidden.end());
+  sizes.push_back(shape.output_dim);
+  const float* p = net.params().data();
+  for (size_t l = 0; l + 1 < sizes.size(); ++l) {
+    const int in = sizes[l], out = sizes[l + 1];
+    std::vector<double> y(out, 0.0);
+    for (int o = 0; o < out; ++o) {
+      for (int i = 0; i < in; ++i) y[o] += p[i * out + o] * x[i];
+      y[o] += p[in * out + o];
+    }
+    p += in * out + out;
+    const bool last = l + 2 == sizes.size();
+    for (int o = 0; o < out; ++o) {
+      if (!last) {
+        y[o] = std::max(0.0, y[o]);
+      } else if (shape.output == nn::OutputActivation::kTanhScaled) {
+        y[o] = shape.output_low[o] +
+               (std::tanh(y[o]) + 1.0) * 0.5 * (shape.output_high[o] - shape.output_low[o]);
+      }
+    }
+    x = y;
+  }
+  return x;
+}
+
+void RandomizeAll(Td3& dut, uint64_t seed) {
+  Rng rng(seed);
+  for (nn::Mlp* net : {&dut.actor(), &dut.critic1(), &dut.critic2(), &dut.actor_target(),
+                       &dut.critic1_target(), &dut.critic2_target()}) {
+    for (int64_t i = 0; i < net->num_params(); ++i) {
+      net->params()[i] = static_cast<float>(rng.Uniform(-1, 1));
+    }
+  }
+}
+
+double HandHuber(double x) { return std::abs(x) <= 1 ? 0.5 * x * x : std::abs(x) - 0.5; }
+
+TEST(Td3Test, TargetAndLossEqualHandComputation) {
+  Td3Config config;
+  config.hidden = {4};
+  config.gamma = 0.9f;
+  config.target_noise = 0.0f;  // no smoothing: the target is deterministic
+  Rng init(1);
+  Td3 dut("test", 2, {-2.f}, {2.f}, config, init);
+  RandomizeAll(dut, 2);
+  nn::Matrix state(2, 3), action(1, 3), reward(1, 3), next_state(2, 3), not_done(1, 3);
+  state << 0.1f, -0.5f, 0.9f, 0.3f, 0.2f, -0.7f;
+  action << 0.5f, -1.5f, 1.0f;
+  reward << 1.0f, -4.0f, 3.0f;  // large rewards put residuals in Huber's linear part
+  next_state << 0.2f, -0.1f, 0.4f, 0.8f, -0.3f, 0.0f;
+  not_done << 1.f, 0.f, 1.f;
+
+  std::vector<double> target(3);
+  double loss = 0.0;
+  for (int j = 0; j < 3; ++j) {
+    const std::vector<double> s_next = {next_state(0, j), next_state(1, j)};
+    const double a_next = HandForward(dut.actor_target(), s_next)[0];
+    const std::vector<double> critic_next = {s_next[0], s_next[1], a_next};
+    const double q_min = std::min(HandForward(dut.critic1_target(), critic_next)[0],
+                                  HandForward(dut.critic2_target(), critic_next)[0]);
+    target[j] = reward(0, j) + 0.9 * not_done(0, j) * q_min;
+    const std::vector<double> critic_in = {state(0, j), state(1, j), action(0, j)};
+    loss += (HandHuber(HandForward(dut.critic1(), critic_in)[0] - target[j]) +
+             HandHuber(HandForward(dut.critic2(), critic_in)[0] - target[j])) /
+            3.0;
+  }
+  Rng rng(3);
+  const nn::Matrix values = dut.TargetValues(reward, next_state, not_done, rng);
+  for (int j = 0; j < 3; ++j) EXPECT_NEAR(values(0, j), target[j], 1e-5);
+  const CriticStats stats = dut.UpdateCritics(state, action, reward, next_state, not_done, rng);
+  EXPECT_NEAR(stats.loss, loss, 1e-5);
+}
+
+TEST(Td3Test, TargetPolicyNoiseIsClipped) {
+  Td3Config config;
+  config.hidden = {4};
+  config.target_noise = 100.0f;  // every draw hits the clip
+  config.target_noise_clip = 0.5f;
+  config.gamma = 1.0f;
+  Rng init(1);
+  Td3 dut("test", 1, {-10.f}, {10.f}, config, init);
+  // a critic that reports its action input: Q(s, a) = a (ReLU of ±a summed)
+  nn::Vector& c = dut.critic1_target().params();
+  c.setZero();
+  // weights 2 × 4: hidden 0 = relu(a), hidden 1 = relu(−a); output = h0 − h1
+  c[1 * 4 + 0] = 1.f;
+  c[1 * 4 + 1] = -1.f;
+  c[2 * 4 + 4 + 0] = 1.f;
+  c[2 * 4 + 4 + 1] = -1.f;
+  dut.critic2_target().params() = c;
+  dut.actor_target().params().setZero();  // π'(s') = 0
+  nn::Matrix reward = nn::Matrix::Zero(1, 200), next_state = nn::Matrix::Zero(1, 200);
+  nn::Matrix not_done = nn::Matrix::Ones(1, 200);
+  Rng rng(4);
+  const nn::Matrix values = dut.TargetValues(reward, next_state, not_done, rng);
+  // noise clipped at 0.5 · half-range = 5: the target action is exactly ±5
+  for (int j = 0; j < 200; ++j) EXPECT_NEAR(std::abs(values(0, j)), 5.0, 1e-4);
+}
+
+TEST(Td3Test, DivergedGradientStopsWithNamedNetwork) {
+  Td3Config config;
+  config.hidden = {4};
+  Rng init(1);
+  Td3 dut("worker", 2, {-1.f}, {1.f}, config, init);
+  dut.critic1().params()[0] = std::nanf("");
+  const nn::Vector actor_before = dut.actor().params();
+  nn::Matrix state = nn::Matrix::Ones(2, 4), action = nn::Matrix::Zero(1, 4);
+  nn::Matrix reward = nn::Matrix::Ones(1, 4), not_done = nn::Matrix::Ones(1, 4);
+  Rng rng(2);
+  try {
+    dut.UpdateCritics(state, action, reward, state, not_done, rng);
+    FAIL() << "a NaN gradient must stop the update";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("worker critic 1"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(dut.actor().params(), actor_before);
+}
+
+}  // namespace
+}  // namespace cher::rl
