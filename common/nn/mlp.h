@@ -85,23 +85,33 @@ class Mlp {
   void SetParams(std::span<const float> flat);
 
  private:
-  // implementation-private state (layers, cached activations, workspaces)
+  // One affine layer's place in the flat parameter vector.
   struct Layer {
     int in = 0;
     int out = 0;
     int64_t weight_offset = 0;  // into params_/grads_
     int64_t bias_offset = 0;
   };
+  // Makes the internal workspaces hold at least `batch` columns (they never shrink, so
+  // alternating batch sizes does not reallocate them).
+  void Reserve(int batch);
+
   MlpShape shape_;
   std::vector<Layer> layers_;
   Vector params_;
   Vector grads_;
   Vector out_scale_;                 // (high − low)/2 per output, kTanhScaled
   Vector out_center_;                // (high + low)/2 per output, kTanhScaled
-  std::vector<Matrix> activations_;  // activations_[0] = input, then each layer's output
-  std::vector<Matrix> deltas_;       // backward workspaces
+  std::vector<Matrix> activations_;  // activations_[0] = input, then each hidden layer's output
+  std::vector<Matrix> deltas_;       // backward workspaces: dL/dz per layer
+  Matrix out_tanh_;                  // tanh(z) of the output layer, kTanhScaled
+  Matrix weights_t_;                 // one layer's transposed weights, for input gradients
+  Matrix output_;                    // the last Forward's output, exactly output_dim × batch
   Matrix input_grad_;
   Matrix empty_;
+  int batch_ = 0;      // columns of the last Forward; 0 before the first
+  int capacity_ = 0;   // columns the workspaces hold
+  int max_width_ = 0;  // widest layer, for Infer's scratch
 };
 
 /// target ← τ·source + (1 − τ)·target, parameter by parameter.

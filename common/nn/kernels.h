@@ -1,0 +1,40 @@
+#pragma once
+/// @file
+/// The dense kernels under Mlp: column-major float products with fused epilogues. Internal to
+/// cher::nn; callers use Mlp. Every kernel works on raw pointers with leading dimensions and
+/// allocates nothing.
+
+namespace cher::nn::internal {
+
+/// What a product does to its result before storing it.
+enum class Epilogue {
+  kNone,      ///< C = A·B
+  kBias,      ///< C = A·B + bias (one value per row)
+  kBiasRelu,  ///< C = max(A·B + bias, 0)
+  kReluMask,  ///< C = A·B where mask > 0, else 0 (the ReLU derivative, mask = its output)
+};
+
+/// C (m×n, ldc) = epilogue(A (m×k, lda) · B (k×n, ldb)). `aux` is the bias (m values) for kBias
+/// and kBiasRelu, or the mask (m×n, ldaux) for kReluMask; unused for kNone.
+void GemmNN(int m, int n, int k, const float* a, int lda, const float* b, int ldb, float* c,
+            int ldc, Epilogue epilogue, const float* aux, int ldaux);
+
+/// C (m×n, ldc) += A (m×k, lda) · Bᵀ, where B is n×k (ldb): the weight-gradient product
+/// dW += δ·aᵀ with the batch as k.
+void GemmNTAccumulate(int m, int n, int k, const float* a, int lda, const float* b, int ldb,
+                      float* c, int ldc);
+
+/// y (m) = W (m×k, ldw) · x (k) + bias, then max(·, 0) when `relu`: single-sample inference.
+void Gemv(int m, int k, const float* w, int ldw, const float* x, const float* bias, bool relu,
+          float* y);
+
+/// out (n×m, ldout) = in (m×n, ldin)ᵀ.
+void Transpose(int m, int n, const float* in, int ldin, float* out, int ldout);
+
+/// sums (m) += row sums of A (m×n, lda): the bias gradient.
+void AddRowSums(int m, int n, const float* a, int lda, float* sums);
+
+/// The name of the kernel variant compiled in ("avx2-fma", "avx512", "portable"), for reports.
+const char* KernelVariant();
+
+}  // namespace cher::nn::internal

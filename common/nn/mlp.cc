@@ -1,0 +1,235 @@
+#include "common/nn/mlp.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "common/nn/kernels.h"
+#include "common/util/check.h"
+
+namespace cher::nn {
+namespace {
+
+using internal::Epilogue;
+
+// Infer keeps its two hidden-activation buffers on the stack up to this width; wider networks use
+// a per-thread buffer that grows once.
+constexpr int kInferStackWidth = 1024;
+
+// Columns of a workspace matrix as a raw pointer.
+float* Col(Matrix& m, int j) { return m.data() + static_cast<int64_t>(j) * m.rows(); }
+
+}  // namespace
+
+Mlp::Mlp(const MlpShape& shape) : shape_(shape) {
+  CHER_THROW_UNLESS(shape.input_dim > 0, "Mlp input_dim must be positive, got ", shape.input_dim);
+  CHER_THROW_UNLESS(shape.output_dim > 0, "Mlp output_dim must be positive, got ",
+                    shape.output_dim);
+  for (size_t i = 0; i < shape.hidden.size(); ++i) {
+    CHER_THROW_UNLESS(shape.hidden[i] > 0, "Mlp hidden layer ", i,
+                      " must have a positive width, got ", shape.hidden[i]);
+  }
+  if (shape.output == OutputActivation::kTanhScaled) {
+    const size_t n = static_cast<size_t>(shape.output_dim);
+    CHER_THROW_UNLESS(shape.output_low.size() == n && shape.output_high.size() == n,
+                      "Mlp kTanhScaled output needs ", n, " lower and upper bounds, got ",
+                      shape.output_low.size(), " and ", shape.output_high.size());
+    out_scale_.resize(shape.output_dim);
+    out_center_.resize(shape.output_dim);
+    for (size_t i = 0; i < n; ++i) {
+      const float lo = shape.output_low[i], hi = shape.output_high[i];
+      CHER_THROW_UNLESS(std::isfinite(lo) && std::isfinite(hi) && lo < hi,
+                        "Mlp output bounds must be finite with low < high; output ", i, " has [",
+                        lo, ", ", hi, "]");
+      out_scale_[i] = (hi - lo) / 2;
+      out_center_[i] = (hi + lo) / 2;
+    }
+  } else {
+    CHER_THROW_UNLESS(shape.output_low.empty() && shape.output_high.empty(),
+                      "Mlp output bounds are for kTanhScaled only; a kLinear output got ",
+                      shape.output_low.size(), " and ", shape.output_high.size(), " bounds");
+  }
+
+  // lay the layers out in one flat vector: weights (out × in, column-major), then biases
+  std::vector<int> widths = {shape.input_dim};
+  widths.insert(widths.end(), shape.hidden.begin(), shape.hidden.end());
+  widths.push_back(shape.output_dim);
+  int64_t offset = 0;
+  for (size_t l = 0; l + 1 < widths.size(); ++l) {
+    Layer layer;
+    layer.in = widths[l];
+    layer.out = widths[l + 1];
+    layer.weight_offset = offset;
+    layer.bias_offset = offset + static_cast<int64_t>(layer.in) * layer.out;
+    offset = layer.bias_offset + layer.out;
+    layers_.push_back(layer);
+  }
+  max_width_ = *std::max_element(widths.begin(), widths.end());
+  params_ = Vector::Zero(offset);
+  grads_ = Vector::Zero(offset);
+  activations_.resize(layers_.size());
+  deltas_.resize(layers_.size());
+  int64_t max_weights = 0;
+  for (const Layer& layer : layers_) {
+    max_weights = std::max(max_weights, static_cast<int64_t>(layer.in) * layer.out);
+  }
+  weights_t_.resize(max_weights, 1);
+}
+
+void Mlp::Initialize(Rng& rng) {
+  for (size_t l = 0; l < layers_.size(); ++l) {
+    const Layer& layer = layers_[l];
+    const bool last = l + 1 == layers_.size();
+    const double limit = last ? 3e-3 : std::sqrt(1.0 / layer.in);
+    const int64_t count = static_cast<int64_t>(layer.in) * layer.out;
+    for (int64_t i = 0; i < count; ++i) {
+      params_[layer.weight_offset + i] = static_cast<float>(rng.Uniform(-limit, limit));
+    }
+    params_.segment(layer.bias_offset, layer.out).setZero();
+  }
+}
+
+void Mlp::Reserve(int batch) {
+  if (batch <= capacity_) return;
+  activations_[0].resize(shape_.input_dim, batch);
+  for (size_t l = 0; l < layers_.size(); ++l) {
+    if (l + 1 < layers_.size()) activations_[l + 1].resize(layers_[l].out, batch);
+    deltas_[l].resize(layers_[l].out, batch);
+  }
+  if (shape_.output == OutputActivation::kTanhScaled) out_tanh_.resize(shape_.output_dim, batch);
+  capacity_ = batch;
+}
+
+const Matrix& Mlp::Forward(const Eigen::Ref<const Matrix>& input) {
+  CHER_THROW_UNLESS(input.rows() == shape_.input_dim && input.cols() > 0,
+                    "Mlp::Forward expects input_dim (", shape_.input_dim,
+                    ") rows and at least one column, got ", input.rows(), " × ", input.cols());
+  const int batch = static_cast<int>(input.cols());
+  Reserve(batch);
+  if (output_.cols() != batch) output_.resize(shape_.output_dim, batch);
+  activations_[0].leftCols(batch) = input;
+
+  const int last = static_cast<int>(layers_.size()) - 1;
+  for (int l = 0; l <= last; ++l) {
+    const Layer& layer = layers_[l];
+    const float* w = params_.data() + layer.weight_offset;
+    const float* b = params_.data() + layer.bias_offset;
+    const float* x = activations_[l].data();
+    if (l < last) {
+      internal::GemmNN(layer.out, batch, layer.in, w, layer.out, x, layer.in,
+                       activations_[l + 1].data(), layer.out, Epilogue::kBiasRelu, b, 0);
+    } else if (shape_.output == OutputActivation::kLinear) {
+      internal::GemmNN(layer.out, batch, layer.in, w, layer.out, x, layer.in, output_.data(),
+                       layer.out, Epilogue::kBias, b, 0);
+    } else {
+      internal::GemmNN(layer.out, batch, layer.in, w, layer.out, x, layer.in, out_tanh_.data(),
+                       layer.out, Epilogue::kBias, b, 0);
+      auto t = out_tanh_.leftCols(batch).array();
+      t = t.tanh();
+      output_.array() = (t.colwise() * out_scale_.array()).colwise() + out_center_.array();
+    }
+  }
+  batch_ = batch;
+  return output_;
+}
+
+const Matrix& Mlp::Backward(const Eigen::Ref<const Matrix>& grad_output, unsigned flags) {
+  CHER_THROW_UNLESS(batch_ > 0, "Mlp::Backward needs a Forward first");
+  CHER_THROW_UNLESS(grad_output.rows() == shape_.output_dim && grad_output.cols() == batch_,
+                    "Mlp::Backward expects dL/doutput of ", shape_.output_dim, " × ", batch_,
+                    " (the last Forward's output), got ", grad_output.rows(), " × ",
+                    grad_output.cols());
+  CHER_THROW_UNLESS((flags & ~(kParamGrads | kInputGrads)) == 0u,
+                    "Mlp::Backward flags must combine kParamGrads and kInputGrads, got ", flags);
+  const int batch = batch_;
+  const int last = static_cast<int>(layers_.size()) - 1;
+
+  // dL/dz of the output layer
+  auto delta_out = deltas_[last].leftCols(batch);
+  if (shape_.output == OutputActivation::kLinear) {
+    delta_out = grad_output;
+  } else {
+    auto t = out_tanh_.leftCols(batch).array();
+    delta_out.array() = grad_output.array() * ((1.0f - t.square()).colwise() * out_scale_.array());
+  }
+
+  const bool want_input = (flags & kInputGrads) != 0u;
+  const bool want_params = (flags & kParamGrads) != 0u;
+  for (int l = last; l >= 0; --l) {
+    const Layer& layer = layers_[l];
+    const float* delta = deltas_[l].data();
+    if (want_params) {
+      internal::GemmNTAccumulate(layer.out, layer.in, batch, delta, layer.out,
+                                 activations_[l].data(), layer.in,
+                                 grads_.data() + layer.weight_offset, layer.out);
+      internal::AddRowSums(layer.out, batch, delta, layer.out, grads_.data() + layer.bias_offset);
+    }
+    if (l == 0 && !want_input) break;
+    if (l > 0 && !want_input && !want_params) break;
+    // dL/da of this layer's input = Wᵀ·δ, through the ReLU of the layer below
+    internal::Transpose(layer.out, layer.in, params_.data() + layer.weight_offset, layer.out,
+                        weights_t_.data(), layer.in);
+    if (l > 0) {
+      internal::GemmNN(layer.in, batch, layer.out, weights_t_.data(), layer.in, delta, layer.out,
+                       Col(deltas_[l - 1], 0), layer.in, Epilogue::kReluMask,
+                       activations_[l].data(), layer.in);
+    } else {
+      if (input_grad_.cols() != batch) input_grad_.resize(shape_.input_dim, batch);
+      internal::GemmNN(layer.in, batch, layer.out, weights_t_.data(), layer.in, delta, layer.out,
+                       input_grad_.data(), layer.in, Epilogue::kNone, nullptr, 0);
+    }
+  }
+  return want_input ? input_grad_ : empty_;
+}
+
+void Mlp::Infer(std::span<const float> input, std::span<float> output) const {
+  CHER_THROW_UNLESS(static_cast<int>(input.size()) == shape_.input_dim &&
+                        static_cast<int>(output.size()) == shape_.output_dim,
+                    "Mlp::Infer expects ", shape_.input_dim, " inputs and ", shape_.output_dim,
+                    " outputs, got ", input.size(), " and ", output.size());
+  alignas(64) float stack[2][kInferStackWidth];
+  float* buffers[2] = {stack[0], stack[1]};
+  if (max_width_ > kInferStackWidth) {
+    thread_local std::vector<float> wide;
+    if (wide.size() < 2 * static_cast<size_t>(max_width_)) wide.resize(2 * max_width_);
+    buffers[0] = wide.data();
+    buffers[1] = wide.data() + max_width_;
+  }
+
+  const float* x = input.data();
+  const int last = static_cast<int>(layers_.size()) - 1;
+  for (int l = 0; l <= last; ++l) {
+    const Layer& layer = layers_[l];
+    const float* w = params_.data() + layer.weight_offset;
+    const float* b = params_.data() + layer.bias_offset;
+    float* y =
+        (l == last && shape_.output == OutputActivation::kLinear) ? output.data() : buffers[l % 2];
+    internal::Gemv(layer.out, layer.in, w, layer.out, x, b, l < last, y);
+    x = y;
+  }
+  if (shape_.output == OutputActivation::kTanhScaled) {
+    for (int i = 0; i < shape_.output_dim; ++i) {
+      output[i] = out_center_[i] + out_scale_[i] * std::tanh(x[i]);
+    }
+  }
+}
+
+void Mlp::SetParams(std::span<const float> flat) {
+  CHER_THROW_UNLESS(static_cast<int64_t>(flat.size()) == num_params(), "Mlp::SetParams expects ",
+                    num_params(), " values, got ", flat.size());
+  std::copy(flat.begin(), flat.end(), params_.data());
+}
+
+void PolyakUpdate(const Mlp& source, float tau, Mlp* target) {
+  CHER_THROW_UNLESS(target != nullptr, "PolyakUpdate needs a target network");
+  CHER_THROW_UNLESS(source.num_params() == target->num_params(),
+                    "PolyakUpdate needs networks of the same size: source has ",
+                    source.num_params(), " parameters, target ", target->num_params());
+  const float* s = source.params().data();
+  float* t = target->params().data();
+  const float keep = 1.0f - tau;
+  const int64_t n = source.num_params();
+  for (int64_t i = 0; i < n; ++i) t[i] = tau * s[i] + keep * t[i];
+}
+
+}  // namespace cher::nn

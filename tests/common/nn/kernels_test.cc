@@ -1,0 +1,129 @@
+// Tests common/nn/kernels.cc.
+#include "common/nn/kernels.h"
+
+#include <cmath>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "common/util/rng.h"
+
+namespace cher::nn::internal {
+namespace {
+
+std::vector<float> Random(size_t n, Rng& rng) {
+  std::vector<float> v(n);
+  for (float& x : v) x = static_cast<float>(rng.Uniform(-1, 1));
+  return v;
+}
+
+// Shapes around every block edge of the kernels (row blocks of 8/16/32, column blocks of 4–12).
+const int kSizes[] = {1, 2, 3, 5, 7, 8, 9, 15, 16, 17, 24, 31, 33, 38, 47, 64, 65};
+
+TEST(KernelsTest, GemmNNMatchesReferenceForEveryEpilogue) {
+  Rng rng(1);
+  for (int m : kSizes) {
+    for (int n : {1, 2, 5, 6, 7, 12, 13, 25}) {
+      for (int k : {1, 3, 8, 38}) {
+        // leading dimensions larger than the rows, as for views into bigger matrices
+        const int lda = m + 3, ldb = k + 1, ldc = m + 2, ldaux = m + 1;
+        const std::vector<float> a = Random(static_cast<size_t>(lda) * k, rng);
+        const std::vector<float> b = Random(static_cast<size_t>(ldb) * n, rng);
+        const std::vector<float> bias = Random(m, rng);
+        const std::vector<float> mask = Random(static_cast<size_t>(ldaux) * n, rng);
+        for (Epilogue ep :
+             {Epilogue::kNone, Epilogue::kBias, Epilogue::kBiasRelu, Epilogue::kReluMask}) {
+          const float sentinel = 12345.0f;
+          std::vector<float> dut(static_cast<size_t>(ldc) * n, sentinel);
+          const float* aux = ep == Epilogue::kReluMask ? mask.data() : bias.data();
+          GemmNN(m, n, k, a.data(), lda, b.data(), ldb, dut.data(), ldc, ep, aux, ldaux);
+          for (int j = 0; j < n; ++j) {
+            for (int i = 0; i < m; ++i) {
+              double sum = 0;
+              for (int p = 0; p < k; ++p) sum += double{a[i + p * lda]} * b[p + j * ldb];
+              if (ep == Epilogue::kBias || ep == Epilogue::kBiasRelu) sum += bias[i];
+              if (ep == Epilogue::kBiasRelu) sum = std::max(sum, 0.0);
+              if (ep == Epilogue::kReluMask && !(mask[i + j * ldaux] > 0)) sum = 0;
+              ASSERT_NEAR(dut[i + j * ldc], sum, 1e-5 * (1 + k))
+                  << "m " << m << " n " << n << " k " << k << " epilogue " << static_cast<int>(ep);
+            }
+            // rows past m in each column are left alone
+            for (int i = m; i < ldc; ++i) ASSERT_EQ(dut[i + j * ldc], sentinel);
+          }
+        }
+      }
+    }
+  }
+}
+
+TEST(KernelsTest, GemmNTAccumulateMatchesReference) {
+  Rng rng(2);
+  for (int m : kSizes) {
+    for (int n : {1, 3, 6, 7, 12, 13, 38}) {
+      for (int k : {1, 4, 9, 128}) {
+        const int lda = m + 1, ldb = n + 2, ldc = m + 3;
+        const std::vector<float> a = Random(static_cast<size_t>(lda) * k, rng);
+        const std::vector<float> b = Random(static_cast<size_t>(ldb) * k, rng);
+        const std::vector<float> c0 = Random(static_cast<size_t>(ldc) * n, rng);
+        std::vector<float> dut = c0;
+        GemmNTAccumulate(m, n, k, a.data(), lda, b.data(), ldb, dut.data(), ldc);
+        for (int j = 0; j < n; ++j) {
+          for (int i = 0; i < ldc; ++i) {
+            double sum = c0[i + j * ldc];
+            if (i < m) {
+              for (int p = 0; p < k; ++p) sum += double{a[i + p * lda]} * b[j + p * ldb];
+            }
+            ASSERT_NEAR(dut[i + j * ldc], sum, 1e-5 * (1 + k))
+                << "m " << m << " n " << n << " k " << k;
+          }
+        }
+      }
+    }
+  }
+}
+
+TEST(KernelsTest, GemvMatchesReference) {
+  Rng rng(3);
+  for (int m : {1, 5, 8, 9, 31, 64, 65, 100, 256, 257}) {
+    for (int k : {1, 7, 30, 256}) {
+      for (bool relu : {false, true}) {
+        const int ldw = m + 1;
+        const std::vector<float> w = Random(static_cast<size_t>(ldw) * k, rng);
+        const std::vector<float> x = Random(k, rng), bias = Random(m, rng);
+        std::vector<float> dut(m + 1, 777.0f);
+        Gemv(m, k, w.data(), ldw, x.data(), bias.data(), relu, dut.data());
+        for (int i = 0; i < m; ++i) {
+          double sum = bias[i];
+          for (int p = 0; p < k; ++p) sum += double{w[i + p * ldw]} * x[p];
+          if (relu) sum = std::max(sum, 0.0);
+          ASSERT_NEAR(dut[i], sum, 1e-5 * (1 + k)) << "m " << m << " k " << k;
+        }
+        EXPECT_EQ(dut[m], 777.0f);
+      }
+    }
+  }
+}
+
+TEST(KernelsTest, TransposeAndRowSums) {
+  Rng rng(4);
+  for (int m : {1, 3, 8, 17, 38, 256}) {
+    for (int n : {1, 2, 9, 64, 256}) {
+      const std::vector<float> a = Random(static_cast<size_t>(m + 1) * n, rng);
+      std::vector<float> t(static_cast<size_t>(n + 2) * m, 0.0f);
+      Transpose(m, n, a.data(), m + 1, t.data(), n + 2);
+      std::vector<float> sums(m, 1.0f);
+      AddRowSums(m, n, a.data(), m + 1, sums.data());
+      for (int i = 0; i < m; ++i) {
+        double sum = 1.0;
+        for (int j = 0; j < n; ++j) {
+          ASSERT_EQ(t[j + i * (n + 2)], a[i + j * (m + 1)]);
+          sum += a[i + j * (m + 1)];
+        }
+        ASSERT_NEAR(sums[i], sum, 1e-5 * (1 + n));
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace cher::nn::internal

@@ -1,0 +1,140 @@
+// Tests that common/nn/mlp.cc and common/nn/adam.cc allocate nothing in their hot calls.
+//
+// This executable replaces malloc and its relatives (which operator new, Eigen and the standard
+// library all end in) with counting wrappers around glibc's own allocator, so every heap
+// allocation anywhere in the process is seen.
+#include <atomic>
+#include <cerrno>
+#include <cstdlib>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "common/nn/adam.h"
+#include "common/nn/mlp.h"
+#include "common/util/rng.h"
+
+extern "C" {
+void* __libc_malloc(size_t size);
+void* __libc_calloc(size_t count, size_t size);
+void* __libc_realloc(void* ptr, size_t size);
+void* __libc_memalign(size_t alignment, size_t size);
+void __libc_free(void* ptr);
+}
+
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_allocations{0};
+void Count() {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
+}
+}  // namespace
+
+extern "C" {
+void* malloc(size_t size) {
+  Count();
+  return __libc_malloc(size);
+}
+void* calloc(size_t count, size_t size) {
+  Count();
+  return __libc_calloc(count, size);
+}
+void* realloc(void* ptr, size_t size) {
+  Count();
+  return __libc_realloc(ptr, size);
+}
+void* memalign(size_t alignment, size_t size) {
+  Count();
+  return __libc_memalign(alignment, size);
+}
+void* aligned_alloc(size_t alignment, size_t size) {
+  Count();
+  return __libc_memalign(alignment, size);
+}
+int posix_memalign(void** out, size_t alignment, size_t size) {
+  Count();
+  *out = __libc_memalign(alignment, size);
+  return *out ? 0 : ENOMEM;
+}
+void free(void* ptr) { __libc_free(ptr); }
+}
+
+namespace cher::nn {
+namespace {
+
+// Allocations made while `fn` runs.
+template <typename Fn>
+long AllocationsDuring(Fn fn) {
+  g_allocations = 0;
+  g_counting = true;
+  fn();
+  g_counting = false;
+  return g_allocations.load();
+}
+
+Matrix Filled(int rows, int cols, Rng& rng) {
+  Matrix m(rows, cols);
+  for (int64_t i = 0; i < m.size(); ++i) m.data()[i] = static_cast<float>(rng.Uniform(-1, 1));
+  return m;
+}
+
+TEST(NoAllocTest, CounterSeesAllocations) {
+  // proves the wrappers are in place, so a zero below means something
+  const long seen = AllocationsDuring([] {
+    auto* v = new std::vector<float>(1000);
+    asm volatile("" : : "g"(v) : "memory");
+    delete v;
+    Eigen::MatrixXf big(300, 300);
+    asm volatile("" : : "g"(big.data()) : "memory");
+  });
+  EXPECT_GE(seen, 2);
+}
+
+TEST(NoAllocTest, ForwardBackwardInferAdamPolyakAllocateNothingOnceSized) {
+  Rng rng(1);
+  for (bool tanh_scaled : {false, true}) {
+    MlpShape shape;
+    shape.input_dim = 38;
+    shape.output_dim = tanh_scaled ? 8 : 1;
+    if (tanh_scaled) {
+      shape.output = OutputActivation::kTanhScaled;
+      shape.output_low.assign(8, -1.0f);
+      shape.output_high.assign(8, 1.0f);
+    }
+    Mlp dut(shape), target(shape);
+    dut.Initialize(rng);
+    Adam adam(dut.num_params());
+    const Matrix x128 = Filled(38, 128, rng), g128 = Filled(shape.output_dim, 128, rng);
+    const Matrix x256 = Filled(38, 256, rng), g256 = Filled(shape.output_dim, 256, rng);
+    std::vector<float> in(38), out(shape.output_dim);
+    // size once at both batch sizes
+    dut.Forward(x256);
+    dut.Backward(g256, kParamGrads | kInputGrads);
+    dut.Forward(x128);
+    dut.Backward(g128, kParamGrads | kInputGrads);
+    const long seen = AllocationsDuring([&] {
+      for (int i = 0; i < 3; ++i) {
+        dut.ZeroGrad();
+        dut.Forward(x128);
+        dut.Backward(g128, kParamGrads);
+        dut.Backward(g128, kInputGrads);
+        dut.Backward(g128, kParamGrads | kInputGrads);
+        adam.Step(dut.grads(), dut.params());
+        PolyakUpdate(dut, 5e-3f, &target);
+        dut.Infer(in, out);
+      }
+      // the internal workspaces do not shrink, so a smaller batch needs none either
+      // (the returned output and input-gradient matrices are resized, so it is checked apart)
+    });
+    EXPECT_EQ(seen, 0) << (tanh_scaled ? "actor" : "critic");
+    const long at_256 = AllocationsDuring([&] {
+      dut.Forward(x256);
+      dut.Backward(g256, kParamGrads);
+    });
+    // only the exactly-sized output matrix changes size between the two batches
+    EXPECT_LE(at_256, 1);
+  }
+}
+
+}  // namespace
+}  // namespace cher::nn
