@@ -1,5 +1,7 @@
 #include "common/rl/chunk_builder.h"
 
+#include <algorithm>
+
 #include "common/util/check.h"
 
 namespace cher::rl {

@@ -32,8 +32,7 @@ struct StepRecord {
 class ChunkBuilder {
  public:
   /// `header` supplies run_id, actor id and incarnation, env name, config hash and dimensions.
-  ChunkBuilder(const TransitionChunk& header, std::vector<std::string> info_names,
-               int chunk_steps);
+  ChunkBuilder(const TransitionChunk& header, std::vector<std::string> info_names, int chunk_steps);
 
   /// Appends a step; returns true when the chunk is full and ready (see chunk()).
   bool Add(const StepRecord& step);

@@ -43,16 +43,15 @@ void RlConfig::Validate() const {
   CHER_THROW_UNLESS(learning_starts >= 0, "learning_starts must be >= 0, got ", learning_starts);
   CHER_THROW_UNLESS(updates_per_step > 0, "updates_per_step must be positive, got ",
                     updates_per_step);
-  CHER_THROW_UNLESS(worker_actor_every >= 1 && manager_critic_every >= 1 &&
-                        manager_actor_every >= 1,
-                    "update periods must be at least 1");
+  CHER_THROW_UNLESS(
+      worker_actor_every >= 1 && manager_critic_every >= 1 && manager_actor_every >= 1,
+      "update periods must be at least 1");
   CHER_THROW_UNLESS(reward_scale > 0, "reward_scale must be positive, got ", reward_scale);
   CHER_THROW_UNLESS(lambda >= 0, "lambda must be >= 0, got ", lambda);
   for (const Td3Config* level : {&worker, &manager}) {
     CHER_THROW_UNLESS(level->gamma > 0 && level->gamma <= 1, "gamma must be in (0, 1], got ",
                       level->gamma);
-    CHER_THROW_UNLESS(level->tau > 0 && level->tau <= 1, "tau must be in (0, 1], got ",
-                      level->tau);
+    CHER_THROW_UNLESS(level->tau > 0 && level->tau <= 1, "tau must be in (0, 1], got ", level->tau);
     CHER_THROW_UNLESS(level->actor_lr > 0 && level->critic_lr > 0, "learning rates must be > 0");
     CHER_THROW_UNLESS(!level->hidden.empty(), "a network needs at least one hidden layer");
   }

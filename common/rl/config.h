@@ -45,7 +45,7 @@ struct Td3Config {
 struct RlConfig {
   Algo algo = Algo::kCher;
   uint64_t seed = 0;
-  int meta_period = 10;         ///< k: worker steps per manager goal
+  int meta_period = 10;  ///< k: worker steps per manager goal
   int batch_size = 128;
   int64_t buffer_transitions = 200000;  ///< worker transitions held (as meta-periods of k)
   int64_t learning_starts = 1000;       ///< worker transitions in replay before updates start

@@ -13,15 +13,15 @@ GoalSpace::GoalSpace(std::vector<int> indices, std::vector<float> low, std::vect
                     "goal space has ", indices_.size(), " indices but ", low_.size(), " lower and ",
                     high_.size(), " upper bounds");
   for (size_t i = 0; i < indices_.size(); ++i) {
-    CHER_THROW_UNLESS(low_[i] < high_[i], "goal bound ", i, " is empty: [", low_[i], ", ",
-                      high_[i], "]");
+    CHER_THROW_UNLESS(low_[i] < high_[i], "goal bound ", i, " is empty: [", low_[i], ", ", high_[i],
+                      "]");
   }
 }
 
 GoalSpace GoalSpace::FromSpec(const envs::EnvSpec& spec) {
-  return GoalSpace(spec.goal_indices, std::vector<float>(spec.goal_low.begin(), spec.goal_low.end()),
-                   std::vector<float>(spec.goal_high.begin(), spec.goal_high.end()),
-                   spec.goal_mode);
+  return GoalSpace(
+      spec.goal_indices, std::vector<float>(spec.goal_low.begin(), spec.goal_low.end()),
+      std::vector<float>(spec.goal_high.begin(), spec.goal_high.end()), spec.goal_mode);
 }
 
 void GoalSpace::Transition(const float* s, const float* g, const float* s_next,

@@ -111,8 +111,7 @@ DriverResult InProcessDriver::Run(const std::function<void(const EvalPoint&)>& o
   if (!builder.empty()) hand_over();
   result.steps = config_.total_steps;
   result.episodes = episode;
-  result.wall_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }
 

@@ -75,9 +75,8 @@ int64_t LearnerCore::RunDueUpdates() {
     if (replay_.size_transitions() < std::max<int64_t>(config_.learning_starts, 1)) return 0;
     learning_started_at_ = metrics_.steps;
   }
-  const auto owed = static_cast<int64_t>(
-      std::floor(static_cast<double>(metrics_.steps - learning_started_at_) *
-                 config_.updates_per_step));
+  const auto owed = static_cast<int64_t>(std::floor(
+      static_cast<double>(metrics_.steps - learning_started_at_) * config_.updates_per_step));
   int64_t done = 0;
   while (metrics_.updates_worker < owed) {
     UpdateOnce();
@@ -268,14 +267,14 @@ void LearnerCore::Load(std::istream& in_stream) {
   CHER_THROW_UNLESS(algo == AlgoName(config_.algo), "checkpoint was written by algorithm '", algo,
                     "', this learner runs '", AlgoName(config_.algo), "'");
   const auto shape = in.Read<TaskShape>();
-  CHER_THROW_UNLESS(shape.obs_dim == task_.shape.obs_dim && shape.goal_dim == task_.shape.goal_dim &&
-                        shape.action_dim == task_.shape.action_dim &&
-                        shape.context_dim == task_.shape.context_dim,
-                    "checkpoint task sizes (obs ", shape.obs_dim, ", context ", shape.context_dim,
-                    ", goal ", shape.goal_dim, ", action ", shape.action_dim,
-                    ") differ from this learner's (obs ", task_.shape.obs_dim, ", context ",
-                    task_.shape.context_dim, ", goal ", task_.shape.goal_dim, ", action ",
-                    task_.shape.action_dim, ")");
+  CHER_THROW_UNLESS(
+      shape.obs_dim == task_.shape.obs_dim && shape.goal_dim == task_.shape.goal_dim &&
+          shape.action_dim == task_.shape.action_dim &&
+          shape.context_dim == task_.shape.context_dim,
+      "checkpoint task sizes (obs ", shape.obs_dim, ", context ", shape.context_dim, ", goal ",
+      shape.goal_dim, ", action ", shape.action_dim, ") differ from this learner's (obs ",
+      task_.shape.obs_dim, ", context ", task_.shape.context_dim, ", goal ", task_.shape.goal_dim,
+      ", action ", task_.shape.action_dim, ")");
   rng_.set_state(in.Read<Rng::State>());
   metrics_ = in.Read<LearnerMetrics>();
   learning_started_at_ = in.Read<int64_t>();

@@ -43,7 +43,7 @@ struct LearnerMetrics {
 
 /// The worker's value term of the manager actor loss, on one manager batch.
 struct WorkerValue {
-  double mean = 0.0;    ///< mean over the batch of r_w + Q_w1 (q_worker)
+  double mean = 0.0;     ///< mean over the batch of r_w + Q_w1 (q_worker)
   nn::Matrix grad_goal;  ///< d mean / d g0 per sample, times batch size (goal_dim × B)
 };
 

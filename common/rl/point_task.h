@@ -11,9 +11,9 @@ namespace cher::rl {
 
 /// Options of PointTask.
 struct PointTaskConfig {
-  int horizon = 50;             ///< steps per episode
-  double max_step = 0.1;        ///< displacement per step at full action
-  double arena = 1.0;           ///< positions are clamped to [−arena, arena]²
+  int horizon = 50;              ///< steps per episode
+  double max_step = 0.1;         ///< displacement per step at full action
+  double arena = 1.0;            ///< positions are clamped to [−arena, arena]²
   double success_radius = 0.15;  ///< success: within this distance at the final step
 };
 

@@ -8,8 +8,8 @@ namespace cher::rl {
 
 nn::MlpShape WorkerActorShape(const RlConfig& config, const TaskSpec& task) {
   nn::MlpShape shape;
-  shape.input_dim = task.shape.obs_dim +
-                    (config.hierarchical() ? task.shape.goal_dim : task.shape.context_dim);
+  shape.input_dim =
+      task.shape.obs_dim + (config.hierarchical() ? task.shape.goal_dim : task.shape.context_dim);
   shape.hidden = config.worker.hidden;
   shape.output_dim = task.shape.action_dim;
   shape.output = nn::OutputActivation::kTanhScaled;
@@ -67,8 +67,9 @@ void ActingPolicy::Explore(ActMode mode, const std::vector<float>& low,
       values[i] = static_cast<float>(rng.Uniform(low[i], high[i]));
     } else if (mode == ActMode::kNoisy) {
       const double half = 0.5 * (high[i] - low[i]);
-      values[i] = std::clamp(static_cast<float>(values[i] + rng.Normal() * exploration_.noise * half),
-                             low[i], high[i]);
+      values[i] =
+          std::clamp(static_cast<float>(values[i] + rng.Normal() * exploration_.noise * half),
+                     low[i], high[i]);
     }
   }
 }

@@ -41,16 +41,16 @@ struct ManagerBatch {
   nn::Matrix next_state;  ///< [obs'; context'] after the period's last step
   nn::Matrix not_done;    ///< 1 × B
   // the worker step i of the period (for the cooperative gradient)
-  nn::Matrix start_obs;      ///< obs_0 (to carry the goal to step i through h)
-  nn::Matrix worker_obs;     ///< obs_i
+  nn::Matrix start_obs;        ///< obs_0 (to carry the goal to step i through h)
+  nn::Matrix worker_obs;       ///< obs_i
   nn::Matrix worker_next_obs;  ///< obs_{i+1}
-  nn::Matrix worker_action;  ///< stored a_i
+  nn::Matrix worker_action;    ///< stored a_i
 };
 
 /// Why a chunk (or part of one) did not reach the buffer.
 struct IngestCounters {
-  int64_t chunks = 0;             ///< chunks accepted
-  int64_t steps = 0;              ///< steps accepted into a period
+  int64_t chunks = 0;  ///< chunks accepted
+  int64_t steps = 0;   ///< steps accepted into a period
   int64_t rejected_dimensions = 0;
   int64_t rejected_non_finite = 0;
   int64_t lost_chunks = 0;        ///< seq gaps

@@ -71,8 +71,8 @@ const nn::Matrix& Td3::TargetValues(const nn::Matrix& reward, const nn::Matrix& 
     for (int i = 0; i < action_dim(); ++i) {
       const float half = 0.5f * (high_[i] - low_[i]);
       const float clip = config_.target_noise_clip * half;
-      const float noise = std::clamp(
-          static_cast<float>(rng.Normal()) * config_.target_noise * half, -clip, clip);
+      const float noise =
+          std::clamp(static_cast<float>(rng.Normal()) * config_.target_noise * half, -clip, clip);
       next_action_(i, j) = std::clamp(next_action_(i, j) + noise, low_[i], high_[i]);
     }
   }
@@ -96,8 +96,8 @@ CriticStats Td3::UpdateCritics(const nn::Matrix& state, const nn::Matrix& action
     nn::Adam* opt;
     const char* which;
   };
-  for (const Level& level : {Level{&critic1_, &critic1_opt_, "critic 1"},
-                             Level{&critic2_, &critic2_opt_, "critic 2"}}) {
+  for (const Level& level :
+       {Level{&critic1_, &critic1_opt_, "critic 1"}, Level{&critic2_, &critic2_opt_, "critic 2"}}) {
     const nn::Matrix& q = level.net->Forward(critic_in_);
     grad_q_.resize(1, batch);
     double loss = 0.0;

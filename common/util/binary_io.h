@@ -32,7 +32,8 @@ class BinaryWriter {
   void WriteArray(const T* data, int64_t count) {
     static_assert(std::is_trivially_copyable_v<T>);
     Write<int64_t>(count);
-    out_->write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(count * sizeof(T)));
+    out_->write(reinterpret_cast<const char*>(data),
+                static_cast<std::streamsize>(count * sizeof(T)));
   }
 
   template <typename T>

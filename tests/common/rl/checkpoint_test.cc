@@ -16,9 +16,9 @@ std::vector<nn::Vector> AllParams(LearnerCore& core) {
   std::vector<nn::Vector> out;
   for (Td3* level : {&core.worker(), core.manager()}) {
     if (!level) continue;
-    for (nn::Mlp* net : {&level->actor(), &level->critic1(), &level->critic2(),
-                         &level->actor_target(), &level->critic1_target(),
-                         &level->critic2_target()}) {
+    for (nn::Mlp* net :
+         {&level->actor(), &level->critic1(), &level->critic2(), &level->actor_target(),
+          &level->critic1_target(), &level->critic2_target()}) {
       out.push_back(net->params());
     }
   }

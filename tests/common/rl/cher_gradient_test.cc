@@ -50,12 +50,13 @@ ManagerBatch RandomBatch(const TaskShape& s, int batch, uint64_t seed) {
 
 // Initial output layers are tiny (U(±3e-3)); random O(1) weights make every path of the gradient
 // (Q_m, r_w, Q_w's action input, π_w's goal input) weigh in the check.
-void Randomize(LearnerCore& core, uint64_t seed) {
+void Randomize(LearnerCore& core, uint64_t seed, double worker_critic_range = 0.6) {
   Rng rng(seed);
   for (nn::Mlp* net : {&core.manager()->actor(), &core.manager()->critic1(), &core.worker().actor(),
                        &core.worker().critic1()}) {
+    const double range = net == &core.worker().critic1() ? worker_critic_range : 0.6;
     for (int64_t i = 0; i < net->num_params(); ++i) {
-      net->params()[i] = static_cast<float>(rng.Uniform(-0.6, 0.6));
+      net->params()[i] = static_cast<float>(rng.Uniform(-range, range));
     }
   }
 }
@@ -121,7 +122,7 @@ class CherGradientTest : public ::testing::TestWithParam<GradientCase> {};
 TEST_P(CherGradientTest, WholeManagerGradientMatchesFiniteDifferences) {
   const GradientCase c = GetParam();
   LearnerCore dut(GradientConfig(c.form), SmallTask(c.mode));
-  Randomize(dut, 23);
+  Randomize(dut, 23, 2.0);
   const ManagerBatch batch = RandomBatch(dut.task().shape, 6, 17);
   const double lambda = 0.8;  // large, so the cooperative term weighs as much as Q_m
 
@@ -161,14 +162,22 @@ TEST(CherGradientFormTest, PaperAndCodeFormsDiffer) {
                     SmallTask(envs::GoalMode::kRelative));
   LearnerCore code(GradientConfig(CooperativeGradientForm::kCode),
                    SmallTask(envs::GoalMode::kRelative));
-  Randomize(paper, 29);
-  Randomize(code, 29);
+  // a steep worker critic, so its terms (where the forms differ) weigh against the common r_w
+  Randomize(paper, 29, 2.0);
+  Randomize(code, 29, 2.0);
   const ManagerBatch batch = RandomBatch(paper.task().shape, 6, 19);
-  paper.ManagerActorLoss(batch, 0.8, true);
-  code.ManagerActorLoss(batch, 0.8, true);
-  const nn::Vector& a = paper.manager()->actor().grads();
-  const nn::Vector& b = code.manager()->actor().grads();
-  EXPECT_GT((a - b).norm(), 0.05 * (a.norm() + b.norm()));
+  // the cooperative part of each gradient: with λ minus without
+  auto cooperative_part = [&batch](LearnerCore& core) {
+    core.ManagerActorLoss(batch, 0.0, true);
+    const nn::Vector plain = core.manager()->actor().grads();
+    core.ManagerActorLoss(batch, 0.8, true);
+    return nn::Vector(core.manager()->actor().grads() - plain);
+  };
+  const nn::Vector a = cooperative_part(paper);
+  const nn::Vector b = cooperative_part(code);
+  // the reward term is common to both; the critic terms differ
+  EXPECT_GT((a - b).norm(), 0.05 * (a.norm() + b.norm()))
+      << "paper " << a.norm() << ", code " << b.norm() << ", difference " << (a - b).norm();
   // without cooperation both are plain DDPG on the manager critic
   paper.ManagerActorLoss(batch, 0.0, true);
   code.ManagerActorLoss(batch, 0.0, true);

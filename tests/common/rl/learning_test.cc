@@ -43,11 +43,11 @@ double Train(Algo algo, int64_t steps) {
   return best_late;
 }
 
-TEST(LearningTest, FlatTd3ReachesTargets) { EXPECT_GE(Train(Algo::kTd3, 15000), 0.9); }
+TEST(LearningTest, FlatTd3ReachesTargets) { EXPECT_GE(Train(Algo::kTd3, 9000), 0.9); }
 
-TEST(LearningTest, HrlLearns) { EXPECT_GE(Train(Algo::kHrl, 20000), 0.7); }
+TEST(LearningTest, HrlLearns) { EXPECT_GE(Train(Algo::kHrl, 15000), 0.7); }
 
-TEST(LearningTest, CherLearns) { EXPECT_GE(Train(Algo::kCher, 20000), 0.7); }
+TEST(LearningTest, CherLearns) { EXPECT_GE(Train(Algo::kCher, 15000), 0.7); }
 
 }  // namespace
 }  // namespace cher::rl

@@ -173,7 +173,7 @@ TEST(ReplayTest, ManagerBatchSumsScaledRewards) {
   for (int j = 0; j < 4; ++j) {
     EXPECT_FLOAT_EQ(b.reward(0, j), static_cast<float>(0.5 * sum));
     EXPECT_EQ(b.goal(0, j), chunks[0].goal[0]);
-    EXPECT_EQ(b.state(2, j), chunks[0].context[0]);           // context after obs
+    EXPECT_EQ(b.state(2, j), chunks[0].context[0]);            // context after obs
     EXPECT_EQ(b.next_state(0, j), chunks[0].next_obs[9 * 2]);  // after the last step
   }
 }

@@ -93,7 +93,7 @@ TEST(Td3Test, TargetAndLossEqualHandComputation) {
 TEST(Td3Test, TargetPolicyNoiseIsClipped) {
   Td3Config config;
   config.hidden = {4};
-  config.target_noise = 100.0f;  // every draw hits the clip
+  config.target_noise = 100.0f;  // σ = 100 · half-range
   config.target_noise_clip = 0.5f;
   config.gamma = 1.0f;
   Rng init(1);
@@ -112,8 +112,14 @@ TEST(Td3Test, TargetPolicyNoiseIsClipped) {
   nn::Matrix not_done = nn::Matrix::Ones(1, 200);
   Rng rng(4);
   const nn::Matrix values = dut.TargetValues(reward, next_state, not_done, rng);
-  // noise clipped at 0.5 · half-range = 5: the target action is exactly ±5
-  for (int j = 0; j < 200; ++j) EXPECT_NEAR(std::abs(values(0, j)), 5.0, 1e-4);
+  // noise clipped at 0.5 · half-range = 5: the target action never leaves ±5, and with σ = 1000
+  // nearly every draw lands on the clip
+  int at_clip = 0;
+  for (int j = 0; j < 200; ++j) {
+    EXPECT_LE(std::abs(values(0, j)), 5.0 + 1e-4);
+    at_clip += std::abs(std::abs(values(0, j)) - 5.0) < 1e-4;
+  }
+  EXPECT_GE(at_clip, 190);
 }
 
 TEST(Td3Test, DivergedGradientStopsWithNamedNetwork) {
