@@ -1,0 +1,506 @@
+#include "common/config/run_config.h"
+
+#include <charconv>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include <toml++/toml.h>
+
+#include "common/util/check.h"
+#include "common/util/rng.h"
+
+namespace cher::config {
+namespace {
+
+// One TOML table being read: remembers which keys were taken, so the rest are errors.
+class Section {
+ public:
+  Section(const toml::table* table, std::string path, const std::string* source)
+      : table_(table), path_(std::move(path)), source_(source) {}
+
+  // a nested table, empty when absent
+  Section Sub(const char* key) {
+    used_.insert(key);
+    const toml::table* sub = nullptr;
+    if (table_ != nullptr) {
+      if (const toml::node* node = table_->get(key)) {
+        sub = node->as_table();
+        CHER_THROW_UNLESS(sub != nullptr, *source_, ": '", Name(key), "' must be a table");
+      }
+    }
+    return Section(sub, Name(key), source_);
+  }
+
+  template <typename T>
+  void Get(const char* key, T* out) {
+    used_.insert(key);
+    if (table_ == nullptr) return;
+    const toml::node* node = table_->get(key);
+    if (node == nullptr) return;
+    Read(*node, key, out);
+  }
+
+  template <typename T>
+  void GetOptional(const char* key, std::optional<T>* out) {
+    used_.insert(key);
+    if (table_ == nullptr) return;
+    const toml::node* node = table_->get(key);
+    if (node == nullptr) return;
+    T value{};
+    Read(*node, key, &value);
+    *out = value;
+  }
+
+  // every key of the table as a number (for [env.params])
+  void GetAllNumbers(std::map<std::string, double>* out) {
+    if (table_ == nullptr) return;
+    for (const auto& [key, node] : *table_) {
+      double value = 0;
+      Read(node, std::string(key.str()).c_str(), &value);
+      (*out)[std::string(key.str())] = value;
+      used_.insert(std::string(key.str()));
+    }
+  }
+
+  bool Has(const char* key) const { return table_ != nullptr && table_->get(key) != nullptr; }
+
+  // unknown keys are errors naming the key, the file and what is known
+  void Finish() const {
+    if (table_ == nullptr) return;
+    for (const auto& [key, node] : *table_) {
+      const std::string name(key.str());
+      if (used_.count(name) == 0) {
+        std::string known;
+        for (const auto& k : used_) known += (known.empty() ? "" : ", ") + k;
+        CHER_THROW_UNLESS(false, *source_, ": unknown key '", Name(name.c_str()), "'",
+                          path_.empty() ? "" : " in [" + path_ + "]", "; known: ", known);
+      }
+    }
+  }
+
+ private:
+  std::string Name(const char* key) const { return path_.empty() ? key : path_ + "." + key; }
+
+  [[noreturn]] void WrongType(const char* key, const char* expected) const {
+    throw Error(internal::Concat(*source_, ": '", Name(key), "' must be ", expected));
+  }
+
+  void Read(const toml::node& node, const char* key, int64_t* out) const {
+    if (!node.is_integer()) WrongType(key, "an integer");
+    *out = node.as_integer()->get();
+  }
+  void Read(const toml::node& node, const char* key, uint64_t* out) const {
+    int64_t v = 0;
+    Read(node, key, &v);
+    CHER_THROW_UNLESS(v >= 0, *source_, ": '", Name(key), "' must be >= 0, got ", v);
+    *out = static_cast<uint64_t>(v);
+  }
+  void Read(const toml::node& node, const char* key, int* out) const {
+    int64_t v = 0;
+    Read(node, key, &v);
+    CHER_THROW_UNLESS(v >= INT32_MIN && v <= INT32_MAX, *source_, ": '", Name(key),
+                      "' is out of range: ", v);
+    *out = static_cast<int>(v);
+  }
+  void Read(const toml::node& node, const char* key, double* out) const {
+    if (node.is_integer()) {
+      *out = static_cast<double>(node.as_integer()->get());
+    } else if (node.is_floating_point()) {
+      *out = node.as_floating_point()->get();
+    } else {
+      WrongType(key, "a number");
+    }
+  }
+  void Read(const toml::node& node, const char* key, float* out) const {
+    double v = 0;
+    Read(node, key, &v);
+    *out = static_cast<float>(v);
+  }
+  void Read(const toml::node& node, const char* key, bool* out) const {
+    if (!node.is_boolean()) WrongType(key, "true or false");
+    *out = node.as_boolean()->get();
+  }
+  void Read(const toml::node& node, const char* key, std::string* out) const {
+    if (!node.is_string()) WrongType(key, "a string");
+    *out = node.as_string()->get();
+  }
+  template <typename T>
+  void Read(const toml::node& node, const char* key, std::vector<T>* out) const {
+    const toml::array* array = node.as_array();
+    if (array == nullptr) WrongType(key, "an array");
+    out->clear();
+    for (const toml::node& item : *array) {
+      T value{};
+      Read(item, key, &value);
+      out->push_back(value);
+    }
+  }
+  void Read(const toml::node& node, const char* key, std::vector<std::vector<double>>* out) const {
+    const toml::array* array = node.as_array();
+    if (array == nullptr) WrongType(key, "an array of arrays");
+    out->clear();
+    for (const toml::node& item : *array) {
+      std::vector<double> row;
+      Read(item, key, &row);
+      out->push_back(row);
+    }
+  }
+
+  const toml::table* table_;
+  std::string path_;
+  const std::string* source_;
+  std::set<std::string> used_;
+};
+
+void ReadTd3(Section section, rl::Td3Config* c) {
+  section.Get("hidden", &c->hidden);
+  section.Get("actor_lr", &c->actor_lr);
+  section.Get("critic_lr", &c->critic_lr);
+  section.Get("gamma", &c->gamma);
+  section.Get("tau", &c->tau);
+  section.Get("target_noise", &c->target_noise);
+  section.Get("target_noise_clip", &c->target_noise_clip);
+  section.Get("huber_delta", &c->huber_delta);
+  section.Finish();
+}
+
+std::string Number(double value) {
+  char buffer[64];
+  const auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, value);
+  std::string s(buffer, end);
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";  // TOML floats need a dot
+  return s;
+}
+
+std::string Quoted(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out + "\"";
+}
+
+template <typename T>
+std::string List(const std::vector<T>& values) {
+  std::string out = "[";
+  for (size_t i = 0; i < values.size(); ++i) {
+    if (i) out += ", ";
+    if constexpr (std::is_floating_point_v<T>) {
+      out += Number(values[i]);
+    } else if constexpr (std::is_same_v<T, std::string>) {
+      out += Quoted(values[i]);
+    } else {
+      out += std::to_string(values[i]);
+    }
+  }
+  return out + "]";
+}
+
+void WriteTd3(std::ostream& out, const char* name, const rl::Td3Config& c) {
+  out << "\n[algo." << name << "]\n"
+      << "hidden = " << List(c.hidden) << "\n"
+      << "actor_lr = " << Number(c.actor_lr) << "\n"
+      << "critic_lr = " << Number(c.critic_lr) << "\n"
+      << "gamma = " << Number(c.gamma) << "\n"
+      << "tau = " << Number(c.tau) << "\n"
+      << "target_noise = " << Number(c.target_noise) << "\n"
+      << "target_noise_clip = " << Number(c.target_noise_clip) << "\n"
+      << "huber_delta = " << Number(c.huber_delta) << "\n";
+}
+
+const char* GoalModeName(envs::GoalMode mode) {
+  return mode == envs::GoalMode::kRelative ? "relative" : "absolute";
+}
+
+uint64_t Fnv1a(const std::string& text) {
+  uint64_t hash = 0xcbf29ce484222325ULL;
+  for (unsigned char c : text) {
+    hash ^= c;
+    hash *= 0x100000001b3ULL;
+  }
+  return hash;
+}
+
+}  // namespace
+
+RunConfig ParseRunConfig(const std::string& text, const std::string& source) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream where;
+    where << e.source().begin;
+    CHER_THROW_UNLESS(false, source, ": ", e.description(), " at ", where.str());
+  }
+  RunConfig c;
+  Section top(&root, "", &source);
+
+  Section run = top.Sub("run");
+  run.Get("env", &c.run.env);
+  run.Get("algo", &c.run.algo);
+  run.Get("seed", &c.run.seed);
+  run.Get("steps", &c.run.steps);
+  run.Get("actors", &c.run.actors);
+  run.Get("run_id", &c.run.run_id);
+  run.Get("lcm_url", &c.run.lcm_url);
+  run.Finish();
+
+  Section env = top.Sub("env");
+  env.GetOptional("horizon", &c.env.horizon);
+  env.GetOptional("reward_scale", &c.env.reward_scale);
+  Section params = env.Sub("params");
+  params.GetAllNumbers(&c.env.params);
+  params.Finish();
+  env.Finish();
+
+  Section algo = top.Sub("algo");
+  c.algo.algo = rl::ParseAlgo(c.run.algo);
+  algo.Get("meta_period", &c.algo.meta_period);
+  algo.Get("batch_size", &c.algo.batch_size);
+  algo.Get("buffer_transitions", &c.algo.buffer_transitions);
+  algo.Get("learning_starts", &c.algo.learning_starts);
+  algo.Get("updates_per_step", &c.algo.updates_per_step);
+  algo.Get("worker_actor_every", &c.algo.worker_actor_every);
+  algo.Get("manager_critic_every", &c.algo.manager_critic_every);
+  algo.Get("manager_actor_every", &c.algo.manager_actor_every);
+  c.lambda_set = algo.Has("lambda");
+  algo.Get("lambda", &c.algo.lambda);
+  algo.GetOptional("delta", &c.algo.delta);
+  algo.Get("lambda_log_init", &c.algo.lambda_log_init);
+  algo.Get("lambda_lr", &c.algo.lambda_lr);
+  algo.Get("lambda_start_updates", &c.algo.lambda_start_updates);
+  std::string cg_form = rl::CgFormName(c.algo.cg_form);
+  algo.Get("cg_form", &cg_form);
+  c.algo.cg_form = rl::ParseCgForm(cg_form);
+  ReadTd3(algo.Sub("worker"), &c.algo.worker);
+  ReadTd3(algo.Sub("manager"), &c.algo.manager);
+  algo.Finish();
+  c.algo.seed = c.run.seed;
+
+  Section exploration = top.Sub("exploration");
+  exploration.Get("random_steps", &c.exploration.random_steps);
+  exploration.Get("noise", &c.exploration.noise);
+  exploration.Finish();
+
+  Section actor = top.Sub("actor");
+  actor.Get("chunk_steps", &c.actor.chunk_steps);
+  actor.Get("heartbeat_period_s", &c.actor.heartbeat_period_s);
+  actor.Get("learner_timeout_s", &c.actor.learner_timeout_s);
+  actor.Finish();
+
+  Section learner = top.Sub("learner");
+  learner.Get("weights_every_updates", &c.learner.weights_every_updates);
+  learner.Get("weights_resend_s", &c.learner.weights_resend_s);
+  learner.Get("checkpoint_every_steps", &c.learner.checkpoint_every_steps);
+  learner.Get("checkpoint_replay", &c.learner.checkpoint_replay);
+  learner.Get("log_interval_s", &c.learner.log_interval_s);
+  learner.Get("credit_steps", &c.learner.credit_steps);
+  learner.Get("ingest_queue", &c.learner.ingest_queue);
+  learner.Finish();
+
+  Section eval = top.Sub("eval");
+  eval.Get("enabled", &c.eval.enabled);
+  eval.Get("every_steps", &c.eval.every_steps);
+  eval.Get("episodes", &c.eval.episodes);
+  eval.Finish();
+
+  Section coop = top.Sub("cooperation");
+  coop.GetOptional("coop_ratio", &c.cooperation.coop_ratio);
+  coop.GetOptional("reference_j", &c.cooperation.reference_j);
+  coop.Get("reference", &c.cooperation.reference);
+  coop.Finish();
+
+  Section task = top.Sub("task");
+  task.Get("name", &c.task.name);
+  task.Get("obs_dim", &c.task.obs_dim);
+  task.Get("context_dim", &c.task.context_dim);
+  task.Get("action_low", &c.task.action_low);
+  task.Get("action_high", &c.task.action_high);
+  task.Get("goal_indices", &c.task.goal_indices);
+  task.Get("goal_low", &c.task.goal_low);
+  task.Get("goal_high", &c.task.goal_high);
+  std::string goal_mode = GoalModeName(c.task.goal_mode);
+  task.Get("goal_mode", &goal_mode);
+  CHER_THROW_UNLESS(goal_mode == "relative" || goal_mode == "absolute", source,
+                    ": 'task.goal_mode' must be \"relative\" or \"absolute\", got '", goal_mode,
+                    "'");
+  c.task.goal_mode =
+      goal_mode == "relative" ? envs::GoalMode::kRelative : envs::GoalMode::kAbsolute;
+  task.Get("horizon", &c.task.horizon);
+  task.Get("reward_scale", &c.task.reward_scale);
+  task.Get("default_lambda", &c.task.default_lambda);
+  task.Get("info_names", &c.task.info_names);
+  task.Get("eval_targets", &c.task.eval_targets);
+  task.Finish();
+  if (!c.task.name.empty()) c.algo.reward_scale = c.task.reward_scale;
+
+  top.Finish();
+  Validate(c, source);
+  return c;
+}
+
+RunConfig LoadRunConfig(const std::string& path) {
+  std::ifstream in(path);
+  CHER_THROW_UNLESS(in.good(), "cannot read config file '", path, "'");
+  std::stringstream text;
+  text << in.rdbuf();
+  return ParseRunConfig(text.str(), path);
+}
+
+void Validate(const RunConfig& c, const std::string& source) {
+  auto fail_unless = [&source](bool ok, const std::string& key, const std::string& why) {
+    CHER_THROW_UNLESS(ok, source, ": '", key, "' ", why);
+  };
+  fail_unless(c.run.steps > 0, "run.steps", "must be positive, got " + std::to_string(c.run.steps));
+  fail_unless(c.run.actors >= 1 && c.run.actors <= 64, "run.actors",
+              "must be in [1, 64], got " + std::to_string(c.run.actors));
+  fail_unless(!(c.lambda_set && c.algo.delta), "algo.lambda",
+              "and 'algo.delta' are both set: a fixed λ or a target δ, not both");
+  fail_unless(c.algo.algo == rl::Algo::kCher || (!c.algo.delta && !c.lambda_set), "algo.lambda",
+              std::string("and 'algo.delta' apply to cher only, not ") + rl::AlgoName(c.algo.algo));
+  fail_unless(c.actor.chunk_steps >= 1 && c.actor.chunk_steps <= 1000, "actor.chunk_steps",
+              "must be in [1, 1000]");
+  fail_unless(c.learner.weights_every_updates >= 1, "learner.weights_every_updates",
+              "must be at least 1");
+  fail_unless(c.learner.credit_steps >= c.actor.chunk_steps, "learner.credit_steps",
+              "must be at least actor.chunk_steps");
+  fail_unless(c.learner.log_interval_s > 0, "learner.log_interval_s", "must be positive");
+  fail_unless(c.learner.ingest_queue >= 16, "learner.ingest_queue", "must be at least 16");
+  fail_unless(c.eval.episodes >= 1 && c.eval.every_steps >= 1, "eval.episodes",
+              "and 'eval.every_steps' must be at least 1");
+  fail_unless(c.exploration.random_steps >= 0 && c.exploration.noise >= 0, "exploration",
+              "values must be >= 0");
+  fail_unless(c.run.lcm_url.rfind("udpm://", 0) == 0 || c.run.lcm_url.rfind("memq://", 0) == 0,
+              "run.lcm_url", "must be a udpm:// or memq:// URL, got '" + c.run.lcm_url + "'");
+  try {
+    c.algo.Validate();
+  } catch (const Error& e) {
+    CHER_THROW_UNLESS(false, source, ": [algo] ", e.what());
+  }
+}
+
+void Resolve(const envs::EnvSpec& spec, RunConfig* c) {
+  CHER_THROW_UNLESS(spec.name == c->run.env, "environment spec '", spec.name,
+                    "' does not match run.env '", c->run.env, "'");
+  c->task = spec;
+  c->algo.reward_scale = spec.reward_scale;
+  if (!c->lambda_set && !c->algo.delta) c->algo.lambda = spec.default_lambda;
+  if (c->algo.algo == rl::Algo::kHrl) c->algo.lambda = 0.0;
+  c->algo.seed = c->run.seed;
+  Validate(*c, "resolved config");
+}
+
+std::string ToToml(const RunConfig& c) {
+  std::ostringstream out;
+  out << "# cher run configuration, fully resolved: every default written out.\n"
+      << "[run]\n"
+      << "env = " << Quoted(c.run.env) << "\n"
+      << "algo = " << Quoted(c.run.algo) << "\n"
+      << "seed = " << c.run.seed << "\n"
+      << "steps = " << c.run.steps << "\n"
+      << "actors = " << c.run.actors << "\n"
+      << "run_id = " << Quoted(c.run.run_id) << "\n"
+      << "lcm_url = " << Quoted(c.run.lcm_url) << "\n";
+  out << "\n[env]\n";
+  if (c.env.horizon) out << "horizon = " << *c.env.horizon << "\n";
+  if (c.env.reward_scale) out << "reward_scale = " << Number(*c.env.reward_scale) << "\n";
+  out << "\n[env.params]\n";
+  for (const auto& [key, value] : c.env.params) out << key << " = " << Number(value) << "\n";
+  const rl::RlConfig& a = c.algo;
+  out << "\n[algo]\n"
+      << "meta_period = " << a.meta_period << "\n"
+      << "batch_size = " << a.batch_size << "\n"
+      << "buffer_transitions = " << a.buffer_transitions << "\n"
+      << "learning_starts = " << a.learning_starts << "\n"
+      << "updates_per_step = " << Number(a.updates_per_step) << "\n"
+      << "worker_actor_every = " << a.worker_actor_every << "\n"
+      << "manager_critic_every = " << a.manager_critic_every << "\n"
+      << "manager_actor_every = " << a.manager_actor_every << "\n";
+  if (a.delta) {
+    out << "delta = " << Number(*a.delta) << "\n";
+  } else if (a.algo == rl::Algo::kCher) {
+    out << "lambda = " << Number(a.lambda) << "\n";
+  }
+  out << "lambda_log_init = " << Number(a.lambda_log_init) << "\n"
+      << "lambda_lr = " << Number(a.lambda_lr) << "\n"
+      << "lambda_start_updates = " << a.lambda_start_updates << "\n"
+      << "cg_form = " << Quoted(rl::CgFormName(a.cg_form)) << "\n";
+  WriteTd3(out, "worker", a.worker);
+  WriteTd3(out, "manager", a.manager);
+  out << "\n[exploration]\n"
+      << "random_steps = " << c.exploration.random_steps << "\n"
+      << "noise = " << Number(c.exploration.noise) << "\n";
+  out << "\n[actor]\n"
+      << "chunk_steps = " << c.actor.chunk_steps << "\n"
+      << "heartbeat_period_s = " << Number(c.actor.heartbeat_period_s) << "\n"
+      << "learner_timeout_s = " << Number(c.actor.learner_timeout_s) << "\n";
+  out << "\n[learner]\n"
+      << "weights_every_updates = " << c.learner.weights_every_updates << "\n"
+      << "weights_resend_s = " << Number(c.learner.weights_resend_s) << "\n"
+      << "checkpoint_every_steps = " << c.learner.checkpoint_every_steps << "\n"
+      << "checkpoint_replay = " << (c.learner.checkpoint_replay ? "true" : "false") << "\n"
+      << "log_interval_s = " << Number(c.learner.log_interval_s) << "\n"
+      << "credit_steps = " << c.learner.credit_steps << "\n"
+      << "ingest_queue = " << c.learner.ingest_queue << "\n";
+  out << "\n[eval]\n"
+      << "enabled = " << (c.eval.enabled ? "true" : "false") << "\n"
+      << "every_steps = " << c.eval.every_steps << "\n"
+      << "episodes = " << c.eval.episodes << "\n";
+  out << "\n[cooperation]\n";
+  if (c.cooperation.coop_ratio) out << "coop_ratio = " << Number(*c.cooperation.coop_ratio) << "\n";
+  if (c.cooperation.reference_j) {
+    out << "reference_j = " << Number(*c.cooperation.reference_j) << "\n";
+  }
+  out << "reference = " << Quoted(c.cooperation.reference) << "\n";
+  if (!c.task.name.empty()) {
+    const envs::EnvSpec& t = c.task;
+    out << "\n# the environment's facts, so the learner needs no simulator\n[task]\n"
+        << "name = " << Quoted(t.name) << "\n"
+        << "obs_dim = " << t.obs_dim << "\n"
+        << "context_dim = " << t.context_dim << "\n"
+        << "action_low = " << List(t.action_low) << "\n"
+        << "action_high = " << List(t.action_high) << "\n"
+        << "goal_indices = " << List(t.goal_indices) << "\n"
+        << "goal_low = " << List(t.goal_low) << "\n"
+        << "goal_high = " << List(t.goal_high) << "\n"
+        << "goal_mode = " << Quoted(GoalModeName(t.goal_mode)) << "\n"
+        << "horizon = " << t.horizon << "\n"
+        << "reward_scale = " << Number(t.reward_scale) << "\n"
+        << "default_lambda = " << Number(t.default_lambda) << "\n"
+        << "info_names = " << List(t.info_names) << "\n"
+        << "eval_targets = [";
+    for (size_t i = 0; i < t.eval_targets.size(); ++i) {
+      out << (i ? ", " : "") << List(t.eval_targets[i]);
+    }
+    out << "]\n";
+  }
+  return out.str();
+}
+
+int64_t ConfigHash(const RunConfig& config) {
+  RunConfig copy = config;
+  copy.run.run_id.clear();
+  return static_cast<int64_t>(Fnv1a(ToToml(copy)));
+}
+
+rl::TaskSpec TaskOf(const RunConfig& config) {
+  CHER_THROW_UNLESS(!config.task.name.empty(),
+                    "the config has no [task] section: resolve it against its environment first");
+  return rl::TaskFromSpec(config.task, config.algo.algo);
+}
+
+std::string MakeRunId(const RunConfig& config, uint64_t random) {
+  char hex[8];
+  std::snprintf(hex, sizeof hex, "%06llx",
+                static_cast<unsigned long long>(Rng::Mix(random) & 0xffffff));
+  std::string id =
+      config.run.env + "-" + config.run.algo + "-s" + std::to_string(config.run.seed) + "-" + hex;
+  CHER_THROW_UNLESS(id.size() <= 40, "run id '", id, "' is longer than 40 characters");
+  return id;
+}
+
+}  // namespace cher::config

@@ -1,0 +1,108 @@
+#pragma once
+/// @file
+/// A run's whole configuration, read from TOML and written back fully resolved into the run
+/// directory (config.toml). Unknown keys, wrong types and impossible values are errors that name
+/// the key and the file. The [task] section holds the environment's facts, so the learner knows
+/// the task without linking a simulator.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/envs/env.h"
+#include "common/rl/config.h"
+#include "common/rl/learner_core.h"
+#include "common/rl/policy.h"
+
+namespace cher::config {
+
+/// The default LCM URL: host-local multicast (ttl=0), with an 8 MiB receive buffer.
+inline constexpr const char* kDefaultLcmUrl =
+    "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=8388608";
+
+/// [run]: what to train and where it talks.
+struct RunSection {
+  std::string env = "point-maze";
+  std::string algo = "cher";
+  uint64_t seed = 0;
+  int64_t steps = 100000;  ///< environment steps to train
+  int actors = 2;          ///< training actors (the eval actor is extra)
+  std::string run_id;      ///< <env>-<algo>-s<seed>-<hex6>, set by the coordinator
+  std::string lcm_url = kDefaultLcmUrl;
+};
+
+/// [actor]: acting and publishing.
+struct ActorSection {
+  int chunk_steps = 50;  ///< steps per TRANSITIONS message
+  double heartbeat_period_s = 1.0;
+  double learner_timeout_s = 60.0;  ///< silent learner → actor exits (longer than a resume)
+};
+
+/// [learner]: ingestion, weights, checkpoints, logs and flow control.
+struct LearnerSection {
+  int64_t weights_every_updates = 250;  ///< publish weights every this many worker updates
+  double weights_resend_s = 2.0;        ///< re-send the newest version this often
+  int64_t checkpoint_every_steps = 20000;
+  bool checkpoint_replay = true;  ///< replay buffers inside checkpoints
+  double log_interval_s = 5.0;    ///< progress.csv and METRICS cadence
+  int64_t credit_steps = 1000;    ///< steps an actor may run ahead of ingestion
+  int ingest_queue = 4096;        ///< bounded queue between LCM thread and learner
+};
+
+/// [eval]: the evaluation actor's budget.
+struct EvalSection {
+  bool enabled = true;
+  int64_t every_steps = 10000;  ///< evaluate each time the learner passes this many steps
+  int episodes = 10;            ///< episodes per evaluation target
+};
+
+/// [cooperation]: where δ came from, when derived from an HRL reference (recorded, not used).
+struct CooperationSection {
+  std::optional<double> coop_ratio;   ///< ρ, δ = (1 − ρ)·J
+  std::optional<double> reference_j;  ///< J of the reference runs
+  std::string reference;              ///< the reference run or sweep directory
+};
+
+/// The whole configuration of one run.
+struct RunConfig {
+  RunSection run;
+  envs::EnvOptions env;
+  rl::RlConfig algo;
+  rl::ExplorationConfig exploration;
+  ActorSection actor;
+  LearnerSection learner;
+  EvalSection eval;
+  CooperationSection cooperation;
+  /// The environment's facts ([task]); filled by Resolve, read by the learner.
+  envs::EnvSpec task;
+  bool lambda_set = false;  ///< whether algo.lambda was given (else the environment's default)
+};
+
+/// Parses TOML text; `source` names the file in errors. Missing keys keep their defaults.
+/// @throws cher::Error naming the key and source on unknown keys, wrong types or bad values.
+RunConfig ParseRunConfig(const std::string& text, const std::string& source);
+
+/// Reads and parses a TOML file. @throws cher::Error when unreadable or invalid.
+RunConfig LoadRunConfig(const std::string& path);
+
+/// Applies the environment's facts and defaults: [task] from `spec`, reward scale, horizon and
+/// the fixed-λ default where the config is silent. @throws cher::Error on impossible values.
+void Resolve(const envs::EnvSpec& spec, RunConfig* config);
+
+/// Checks cross-field rules (λ and δ both set, negative steps, ...). Called by Parse and Resolve.
+void Validate(const RunConfig& config, const std::string& source);
+
+/// The fully resolved TOML text: every default written out.
+std::string ToToml(const RunConfig& config);
+
+/// FNV-1a 64 of ToToml(config) without run_id: equal configs hash equal across processes.
+int64_t ConfigHash(const RunConfig& config);
+
+/// The learning core's view of the task in `config` (from [task]).
+rl::TaskSpec TaskOf(const RunConfig& config);
+
+/// A fresh run id: <env>-<algo>-s<seed>-<6 random hex>.
+std::string MakeRunId(const RunConfig& config, uint64_t random);
+
+}  // namespace cher::config

@@ -1,0 +1,145 @@
+// Tests common/config/run_config.cc.
+#include "common/config/run_config.h"
+
+#include <gtest/gtest.h>
+
+#include "common/rl/point_task.h"
+#include "common/util/check.h"
+
+namespace cher::config {
+namespace {
+
+// Expects `text` to be rejected with a message containing every one of `parts`.
+void ExpectRejected(const std::string& text, std::initializer_list<const char*> parts) {
+  try {
+    ParseRunConfig(text, "my.toml");
+    FAIL() << "accepted: " << text;
+  } catch (const Error& e) {
+    for (const char* part : parts) {
+      EXPECT_NE(std::string(e.what()).find(part), std::string::npos)
+          << "'" << e.what() << "' lacks '" << part << "'";
+    }
+  }
+}
+
+TEST(RunConfigTest, DefaultsWhenEmpty) {
+  const RunConfig dut = ParseRunConfig("", "empty.toml");
+  EXPECT_EQ(dut.run.env, "point-maze");
+  EXPECT_EQ(dut.algo.algo, rl::Algo::kCher);
+  EXPECT_EQ(dut.algo.meta_period, 10);
+  EXPECT_EQ(dut.algo.batch_size, 128);
+  EXPECT_EQ(dut.algo.buffer_transitions, 200000);
+  EXPECT_EQ(dut.exploration.random_steps, 10000);
+  EXPECT_FALSE(dut.lambda_set);
+}
+
+TEST(RunConfigTest, ReadsEverySection) {
+  const RunConfig dut = ParseRunConfig(R"(
+[run]
+env = "ant-maze"
+algo = "cher"
+seed = 3
+steps = 5000
+actors = 4
+[env]
+horizon = 200
+[env.params]
+contact_forces = 1
+[algo]
+delta = -12.5
+cg_form = "code"
+[algo.worker]
+hidden = [64, 64]
+gamma = 0.95
+[exploration]
+random_steps = 100
+[learner]
+credit_steps = 500
+[eval]
+episodes = 3
+)",
+                                       "full.toml");
+  EXPECT_EQ(dut.run.env, "ant-maze");
+  EXPECT_EQ(dut.algo.seed, 3u);
+  EXPECT_EQ(dut.run.actors, 4);
+  EXPECT_EQ(*dut.env.horizon, 200);
+  EXPECT_EQ(dut.env.params.at("contact_forces"), 1.0);
+  EXPECT_EQ(*dut.algo.delta, -12.5);
+  EXPECT_EQ(dut.algo.cg_form, rl::CooperativeGradientForm::kCode);
+  EXPECT_EQ(dut.algo.worker.hidden, (std::vector<int>{64, 64}));
+  EXPECT_FLOAT_EQ(dut.algo.worker.gamma, 0.95f);
+  EXPECT_EQ(dut.exploration.random_steps, 100);
+  EXPECT_EQ(dut.learner.credit_steps, 500);
+  EXPECT_EQ(dut.eval.episodes, 3);
+}
+
+TEST(RunConfigTest, UnknownKeyNamesKeyAndFile) {
+  ExpectRejected("[algo]\nlamda = 0.1\n", {"my.toml", "algo.lamda", "unknown key"});
+  ExpectRejected("[runn]\nsteps = 1\n", {"my.toml", "runn"});
+  ExpectRejected("[algo.worker]\nhiden = [1]\n", {"algo.worker.hiden"});
+}
+
+TEST(RunConfigTest, WrongTypeAndImpossibleValues) {
+  ExpectRejected("[run]\nsteps = \"many\"\n", {"my.toml", "run.steps", "integer"});
+  ExpectRejected("[run]\nsteps = -5\n", {"run.steps", "positive"});
+  ExpectRejected("[algo]\nlambda = 0.1\ndelta = -3\n", {"algo.lambda", "algo.delta", "both"});
+  ExpectRejected("[run]\nalgo = \"td3\"\n[algo]\nlambda = 0.1\n", {"cher only"});
+  ExpectRejected("[run]\nalgo = \"sac\"\n", {"unknown algorithm", "sac"});
+  ExpectRejected("[algo]\nbatch_size = 0\n", {"batch_size"});
+  ExpectRejected("[run]\nlcm_url = \"tcp://1.2.3.4\"\n", {"run.lcm_url"});
+  ExpectRejected("[run\nsteps = 1\n", {"my.toml"});  // TOML syntax error
+}
+
+TEST(RunConfigTest, ResolveAppliesEnvironmentDefaultsAndTask) {
+  RunConfig dut = ParseRunConfig("[run]\nenv = \"point-task\"\n", "x.toml");
+  rl::PointTask env;
+  envs::EnvSpec spec = env.spec();
+  spec.default_lambda = 0.005;
+  spec.reward_scale = 0.1;
+  Resolve(spec, &dut);
+  EXPECT_EQ(dut.algo.lambda, 0.005);
+  EXPECT_EQ(dut.algo.reward_scale, 0.1);
+  EXPECT_EQ(dut.task.obs_dim, 2);
+  const rl::TaskSpec task = TaskOf(dut);
+  EXPECT_EQ(task.shape.goal_dim, 2);
+  // a given λ wins over the default
+  RunConfig fixed = ParseRunConfig("[run]\nenv = \"point-task\"\n[algo]\nlambda = 0.2\n", "y");
+  Resolve(spec, &fixed);
+  EXPECT_EQ(fixed.algo.lambda, 0.2);
+}
+
+TEST(RunConfigTest, ResolvedTomlRoundTripsExactly) {
+  RunConfig dut = ParseRunConfig(
+      "[run]\nenv = \"point-task\"\nseed = 9\n[algo]\ndelta = -1.25\n"
+      "[env.params]\nwall = 2.5\n",
+      "z.toml");
+  rl::PointTask env;
+  Resolve(env.spec(), &dut);
+  dut.run.run_id = MakeRunId(dut, 42);
+  const std::string text = ToToml(dut);
+  const RunConfig back = ParseRunConfig(text, "config.toml");
+  EXPECT_EQ(ToToml(back), text);
+  EXPECT_EQ(ConfigHash(back), ConfigHash(dut));
+  EXPECT_EQ(back.task.eval_targets, env.spec().eval_targets);
+  EXPECT_EQ(back.task.goal_mode, envs::GoalMode::kRelative);
+  // the run id does not change the hash; a different value does
+  RunConfig other = back;
+  other.run.run_id = "another";
+  EXPECT_EQ(ConfigHash(other), ConfigHash(back));
+  other.algo.batch_size = 64;
+  EXPECT_NE(ConfigHash(other), ConfigHash(back));
+}
+
+TEST(RunConfigTest, RunIdFormat) {
+  RunConfig dut;
+  dut.run.env = "ant-four-rooms";
+  dut.run.algo = "cher";
+  dut.run.seed = 12;
+  const std::string id = MakeRunId(dut, 7);
+  EXPECT_EQ(id.rfind("ant-four-rooms-cher-s12-", 0), 0u);
+  EXPECT_EQ(id.size(), std::string("ant-four-rooms-cher-s12-").size() + 6);
+  EXPECT_NE(MakeRunId(dut, 8), id);
+}
+
+}  // namespace
+}  // namespace cher::config
