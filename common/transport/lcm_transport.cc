@@ -1,0 +1,110 @@
+#include "common/transport/lcm_transport.h"
+
+#include <lcm/lcm-cpp.hpp>
+
+#include <limits>
+#include <utility>
+
+#include "common/util/check.h"
+
+namespace cher::transport {
+
+/// One subscription: the handler and where its errors go.
+struct LcmTransport::Entry {
+  Handler handler;
+  std::exception_ptr* error = nullptr;
+  int64_t* suppressed = nullptr;
+  lcm::Subscription* subscription = nullptr;
+};
+
+void LcmTransport::Dispatch(const lcm::ReceiveBuffer* rbuf, const std::string& channel,
+                            Entry* entry) noexcept {
+  try {
+    entry->handler(channel, std::span<const uint8_t>(static_cast<const uint8_t*>(rbuf->data),
+                                                     rbuf->data_size));
+  } catch (...) {
+    if (*entry->error) {
+      ++*entry->suppressed;
+    } else {
+      *entry->error = std::current_exception();
+    }
+  }
+}
+
+std::string NormalizeLcmUrl(std::string_view url) {
+  std::string out(url);
+  if (!url.starts_with("udpm://") || url.find("recv_buf_size=") != std::string_view::npos) {
+    return out;
+  }
+  const size_t query = out.find('?');
+  if (query == std::string::npos) {
+    out += '?';
+  } else if (out.back() != '?' && out.back() != '&') {
+    out += '&';
+  }
+  return out + "recv_buf_size=" + std::to_string(kRecvBufSize);
+}
+
+LcmTransport::LcmTransport(std::string_view url) : url_(NormalizeLcmUrl(url)) {
+  lcm_ = std::make_unique<lcm::LCM>(url_);
+  if (lcm_->good()) return;
+  lcm_.reset();
+  if (url_.starts_with("udpm://")) {
+    CHER_THROW_UNLESS(false, "LCM could not open '", url_,
+                      "'. A udpm:// URL needs a multicast route even with ttl=0, and this host "
+                      "has none; add a host-local one with `ip route add 224.0.0.0/4 dev lo` "
+                      "(as root), or check the group address and port. LCM printed its own "
+                      "reason on stderr.");
+  }
+  CHER_THROW_UNLESS(false, "LCM could not open '", url_,
+                    "': expected a URL such as udpm://239.255.76.67:7667?ttl=0 or memq://. LCM "
+                    "printed its own reason on stderr.");
+}
+
+LcmTransport::~LcmTransport() = default;
+
+void LcmTransport::Publish(const std::string& channel, std::span<const uint8_t> bytes) {
+  CHER_THROW_UNLESS(bytes.size() <= static_cast<size_t>(std::numeric_limits<int32_t>::max()),
+                    "message on ", channel, " is ", bytes.size(), " bytes, over LCM's limit");
+  const int rc = lcm_->publish(channel, bytes.data(), static_cast<unsigned int>(bytes.size()));
+  CHER_THROW_UNLESS(rc == 0, "LCM publish of ", bytes.size(), " bytes on '", channel, "' via ",
+                    url_, " failed (", rc, ")");
+}
+
+SubscriptionId LcmTransport::DoSubscribe(const std::string& channel_regex, Handler handler,
+                                         SubscribeOptions options) {
+  CHER_THROW_UNLESS(handler != nullptr, "subscription to '", channel_regex, "' has no handler");
+  CHER_THROW_UNLESS(options.queue_capacity >= 0, "queue capacity for '", channel_regex, "' is ",
+                    options.queue_capacity, ", expected >= 0 (0: unlimited)");
+  auto entry = std::make_unique<Entry>();
+  entry->handler = std::move(handler);
+  entry->error = &handler_error_;
+  entry->suppressed = &suppressed_handler_errors_;
+  entry->subscription = lcm_->subscribeFunction(channel_regex, &Dispatch, entry.get());
+  CHER_THROW_UNLESS(entry->subscription != nullptr, "LCM could not subscribe to '", channel_regex,
+                    "' (an invalid regular expression?)");
+  entry->subscription->setQueueCapacity(options.queue_capacity);
+  const SubscriptionId id = next_id_++;
+  entries_.emplace(id, std::move(entry));
+  return id;
+}
+
+void LcmTransport::Unsubscribe(SubscriptionId id) {
+  const auto it = entries_.find(id);
+  if (it == entries_.end()) return;
+  lcm_->unsubscribe(it->second->subscription);
+  entries_.erase(it);
+}
+
+bool LcmTransport::HandleTimeout(int timeout_ms) {
+  CHER_THROW_UNLESS(timeout_ms >= 0, "timeout is ", timeout_ms, " ms, expected >= 0");
+  const int rc = lcm_->handleTimeout(timeout_ms);
+  if (handler_error_) {
+    std::exception_ptr error = std::exchange(handler_error_, nullptr);
+    std::rethrow_exception(error);
+  }
+  CHER_THROW_UNLESS(rc >= 0, "LCM handle on ", url_, " failed (", rc, ")");
+  return rc > 0;
+}
+
+}  // namespace cher::transport

@@ -1,0 +1,62 @@
+#pragma once
+/// @file
+/// The transport seam: components publish and subscribe raw bytes through this interface and
+/// never construct `lcm::LCM` themselves, so they can be tested on `memq://` or a fake.
+
+#include <cstdint>
+#include <functional>
+#include <span>
+#include <string>
+
+namespace cher::transport {
+
+/// A message handler: receives the channel and the raw bytes (valid only during the call).
+/// Handlers may throw; the transport catches the exception and raises it from HandleTimeout.
+using Handler = std::function<void(const std::string& channel, std::span<const uint8_t> bytes)>;
+
+/// Identifies a subscription for Unsubscribe.
+using SubscriptionId = int64_t;
+
+/// LCM's own per-subscription queue length: the newest message is silently dropped when full.
+inline constexpr int kLcmDefaultQueueCapacity = 30;
+
+/// Options of one subscription.
+struct SubscribeOptions {
+  /// Messages held for this subscription between HandleTimeout calls; 0 means unlimited (for a
+  /// receiver that drains it in a dedicated thread and bounds its own queue).
+  int queue_capacity = kLcmDefaultQueueCapacity;
+};
+
+/// Publishes and receives raw message bytes on named channels. One thread calls HandleTimeout;
+/// Publish may be called from any thread.
+class Transport {
+ public:
+  virtual ~Transport() = default;
+
+  /// Sends `bytes` on `channel`. @throws cher::Error when the transport refuses the message.
+  virtual void Publish(const std::string& channel, std::span<const uint8_t> bytes) = 0;
+
+  /// Calls `handler` for every message on a channel matching `channel_regex` (a regular
+  /// expression implicitly anchored at both ends), from within HandleTimeout.
+  /// @throws cher::Error when the subscription cannot be made.
+  SubscriptionId Subscribe(const std::string& channel_regex, Handler handler,
+                           SubscribeOptions options = {}) {
+    return DoSubscribe(channel_regex, std::move(handler), options);
+  }
+
+  /// Ends a subscription; its handler is never called again. Unknown ids are ignored.
+  virtual void Unsubscribe(SubscriptionId id) = 0;
+
+  /// Waits up to `timeout_ms` for one message and dispatches it to its handlers. Returns true
+  /// when a message was handled, false on timeout.
+  /// @throws the first exception a handler threw during this call, after dispatch finished;
+  /// cher::Error when the transport itself fails.
+  virtual bool HandleTimeout(int timeout_ms) = 0;
+
+ protected:
+  /// Implements Subscribe.
+  virtual SubscriptionId DoSubscribe(const std::string& channel_regex, Handler handler,
+                                     SubscribeOptions options) = 0;
+};
+
+}  // namespace cher::transport
