@@ -4,6 +4,7 @@
 #include <functional>
 #include <map>
 
+#include "common/envs/mujoco/mujoco_envs.h"
 #include "common/util/check.h"
 
 namespace cher::envs {
@@ -13,7 +14,12 @@ using Factory = std::function<std::unique_ptr<Environment>(const EnvOptions&)>;
 
 // Each task family adds its entries here.
 const std::map<std::string, Factory>& Factories() {
-  static const std::map<std::string, Factory> factories = {};
+  static const std::map<std::string, Factory> factories = {
+      {"ant-four-rooms", &MakeAntFourRooms},
+      {"ant-gather", &MakeAntGather},
+      {"ant-maze", &MakeAntMaze},
+      {"point-maze", &MakePointMaze},
+  };
   return factories;
 }
 

@@ -127,14 +127,18 @@ void RunConformance(const EnvFactory& make, const ConformanceBudget& budget) {
     if (episode_length == spec.horizon) {
       EXPECT_TRUE(out.done || out.truncated) << "episode did not end at the horizon";
     }
-    if (out.truncated) EXPECT_FALSE(out.truncation_reason.empty());
+    if (out.truncated) {
+      EXPECT_FALSE(out.truncation_reason.empty());
+    }
     if (out.done || out.truncated) {
       env->Reset(++seed, &obs);
       episode_length = 0;
       ++episodes_ended;
     }
   }
-  if (budget.random_steps >= spec.horizon) EXPECT_GE(episodes_ended, 1);
+  if (budget.random_steps >= spec.horizon) {
+    EXPECT_GE(episodes_ended, 1);
+  }
 
   // evaluation targets select and reject out-of-range indices
   for (int i = 0; i < static_cast<int>(spec.eval_targets.size()); ++i) {

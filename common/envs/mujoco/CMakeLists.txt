@@ -1,0 +1,26 @@
+# Debian's mujoco 2.2.2 package exports /usr/include/libqhull_r/ as an include directory, which
+# nothing installs (libqhull-r-dev is not a dependency); CMake refuses to generate with a missing
+# path, so only the directories that exist are kept.
+get_target_property(cher_mujoco_includes mujoco::mujoco INTERFACE_INCLUDE_DIRECTORIES)
+set(cher_mujoco_existing "")
+foreach(dir IN LISTS cher_mujoco_includes)
+  if(EXISTS "${dir}")
+    list(APPEND cher_mujoco_existing "${dir}")
+  endif()
+endforeach()
+set_target_properties(mujoco::mujoco PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${cher_mujoco_existing}")
+
+# The MuJoCo tasks (point-maze, ant-maze, ant-four-rooms, ant-gather). MuJoCo is a private
+# dependency: no public header of this library includes it.
+cher_add_library(envs_mujoco
+  SOURCES
+    action_clip.cc
+    ant_env.cc
+    maze_layout.cc
+    model_xml.cc
+    mujoco_environment.cc
+    mujoco_envs.cc
+    mujoco_sim.cc
+    point_maze_env.cc
+  PUBLIC_DEPS cher::envs_core
+  PRIVATE_DEPS cher::util mujoco::mujoco)

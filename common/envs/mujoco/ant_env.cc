@@ -1,0 +1,258 @@
+#include "common/envs/mujoco/ant_env.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <utility>
+
+#include "common/envs/mujoco/maze_layout.h"
+#include "common/envs/mujoco/model_xml.h"
+#include "common/envs/mujoco/mujoco_sim.h"
+#include "common/util/check.h"
+#include "common/util/rng.h"
+
+namespace cher::envs {
+namespace {
+
+constexpr int kFrameSkip = 5;
+constexpr int kOwnState = 30;  // qpos 15 + qvel 14 + 0.001·t
+constexpr int kBodies = 9;     // torso and two segments per leg (the world body is left out)
+constexpr double kWallHalfHeight = 1.0;
+constexpr double kMazeSuccessRadius = 5.0;
+constexpr double kGatherArenaWall = 11.0;  // wall centres at ±11
+constexpr double kGatherCatchRange = 1.0;
+constexpr int kSensorBins = 10;
+constexpr double kSensorRange = 6.0;
+constexpr double kSensorSpan = 2.0 * std::numbers::pi;
+constexpr double kFallLow = 0.3;
+constexpr double kFallHigh = 1.0;
+constexpr double kResetPositionNoise = 0.1;
+constexpr double kResetVelocityNoise = 0.1;
+
+// info layout: "success" first, then per-task values
+enum MazeInfo { kMazeSuccess, kMazeDistance };
+enum GatherInfo { kGatherSuccess, kGatherApples, kGatherBombs };
+
+std::vector<WallBox> GatherWalls() {
+  const double w = kGatherArenaWall;
+  return {{w, 0.0, 0.5, w + 0.5},
+          {-w, 0.0, 0.5, w + 0.5},
+          {0.0, w, w + 0.5, 0.5},
+          {0.0, -w, w + 0.5, 0.5}};
+}
+
+const char* TaskName(AntTask task) {
+  switch (task) {
+    case AntTask::kMaze:
+      return "ant-maze";
+    case AntTask::kFourRooms:
+      return "ant-four-rooms";
+    case AntTask::kGather:
+      return "ant-gather";
+  }
+  return "ant";
+}
+
+EnvSpec AntSpec(AntTask task, bool contact_forces) {
+  EnvSpec spec;
+  spec.name = TaskName(task);
+  spec.obs_dim = kOwnState + (contact_forces ? 6 * kBodies : 0);
+  spec.context_dim = task == AntTask::kGather ? 2 * kSensorBins : 2;
+  spec.action_low.assign(8, -30.0);
+  spec.action_high.assign(8, 30.0);
+  // relative goals over qpos[0:15]: x, y, z, quaternion, then hip/ankle pairs (paper app. C)
+  for (int i = 0; i < 15; ++i) spec.goal_indices.push_back(i);
+  spec.goal_high = {10, 10, 0.5, 1, 1, 1, 1, 0.5, 0.3, 0.5, 0.3, 0.5, 0.3, 0.5, 0.3};
+  for (double h : spec.goal_high) spec.goal_low.push_back(-h);
+  spec.goal_mode = GoalMode::kRelative;
+  spec.horizon = 500;
+  switch (task) {
+    case AntTask::kMaze:
+      spec.reward_scale = 0.1;
+      spec.default_lambda = 0.005;
+      spec.info_names = {"success", "distance"};
+      spec.eval_targets = {{16, 0}, {16, 16}, {0, 16}};
+      break;
+    case AntTask::kFourRooms:
+      spec.reward_scale = 0.1;
+      spec.default_lambda = 0.005;
+      spec.info_names = {"success", "distance"};
+      spec.eval_targets = {{0, 20}, {20, 0}, {20, 20}};
+      break;
+    case AntTask::kGather:
+      spec.reward_scale = 10.0;
+      spec.default_lambda = 0.01;
+      spec.info_names = {"success", "apples", "bombs"};
+      break;
+  }
+  return spec;
+}
+
+std::string AntModel(AntTask task) {
+  switch (task) {
+    case AntTask::kMaze:
+      return AntXml(MazeLayout::UMaze(8.0).WallBoxes(), kWallHalfHeight);
+    case AntTask::kFourRooms:
+      return AntXml(MazeLayout::FourRooms(2.0).WallBoxes(), kWallHalfHeight);
+    case AntTask::kGather:
+      return AntXml(GatherWalls(), kWallHalfHeight);
+  }
+  return {};
+}
+
+bool ContactForcesOption(const EnvOptions& options) {
+  const auto it = options.params.find("contact_forces");
+  if (it == options.params.end()) return false;
+  CHER_THROW_UNLESS(it->second == 0.0 || it->second == 1.0,
+                    "option contact_forces must be 0 or 1, got ", it->second);
+  return it->second == 1.0;
+}
+
+}  // namespace
+
+AntEnv::AntEnv(AntTask task, const EnvOptions& options)
+    : MujocoEnvironment(AntSpec(task, ContactForcesOption(options)), AntModel(task), kFrameSkip,
+                        {{"contact_forces", 0.0}}, options),
+      task_(task),
+      contact_forces_(ContactForcesOption(options)) {
+  CHER_DEMAND(sim().model()->nq == 15 && sim().model()->nv == 14);
+  CHER_DEMAND(sim().model()->nbody == kBodies + 1);
+  set_contact_forces(contact_forces_);
+  objects_.resize(task_ == AntTask::kGather ? 2 * kGatherObjectsPerKind : 0);
+}
+
+void AntEnv::ResetTask(Rng& rng) {
+  const mjModel* m = sim().model();
+  mjData* d = sim().data();
+  // the model's initial pose with noise; the quaternion is renormalised
+  for (int i = 0; i < m->nq; ++i) {
+    d->qpos[i] = m->qpos0[i] + rng.Uniform(-kResetPositionNoise, kResetPositionNoise);
+  }
+  const double norm = std::sqrt(d->qpos[3] * d->qpos[3] + d->qpos[4] * d->qpos[4] +
+                                d->qpos[5] * d->qpos[5] + d->qpos[6] * d->qpos[6]);
+  for (int i = 3; i < 7; ++i) d->qpos[i] /= norm;
+  for (int i = 0; i < m->nv; ++i) d->qvel[i] = rng.Normal(0.0, kResetVelocityNoise);
+
+  switch (task_) {
+    case AntTask::kMaze:
+      if (eval_index() >= 0) {
+        target_ = {spec_.eval_targets[eval_index()][0], spec_.eval_targets[eval_index()][1]};
+      } else {
+        target_ = {rng.Uniform(-4.0, 20.0), rng.Uniform(-4.0, 20.0)};
+      }
+      break;
+    case AntTask::kFourRooms: {
+      const int i = eval_index() >= 0 ? eval_index() : static_cast<int>(rng.Below(3));
+      target_ = {spec_.eval_targets[i][0], spec_.eval_targets[i][1]};
+      break;
+    }
+    case AntTask::kGather: {
+      // distinct even coordinates in [−10, 10]², none at the ant's start
+      int placed = 0;
+      while (placed < 2 * kGatherObjectsPerKind) {
+        const double x = 2.0 * static_cast<double>(rng.Below(11)) - 10.0;
+        const double y = 2.0 * static_cast<double>(rng.Below(11)) - 10.0;
+        if (x == 0.0 && y == 0.0) continue;
+        bool taken = false;
+        for (int k = 0; k < placed; ++k) taken |= objects_[k].x == x && objects_[k].y == y;
+        if (taken) continue;
+        objects_[placed] = {x, y, placed < kGatherObjectsPerKind, false};
+        ++placed;
+      }
+      apples_ = 0;
+      bombs_ = 0;
+      break;
+    }
+  }
+}
+
+void AntEnv::SetControls(std::span<const double> action) {
+  mjData* d = sim().data();
+  for (size_t i = 0; i < action.size(); ++i) d->ctrl[i] = action[i];
+}
+
+void AntEnv::EvaluateStep(StepOutcome* out) {
+  const double* qpos = sim().data()->qpos;
+  if (task_ != AntTask::kGather) {
+    // the ant's own termination is ignored in the mazes
+    out->reward = -std::hypot(qpos[0] - target_[0], qpos[1] - target_[1]);
+    UpdateInfo();
+    return;
+  }
+  // Gather: a fall ends the episode with no reward for that step
+  const double z = qpos[2];
+  if (z < kFallLow || z > kFallHigh) {
+    out->done = true;
+    UpdateInfo();
+    return;
+  }
+  double reward = 0.0;
+  for (GatherObject& object : objects_) {
+    if (object.collected) continue;
+    if (std::hypot(qpos[0] - object.x, qpos[1] - object.y) <= kGatherCatchRange) {
+      object.collected = true;
+      reward += object.apple ? 1.0 : -1.0;
+      ++(object.apple ? apples_ : bombs_);
+    }
+  }
+  out->reward = reward;
+  UpdateInfo();
+}
+
+void AntEnv::UpdateInfo() {
+  const double* qpos = sim().data()->qpos;
+  if (task_ != AntTask::kGather) {
+    const double distance = std::hypot(qpos[0] - target_[0], qpos[1] - target_[1]);
+    info_[kMazeDistance] = distance;
+    info_[kMazeSuccess] = distance <= kMazeSuccessRadius ? 1.0 : 0.0;
+  } else {
+    // Gather is scored by its return; "success" marks a positive net catch so far
+    info_[kGatherApples] = apples_;
+    info_[kGatherBombs] = bombs_;
+    info_[kGatherSuccess] = apples_ > bombs_ ? 1.0 : 0.0;
+  }
+}
+
+void AntEnv::WriteObservation(Observation* obs) const {
+  const mjData* d = sim().data();
+  double* w = obs->worker.data();
+  for (int i = 0; i < 15; ++i) w[i] = d->qpos[i];
+  for (int i = 0; i < 14; ++i) w[15 + i] = d->qvel[i];
+  w[29] = 0.001 * elapsed_steps();
+  if (contact_forces_) {
+    for (int i = 0; i < 6 * kBodies; ++i) {
+      w[kOwnState + i] = std::clamp(d->cfrc_ext[6 + i], -1.0, 1.0);
+    }
+  }
+  if (task_ == AntTask::kGather) {
+    WriteSensors(obs->context);
+  } else {
+    obs->context[0] = target_[0];
+    obs->context[1] = target_[1];
+  }
+}
+
+// Range sensors in the torso's heading frame: per kind, 10 bins over the span; a bin holds
+// 1 − distance/range of its nearest object within range.
+void AntEnv::WriteSensors(std::span<double> out) const {
+  const double* qpos = sim().data()->qpos;
+  const double qw = qpos[3], qx = qpos[4], qy = qpos[5], qz = qpos[6];
+  const double yaw = std::atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz));
+  std::fill(out.begin(), out.end(), 0.0);
+  const double bin_width = kSensorSpan / kSensorBins;
+  for (const GatherObject& object : objects_) {
+    if (object.collected) continue;
+    const double dx = object.x - qpos[0];
+    const double dy = object.y - qpos[1];
+    const double distance = std::hypot(dx, dy);
+    if (distance > kSensorRange) continue;
+    const double angle = std::remainder(std::atan2(dy, dx) - yaw, 2.0 * std::numbers::pi);
+    if (std::abs(angle) > 0.5 * kSensorSpan) continue;
+    const int bin =
+        std::min(static_cast<int>((angle + 0.5 * kSensorSpan) / bin_width), kSensorBins - 1);
+    const int slot = (object.apple ? 0 : kSensorBins) + bin;
+    out[slot] = std::max(out[slot], 1.0 - distance / kSensorRange);
+  }
+}
+
+}  // namespace cher::envs

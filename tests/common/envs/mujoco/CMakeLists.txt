@@ -1,0 +1,10 @@
+# MuJoCo environment tests; they use test hooks of the concrete classes and, for the simulator
+# wrapper, MuJoCo itself.
+cher_add_test(envs_mujoco_test
+  SOURCES
+    ant_env_test.cc
+    maze_layout_test.cc
+    mujoco_envs_test.cc
+    mujoco_sim_test.cc
+    point_maze_env_test.cc
+  LIBS cher::envs_mujoco cher_envs_conformance cher::util mujoco::mujoco)

@@ -1,0 +1,68 @@
+// Tests common/envs/mujoco/maze_layout.cc: cell coordinates, wall boxes, layout checks.
+#include "common/envs/mujoco/maze_layout.h"
+
+#include <gtest/gtest.h>
+
+#include "common/util/check.h"
+
+namespace cher::envs {
+namespace {
+
+// Whether the point (x, y) lies inside any box.
+bool InsideBox(const std::vector<WallBox>& boxes, double x, double y) {
+  for (const WallBox& b : boxes) {
+    if (std::abs(x - b.x) < b.half_x && std::abs(y - b.y) < b.half_y) return true;
+  }
+  return false;
+}
+
+TEST(MazeLayoutTest, UMazeCellsSitWhereThePaperPutsThem) {
+  const MazeLayout dut = MazeLayout::UMaze(8.0);
+  // start (0,0); the evaluation targets (16,0), (16,16), (0,16) are free cells
+  EXPECT_DOUBLE_EQ(dut.CellX(1), 0.0);
+  EXPECT_DOUBLE_EQ(dut.CellY(1), 0.0);
+  EXPECT_DOUBLE_EQ(dut.CellX(3), 16.0);
+  EXPECT_DOUBLE_EQ(dut.CellY(3), 16.0);
+  EXPECT_FALSE(dut.IsWall(1, 3));
+  EXPECT_FALSE(dut.IsWall(3, 3));
+  EXPECT_FALSE(dut.IsWall(3, 1));
+  EXPECT_TRUE(dut.IsWall(2, 1));
+  EXPECT_TRUE(dut.IsWall(-1, 0));
+}
+
+TEST(MazeLayoutTest, WallBoxesCoverExactlyTheWallCells) {
+  for (const MazeLayout& dut : {MazeLayout::UMaze(8.0), MazeLayout::FourRooms(2.0)}) {
+    const auto boxes = dut.WallBoxes();
+    EXPECT_LT(boxes.size(), 30u) << "walls should be merged into few boxes";
+    for (int i = 0; i < static_cast<int>(dut.rows().size()); ++i) {
+      for (int j = 0; j < static_cast<int>(dut.rows()[i].size()); ++j) {
+        EXPECT_EQ(InsideBox(boxes, dut.CellX(j), dut.CellY(i)), dut.IsWall(i, j))
+            << "cell " << i << ", " << j;
+      }
+    }
+  }
+}
+
+TEST(MazeLayoutTest, FourRoomsCornersAndDoorways) {
+  const MazeLayout dut = MazeLayout::FourRooms(2.0);
+  // corners (0,0), (20,0), (0,20), (20,20) are free; the centre cross is wall except doorways
+  EXPECT_TRUE(dut.DiscIsFree(0.0, 0.0, 0.9));
+  EXPECT_TRUE(dut.DiscIsFree(20.0, 0.0, 0.9));
+  EXPECT_TRUE(dut.DiscIsFree(0.0, 20.0, 0.9));
+  EXPECT_TRUE(dut.DiscIsFree(20.0, 20.0, 0.9));
+  EXPECT_FALSE(dut.DiscIsFree(10.0, 10.0, 0.1));
+  EXPECT_FALSE(dut.DiscIsFree(10.0, 0.0, 0.1));
+  EXPECT_TRUE(dut.DiscIsFree(10.0, 5.0, 1.9));  // a doorway four units wide
+  EXPECT_TRUE(dut.DiscIsFree(5.0, 10.0, 1.9));
+}
+
+TEST(MazeLayoutTest, BadLayoutsAreErrors) {
+  EXPECT_THROW(MazeLayout({"###", "#.#", "###"}, 1.0), Error);  // no start
+  EXPECT_THROW(MazeLayout({"###", "#rr", "###"}, 1.0), Error);  // two starts
+  EXPECT_THROW(MazeLayout({"###", "#r", "###"}, 1.0), Error);   // ragged
+  EXPECT_THROW(MazeLayout({"###", "#rx", "###"}, 1.0), Error);  // unknown cell
+  EXPECT_THROW(MazeLayout({"###", "#r#", "###"}, 0.0), Error);  // block size
+}
+
+}  // namespace
+}  // namespace cher::envs
