@@ -306,6 +306,8 @@ RunConfig ParseRunConfig(const std::string& text, const std::string& source) {
   eval.Get("enabled", &c.eval.enabled);
   eval.Get("every_steps", &c.eval.every_steps);
   eval.Get("episodes", &c.eval.episodes);
+  eval.Get("stop_success", &c.eval.stop_success);
+  eval.Get("final_timeout_s", &c.eval.final_timeout_s);
   eval.Finish();
 
   Section coop = top.Sub("cooperation");
@@ -449,7 +451,9 @@ std::string ToToml(const RunConfig& c) {
   out << "\n[eval]\n"
       << "enabled = " << (c.eval.enabled ? "true" : "false") << "\n"
       << "every_steps = " << c.eval.every_steps << "\n"
-      << "episodes = " << c.eval.episodes << "\n";
+      << "episodes = " << c.eval.episodes << "\n"
+      << "stop_success = " << Number(c.eval.stop_success) << "\n"
+      << "final_timeout_s = " << Number(c.eval.final_timeout_s) << "\n";
   out << "\n[cooperation]\n";
   if (c.cooperation.coop_ratio) out << "coop_ratio = " << Number(*c.cooperation.coop_ratio) << "\n";
   if (c.cooperation.reference_j) {

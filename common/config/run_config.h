@@ -55,6 +55,8 @@ struct EvalSection {
   bool enabled = true;
   int64_t every_steps = 10000;  ///< evaluate each time the learner passes this many steps
   int episodes = 10;            ///< episodes per evaluation target
+  double stop_success = 0.0;    ///< end the run once an evaluation reaches this (0: never)
+  double final_timeout_s = 120.0;  ///< how long the learner waits for the final evaluation
 };
 
 /// [cooperation]: where δ came from, when derived from an HRL reference (recorded, not used).

@@ -50,6 +50,9 @@ class ChunkBuilder {
     weights_version_ = version;
   }
 
+  /// Stamps the current chunk's send time (microseconds since the Unix epoch).
+  void set_utime(int64_t utime) { chunk_.utime = utime; }
+
   /// Starts the next chunk after the current one was published.
   void Clear();
 

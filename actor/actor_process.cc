@@ -1,0 +1,428 @@
+#include "actor/actor_process.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <random>
+#include <thread>
+
+#include "common/envs/registry.h"
+#include "common/transport/channels.h"
+#include "common/transport/codec.h"
+#include "common/util/check.h"
+
+namespace cher::actor {
+
+namespace t = cher::transport;
+
+std::atomic<bool> ActorProcess::stop_requested_{false};
+
+namespace {
+
+int64_t NowUtime() {
+  return std::chrono::duration_cast<std::chrono::microseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+int64_t NewIncarnation() {
+  std::random_device device;
+  const uint64_t high = device(), low = device();
+  const int64_t id = static_cast<int64_t>(((high << 32) | low) & 0x7fffffffffffffffULL);
+  return id == 0 ? 1 : id;
+}
+
+double ResidentMb() {
+  std::ifstream statm("/proc/self/statm");
+  long total = 0, resident = 0;
+  statm >> total >> resident;
+  return static_cast<double>(resident) * static_cast<double>(sysconf(_SC_PAGESIZE)) / (1 << 20);
+}
+
+// The environment's facts must be the ones the config was resolved with.
+void CheckTask(const envs::EnvSpec& env, const envs::EnvSpec& task) {
+  CHER_THROW_UNLESS(env.name == task.name && env.obs_dim == task.obs_dim &&
+                        env.context_dim == task.context_dim &&
+                        env.action_dim() == task.action_dim() &&
+                        env.goal_indices == task.goal_indices && env.goal_mode == task.goal_mode,
+                    "environment '", env.name, "' (obs ", env.obs_dim, ", context ",
+                    env.context_dim, ", action ", env.action_dim(), ", goal ", env.goal_dim(),
+                    ") differs from the config's [task] '", task.name, "' (obs ", task.obs_dim,
+                    ", context ", task.context_dim, ", action ", task.action_dim(), ", goal ",
+                    task.goal_dim(), "): resolve the config again");
+}
+
+int SuccessIndex(const envs::EnvSpec& spec) {
+  for (size_t i = 0; i < spec.info_names.size(); ++i) {
+    if (spec.info_names[i] == "success") return static_cast<int>(i);
+  }
+  return -1;
+}
+
+void ToFloat(const std::vector<double>& in, std::vector<float>* out) {
+  out->resize(in.size());
+  std::copy(in.begin(), in.end(), out->begin());
+}
+
+}  // namespace
+
+ActorProcess::ActorProcess(const config::RunConfig& config, int actor_id, bool eval)
+    : config_(config),
+      actor_id_(eval ? -1 : actor_id),
+      eval_(eval),
+      incarnation_(NewIncarnation()),
+      config_hash_(config::ConfigHash(config)),
+      env_(envs::MakeEnvironment(config.run.env, config.env)),
+      task_(config::TaskOf(config)),
+      transport_(std::make_unique<t::LcmTransport>(config.run.lcm_url)),
+      reassembler_(t::WeightsReassembler::Options{}),
+      policy_(config.algo, task_, config.exploration),
+      rng_(config.run.seed, eval ? 0xe7a1u : static_cast<uint64_t>(actor_id) + 1) {
+  CheckTask(env_->spec(), config.task);
+  t::SubscribeOptions options;
+  options.queue_capacity = 512;  // several weights versions of fragments between two polls
+  transport_->Subscribe(
+      t::ChannelName(config.run.run_id, t::Stream::kWeights),
+      [this](const std::string&, std::span<const uint8_t> bytes) { OnWeights(bytes); }, options);
+  transport_->Subscribe(
+      t::ChannelName(config.run.run_id, t::Stream::kControl),
+      [this](const std::string&, std::span<const uint8_t> bytes) { OnControl(bytes); }, options);
+  TransitionChunk header;
+  header.run_id = config.run.run_id;
+  header.actor_id = actor_id_;
+  header.actor_incarnation = incarnation_;
+  header.env_name = config.run.env;
+  header.config_hash = config_hash_;
+  header.obs_dim = task_.shape.obs_dim;
+  header.context_dim = task_.shape.context_dim;
+  header.goal_dim = task_.shape.goal_dim;
+  header.action_dim = task_.shape.action_dim;
+  builder_ = std::make_unique<rl::ChunkBuilder>(header, env_->spec().info_names,
+                                                config.actor.chunk_steps);
+  last_control_time_ = last_heartbeat_ = Clock::now();
+  Log(std::string(eval ? "eval actor" : "actor " + std::to_string(actor_id)) + ", incarnation " +
+      std::to_string(incarnation_) + ", env " + config.run.env + ", on " + transport_->url());
+}
+
+void ActorProcess::Log(const std::string& line) const {
+  if (eval_) {
+    std::fprintf(stderr, "[eval] %s\n", line.c_str());
+  } else {
+    std::fprintf(stderr, "[actor %d] %s\n", actor_id_, line.c_str());
+  }
+}
+
+void ActorProcess::OnWeights(std::span<const uint8_t> bytes) {
+  t::Expectations expect;
+  expect.run_id = config_.run.run_id;
+  auto fragment = t::Decode<WeightsFragment>(bytes, expect);
+  if (!fragment) {
+    ++rejected_messages_;
+    return;
+  }
+  if (auto version = reassembler_.Add(fragment.value())) {
+    weights_ = std::move(*version);
+    weights_applied_ = false;
+  }
+}
+
+void ActorProcess::OnControl(std::span<const uint8_t> bytes) {
+  t::Expectations expect;
+  expect.run_id = config_.run.run_id;
+  auto control = t::Decode<Control>(bytes, expect);
+  if (!control) {
+    ++rejected_messages_;
+    return;
+  }
+  control_ = std::move(control).value();
+  last_control_time_ = Clock::now();
+}
+
+void ActorProcess::Poll(int timeout_ms) {
+  // the first wait may block; then drain whatever else is queued without waiting
+  if (!transport_->HandleTimeout(timeout_ms)) return;
+  for (int i = 0; i < 1000 && transport_->HandleTimeout(0); ++i) {
+  }
+}
+
+void ActorProcess::MaybeHeartbeat(const char* state, bool force) {
+  const auto now = Clock::now();
+  if (!force &&
+      now - last_heartbeat_ < std::chrono::duration<double>(config_.actor.heartbeat_period_s)) {
+    return;
+  }
+  last_heartbeat_ = now;
+  Heartbeat hb;
+  hb.utime = NowUtime();
+  hb.run_id = config_.run.run_id;
+  hb.role = eval_ ? "eval" : "actor";
+  hb.actor_id = actor_id_;
+  hb.incarnation = incarnation_;
+  hb.pid = static_cast<int32_t>(::getpid());
+  char host[256] = {};
+  ::gethostname(host, sizeof host - 1);
+  hb.hostname = host;
+  hb.state = state;
+  hb.env_name = config_.run.env;
+  hb.config_hash = config_hash_;
+  hb.obs_dim = task_.shape.obs_dim;
+  hb.context_dim = task_.shape.context_dim;
+  hb.goal_dim = task_.shape.goal_dim;
+  hb.action_dim = task_.shape.action_dim;
+  hb.steps = builder_->actor_steps();
+  hb.weights_version = weights_ ? weights_->version : -1;
+  hb.rss_mb = ResidentMb();
+  transport_->Publish(t::ChannelName(config_.run.run_id, t::Stream::kHeartbeat), t::Encode(hb));
+}
+
+int64_t ActorProcess::CreditLimit() const {
+  for (size_t i = 0; i < control_->actor_ids.size(); ++i) {
+    if (control_->actor_ids[i] == actor_id_ &&
+        control_->actor_incarnations[i] == incarnation_) {
+      return control_->credit_steps[i];
+    }
+  }
+  // not yet heard by the learner: the window a new actor gets
+  return config_.learner.credit_steps;
+}
+
+std::optional<int> ActorProcess::CheckLearner() {
+  if (stop_requested_) {
+    Log("stopping on signal");
+    return 0;
+  }
+  if (Clock::now() - last_control_time_ >
+      std::chrono::duration<double>(config_.actor.learner_timeout_s)) {
+    Log("the learner has been silent for " + std::to_string(config_.actor.learner_timeout_s) +
+        " s; exiting");
+    return 1;
+  }
+  if (control_ && control_->command == ControlCommand::kStop) {
+    Log("learner says stop: " + control_->reason);
+    return 0;
+  }
+  if (control_ && !eval_ && CreditLimit() < 0) {
+    Log("the learner rejected this actor: its config does not match the learner's (the learner's "
+        "log names the difference)");
+    return 2;
+  }
+  return std::nullopt;
+}
+
+bool ActorProcess::WaitForLearner() {
+  // publish nothing until a learner of this run answers
+  while (!control_) {
+    if (stop_requested_) return false;
+    if (Clock::now() - last_control_time_ >
+        std::chrono::duration<double>(config_.actor.learner_timeout_s)) {
+      Log("no learner answered within " + std::to_string(config_.actor.learner_timeout_s) + " s");
+      return false;
+    }
+    MaybeHeartbeat("starting");
+    Poll(100);
+  }
+  return true;
+}
+
+int ActorProcess::Run() {
+  MaybeHeartbeat("starting", true);
+  if (!WaitForLearner()) return stop_requested_ ? 0 : 1;
+  return eval_ ? RunEval() : RunTraining();
+}
+
+void ActorProcess::PublishChunk() {
+  if (builder_->empty()) return;
+  builder_->set_utime(NowUtime());
+  transport_->Publish(t::ChannelName(config_.run.run_id, t::Stream::kTransitions),
+                      t::Encode(builder_->chunk()));
+  builder_->Clear();
+}
+
+void ActorProcess::PublishEpisode(int64_t episode_index, int32_t length, double ret,
+                                  bool truncated, int target_index, bool is_eval) {
+  const envs::EnvSpec& spec = env_->spec();
+  EpisodeSummary summary;
+  summary.utime = NowUtime();
+  summary.run_id = config_.run.run_id;
+  summary.actor_id = actor_id_;
+  summary.actor_incarnation = incarnation_;
+  summary.is_eval = is_eval;
+  summary.episode_index = episode_index;
+  summary.learner_incarnation = weights_ ? weights_->learner_incarnation : 0;
+  summary.weights_version = weights_ ? weights_->version : -1;
+  summary.learner_steps = weights_ ? weights_->learner_steps : 0;
+  summary.actor_steps = builder_->actor_steps();
+  summary.length = length;
+  summary.episode_return = ret;
+  const auto info = env_->info();
+  const int success = SuccessIndex(spec);
+  summary.success = success >= 0 && info[success] > 0.5;
+  summary.truncated = truncated;
+  summary.target_index = target_index;
+  for (size_t i = 0; i < spec.info_names.size(); ++i) {
+    if (static_cast<int>(i) == success) continue;
+    summary.info_names.push_back(spec.info_names[i]);
+    summary.info.push_back(info[i]);
+  }
+  transport_->Publish(t::ChannelName(config_.run.run_id, t::Stream::kEpisodes),
+                      t::Encode(summary));
+}
+
+int ActorProcess::RunTraining() {
+  const envs::EnvSpec& spec = env_->spec();
+  envs::Observation obs = envs::Observation::For(spec);
+  envs::Observation next = envs::Observation::For(spec);
+  std::vector<float> obs_f, ctx_f, next_f, next_ctx_f, action_f(task_.shape.action_dim);
+  std::vector<double> action_d(action_f.size());
+  env_->Reset(rng_.NextU64(), &obs);
+  policy_.BeginEpisode();
+  int32_t episode_step = 0;
+  double episode_return = 0.0;
+  for (;;) {
+    Poll(0);
+    if (auto code = CheckLearner()) {
+      PublishChunk();
+      MaybeHeartbeat("stopping", true);
+      return *code;
+    }
+    if (weights_ && !weights_applied_) {
+      policy_.SetWeights(*weights_);
+      builder_->set_weights(weights_->learner_incarnation, weights_->version);
+      weights_applied_ = true;
+    }
+    // flow control: pause when told, and never run further ahead than the credit
+    if (control_->command == ControlCommand::kPause || builder_->actor_steps() >= CreditLimit()) {
+      if (control_->command == ControlCommand::kPause) PublishChunk();
+      MaybeHeartbeat("waiting");
+      Poll(5);
+      continue;
+    }
+    MaybeHeartbeat("running");
+
+    ToFloat(obs.worker, &obs_f);
+    ToFloat(obs.context, &ctx_f);
+    const bool random =
+        !weights_ || control_->learner_steps < config_.exploration.random_steps;
+    const bool period_start =
+        policy_.Act(obs_f.data(), ctx_f.data(), random ? rl::ActMode::kRandom : rl::ActMode::kNoisy,
+                    rng_, action_f.data());
+    std::copy(action_f.begin(), action_f.end(), action_d.begin());
+    const envs::StepOutcome out = env_->Step(action_d, &next);
+    ToFloat(next.worker, &next_f);
+    ToFloat(next.context, &next_ctx_f);
+    episode_return += out.reward;
+
+    rl::StepRecord record;
+    record.obs = obs_f.data();
+    record.next_obs = next_f.data();
+    record.context = ctx_f.data();
+    record.next_context = next_ctx_f.data();
+    record.goal = policy_.goal().data();
+    record.action = action_f.data();
+    record.reward = static_cast<float>(out.reward);
+    record.episode_step = episode_step;
+    record.episode_index = episodes_;
+    record.period_start = period_start;
+    record.done = out.done;
+    record.truncated = out.truncated;
+    record.info = env_->info().data();
+    if (builder_->Add(record)) PublishChunk();
+    policy_.Advance(obs_f.data(), next_f.data());
+    ++episode_step;
+
+    if (out.done || out.truncated) {
+      if (out.truncated && out.truncation_reason != "horizon") {
+        Log("episode " + std::to_string(episodes_) + " truncated: " + out.truncation_reason);
+      }
+      PublishEpisode(episodes_, episode_step, episode_return, out.truncated, -1, false);
+      ++episodes_;
+      episode_step = 0;
+      episode_return = 0.0;
+      env_->Reset(rng_.NextU64(), &obs);
+      policy_.BeginEpisode();
+    } else {
+      std::swap(obs, next);
+    }
+  }
+}
+
+void ActorProcess::Evaluate(const WeightsVersion& weights) {
+  const envs::EnvSpec& spec = env_->spec();
+  rl::ActingPolicy policy(config_.algo, task_, config_.exploration);
+  policy.SetWeights(weights);
+  envs::Observation obs = envs::Observation::For(spec);
+  envs::Observation next = envs::Observation::For(spec);
+  std::vector<float> obs_f, ctx_f, next_f, action_f(task_.shape.action_dim);
+  std::vector<double> action_d(action_f.size());
+  const int targets = std::max<int>(1, static_cast<int>(spec.eval_targets.size()));
+  double success = 0.0;
+  for (int target = 0; target < targets; ++target) {
+    env_->SetEvalTarget(spec.eval_targets.empty() ? -1 : target);
+    for (int e = 0; e < config_.eval.episodes; ++e) {
+      env_->Reset(rng_.NextU64(), &obs);
+      policy.BeginEpisode();
+      double ret = 0.0;
+      int32_t length = 0;
+      bool truncated = false;
+      for (;;) {
+        ToFloat(obs.worker, &obs_f);
+        ToFloat(obs.context, &ctx_f);
+        policy.Act(obs_f.data(), ctx_f.data(), rl::ActMode::kDeterministic, rng_,
+                   action_f.data());
+        std::copy(action_f.begin(), action_f.end(), action_d.begin());
+        const envs::StepOutcome out = env_->Step(action_d, &next);
+        ToFloat(next.worker, &next_f);
+        policy.Advance(obs_f.data(), next_f.data());
+        std::swap(obs, next);
+        ret += out.reward;
+        ++length;
+        if (out.done || out.truncated) {
+          truncated = out.truncated;
+          break;
+        }
+      }
+      // the summary names the pinned version, whatever arrived meanwhile
+      const std::optional<WeightsVersion> newest = weights_;
+      weights_ = weights;
+      PublishEpisode(episodes_++, length, ret, truncated, spec.eval_targets.empty() ? -1 : target,
+                     true);
+      success += env_->info()[SuccessIndex(spec)];
+      weights_ = newest;
+      Poll(0);  // keep up with LCM between episodes
+      MaybeHeartbeat("running");
+    }
+  }
+  env_->SetEvalTarget(-1);
+  Log("evaluated version " + std::to_string(weights.version) + " (step " +
+      std::to_string(weights.learner_steps) + "): success " +
+      std::to_string(success / (targets * config_.eval.episodes)));
+}
+
+int ActorProcess::RunEval() {
+  const int64_t every = config_.eval.every_steps;
+  int64_t next_eval_at = every;
+  std::pair<int64_t, int64_t> last_evaluated{0, 0};  // (learner incarnation, version)
+  for (;;) {
+    Poll(20);
+    if (auto code = CheckLearner()) {
+      MaybeHeartbeat("stopping", true);
+      return *code;
+    }
+    MaybeHeartbeat("waiting");
+    if (!weights_) continue;
+    const std::pair<int64_t, int64_t> key{weights_->learner_incarnation, weights_->version};
+    const bool final_evaluation = control_->command == ControlCommand::kPause &&
+                                  weights_->learner_steps >= control_->learner_steps &&
+                                  key != last_evaluated;
+    if (weights_->learner_steps >= next_eval_at || final_evaluation) {
+      const WeightsVersion pinned = *weights_;
+      Evaluate(pinned);
+      last_evaluated = key;
+      next_eval_at = (pinned.learner_steps / every + 1) * every;
+    }
+  }
+}
+
+}  // namespace cher::actor

@@ -1,0 +1,84 @@
+#pragma once
+/// @file
+/// The learner's view of its actors: sequence tracking per (actor, incarnation) — gaps, late and
+/// duplicate chunks, restarts — config checks, and the rows of transport.csv.
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "common/config/run_config.h"
+#include "common/transport/messages.h"
+#include "learner/inbox.h"
+
+namespace cher::learner {
+
+/// What happens to an arriving chunk.
+enum class ChunkVerdict {
+  kIngest,     ///< next in its stream (or after a gap): ingest it
+  kDuplicate,  ///< seen before: drop
+  kLate,       ///< arrived after later chunks of its stream, or from a retired incarnation
+  kRejected,   ///< its actor's config does not match the learner's
+};
+
+/// Per (actor, incarnation) counters.
+struct ActorStats {
+  int64_t chunks = 0;  ///< chunks ingested
+  int64_t steps = 0;   ///< steps in them
+  int64_t lost = 0;    ///< chunks never received (seq gaps not filled later)
+  int64_t duplicates = 0;
+  int64_t late = 0;
+  int64_t rejected_config = 0;
+  double staleness_sum = 0.0;  ///< Σ (newest published version − version that acted)
+  int64_t staleness_count = 0;
+};
+
+/// Tracks every actor the learner has heard.
+class ActorTable {
+ public:
+  /// `config` is the learner's resolved config; `config_hash` its hash.
+  ActorTable(const config::RunConfig& config, int64_t config_hash);
+
+  /// Checks a heartbeat's environment, dimensions and config hash; registers the actor.
+  /// Returns the one log line for a newly rejected actor.
+  std::optional<std::string> OnHeartbeat(const Heartbeat& heartbeat);
+
+  /// Classifies a chunk (updating the counters) before it is ingested. `newest_version` is the
+  /// newest weights version published, for staleness. `log_line` receives a line for a newly
+  /// rejected actor or a restart.
+  ChunkVerdict OnChunk(const TransitionChunk& chunk, int64_t newest_version,
+                       std::string* log_line);
+
+  /// Current incarnations and ingested steps, for CONTROL: credit = ingested + window, or −1 for
+  /// a rejected actor.
+  void FillControl(int64_t credit_window, Control* control) const;
+
+  /// Rows of transport.csv, with the inbox's rejections merged in (columns: see Columns()).
+  std::vector<std::vector<std::string>> Rows(const InboxCounters& inbox) const;
+  static std::vector<std::string> Columns();
+
+  int64_t restarts() const { return restarts_; }
+  int64_t total_lost() const;
+
+ private:
+  struct Stream {
+    ActorStats stats;
+    int64_t next_seq = 0;
+    std::set<int64_t> missing;  // gaps that may still be filled by a late chunk
+    bool rejected = false;
+  };
+  std::optional<std::string> CheckConfig(const std::string& env, int64_t hash, int obs, int context,
+                                         int goal, int action) const;
+  Stream& Register(int32_t actor_id, int64_t incarnation, std::string* log_line);
+
+  const config::RunConfig& config_;
+  int64_t config_hash_;
+  std::map<ActorKey, Stream> streams_;
+  std::map<int32_t, int64_t> current_;  // actor id → its current incarnation
+  int64_t restarts_ = 0;
+};
+
+}  // namespace cher::learner

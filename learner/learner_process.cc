@@ -1,0 +1,499 @@
+#include "learner/learner_process.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <thread>
+
+#include "common/transport/channels.h"
+#include "common/transport/codec.h"
+#include "common/transport/weights.h"
+#include "common/util/binary_io.h"
+#include "common/util/check.h"
+
+namespace cher::learner {
+
+namespace t = cher::transport;
+namespace fs = std::filesystem;
+
+std::atomic<bool> LearnerProcess::stop_requested_{false};
+
+namespace {
+
+std::vector<std::string> EpisodeColumns(const envs::EnvSpec& task) {
+  std::vector<std::string> columns = {"actor", "incarnation", "steps", "return", "length",
+                                      "success"};
+  for (const auto& name : task.info_names) {
+    if (name != "success") columns.push_back(name);
+  }
+  return columns;
+}
+
+std::vector<std::string> EvalColumns(const envs::EnvSpec& task) {
+  std::vector<std::string> columns = {"steps", "weights_version", "episodes", "success_rate",
+                                      "average_return"};
+  for (size_t i = 0; i < task.eval_targets.size(); ++i) {
+    columns.push_back("success_t" + std::to_string(i));
+  }
+  return columns;
+}
+
+const std::vector<std::string> kProgressColumns = {
+    "steps",          "episodes",           "steps_per_s",         "updates_worker",
+    "updates_manager", "return_mean100",    "eval_success",        "lambda",
+    "lambda_loss",    "q_worker",           "critic_loss_worker",  "critic_loss_manager",
+    "actor_loss_worker", "actor_loss_manager", "rss_mb",           "wall_s",
+    "weights_version", "replay_size",       "updates_per_s",       "eval_return"};
+
+t::ExpectedDims DimsOf(const rl::TaskShape& s) {
+  return {s.obs_dim, s.context_dim, s.goal_dim, s.action_dim};
+}
+
+}  // namespace
+
+int64_t NewIncarnation() {
+  std::random_device device;
+  const uint64_t high = device(), low = device();
+  const int64_t id = static_cast<int64_t>(((high << 32) | low) & 0x7fffffffffffffffULL);
+  return id == 0 ? 1 : id;
+}
+
+LearnerProcess::LearnerProcess(const config::RunConfig& config, const std::string& run_dir,
+                               bool resume)
+    : config_(config),
+      run_dir_(run_dir),
+      config_hash_(config::ConfigHash(config)),
+      incarnation_(NewIncarnation()),
+      transport_(std::make_unique<t::LcmTransport>(config.run.lcm_url)),
+      inbox_(std::make_unique<Inbox>(transport_.get(), config.run.run_id,
+                                     DimsOf(config::TaskOf(config).shape),
+                                     config.learner.ingest_queue)),
+      core_(config.algo, config::TaskOf(config)),
+      actors_(config_, config_hash_),
+      progress_(run_dir + "/progress.csv", kProgressColumns),
+      episodes_(run_dir + "/episodes.csv", EpisodeColumns(config.task)),
+      eval_(run_dir + "/eval.csv", EvalColumns(config.task)),
+      journal_(run_dir + "/journal.lcm") {
+  fs::create_directories(run_dir + "/checkpoints");
+  next_checkpoint_at_ = config.learner.checkpoint_every_steps;
+  if (resume) Restore();
+  start_ = last_control_ = last_heartbeat_ = last_config_ = last_log_ = last_weights_send_ =
+      time_at_last_log_ = Clock::now();
+  steps_at_last_log_ = core_.metrics().steps;
+  updates_at_last_log_ = core_.metrics().updates_worker;
+  Log("incarnation " + std::to_string(incarnation_) + " on " + transport_->url() + ", run " +
+      config.run.run_id + (resume ? " (resumed at step " + std::to_string(core_.metrics().steps) +
+                                        ")"
+                                  : ""));
+}
+
+LearnerProcess::~LearnerProcess() {
+  if (inbox_) inbox_->Stop();
+}
+
+void LearnerProcess::Log(const std::string& line) const {
+  std::fprintf(stderr, "[learner] %s\n", line.c_str());
+}
+
+template <typename Plain>
+void LearnerProcess::Publish(t::Stream stream, const Plain& message) {
+  const std::vector<uint8_t> bytes = t::Encode(message);
+  transport_->Publish(t::ChannelName(config_.run.run_id, stream), bytes);
+}
+
+int LearnerProcess::Run() {
+  inbox_->Start();
+  PublishConfig();
+  PublishWeights();
+  PublishControl(ControlCommand::kRun, "");
+  PublishHeartbeat("running");
+  Clock::time_point final_started;
+  for (;;) {
+    if (stop_requested_) {
+      FinishRun("stop requested by signal");
+      return 0;
+    }
+    if (auto item = inbox_->Pop(5)) {
+      if (auto* chunk = std::get_if<ReceivedChunk>(&*item)) {
+        HandleChunk(*chunk);
+      } else if (auto* episode = std::get_if<EpisodeSummary>(&*item)) {
+        HandleEpisode(*episode);
+      } else {
+        HandleHeartbeat(std::get<Heartbeat>(*item));
+      }
+    }
+    const std::string thread_error = inbox_->thread_error();
+    CHER_THROW_UNLESS(thread_error.empty(), "LCM receive thread failed: ", thread_error);
+    if (done_) return 0;
+    Periodic(false);
+    if (!finishing_ && core_.metrics().steps >= config_.run.steps) {
+      if (!config_.eval.enabled) {
+        FinishRun("step budget reached");
+        return 0;
+      }
+      // the final weights, then a pause in which the eval actor evaluates them
+      finishing_ = true;
+      final_started = Clock::now();
+      PublishWeights();
+      PublishControl(ControlCommand::kPause, "final evaluation");
+      Log("step budget reached at " + std::to_string(core_.metrics().steps) +
+          "; waiting for the final evaluation of version " + std::to_string(version_));
+    }
+    if (finishing_ &&
+        Clock::now() - final_started > std::chrono::duration<double>(config_.eval.final_timeout_s)) {
+      FinishRun("final evaluation did not arrive within " +
+                std::to_string(config_.eval.final_timeout_s) + " s");
+      return 0;
+    }
+  }
+}
+
+void LearnerProcess::HandleChunk(ReceivedChunk& received) {
+  if (finishing_) return;  // the budget is spent: later steps are not trained on
+  const TransitionChunk& chunk = received.chunk;
+  std::string line;
+  const ChunkVerdict verdict = actors_.OnChunk(chunk, version_, &line);
+  if (!line.empty()) Log(line);
+  if (verdict != ChunkVerdict::kIngest) return;
+
+  const int64_t updates_before = core_.metrics().updates_worker;
+  journal_.Write(t::ChannelName(config_.run.run_id, t::Stream::kTransitions),
+                 received.received_utime, received.bytes);
+  if (core_.Ingest(chunk) == rl::IngestStatus::kAccepted) TrackEpisodes(chunk);
+  core_.RunDueUpdates();
+
+  IngestRecord record;
+  record.utime = NowUtime();
+  record.run_id = config_.run.run_id;
+  record.learner_incarnation = incarnation_;
+  record.record_index = ingest_record_index_++;
+  record.learner_steps = core_.metrics().steps;
+  record.updates_before = updates_before;
+  record.updates_after = core_.metrics().updates_worker;
+  record.actor_ids = {chunk.actor_id};
+  record.actor_incarnations = {chunk.actor_incarnation};
+  record.seqs = {chunk.seq};
+  const std::vector<uint8_t> bytes = t::Encode(record);
+  const std::string channel = t::ChannelName(config_.run.run_id, t::Stream::kIngest);
+  journal_.Write(channel, record.utime, bytes);
+  transport_->Publish(channel, bytes);
+
+  if (core_.metrics().updates_worker - updates_at_last_weights_ >=
+      config_.learner.weights_every_updates) {
+    PublishWeights();
+  }
+  if (core_.metrics().steps >= next_checkpoint_at_) {
+    Checkpoint();
+    while (next_checkpoint_at_ <= core_.metrics().steps) {
+      next_checkpoint_at_ += config_.learner.checkpoint_every_steps;
+    }
+  }
+}
+
+void LearnerProcess::TrackEpisodes(const TransitionChunk& c) {
+  const size_t num_info = c.info_names.size();
+  int success_index = -1;
+  for (size_t i = 0; i < num_info; ++i) {
+    if (c.info_names[i] == "success") success_index = static_cast<int>(i);
+  }
+  EpisodeSum& open = open_episodes_[{c.actor_id, c.actor_incarnation}];
+  for (int t = 0; t < c.num_steps; ++t) {
+    open.ret += c.reward[t];
+    ++open.length;
+    if (!c.done[t] && !c.truncated[t]) continue;
+    const float* info = c.info.data() + static_cast<size_t>(t) * num_info;
+    std::vector<std::string> row = {Cell(int64_t{c.actor_id}), Cell(c.actor_incarnation),
+                                    Cell(core_.metrics().steps), Cell(open.ret),
+                                    Cell(int64_t{open.length}),
+                                    success_index >= 0 ? Cell(double{info[success_index]}) : "0"};
+    for (const auto& name : config_.task.info_names) {
+      if (name == "success") continue;
+      const auto it = std::find(c.info_names.begin(), c.info_names.end(), name);
+      row.push_back(it == c.info_names.end() ? "" : Cell(double{info[it - c.info_names.begin()]}));
+    }
+    episodes_.Row(row);
+    recent_returns_.push_back(open.ret);
+    if (recent_returns_.size() > 100) recent_returns_.pop_front();
+    ++episodes_count_;
+    open = EpisodeSum{};
+  }
+}
+
+void LearnerProcess::HandleEpisode(const EpisodeSummary& episode) {
+  if (!episode.is_eval || episode.learner_incarnation != incarnation_) return;
+  const size_t targets = std::max<size_t>(1, config_.task.eval_targets.size());
+  EvalSum& e = evals_[episode.weights_version];
+  if (e.target_success.empty()) {
+    e.target_success.assign(targets, 0.0);
+    e.target_episodes.assign(targets, 0);
+  }
+  e.learner_steps = episode.learner_steps;
+  ++e.episodes;
+  e.success += episode.success;
+  e.ret += episode.episode_return;
+  const size_t target = episode.target_index >= 0 ? static_cast<size_t>(episode.target_index) : 0;
+  if (target < targets) {
+    e.target_success[target] += episode.success;
+    ++e.target_episodes[target];
+  }
+  if (e.episodes < config_.eval.episodes * static_cast<int>(targets)) return;
+
+  // a whole evaluation: one eval.csv row
+  last_eval_success_ = e.success / e.episodes;
+  last_eval_return_ = e.ret / e.episodes;
+  last_eval_version_ = episode.weights_version;
+  std::vector<std::string> row = {Cell(e.learner_steps), Cell(episode.weights_version),
+                                  Cell(int64_t{e.episodes}), Cell(last_eval_success_),
+                                  Cell(last_eval_return_)};
+  for (size_t i = 0; i < config_.task.eval_targets.size(); ++i) {
+    row.push_back(Cell(e.target_episodes[i] ? e.target_success[i] / e.target_episodes[i] : 0.0));
+  }
+  eval_.Row(row);
+  eval_.Flush();
+  Log("evaluation of version " + std::to_string(episode.weights_version) + " at step " +
+      std::to_string(e.learner_steps) + ": success " + Cell(last_eval_success_) + ", return " +
+      Cell(last_eval_return_));
+  evals_.erase(episode.weights_version);
+  if (finishing_ && episode.weights_version == version_) {
+    FinishRun("step budget reached and evaluated");
+  } else if (config_.eval.stop_success > 0 && last_eval_success_ >= config_.eval.stop_success) {
+    FinishRun("evaluation success " + Cell(last_eval_success_) + " reached eval.stop_success");
+  }
+}
+
+void LearnerProcess::HandleHeartbeat(const Heartbeat& heartbeat) {
+  if (auto line = actors_.OnHeartbeat(heartbeat)) Log(*line);
+}
+
+void LearnerProcess::Periodic(bool force) {
+  const auto now = Clock::now();
+  auto due = [&](Clock::time_point& last, double period_s) {
+    if (!force && now - last < std::chrono::duration<double>(period_s)) return false;
+    last = now;
+    return true;
+  };
+  if (due(last_control_, 0.1)) {
+    PublishControl(finishing_ ? ControlCommand::kPause : ControlCommand::kRun,
+                   finishing_ ? "final evaluation" : "");
+  }
+  if (due(last_heartbeat_, 1.0)) PublishHeartbeat(finishing_ ? "stopping" : "running");
+  if (due(last_config_, 5.0)) PublishConfig();
+  if (due(last_weights_send_, config_.learner.weights_resend_s)) {
+    // a lost fragment costs only this version's delivery until the re-send
+    for (const auto& fragment : last_fragments_) {
+      Publish(t::Stream::kWeights, fragment);
+      std::this_thread::sleep_for(std::chrono::microseconds(100));
+    }
+  }
+  if (due(last_log_, config_.learner.log_interval_s)) {
+    WriteProgress();
+    WriteTransport();
+  }
+}
+
+void LearnerProcess::PublishWeights() {
+  WeightsVersion weights = core_.PolicyWeights();
+  weights.learner_incarnation = incarnation_;
+  weights.version = ++version_;
+  weights.learner_steps = core_.metrics().steps;
+  weights.config_hash = config_hash_;
+  last_fragments_ = t::SplitWeights(weights, config_.run.run_id, NowUtime());
+  // paced, so a version never floods a receive buffer
+  for (const auto& fragment : last_fragments_) {
+    Publish(t::Stream::kWeights, fragment);
+    std::this_thread::sleep_for(std::chrono::microseconds(100));
+  }
+  updates_at_last_weights_ = core_.metrics().updates_worker;
+  last_weights_send_ = Clock::now();
+}
+
+void LearnerProcess::PublishControl(ControlCommand command, const std::string& reason) {
+  Control control;
+  control.utime = NowUtime();
+  control.run_id = config_.run.run_id;
+  control.learner_incarnation = incarnation_;
+  control.command = command;
+  control.reason = reason;
+  control.learner_steps = core_.metrics().steps;
+  control.step_limit = config_.run.steps;
+  actors_.FillControl(config_.learner.credit_steps, &control);
+  Publish(t::Stream::kControl, control);
+}
+
+void LearnerProcess::PublishHeartbeat(const char* state) {
+  Heartbeat hb;
+  hb.utime = NowUtime();
+  hb.run_id = config_.run.run_id;
+  hb.role = "learner";
+  hb.actor_id = -1;
+  hb.incarnation = incarnation_;
+  hb.pid = static_cast<int32_t>(::getpid());
+  char host[256] = {};
+  ::gethostname(host, sizeof host - 1);
+  hb.hostname = host;
+  hb.state = state;
+  hb.env_name = config_.run.env;
+  hb.config_hash = config_hash_;
+  const rl::TaskShape& s = core_.task().shape;
+  hb.obs_dim = s.obs_dim;
+  hb.context_dim = s.context_dim;
+  hb.goal_dim = s.goal_dim;
+  hb.action_dim = s.action_dim;
+  hb.steps = core_.metrics().steps;
+  hb.weights_version = version_;
+  hb.rss_mb = ResidentMb();
+  Publish(t::Stream::kHeartbeat, hb);
+}
+
+void LearnerProcess::PublishConfig() {
+  ConfigMessage message;
+  message.utime = NowUtime();
+  message.run_id = config_.run.run_id;
+  message.learner_incarnation = incarnation_;
+  message.config_hash = config_hash_;
+  message.lcm_url = transport_->url();
+  message.config_toml = config::ToToml(config_);
+  const std::vector<uint8_t> bytes = t::Encode(message);
+  const std::string channel = t::ChannelName(config_.run.run_id, t::Stream::kConfig);
+  if (!config_journaled_) {
+    journal_.Write(channel, message.utime, bytes);
+    config_journaled_ = true;
+  }
+  transport_->Publish(channel, bytes);
+}
+
+void LearnerProcess::WriteProgress() {
+  const auto now = Clock::now();
+  const rl::LearnerMetrics& m = core_.metrics();
+  const double interval_s = std::chrono::duration<double>(now - time_at_last_log_).count();
+  const double steps_per_s = interval_s > 0 ? (m.steps - steps_at_last_log_) / interval_s : 0.0;
+  const double updates_per_s =
+      interval_s > 0 ? (m.updates_worker - updates_at_last_log_) / interval_s : 0.0;
+  time_at_last_log_ = now;
+  steps_at_last_log_ = m.steps;
+  updates_at_last_log_ = m.updates_worker;
+  double return_mean = 0.0;
+  for (double r : recent_returns_) return_mean += r;
+  if (!recent_returns_.empty()) return_mean /= static_cast<double>(recent_returns_.size());
+  const double rss = ResidentMb();
+  const double wall_s = std::chrono::duration<double>(now - start_).count();
+  progress_.Row({Cell(m.steps), Cell(episodes_count_), Cell(steps_per_s), Cell(m.updates_worker),
+                 Cell(m.updates_manager), Cell(return_mean), Cell(last_eval_success_),
+                 Cell(m.lambda), Cell(m.lambda_loss), Cell(m.q_worker), Cell(m.critic_loss_worker),
+                 Cell(m.critic_loss_manager), Cell(m.actor_loss_worker),
+                 Cell(m.actor_loss_manager), Cell(rss), Cell(wall_s), Cell(version_),
+                 Cell(core_.replay().size_transitions()), Cell(updates_per_s),
+                 Cell(last_eval_return_)});
+  progress_.Flush();
+  episodes_.Flush();
+  journal_.Flush();
+
+  Metrics metrics;
+  metrics.utime = NowUtime();
+  metrics.run_id = config_.run.run_id;
+  metrics.learner_incarnation = incarnation_;
+  metrics.steps = m.steps;
+  metrics.episodes = episodes_count_;
+  metrics.updates_worker = m.updates_worker;
+  metrics.updates_manager = m.updates_manager;
+  metrics.weights_version = version_;
+  metrics.steps_per_s = steps_per_s;
+  metrics.updates_per_s = updates_per_s;
+  metrics.replay_size = core_.replay().size_transitions();
+  metrics.lambda = m.lambda;
+  metrics.q_worker = m.q_worker;
+  metrics.names = {"critic_loss_worker", "critic_loss_manager", "actor_loss_worker",
+                   "actor_loss_manager", "lambda_loss",         "return_mean100",
+                   "eval_success",       "rss_mb",              "inbox_pending"};
+  metrics.values = {m.critic_loss_worker, m.critic_loss_manager, m.actor_loss_worker,
+                    m.actor_loss_manager, m.lambda_loss,         return_mean,
+                    last_eval_success_,   rss,                   double(inbox_->pending())};
+  Publish(t::Stream::kMetrics, metrics);
+}
+
+void LearnerProcess::WriteTransport() {
+  std::string text;
+  auto add_line = [&text](const std::vector<std::string>& cells) {
+    for (size_t i = 0; i < cells.size(); ++i) text += (i ? "," : "") + cells[i];
+    text += "\n";
+  };
+  add_line(ActorTable::Columns());
+  for (const auto& row : actors_.Rows(inbox_->counters())) add_line(row);
+  WriteFileAtomically(run_dir_ + "/transport.csv", text);
+}
+
+void LearnerProcess::Checkpoint() {
+  std::ostringstream out;
+  core_.Save(out, config_.learner.checkpoint_replay);
+  BinaryWriter writer(&out);
+  writer.WriteTag("learner-process");
+  writer.Write(episodes_count_);
+  writer.WriteVector(std::vector<double>(recent_returns_.begin(), recent_returns_.end()));
+  writer.Write(last_eval_success_);
+  writer.Write(last_eval_return_);
+  writer.Write(next_checkpoint_at_);
+  writer.Write<int64_t>(static_cast<int64_t>(open_episodes_.size()));
+  for (const auto& [key, sum] : open_episodes_) {
+    writer.Write(key.actor_id);
+    writer.Write(key.incarnation);
+    writer.Write(sum.ret);
+    writer.Write(sum.length);
+  }
+  writer.WriteTag("end");
+  const std::string bytes = out.str();
+  WriteFileAtomically(run_dir_ + "/checkpoints/latest.ckpt", bytes);
+  Log("checkpoint at step " + std::to_string(core_.metrics().steps) + " (" +
+      Cell(static_cast<double>(bytes.size()) / (1 << 20)) + " MiB)");
+}
+
+void LearnerProcess::Restore() {
+  const std::string path = run_dir_ + "/checkpoints/latest.ckpt";
+  std::ifstream in(path, std::ios::binary);
+  CHER_THROW_UNLESS(in.good(), "--resume: no checkpoint at ", path);
+  core_.Load(in);
+  BinaryReader reader(&in);
+  reader.ExpectTag("learner-process");
+  episodes_count_ = reader.Read<int64_t>();
+  const auto returns = reader.ReadVector<double>();
+  recent_returns_.assign(returns.begin(), returns.end());
+  last_eval_success_ = reader.Read<double>();
+  last_eval_return_ = reader.Read<double>();
+  next_checkpoint_at_ = reader.Read<int64_t>();
+  const auto open = reader.Read<int64_t>();
+  CHER_THROW_UNLESS(open >= 0 && open < 100000, "checkpoint holds ", open, " open episodes");
+  for (int64_t i = 0; i < open; ++i) {
+    ActorKey key;
+    key.actor_id = reader.Read<int32_t>();
+    key.incarnation = reader.Read<int64_t>();
+    EpisodeSum sum;
+    sum.ret = reader.Read<double>();
+    sum.length = reader.Read<int32_t>();
+    open_episodes_[key] = sum;
+  }
+  reader.ExpectTag("end");
+}
+
+void LearnerProcess::FinishRun(const std::string& why) {
+  if (done_) return;
+  done_ = true;
+  Log("finishing: " + why);
+  Checkpoint();
+  WriteProgress();
+  WriteTransport();
+  progress_.Flush();
+  episodes_.Flush();
+  eval_.Flush();
+  journal_.Flush();
+  // several stops, in case one is lost
+  for (int i = 0; i < 5; ++i) {
+    PublishControl(ControlCommand::kStop, why);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  PublishHeartbeat("stopping");
+  inbox_->Stop();
+}
+
+}  // namespace cher::learner

@@ -1,0 +1,71 @@
+#pragma once
+/// @file
+/// The learner's files in a run directory (DESIGN.md §5): CSV tables appended row by row, the
+/// LCM-eventlog journal, and atomic checkpoint writes.
+
+#include <cstdint>
+#include <cstdio>
+#include <span>
+#include <string>
+#include <vector>
+
+struct _lcm_eventlog_t;
+
+namespace cher::learner {
+
+/// An append-only CSV file with a fixed header; resuming a run appends to the existing file.
+class CsvTable {
+ public:
+  /// Opens (or creates, writing `columns` as the header) the file at `path`.
+  /// @throws cher::Error when the file cannot be opened, or an existing header differs.
+  CsvTable(const std::string& path, std::vector<std::string> columns);
+  ~CsvTable();
+  CsvTable(const CsvTable&) = delete;
+  CsvTable& operator=(const CsvTable&) = delete;
+
+  /// Appends one row; @pre values.size() == columns. Numbers are written plainly.
+  void Row(const std::vector<std::string>& values);
+  void Flush();
+  const std::vector<std::string>& columns() const { return columns_; }
+
+ private:
+  std::string path_;
+  std::vector<std::string> columns_;
+  std::FILE* file_ = nullptr;
+};
+
+/// A number as CSV text: integers plainly, others with up to 8 significant digits.
+std::string Cell(double value);
+std::string Cell(int64_t value);
+inline std::string Cell(int value) { return Cell(static_cast<int64_t>(value)); }
+
+/// The learner's journal: an LCM eventlog (readable by lcm-logplayer and LCM's log API) of the
+/// config, every chunk it ingested, and the ingest records, in order.
+class Journal {
+ public:
+  /// Opens `path` for appending. @throws cher::Error when LCM cannot open it.
+  explicit Journal(const std::string& path);
+  ~Journal();
+  Journal(const Journal&) = delete;
+  Journal& operator=(const Journal&) = delete;
+
+  /// Appends one event. @throws cher::Error when writing fails.
+  void Write(const std::string& channel, int64_t utime, std::span<const uint8_t> bytes);
+  void Flush();
+  int64_t events() const { return events_; }
+
+ private:
+  _lcm_eventlog_t* log_ = nullptr;
+  int64_t events_ = 0;
+};
+
+/// Writes `bytes` to `path` atomically: a temporary file in the same folder, fsync, rename.
+void WriteFileAtomically(const std::string& path, const std::string& bytes);
+
+/// Microseconds since the Unix epoch.
+int64_t NowUtime();
+
+/// Resident memory of this process in MiB (from /proc/self/statm).
+double ResidentMb();
+
+}  // namespace cher::learner
