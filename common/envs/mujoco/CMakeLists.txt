@@ -22,5 +22,7 @@ cher_add_library(envs_mujoco
     mujoco_envs.cc
     mujoco_sim.cc
     point_maze_env.cc
+    raw_stepper.cc
+    step_replay.cc
   PUBLIC_DEPS cher::envs_core
   PRIVATE_DEPS cher::util mujoco::mujoco)

@@ -46,9 +46,20 @@ MujocoEnvironment::MujocoEnvironment(EnvSpec spec, std::string model_xml, int fr
 
 MujocoEnvironment::~MujocoEnvironment() = default;
 
+namespace {
+
+void CheckObservationSize(const EnvSpec& spec, const Observation* obs) {
+  CHER_THROW_UNLESS(obs->worker.size() == static_cast<size_t>(spec.obs_dim) &&
+                        obs->context.size() == static_cast<size_t>(spec.context_dim),
+                    spec.name, ": observation buffers hold ", obs->worker.size(), " + ",
+                    obs->context.size(), " values, expected ", spec.obs_dim, " + ",
+                    spec.context_dim, " (use Observation::For(spec))");
+}
+
+}  // namespace
+
 void MujocoEnvironment::Reset(uint64_t seed, Observation* obs) {
-  CHER_DCHECK(obs->worker.size() == static_cast<size_t>(spec_.obs_dim));
-  CHER_DCHECK(obs->context.size() == static_cast<size_t>(spec_.context_dim));
+  CheckObservationSize(spec_, obs);
   Rng rng(seed);
   sim_->ResetData();
   ResetTask(rng);
@@ -61,8 +72,7 @@ void MujocoEnvironment::Reset(uint64_t seed, Observation* obs) {
 }
 
 StepOutcome MujocoEnvironment::Step(std::span<const double> action, Observation* obs) {
-  CHER_DCHECK(obs->worker.size() == static_cast<size_t>(spec_.obs_dim));
-  CHER_DCHECK(obs->context.size() == static_cast<size_t>(spec_.context_dim));
+  CheckObservationSize(spec_, obs);
   if (ClipAction(spec_.name.c_str(), action, spec_.action_low, spec_.action_high,
                  clipped_action_)) {
     ++clipped_actions_;
@@ -102,6 +112,10 @@ std::span<const double> MujocoEnvironment::qpos() const {
 
 std::span<const double> MujocoEnvironment::qvel() const {
   return {sim_->data()->qvel, static_cast<size_t>(sim_->model()->nv)};
+}
+
+std::span<const double> MujocoEnvironment::ctrl() const {
+  return {sim_->data()->ctrl, static_cast<size_t>(sim_->model()->nu)};
 }
 
 void MujocoEnvironment::SetStateForTest(std::span<const double> qpos, std::span<const double> qvel,

@@ -50,6 +50,9 @@ class MujocoEnvironment : public Environment {
   /// The generalised velocities (MuJoCo's qvel), for tests.
   std::span<const double> qvel() const;
 
+  /// The controls MuJoCo received in the last step (after clipping and scaling).
+  std::span<const double> ctrl() const;
+
   /// Test hook: overwrites the state, recomputes the info values (without reward) and writes the
   /// observation, as if the simulator had arrived there. @throws cher::Error for wrong sizes.
   void SetStateForTest(std::span<const double> qpos, std::span<const double> qvel,

@@ -7,4 +7,6 @@ cher_add_test(envs_mujoco_test
     mujoco_envs_test.cc
     mujoco_sim_test.cc
     point_maze_env_test.cc
+    raw_stepper_test.cc
+    step_replay_test.cc
   LIBS cher::envs_mujoco cher_envs_conformance cher::util mujoco::mujoco)

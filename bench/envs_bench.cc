@@ -1,0 +1,58 @@
+// The "envs" benchmark suite: each MuJoCo environment's step rate beside the bare
+// frame_skip × mj_step rate of the same model doing the same physics (DESIGN.md §4, §7). The
+// cher-bench binary links cher::envs and cher::envs_mujoco for it.
+#include <algorithm>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "bench/bench_row.h"
+#include "common/envs/mujoco/mujoco_environment.h"
+#include "common/envs/mujoco/step_replay.h"
+#include "common/envs/registry.h"
+
+namespace cher::bench {
+namespace {
+
+double Median(std::vector<double> values) {
+  std::sort(values.begin(), values.end());
+  return values[values.size() / 2];
+}
+
+}  // namespace
+
+/// The "envs" suite: rows env_step_<name>_vs_raw, ours = environment steps/s, reference = the
+/// raw frame_skip × mj_step rate of the same model in environment steps/s (median of
+/// interleaved repetitions of one recorded stretch of experience, replayed through each).
+std::vector<BenchRow> RunEnvsSuite(const BenchOptions& options) {
+  std::vector<BenchRow> rows;
+  const int repetitions = std::max(options.repetitions, 1);
+  const double seconds = options.min_time_s / repetitions;
+  for (const char* name : {"point-maze", "ant-maze", "ant-four-rooms", "ant-gather"}) {
+    const auto env = envs::MakeEnvironment(name);
+    auto& mujoco_env = dynamic_cast<envs::MujocoEnvironment&>(*env);
+    // size one replay from a short calibration so that it takes about `seconds`
+    envs::StepReplay probe(mujoco_env, 200, 1);
+    const double probe_s = std::max(probe.Time().env_s, 1e-6);
+    const auto steps = static_cast<int64_t>(std::max(200.0, 200.0 * seconds / probe_s));
+    envs::StepReplay replay(mujoco_env, steps, 7);
+    std::vector<double> ours, reference;
+    for (int rep = 0; rep < repetitions; ++rep) {
+      const envs::ReplayTimes times = replay.Time();
+      ours.push_back(static_cast<double>(steps) / times.env_s);
+      reference.push_back(static_cast<double>(steps) / times.raw_s);
+    }
+    BenchRow row;
+    row.name = std::string("env_step_") + name + "_vs_raw";
+    row.ours = Median(ours);
+    row.reference = Median(reference);
+    row.unit = Unit::kPerS;
+    std::fprintf(stderr, "envs: %s %.0f env steps/s, raw %.0f (%lld steps per repetition%s)\n",
+                 name, row.ours, *row.reference, static_cast<long long>(steps),
+                 replay.last_replays_matched() ? "" : ", TRAJECTORIES DIFFER");
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+}  // namespace cher::bench
