@@ -26,3 +26,7 @@ cher_add_library(envs_mujoco
     step_replay.cc
   PUBLIC_DEPS cher::envs_core
   PRIVATE_DEPS cher::util mujoco::mujoco)
+
+# Draws a layout for docs/ENVIRONMENTS.md: cher-env-plot NAME OUT.png | gnuplot
+add_executable(cher-env-plot layout_plot_main.cc)
+target_link_libraries(cher-env-plot PRIVATE cher::envs cher::envs_mujoco mujoco::mujoco)
