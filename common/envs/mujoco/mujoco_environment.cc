@@ -1,5 +1,6 @@
 #include "common/envs/mujoco/mujoco_environment.h"
 
+#include <algorithm>
 #include <utility>
 
 #include "common/envs/mujoco/action_clip.h"
@@ -41,6 +42,9 @@ MujocoEnvironment::MujocoEnvironment(EnvSpec spec, std::string model_xml, int fr
   sim_ = std::make_unique<internal::MujocoSim>(model_xml_, spec_.name);
   CHER_DEMAND(sim_->model()->nu == spec_.action_dim());
   info_.assign(spec_.info_names.size(), 0.0);
+  const auto success = std::find(spec_.info_names.begin(), spec_.info_names.end(), "success");
+  CHER_DEMAND(success != spec_.info_names.end());
+  success_index_ = static_cast<int>(success - spec_.info_names.begin());
   clipped_action_.assign(spec_.action_dim(), 0.0);
 }
 
@@ -87,6 +91,7 @@ StepOutcome MujocoEnvironment::Step(std::span<const double> action, Observation*
     out.truncated = true;
     out.truncation_reason = fault;
     UpdateInfo();
+    info_[success_index_] = 0.0;  // the reset state says nothing about this episode
     WriteObservation(obs);
     return out;
   }

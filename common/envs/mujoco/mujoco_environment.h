@@ -106,6 +106,7 @@ class MujocoEnvironment : public Environment {
   int frame_skip_ = 1;
   int elapsed_steps_ = 0;
   int eval_index_ = -1;
+  int success_index_ = 0;
   bool contact_forces_ = false;
   int64_t clipped_actions_ = 0;
   int64_t simulator_faults_ = 0;

@@ -329,7 +329,11 @@ TEST(AntEnvTest, GatherFallEndsTheEpisodeWithoutReward) {
 TEST(AntEnvTest, SimulatorFaultTruncatesAndIsCounted) {
   AntEnv dut(AntTask::kMaze, {});
   Observation obs = Observation::For(dut.spec());
-  dut.Reset(1, &obs);
+  // a training episode whose target lies within 5 of the start (where the reset puts the ant)
+  uint64_t seed = 0;
+  do {
+    dut.Reset(++seed, &obs);
+  } while (std::hypot(dut.target()[0], dut.target()[1]) > 4.0);
   std::vector<double> qvel = Copy(dut.qvel());
   qvel[6] = 1e11;  // beyond MuJoCo's limit: it resets itself in the next step
   dut.SetStateForTest(Copy(dut.qpos()), qvel, &obs);
@@ -338,6 +342,7 @@ TEST(AntEnvTest, SimulatorFaultTruncatesAndIsCounted) {
   EXPECT_FALSE(out.done);
   EXPECT_EQ(out.truncation_reason, "simulator_reset");
   EXPECT_EQ(dut.simulator_faults(), 1);
+  EXPECT_EQ(dut.info()[0], 0.0) << "a faulted episode is no success";
   for (double v : obs.worker) EXPECT_TRUE(std::isfinite(v));
   dut.Reset(2, &obs);
   EXPECT_FALSE(dut.Step(std::vector<double>(8, 0.0), &obs).truncated);
