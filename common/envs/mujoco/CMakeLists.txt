@@ -22,5 +22,11 @@ cher_add_library(envs_mujoco
     mujoco_envs.cc
     mujoco_sim.cc
     point_maze_env.cc
+    raw_stepper.cc
+    step_replay.cc
   PUBLIC_DEPS cher::envs_core
   PRIVATE_DEPS cher::util mujoco::mujoco)
+
+# Draws a layout for docs/ENVIRONMENTS.md: cher-env-plot NAME OUT.png | gnuplot
+add_executable(cher-env-plot layout_plot_main.cc)
+target_link_libraries(cher-env-plot PRIVATE cher::envs cher::envs_mujoco mujoco::mujoco)

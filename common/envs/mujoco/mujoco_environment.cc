@@ -1,5 +1,6 @@
 #include "common/envs/mujoco/mujoco_environment.h"
 
+#include <algorithm>
 #include <utility>
 
 #include "common/envs/mujoco/action_clip.h"
@@ -41,14 +42,28 @@ MujocoEnvironment::MujocoEnvironment(EnvSpec spec, std::string model_xml, int fr
   sim_ = std::make_unique<internal::MujocoSim>(model_xml_, spec_.name);
   CHER_DEMAND(sim_->model()->nu == spec_.action_dim());
   info_.assign(spec_.info_names.size(), 0.0);
+  const auto success = std::find(spec_.info_names.begin(), spec_.info_names.end(), "success");
+  CHER_DEMAND(success != spec_.info_names.end());
+  success_index_ = static_cast<int>(success - spec_.info_names.begin());
   clipped_action_.assign(spec_.action_dim(), 0.0);
 }
 
 MujocoEnvironment::~MujocoEnvironment() = default;
 
+namespace {
+
+void CheckObservationSize(const EnvSpec& spec, const Observation* obs) {
+  CHER_THROW_UNLESS(obs->worker.size() == static_cast<size_t>(spec.obs_dim) &&
+                        obs->context.size() == static_cast<size_t>(spec.context_dim),
+                    spec.name, ": observation buffers hold ", obs->worker.size(), " + ",
+                    obs->context.size(), " values, expected ", spec.obs_dim, " + ",
+                    spec.context_dim, " (use Observation::For(spec))");
+}
+
+}  // namespace
+
 void MujocoEnvironment::Reset(uint64_t seed, Observation* obs) {
-  CHER_DCHECK(obs->worker.size() == static_cast<size_t>(spec_.obs_dim));
-  CHER_DCHECK(obs->context.size() == static_cast<size_t>(spec_.context_dim));
+  CheckObservationSize(spec_, obs);
   Rng rng(seed);
   sim_->ResetData();
   ResetTask(rng);
@@ -61,8 +76,7 @@ void MujocoEnvironment::Reset(uint64_t seed, Observation* obs) {
 }
 
 StepOutcome MujocoEnvironment::Step(std::span<const double> action, Observation* obs) {
-  CHER_DCHECK(obs->worker.size() == static_cast<size_t>(spec_.obs_dim));
-  CHER_DCHECK(obs->context.size() == static_cast<size_t>(spec_.context_dim));
+  CheckObservationSize(spec_, obs);
   if (ClipAction(spec_.name.c_str(), action, spec_.action_low, spec_.action_high,
                  clipped_action_)) {
     ++clipped_actions_;
@@ -77,6 +91,7 @@ StepOutcome MujocoEnvironment::Step(std::span<const double> action, Observation*
     out.truncated = true;
     out.truncation_reason = fault;
     UpdateInfo();
+    info_[success_index_] = 0.0;  // the reset state says nothing about this episode
     WriteObservation(obs);
     return out;
   }
@@ -102,6 +117,10 @@ std::span<const double> MujocoEnvironment::qpos() const {
 
 std::span<const double> MujocoEnvironment::qvel() const {
   return {sim_->data()->qvel, static_cast<size_t>(sim_->model()->nv)};
+}
+
+std::span<const double> MujocoEnvironment::ctrl() const {
+  return {sim_->data()->ctrl, static_cast<size_t>(sim_->model()->nu)};
 }
 
 void MujocoEnvironment::SetStateForTest(std::span<const double> qpos, std::span<const double> qvel,

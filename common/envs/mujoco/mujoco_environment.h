@@ -50,6 +50,9 @@ class MujocoEnvironment : public Environment {
   /// The generalised velocities (MuJoCo's qvel), for tests.
   std::span<const double> qvel() const;
 
+  /// The controls MuJoCo received in the last step (after clipping and scaling).
+  std::span<const double> ctrl() const;
+
   /// Test hook: overwrites the state, recomputes the info values (without reward) and writes the
   /// observation, as if the simulator had arrived there. @throws cher::Error for wrong sizes.
   void SetStateForTest(std::span<const double> qpos, std::span<const double> qvel,
@@ -103,6 +106,7 @@ class MujocoEnvironment : public Environment {
   int frame_skip_ = 1;
   int elapsed_steps_ = 0;
   int eval_index_ = -1;
+  int success_index_ = 0;
   bool contact_forces_ = false;
   int64_t clipped_actions_ = 0;
   int64_t simulator_faults_ = 0;
