@@ -90,6 +90,8 @@ SubscriptionId LcmTransport::DoSubscribe(const std::string& channel_regex, Handl
 }
 
 void LcmTransport::Unsubscribe(SubscriptionId id) {
+  CHER_THROW_UNLESS(!dispatching_, "Unsubscribe(", id, ") called from inside a handler; ",
+                    "unsubscribe after HandleTimeout returns");
   const auto it = entries_.find(id);
   if (it == entries_.end()) return;
   lcm_->unsubscribe(it->second->subscription);
@@ -98,7 +100,9 @@ void LcmTransport::Unsubscribe(SubscriptionId id) {
 
 bool LcmTransport::HandleTimeout(int timeout_ms) {
   CHER_THROW_UNLESS(timeout_ms >= 0, "timeout is ", timeout_ms, " ms, expected >= 0");
+  dispatching_ = true;
   const int rc = lcm_->handleTimeout(timeout_ms);
+  dispatching_ = false;
   if (handler_error_) {
     std::exception_ptr error = std::exchange(handler_error_, nullptr);
     std::rethrow_exception(error);

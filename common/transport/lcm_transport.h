@@ -46,6 +46,7 @@ class LcmTransport final : public Transport {
   /// @copydoc Transport::Publish
   void Publish(const std::string& channel, std::span<const uint8_t> bytes) override;
   /// @copydoc Transport::Unsubscribe
+  /// @throws cher::Error when called from inside a handler (LCM is iterating its handlers).
   void Unsubscribe(SubscriptionId id) override;
   /// @copydoc Transport::HandleTimeout
   bool HandleTimeout(int timeout_ms) override;
@@ -68,6 +69,7 @@ class LcmTransport final : public Transport {
   SubscriptionId next_id_ = 1;
   std::exception_ptr handler_error_;
   int64_t suppressed_handler_errors_ = 0;
+  bool dispatching_ = false;
 };
 
 }  // namespace cher::transport

@@ -668,14 +668,22 @@ std::optional<DecodeError> CheckMessage(const WeightsFragment& m, const Expectat
          "one per net name");
   c.AllAtLeast("net_params", m.net_params, 0);
   if (auto error = c.Take()) return error;
-  // the nets' parameters must fill the whole payload exactly; sums stay far from overflow because
-  // each count is checked against the byte total as it is added
+  // the nets' parameters must fill the whole payload exactly; the sum stops before it could
+  // overflow, as soon as it passes the declared total
+  const int64_t want = m.total_bytes / 4;
   int64_t floats = 0;
-  for (size_t i = 0; i < m.net_params.size(); ++i) {
-    floats += m.net_params[i];
-    if (floats * 4 > m.total_bytes) break;
+  bool over = false;
+  for (const int64_t params : m.net_params) {
+    if (params > want - floats) {
+      over = true;
+      break;
+    }
+    floats += params;
   }
-  if (floats * 4 != m.total_bytes) {
+  if (over) {
+    c.Fail(RejectReason::kRange, Cat("net_params add up to more than total_bytes ", m.total_bytes,
+                                     " allows (", want, " floats)"));
+  } else if (floats != want) {
     c.Fail(RejectReason::kRange, Cat("net_params add up to ", floats, " floats (", floats * 4,
                                      " bytes), expected total_bytes ", m.total_bytes));
   }

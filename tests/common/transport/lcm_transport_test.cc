@@ -85,6 +85,35 @@ TEST(LcmTransportTest, HandlerExceptionSurfacesAfterDispatch) {
   EXPECT_FALSE(dut.HandleTimeout(0));
 }
 
+TEST(LcmTransportTest, LaterHandlerErrorsOfOneDispatchAreCounted) {
+  LcmTransport dut("memq://");
+  for (int i = 0; i < 3; ++i) {
+    dut.Subscribe("X", [i](const std::string&, std::span<const uint8_t>) {
+      throw cher::Error("handler " + std::to_string(i));
+    });
+  }
+  dut.Publish("X", Bytes({1}));
+  try {
+    dut.HandleTimeout(1000);
+    FAIL() << "no handler error surfaced";
+  } catch (const cher::Error& e) {
+    EXPECT_STREQ(e.what(), "handler 0");
+  }
+  EXPECT_EQ(dut.suppressed_handler_errors(), 2);
+}
+
+TEST(LcmTransportTest, UnsubscribeInsideAHandlerIsRefusedNotACrash) {
+  LcmTransport dut("memq://");
+  SubscriptionId id = 0;
+  id = dut.Subscribe("X",
+                     [&](const std::string&, std::span<const uint8_t>) { dut.Unsubscribe(id); });
+  dut.Publish("X", Bytes({1}));
+  EXPECT_THROW(dut.HandleTimeout(1000), cher::Error);
+  dut.Unsubscribe(id);
+  dut.Publish("X", Bytes({1}));
+  EXPECT_FALSE(dut.HandleTimeout(10));
+}
+
 TEST(LcmTransportTest, UnsubscribeStopsDelivery) {
   LcmTransport dut("memq://");
   int calls = 0;
