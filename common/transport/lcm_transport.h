@@ -35,6 +35,7 @@ class LcmTransport final : public Transport {
   /// @throws cher::Error when LCM cannot start; for udpm:// the message says how to add the
   /// multicast route LCM needs even with ttl=0 (`ip route add 224.0.0.0/4 dev lo`).
   explicit LcmTransport(std::string_view url);
+  /// Ends every subscription and closes LCM.
   ~LcmTransport() override;
 
   LcmTransport(const LcmTransport&) = delete;

@@ -58,6 +58,7 @@ class Decoded {
 
   /// True when the message was accepted.
   bool ok() const { return state_.index() == 0; }
+  /// Same as ok().
   explicit operator bool() const { return ok(); }
 
   /// The accepted message; @pre ok().
@@ -144,7 +145,9 @@ std::optional<DecodeError> CheckMessage(const WeightsFragment& msg, const Expect
 std::optional<DecodeError> CheckMessage(const EpisodeSummary& msg, const Expectations& expect);
 /// Checks decoded metrics: run, finite values and ranges.
 std::optional<DecodeError> CheckMessage(const Metrics& msg, const Expectations& expect);
-/// Checks a decoded heartbeat: run, role, state, dimensions and ranges.
+/// Checks a decoded heartbeat: run, role, state, dimension ranges and other ranges. Its
+/// dimensions are not compared with `expect.dims`: a receiver compares them itself, to name a
+/// mismatched process rather than drop its heartbeat.
 std::optional<DecodeError> CheckMessage(const Heartbeat& msg, const Expectations& expect);
 /// Checks a decoded control message: run, command, per-actor array sizes and ranges.
 std::optional<DecodeError> CheckMessage(const Control& msg, const Expectations& expect);
