@@ -48,3 +48,6 @@ cher_component(actor)
 cher_component(learner)
 cher_component(coordinator)
 cher_component(bench)
+
+# Multi-process tests of the whole system.
+add_subdirectory(tests/integration)

@@ -43,15 +43,14 @@ double ResidentMb() {
 
 // The environment's facts must be the ones the config was resolved with.
 void CheckTask(const envs::EnvSpec& env, const envs::EnvSpec& task) {
-  CHER_THROW_UNLESS(env.name == task.name && env.obs_dim == task.obs_dim &&
-                        env.context_dim == task.context_dim &&
-                        env.action_dim() == task.action_dim() &&
-                        env.goal_indices == task.goal_indices && env.goal_mode == task.goal_mode,
-                    "environment '", env.name, "' (obs ", env.obs_dim, ", context ",
-                    env.context_dim, ", action ", env.action_dim(), ", goal ", env.goal_dim(),
-                    ") differs from the config's [task] '", task.name, "' (obs ", task.obs_dim,
-                    ", context ", task.context_dim, ", action ", task.action_dim(), ", goal ",
-                    task.goal_dim(), "): resolve the config again");
+  CHER_THROW_UNLESS(
+      env.name == task.name && env.obs_dim == task.obs_dim && env.context_dim == task.context_dim &&
+          env.action_dim() == task.action_dim() && env.goal_indices == task.goal_indices &&
+          env.goal_mode == task.goal_mode,
+      "environment '", env.name, "' (obs ", env.obs_dim, ", context ", env.context_dim, ", action ",
+      env.action_dim(), ", goal ", env.goal_dim(), ") differs from the config's [task] '",
+      task.name, "' (obs ", task.obs_dim, ", context ", task.context_dim, ", action ",
+      task.action_dim(), ", goal ", task.goal_dim(), "): resolve the config again");
 }
 
 int SuccessIndex(const envs::EnvSpec& spec) {
@@ -99,8 +98,8 @@ ActorProcess::ActorProcess(const config::RunConfig& config, int actor_id, bool e
   header.context_dim = task_.shape.context_dim;
   header.goal_dim = task_.shape.goal_dim;
   header.action_dim = task_.shape.action_dim;
-  builder_ = std::make_unique<rl::ChunkBuilder>(header, env_->spec().info_names,
-                                                config.actor.chunk_steps);
+  builder_ =
+      std::make_unique<rl::ChunkBuilder>(header, env_->spec().info_names, config.actor.chunk_steps);
   last_control_time_ = last_heartbeat_ = Clock::now();
   Log(std::string(eval ? "eval actor" : "actor " + std::to_string(actor_id)) + ", incarnation " +
       std::to_string(incarnation_) + ", env " + config.run.env + ", on " + transport_->url());
@@ -119,7 +118,7 @@ void ActorProcess::OnWeights(std::span<const uint8_t> bytes) {
   expect.run_id = config_.run.run_id;
   auto fragment = t::Decode<WeightsFragment>(bytes, expect);
   if (!fragment) {
-    ++rejected_messages_;
+    if (rejected_messages_++ == 0) Log("rejected a weights fragment: " + fragment.error().message);
     return;
   }
   if (auto version = reassembler_.Add(fragment.value())) {
@@ -133,7 +132,7 @@ void ActorProcess::OnControl(std::span<const uint8_t> bytes) {
   expect.run_id = config_.run.run_id;
   auto control = t::Decode<Control>(bytes, expect);
   if (!control) {
-    ++rejected_messages_;
+    if (rejected_messages_++ == 0) Log("rejected a control message: " + control.error().message);
     return;
   }
   control_ = std::move(control).value();
@@ -179,8 +178,7 @@ void ActorProcess::MaybeHeartbeat(const char* state, bool force) {
 
 int64_t ActorProcess::CreditLimit() const {
   for (size_t i = 0; i < control_->actor_ids.size(); ++i) {
-    if (control_->actor_ids[i] == actor_id_ &&
-        control_->actor_incarnations[i] == incarnation_) {
+    if (control_->actor_ids[i] == actor_id_ && control_->actor_incarnations[i] == incarnation_) {
       return control_->credit_steps[i];
     }
   }
@@ -229,7 +227,17 @@ bool ActorProcess::WaitForLearner() {
 int ActorProcess::Run() {
   MaybeHeartbeat("starting", true);
   if (!WaitForLearner()) return stop_requested_ ? 0 : 1;
-  return eval_ ? RunEval() : RunTraining();
+  const int code = eval_ ? RunEval() : RunTraining();
+  const t::ReassemblyStats& w = reassembler_.stats();
+  Log("exit " + std::to_string(code) + ": " + std::to_string(builder_->actor_steps()) +
+      " steps, weights versions completed " + std::to_string(w.versions_completed) + ", dropped " +
+      std::to_string(w.versions_dropped) + ", stale fragments " +
+      std::to_string(w.stale_fragments) + ", rejected fragments " +
+      std::to_string(w.rejected_fragments) + ", rejected messages " +
+      std::to_string(rejected_messages_) +
+      (reassembler_.last_problem().empty() ? ""
+                                           : "; last problem: " + reassembler_.last_problem()));
+  return code;
 }
 
 void ActorProcess::PublishChunk() {
@@ -240,8 +248,8 @@ void ActorProcess::PublishChunk() {
   builder_->Clear();
 }
 
-void ActorProcess::PublishEpisode(int64_t episode_index, int32_t length, double ret,
-                                  bool truncated, int target_index, bool is_eval) {
+void ActorProcess::PublishEpisode(int64_t episode_index, int32_t length, double ret, bool truncated,
+                                  int target_index, bool is_eval) {
   const envs::EnvSpec& spec = env_->spec();
   EpisodeSummary summary;
   summary.utime = NowUtime();
@@ -266,8 +274,7 @@ void ActorProcess::PublishEpisode(int64_t episode_index, int32_t length, double 
     summary.info_names.push_back(spec.info_names[i]);
     summary.info.push_back(info[i]);
   }
-  transport_->Publish(t::ChannelName(config_.run.run_id, t::Stream::kEpisodes),
-                      t::Encode(summary));
+  transport_->Publish(t::ChannelName(config_.run.run_id, t::Stream::kEpisodes), t::Encode(summary));
 }
 
 int ActorProcess::RunTraining() {
@@ -303,8 +310,7 @@ int ActorProcess::RunTraining() {
 
     ToFloat(obs.worker, &obs_f);
     ToFloat(obs.context, &ctx_f);
-    const bool random =
-        !weights_ || control_->learner_steps < config_.exploration.random_steps;
+    const bool random = !weights_ || control_->learner_steps < config_.exploration.random_steps;
     const bool period_start =
         policy_.Act(obs_f.data(), ctx_f.data(), random ? rl::ActMode::kRandom : rl::ActMode::kNoisy,
                     rng_, action_f.data());
@@ -369,8 +375,7 @@ void ActorProcess::Evaluate(const WeightsVersion& weights) {
       for (;;) {
         ToFloat(obs.worker, &obs_f);
         ToFloat(obs.context, &ctx_f);
-        policy.Act(obs_f.data(), ctx_f.data(), rl::ActMode::kDeterministic, rng_,
-                   action_f.data());
+        policy.Act(obs_f.data(), ctx_f.data(), rl::ActMode::kDeterministic, rng_, action_f.data());
         std::copy(action_f.begin(), action_f.end(), action_d.begin());
         const envs::StepOutcome out = env_->Step(action_d, &next);
         ToFloat(next.worker, &next_f);
@@ -416,7 +421,10 @@ int ActorProcess::RunEval() {
     const bool final_evaluation = control_->command == ControlCommand::kPause &&
                                   weights_->learner_steps >= control_->learner_steps &&
                                   key != last_evaluated;
-    if (weights_->learner_steps >= next_eval_at || final_evaluation) {
+    // the last version is evaluated once, in the final evaluation
+    const bool regular =
+        weights_->learner_steps >= next_eval_at && weights_->learner_steps < control_->step_limit;
+    if (regular || final_evaluation) {
       const WeightsVersion pinned = *weights_;
       Evaluate(pinned);
       last_evaluated = key;

@@ -58,11 +58,12 @@ std::optional<std::string> ActorTable::OnHeartbeat(const Heartbeat& hb) {
   }
   std::string restart;
   Stream& stream = Register(hb.actor_id, hb.incarnation, &restart);
+  if (!stream.acked_from_chunk) stream.acked_actor_steps = hb.steps;
   if (mismatch && !stream.rejected) {
     stream.rejected = true;
     return "rejected actor " + std::to_string(hb.actor_id) + " (incarnation " +
-           std::to_string(hb.incarnation) + "): its config does not match this learner's:" +
-           *mismatch;
+           std::to_string(hb.incarnation) +
+           "): its config does not match this learner's:" + *mismatch;
   }
   if (!restart.empty()) return restart;
   return std::nullopt;
@@ -110,6 +111,10 @@ ChunkVerdict ActorTable::OnChunk(const TransitionChunk& c, int64_t newest_versio
   stream.next_seq = c.seq + 1;
   ++s.chunks;
   s.steps += c.num_steps;
+  stream.acked_actor_steps = c.actor_steps + c.num_steps;
+  stream.acked_from_chunk = true;
+  if (s.first_version < 0) s.first_version = c.weights_version;
+  s.last_version = c.weights_version;
   if (c.weights_version >= 0 && newest_version >= c.weights_version) {
     s.staleness_sum += static_cast<double>(newest_version - c.weights_version);
     ++s.staleness_count;
@@ -127,18 +132,22 @@ void ActorTable::FillControl(int64_t credit_window, Control* control) const {
     control->actor_ids.push_back(actor_id);
     control->actor_incarnations.push_back(incarnation);
     control->actor_ingested_steps.push_back(stream.stats.steps);
-    control->credit_steps.push_back(stream.rejected ? -1 : stream.stats.steps + credit_window);
+    control->credit_steps.push_back(stream.rejected ? -1
+                                                    : stream.acked_actor_steps + credit_window);
   }
 }
 
 std::vector<std::string> ActorTable::Columns() {
-  std::vector<std::string> columns = {"actor", "incarnation", "chunks",     "steps",
-                                      "lost",  "duplicates",  "late",       "overflow"};
+  std::vector<std::string> columns = {"actor", "incarnation", "chunks", "steps",
+                                      "lost",  "duplicates",  "late",   "overflow"};
   for (int r = 0; r < t::kNumRejectReasons; ++r) {
-    columns.push_back("rejected_" + std::string(t::RejectReasonName(static_cast<t::RejectReason>(r))));
+    columns.push_back("rejected_" +
+                      std::string(t::RejectReasonName(static_cast<t::RejectReason>(r))));
   }
   columns.push_back("rejected_config");
   columns.push_back("staleness");
+  columns.push_back("first_version");
+  columns.push_back("last_version");
   return columns;
 }
 
@@ -151,30 +160,35 @@ std::vector<std::vector<std::string>> ActorTable::Rows(const InboxCounters& inbo
   };
   for (const auto& [key, stream] : streams_) {
     const ActorStats& s = stream.stats;
-    std::vector<std::string> row = {Cell(int64_t{key.actor_id}), Cell(key.incarnation),
-                                    Cell(s.chunks), Cell(s.steps), Cell(s.lost),
-                                    Cell(s.duplicates), Cell(s.late), "0"};
+    std::vector<std::string> row = {Cell(int64_t{key.actor_id}),
+                                    Cell(key.incarnation),
+                                    Cell(s.chunks),
+                                    Cell(s.steps),
+                                    Cell(s.lost),
+                                    Cell(s.duplicates),
+                                    Cell(s.late),
+                                    "0"};
     const auto found = inbox.by_actor.find(key);
     reject_cells(found == inbox.by_actor.end() ? t::RejectCounts{} : found->second, &row);
     row.push_back(Cell(s.rejected_config));
     row.push_back(Cell(s.staleness_count ? s.staleness_sum / s.staleness_count : 0.0));
+    row.push_back(Cell(s.first_version));
+    row.push_back(Cell(s.last_version));
     rows.push_back(row);
   }
   // rejections blamed on an (actor, incarnation) the learner never otherwise heard
   for (const auto& [key, counts] : inbox.by_actor) {
     if (streams_.count(key)) continue;
-    std::vector<std::string> row = {Cell(int64_t{key.actor_id}), Cell(key.incarnation), "0", "0",
-                                    "0", "0", "0", "0"};
+    std::vector<std::string> row = {
+        Cell(int64_t{key.actor_id}), Cell(key.incarnation), "0", "0", "0", "0", "0", "0"};
     reject_cells(counts, &row);
-    row.push_back("0");
-    row.push_back("0");
+    for (const char* cell : {"0", "0", "-1", "-1"}) row.push_back(cell);
     rows.push_back(row);
   }
-  std::vector<std::string> row = {"unattributed", "", "0", "0", "0", "0", "0",
+  std::vector<std::string> row = {"unattributed",      "", "0", "0", "0", "0", "0",
                                   Cell(inbox.overflow)};
   reject_cells(inbox.unattributed, &row);
-  row.push_back("0");
-  row.push_back("0");
+  for (const char* cell : {"0", "0", "-1", "-1"}) row.push_back(cell);
   rows.push_back(row);
   return rows;
 }

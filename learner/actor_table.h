@@ -34,6 +34,8 @@ struct ActorStats {
   int64_t rejected_config = 0;
   double staleness_sum = 0.0;  ///< Σ (newest published version − version that acted)
   int64_t staleness_count = 0;
+  int64_t first_version = -1;  ///< weights version that acted in the first ingested chunk
+  int64_t last_version = -1;   ///< ... and in the latest one
 };
 
 /// Tracks every actor the learner has heard.
@@ -49,11 +51,10 @@ class ActorTable {
   /// Classifies a chunk (updating the counters) before it is ingested. `newest_version` is the
   /// newest weights version published, for staleness. `log_line` receives a line for a newly
   /// rejected actor or a restart.
-  ChunkVerdict OnChunk(const TransitionChunk& chunk, int64_t newest_version,
-                       std::string* log_line);
+  ChunkVerdict OnChunk(const TransitionChunk& chunk, int64_t newest_version, std::string* log_line);
 
-  /// Current incarnations and ingested steps, for CONTROL: credit = ingested + window, or −1 for
-  /// a rejected actor.
+  /// Current incarnations and ingested steps, for CONTROL: credit = the actor's step counter at
+  /// its latest ingested chunk + window, or −1 for a rejected actor.
   void FillControl(int64_t credit_window, Control* control) const;
 
   /// Rows of transport.csv, with the inbox's rejections merged in (columns: see Columns()).
@@ -69,6 +70,11 @@ class ActorTable {
     int64_t next_seq = 0;
     std::set<int64_t> missing;  // gaps that may still be filled by a late chunk
     bool rejected = false;
+    // the actor's own step counter at the end of its latest ingested chunk (or, before any
+    // chunk, in its latest heartbeat): credit is stated in that counter, so it survives a
+    // learner resume
+    int64_t acked_actor_steps = 0;
+    bool acked_from_chunk = false;
   };
   std::optional<std::string> CheckConfig(const std::string& env, int64_t hash, int obs, int context,
                                          int goal, int action) const;

@@ -43,8 +43,7 @@ Inbox::Inbox(t::Transport* transport, const std::string& run_id, const t::Expect
       [this](const std::string&, std::span<const uint8_t> bytes) { OnChunk(bytes); }, unlimited);
   transport_->Subscribe(
       t::ChannelName(run_id, t::Stream::kEpisodes),
-      [this](const std::string&, std::span<const uint8_t> bytes) { OnEpisode(bytes); },
-      unlimited);
+      [this](const std::string&, std::span<const uint8_t> bytes) { OnEpisode(bytes); }, unlimited);
   transport_->Subscribe(
       t::ChannelName(run_id, t::Stream::kHeartbeat),
       [this](const std::string&, std::span<const uint8_t> bytes) { OnHeartbeat(bytes); },
@@ -53,7 +52,9 @@ Inbox::Inbox(t::Transport* transport, const std::string& run_id, const t::Expect
 
 Inbox::~Inbox() { Stop(); }
 
-void Inbox::Start() { thread_ = std::thread([this] { Run(); }); }
+void Inbox::Start() {
+  thread_ = std::thread([this] { Run(); });
+}
 
 void Inbox::Stop() {
   stop_ = true;

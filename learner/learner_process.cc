@@ -24,8 +24,8 @@ std::atomic<bool> LearnerProcess::stop_requested_{false};
 namespace {
 
 std::vector<std::string> EpisodeColumns(const envs::EnvSpec& task) {
-  std::vector<std::string> columns = {"actor", "incarnation", "steps", "return", "length",
-                                      "success"};
+  std::vector<std::string> columns = {"actor",  "incarnation", "steps",
+                                      "return", "length",      "success"};
   for (const auto& name : task.info_names) {
     if (name != "success") columns.push_back(name);
   }
@@ -41,12 +41,26 @@ std::vector<std::string> EvalColumns(const envs::EnvSpec& task) {
   return columns;
 }
 
-const std::vector<std::string> kProgressColumns = {
-    "steps",          "episodes",           "steps_per_s",         "updates_worker",
-    "updates_manager", "return_mean100",    "eval_success",        "lambda",
-    "lambda_loss",    "q_worker",           "critic_loss_worker",  "critic_loss_manager",
-    "actor_loss_worker", "actor_loss_manager", "rss_mb",           "wall_s",
-    "weights_version", "replay_size",       "updates_per_s",       "eval_return"};
+const std::vector<std::string> kProgressColumns = {"steps",
+                                                   "episodes",
+                                                   "steps_per_s",
+                                                   "updates_worker",
+                                                   "updates_manager",
+                                                   "return_mean100",
+                                                   "eval_success",
+                                                   "lambda",
+                                                   "lambda_loss",
+                                                   "q_worker",
+                                                   "critic_loss_worker",
+                                                   "critic_loss_manager",
+                                                   "actor_loss_worker",
+                                                   "actor_loss_manager",
+                                                   "rss_mb",
+                                                   "wall_s",
+                                                   "weights_version",
+                                                   "replay_size",
+                                                   "updates_per_s",
+                                                   "eval_return"};
 
 t::ExpectedDims DimsOf(const rl::TaskShape& s) {
   return {s.obs_dim, s.context_dim, s.goal_dim, s.action_dim};
@@ -85,9 +99,8 @@ LearnerProcess::LearnerProcess(const config::RunConfig& config, const std::strin
   steps_at_last_log_ = core_.metrics().steps;
   updates_at_last_log_ = core_.metrics().updates_worker;
   Log("incarnation " + std::to_string(incarnation_) + " on " + transport_->url() + ", run " +
-      config.run.run_id + (resume ? " (resumed at step " + std::to_string(core_.metrics().steps) +
-                                        ")"
-                                  : ""));
+      config.run.run_id +
+      (resume ? " (resumed at step " + std::to_string(core_.metrics().steps) + ")" : ""));
 }
 
 LearnerProcess::~LearnerProcess() {
@@ -142,8 +155,8 @@ int LearnerProcess::Run() {
       Log("step budget reached at " + std::to_string(core_.metrics().steps) +
           "; waiting for the final evaluation of version " + std::to_string(version_));
     }
-    if (finishing_ &&
-        Clock::now() - final_started > std::chrono::duration<double>(config_.eval.final_timeout_s)) {
+    if (finishing_ && Clock::now() - final_started >
+                          std::chrono::duration<double>(config_.eval.final_timeout_s)) {
       FinishRun("final evaluation did not arrive within " +
                 std::to_string(config_.eval.final_timeout_s) + " s");
       return 0;
@@ -205,10 +218,10 @@ void LearnerProcess::TrackEpisodes(const TransitionChunk& c) {
     ++open.length;
     if (!c.done[t] && !c.truncated[t]) continue;
     const float* info = c.info.data() + static_cast<size_t>(t) * num_info;
-    std::vector<std::string> row = {Cell(int64_t{c.actor_id}), Cell(c.actor_incarnation),
-                                    Cell(core_.metrics().steps), Cell(open.ret),
-                                    Cell(int64_t{open.length}),
-                                    success_index >= 0 ? Cell(double{info[success_index]}) : "0"};
+    std::vector<std::string> row = {
+        Cell(int64_t{c.actor_id}),   Cell(c.actor_incarnation),
+        Cell(core_.metrics().steps), Cell(open.ret),
+        Cell(int64_t{open.length}),  success_index >= 0 ? Cell(double{info[success_index]}) : "0"};
     for (const auto& name : config_.task.info_names) {
       if (name == "success") continue;
       const auto it = std::find(c.info_names.begin(), c.info_names.end(), name);
@@ -380,12 +393,25 @@ void LearnerProcess::WriteProgress() {
   if (!recent_returns_.empty()) return_mean /= static_cast<double>(recent_returns_.size());
   const double rss = ResidentMb();
   const double wall_s = std::chrono::duration<double>(now - start_).count();
-  progress_.Row({Cell(m.steps), Cell(episodes_count_), Cell(steps_per_s), Cell(m.updates_worker),
-                 Cell(m.updates_manager), Cell(return_mean), Cell(last_eval_success_),
-                 Cell(m.lambda), Cell(m.lambda_loss), Cell(m.q_worker), Cell(m.critic_loss_worker),
-                 Cell(m.critic_loss_manager), Cell(m.actor_loss_worker),
-                 Cell(m.actor_loss_manager), Cell(rss), Cell(wall_s), Cell(version_),
-                 Cell(core_.replay().size_transitions()), Cell(updates_per_s),
+  progress_.Row({Cell(m.steps),
+                 Cell(episodes_count_),
+                 Cell(steps_per_s),
+                 Cell(m.updates_worker),
+                 Cell(m.updates_manager),
+                 Cell(return_mean),
+                 Cell(last_eval_success_),
+                 Cell(m.lambda),
+                 Cell(m.lambda_loss),
+                 Cell(m.q_worker),
+                 Cell(m.critic_loss_worker),
+                 Cell(m.critic_loss_manager),
+                 Cell(m.actor_loss_worker),
+                 Cell(m.actor_loss_manager),
+                 Cell(rss),
+                 Cell(wall_s),
+                 Cell(version_),
+                 Cell(core_.replay().size_transitions()),
+                 Cell(updates_per_s),
                  Cell(last_eval_return_)});
   progress_.Flush();
   episodes_.Flush();
@@ -405,12 +431,19 @@ void LearnerProcess::WriteProgress() {
   metrics.replay_size = core_.replay().size_transitions();
   metrics.lambda = m.lambda;
   metrics.q_worker = m.q_worker;
-  metrics.names = {"critic_loss_worker", "critic_loss_manager", "actor_loss_worker",
-                   "actor_loss_manager", "lambda_loss",         "return_mean100",
-                   "eval_success",       "rss_mb",              "inbox_pending"};
-  metrics.values = {m.critic_loss_worker, m.critic_loss_manager, m.actor_loss_worker,
-                    m.actor_loss_manager, m.lambda_loss,         return_mean,
-                    last_eval_success_,   rss,                   double(inbox_->pending())};
+  metrics.names = {
+      "critic_loss_worker", "critic_loss_manager", "actor_loss_worker", "actor_loss_manager",
+      "lambda_loss",        "return_mean100",      "eval_success",      "rss_mb",
+      "inbox_pending"};
+  metrics.values = {m.critic_loss_worker,
+                    m.critic_loss_manager,
+                    m.actor_loss_worker,
+                    m.actor_loss_manager,
+                    m.lambda_loss,
+                    return_mean,
+                    last_eval_success_,
+                    rss,
+                    double(inbox_->pending())};
   Publish(t::Stream::kMetrics, metrics);
 }
 

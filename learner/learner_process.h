@@ -67,14 +67,14 @@ class LearnerProcess {
   CsvTable progress_, episodes_, eval_;
   Journal journal_;
 
-  int64_t version_ = 0;                  // newest published weights version (this incarnation)
+  int64_t version_ = 0;  // newest published weights version (this incarnation)
   int64_t updates_at_last_weights_ = 0;
   int64_t ingest_record_index_ = 0;
   int64_t next_checkpoint_at_ = 0;
   int64_t episodes_count_ = 0;
   bool config_journaled_ = false;
   bool done_ = false;
-  std::deque<double> recent_returns_;    // last 100 training episode returns
+  std::deque<double> recent_returns_;  // last 100 training episode returns
   double last_eval_success_ = 0.0;
   double last_eval_return_ = 0.0;
   int64_t last_eval_version_ = 0;

@@ -85,8 +85,8 @@ void Journal::Write(const std::string& channel, int64_t utime, std::span<const u
   event.datalen = static_cast<int32_t>(bytes.size());
   event.channel = const_cast<char*>(channel.c_str());
   event.data = const_cast<uint8_t*>(bytes.data());
-  CHER_THROW_UNLESS(lcm_eventlog_write_event(log_, &event) == 0, "journal write failed: ",
-                    std::strerror(errno));
+  CHER_THROW_UNLESS(lcm_eventlog_write_event(log_, &event) == 0,
+                    "journal write failed: ", std::strerror(errno));
   ++events_;
 }
 

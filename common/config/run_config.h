@@ -46,16 +46,18 @@ struct LearnerSection {
   int64_t checkpoint_every_steps = 20000;
   bool checkpoint_replay = true;  ///< replay buffers inside checkpoints
   double log_interval_s = 5.0;    ///< progress.csv and METRICS cadence
-  int64_t credit_steps = 1000;    ///< steps an actor may run ahead of ingestion
-  int ingest_queue = 4096;        ///< bounded queue between LCM thread and learner
+  /// Steps an actor may run ahead of what the learner ingested from it: small, because data acted
+  /// by stale weights is worth less, and large enough to keep the pipe full.
+  int64_t credit_steps = 200;
+  int ingest_queue = 4096;  ///< bounded queue between LCM thread and learner
 };
 
 /// [eval]: the evaluation actor's budget.
 struct EvalSection {
   bool enabled = true;
-  int64_t every_steps = 10000;  ///< evaluate each time the learner passes this many steps
-  int episodes = 10;            ///< episodes per evaluation target
-  double stop_success = 0.0;    ///< end the run once an evaluation reaches this (0: never)
+  int64_t every_steps = 10000;     ///< evaluate each time the learner passes this many steps
+  int episodes = 10;               ///< episodes per evaluation target
+  double stop_success = 0.0;       ///< end the run once an evaluation reaches this (0: never)
   double final_timeout_s = 120.0;  ///< how long the learner waits for the final evaluation
 };
 

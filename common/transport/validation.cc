@@ -762,7 +762,7 @@ std::optional<DecodeError> CheckMessage(const Control& m, const Expectations& ex
   c.AtLeast("step_limit", m.step_limit, 0);
   c.AllAtLeast("actor_ids", m.actor_ids, 0);
   c.AllAtLeast("actor_ingested_steps", m.actor_ingested_steps, 0);
-  c.AllAtLeast("credit_steps", m.credit_steps, 0);
+  c.AllAtLeast("credit_steps", m.credit_steps, -1);  // -1: the learner rejects that actor
   return c.Take();
 }
 

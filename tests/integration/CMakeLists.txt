@@ -1,0 +1,8 @@
+# Multi-process integration tests: real binaries, real LCM inside a private network namespace
+# (tests/netns_run.sh runs both the test discovery and every test there).
+cher_add_test(runtime_test SOURCES runtime_test.cc test_run.cc
+  LIBS cher::config cher::envs cher::transport SERIAL TIMEOUT 300)
+target_compile_definitions(runtime_test PRIVATE CHER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+set_target_properties(runtime_test PROPERTIES
+  CROSSCOMPILING_EMULATOR ${CMAKE_SOURCE_DIR}/tests/netns_run.sh)
+add_dependencies(runtime_test cher-learner cher-actor)

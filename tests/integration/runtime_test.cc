@@ -1,0 +1,268 @@
+// Integration tests of the runtime (actor/, learner/): real cher-learner and cher-actor processes,
+// real LCM (udpm on loopback inside a private network namespace), the real point-maze simulator.
+// They check the plumbing — counts, versions, files — not learning.
+#include <signal.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "common/transport/channels.h"
+#include "common/transport/codec.h"
+#include "common/transport/lcm_transport.h"
+#include "common/util/rng.h"
+#include "tests/integration/test_run.h"
+
+namespace cher::testing {
+namespace {
+
+std::string Config(int64_t steps, const std::string& extra = "") {
+  return R"([run]
+env = "point-maze"
+algo = "cher"
+seed = 1
+steps = )" +
+         std::to_string(steps) +
+         R"(
+actors = 2
+[algo]
+learning_starts = 500
+batch_size = 64
+buffer_transitions = 20000
+[algo.worker]
+hidden = [64, 64]
+[algo.manager]
+hidden = [64, 64]
+[exploration]
+random_steps = 500
+[learner]
+weights_every_updates = 100
+checkpoint_every_steps = 1000
+log_interval_s = 0.5
+[eval]
+every_steps = 1000
+episodes = 2
+[actor]
+learner_timeout_s = 20
+)" + extra;
+}
+
+int64_t Int(const std::map<std::string, std::string>& row, const std::string& column) {
+  return std::stoll(row.at(column));
+}
+
+CsvRows ActorRows(const TestRun& run) {
+  CsvRows rows;
+  for (const auto& row : ReadCsv(run.run_dir() + "/transport.csv")) {
+    if (row.at("actor") != "unattributed") rows.push_back(row);
+  }
+  return rows;
+}
+
+void StartAll(TestRun& run) {
+  run.Start("learner");
+  run.Start("actor0");
+  run.Start("actor1");
+  run.Start("eval");
+}
+
+void ExpectAllExitCleanly(TestRun& run, double timeout_s) {
+  EXPECT_EQ(run.Wait("learner", timeout_s), 0) << run.Log("learner");
+  for (const char* name : {"actor0", "actor1", "eval"}) {
+    EXPECT_EQ(run.Wait(name, 10), 0) << name << ":\n" << run.Log(name);
+  }
+}
+
+TEST(RuntimeTest, TwoActorsAndEvalOnPointMaze) {
+  TestRun run(Config(3000));
+  StartAll(run);
+  ExpectAllExitCleanly(run, 120);
+
+  // both actors' chunks arrived with zero loss and no duplicates; their weights advanced
+  const CsvRows actors = ActorRows(run);
+  ASSERT_EQ(actors.size(), 2u) << run.Log("learner");
+  int64_t steps = 0;
+  for (const auto& row : actors) {
+    EXPECT_GT(Int(row, "chunks"), 10);
+    EXPECT_EQ(Int(row, "lost"), 0);
+    EXPECT_EQ(Int(row, "duplicates"), 0);
+    EXPECT_EQ(Int(row, "late"), 0);
+    EXPECT_GT(Int(row, "last_version"), Int(row, "first_version"));
+    steps += Int(row, "steps");
+  }
+  EXPECT_GE(steps, 3000);
+  // losses stay finite; updates follow the data
+  const CsvRows progress = ReadCsv(run.run_dir() + "/progress.csv");
+  ASSERT_FALSE(progress.empty());
+  for (const auto& row : progress) {
+    for (const char* column :
+         {"critic_loss_worker", "critic_loss_manager", "actor_loss_worker", "q_worker", "lambda"}) {
+      EXPECT_TRUE(std::isfinite(std::stod(row.at(column)))) << column;
+    }
+  }
+  EXPECT_GE(Int(progress.back(), "updates_worker"), 2000);
+  // evaluation rows and training episodes appear
+  EXPECT_GE(ReadCsv(run.run_dir() + "/eval.csv").size(), 2u);
+  EXPECT_GE(ReadCsv(run.run_dir() + "/episodes.csv").size(), 40u);
+  std::ifstream journal(run.run_dir() + "/journal.lcm");
+  EXPECT_TRUE(journal.good());
+  std::ifstream checkpoint(run.run_dir() + "/checkpoints/latest.ckpt");
+  EXPECT_TRUE(checkpoint.good());
+}
+
+TEST(RuntimeTest, RestartedActorIsNotStitched) {
+  TestRun run(Config(4000));
+  StartAll(run);
+  // kill actor 0 once the learner has taken some of its steps, then start it again
+  ASSERT_TRUE(run.WaitFor(
+      [&] {
+        for (const auto& row : ActorRows(run)) {
+          if (row.at("actor") == "0" && Int(row, "steps") > 500) return true;
+        }
+        return false;
+      },
+      60))
+      << run.Log("learner");
+  run.Signal("actor0", SIGKILL);
+  EXPECT_EQ(run.Wait("actor0", 5), 128 + SIGKILL);
+  run.Start("actor0");
+  ExpectAllExitCleanly(run, 120);
+  EXPECT_NE(run.Log("learner").find("actor 0 restarted"), std::string::npos);
+  // two incarnations of actor 0, each its own stream
+  int incarnations = 0;
+  for (const auto& row : ActorRows(run)) {
+    if (row.at("actor") == "0") {
+      ++incarnations;
+      EXPECT_GT(Int(row, "chunks"), 0);
+    }
+  }
+  EXPECT_EQ(incarnations, 2);
+}
+
+TEST(RuntimeTest, KilledLearnerResumesFromCheckpoint) {
+  TestRun run(Config(5000));
+  StartAll(run);
+  // kill the learner after its second checkpoint
+  ASSERT_TRUE(run.WaitFor(
+      [&] {
+        const std::string log = run.Log("learner");
+        return log.find("checkpoint at step 2") != std::string::npos;
+      },
+      90))
+      << run.Log("learner");
+  run.Signal("learner", SIGKILL);
+  EXPECT_EQ(run.Wait("learner", 5), 128 + SIGKILL);
+  const CsvRows before = ReadCsv(run.run_dir() + "/progress.csv");
+  ASSERT_FALSE(before.empty());
+  run.Start("learner", {"--resume"});
+  ExpectAllExitCleanly(run, 120);
+  const std::string log = run.Log("learner");
+  EXPECT_NE(log.find("(resumed at step 2"), std::string::npos) << log;
+  // counters continued: no progress row after the resume restarts from zero
+  const CsvRows after = ReadCsv(run.run_dir() + "/progress.csv");
+  ASSERT_GT(after.size(), before.size());
+  for (size_t i = before.size(); i < after.size(); ++i) {
+    EXPECT_GE(Int(after[i], "steps"), 2000);
+    EXPECT_GE(Int(after[i], "updates_worker"), 1000);
+  }
+  EXPECT_GE(Int(after.back(), "steps"), 5000);
+  // the actors followed the new incarnation's weights (its versions restart at 1)
+  for (const auto& row : ActorRows(run)) EXPECT_GT(Int(row, "chunks"), 0);
+}
+
+TEST(RuntimeTest, HostilePublisherIsCountedAndHarmless) {
+  TestRun run(Config(3000));
+  StartAll(run);
+  const std::string run_id = run.config().run.run_id;
+  transport::LcmTransport hostile(run.config().run.lcm_url);
+  // a valid chunk to mutate, as an actor of this run would send it
+  TransitionChunk chunk;
+  chunk.run_id = run_id;
+  chunk.actor_id = 7;
+  chunk.actor_incarnation = 99;
+  chunk.env_name = "point-maze";
+  chunk.obs_dim = 4;
+  chunk.context_dim = 2;
+  chunk.goal_dim = 2;
+  chunk.action_dim = 2;
+  chunk.Resize(10, 0);
+  const std::vector<uint8_t> valid = transport::Encode(chunk);
+  Rng rng(5);
+  const std::string transitions = transport::ChannelName(run_id, transport::Stream::kTransitions);
+  const std::string weights = transport::ChannelName(run_id, transport::Stream::kWeights);
+  const std::string control = transport::ChannelName(run_id, transport::Stream::kControl);
+  int sent = 0;
+  for (int round = 0; round < 40 && run.Running("learner"); ++round) {
+    for (const std::string* channel : {&transitions, &weights, &control}) {
+      std::vector<uint8_t> bytes = valid;
+      switch (rng.Below(4)) {
+        case 0:  // flipped bytes
+          for (int i = 0; i < 4; ++i) bytes[rng.Below(bytes.size())] ^= 0xff;
+          break;
+        case 1:  // truncated
+          bytes.resize(rng.Below(bytes.size()));
+          break;
+        case 2:  // a huge count right after the fingerprint area
+          for (size_t i = 8; i < 12 && i < bytes.size(); ++i) bytes[i] = 0x7f;
+          break;
+        default:  // appended junk
+          bytes.push_back(0x42);
+      }
+      hostile.Publish(*channel, bytes);
+      ++sent;
+    }
+    // wrong dimensions, NaN, and a foreign run, well-formed otherwise
+    TransitionChunk wrong = chunk;
+    wrong.obs_dim = 5;
+    wrong.Resize(10, 0);
+    hostile.Publish(transitions, transport::Encode(wrong));
+    TransitionChunk nan = chunk;
+    nan.obs[3] = std::nanf("");
+    hostile.Publish(transitions, transport::Encode(nan));
+    TransitionChunk foreign = chunk;
+    foreign.run_id = "someone-else";
+    hostile.Publish(transport::ChannelName("someone-else", transport::Stream::kTransitions),
+                    transport::Encode(foreign));
+    foreign.run_id = "someone-else-entirely";
+    hostile.Publish(transitions, transport::Encode(foreign));
+    sent += 3;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ExpectAllExitCleanly(run, 120);
+  EXPECT_GT(sent, 100);
+  // counted and dropped; the real actors trained on, losing nothing
+  int64_t rejected = 0;
+  for (const auto& row : ReadCsv(run.run_dir() + "/transport.csv")) {
+    for (const auto& [column, value] : row) {
+      if (column.rfind("rejected_", 0) == 0) rejected += std::stoll(value);
+    }
+    if (row.at("actor") == "0" || row.at("actor") == "1") {
+      EXPECT_EQ(Int(row, "lost"), 0);
+      EXPECT_GT(Int(row, "chunks"), 10);
+    }
+  }
+  EXPECT_GT(rejected, 40);
+}
+
+TEST(RuntimeTest, MismatchedActorIsRejectedByName) {
+  TestRun run(Config(2000));
+  // a second config for the same run, with a different chunk size: a different config hash
+  config::RunConfig other = run.config();
+  other.actor.chunk_steps = 25;
+  const std::string other_path = run.run_dir() + "/other.toml";
+  std::ofstream(other_path) << config::ToToml(other);
+  run.Start("learner");
+  run.Start("actor0", {}, other_path);
+  EXPECT_EQ(run.Wait("actor0", 30), 2) << run.Log("actor0");
+  EXPECT_NE(run.Log("actor0").find("rejected this actor"), std::string::npos);
+  EXPECT_NE(run.Log("learner").find("config_hash"), std::string::npos) << run.Log("learner");
+  run.Signal("learner", SIGTERM);
+  EXPECT_EQ(run.Wait("learner", 5), 0);
+}
+
+}  // namespace
+}  // namespace cher::testing
