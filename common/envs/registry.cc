@@ -4,6 +4,8 @@
 #include <functional>
 #include <map>
 
+#include "common/envs/traffic/highway_env.h"
+#include "common/envs/traffic/ring_road_env.h"
 #include "common/util/check.h"
 
 namespace cher::envs {
@@ -13,7 +15,10 @@ using Factory = std::function<std::unique_ptr<Environment>(const EnvOptions&)>;
 
 // Each task family adds its entries here.
 const std::map<std::string, Factory>& Factories() {
-  static const std::map<std::string, Factory> factories = {};
+  static const std::map<std::string, Factory> factories = {
+      {"highway", [](const EnvOptions& o) { return std::make_unique<traffic::HighwayEnv>(o); }},
+      {"ring", [](const EnvOptions& o) { return std::make_unique<traffic::RingRoadEnv>(o); }},
+  };
   return factories;
 }
 

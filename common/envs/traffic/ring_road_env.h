@@ -1,0 +1,127 @@
+#pragma once
+/// @file
+/// Ring Road (DESIGN.md §7): one controlled vehicle among 21 human drivers on a closed
+/// single-lane ring, stepped in-process through libsumo. See docs/ENVIRONMENTS_TRAFFIC.md.
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "common/envs/env.h"
+#include "common/envs/traffic/idm.h"
+#include "common/envs/traffic/space_time_recorder.h"
+#include "common/envs/traffic/sumo_session.h"
+#include "common/envs/traffic/traffic_common.h"
+#include "common/util/rng.h"
+
+namespace cher::envs::traffic {
+
+/// The Ring Road's settings; every field but the IDM can be set through EnvOptions.
+struct RingRoadConfig {
+  int human_vehicles = 21;           ///< IDM drivers (option "human_vehicles")
+  double length_min_m = 220.0;       ///< ring length drawn uniformly at each reset ("length_min_m")
+  double length_max_m = 270.0;       ///< ("length_max_m")
+  double step_length_s = 0.2;        ///< simulation step
+  int warmup_steps = 1500;           ///< steps before the episode starts ("warmup_steps")
+  int horizon = 1500;                ///< EnvOptions::horizon
+  double max_accel_mps2 = 0.5;       ///< action bound
+  double noise_std = 0.2;            ///< IDM acceleration noise σ, times √dt ("noise_std")
+  bool controlled_as_human = false;  ///< drive the controlled vehicle by IDM and ignore actions
+  bool record_space_time = false;    ///< record every vehicle each step ("record_space_time")
+  bool record_warmup = false;        ///< include the warm-up in the record ("record_warmup")
+  bool sumo_verbose = false;         ///< let SUMO print instead of logging to a file
+  IdmParams idm;                     ///< human drivers
+
+  /// The defaults overridden by `options`. @throws cher::Error for an unknown or bad option.
+  static RingRoadConfig FromOptions(const EnvOptions& options);
+};
+
+/// The Ring Road task.
+///
+/// Observation: the 5 most recent frames, newest first, of [own speed, leader speed, leader gap,
+/// follower speed, follower gap] of the controlled vehicle (m/s and m, not normalised). Action:
+/// its acceleration in ±0.5 m/s². Reward 0.1·mean(v)² over all vehicles. The goal is the
+/// controlled vehicle's desired speed (index 0) in [0, 10] m/s, absolute.
+class RingRoadEnv final : public Environment {
+ public:
+  /// Number of values in one observation frame.
+  static constexpr int kFrameSize = 5;
+  /// Number of frames observed.
+  static constexpr int kFrames = 5;
+
+  /// Builds the task. @throws cher::Error for a bad option or when SUMO is not installed.
+  explicit RingRoadEnv(const EnvOptions& options = {});
+  ~RingRoadEnv() override;
+
+  const EnvSpec& spec() const override { return spec_; }
+  void Reset(uint64_t seed, Observation* obs) override;
+  StepOutcome Step(std::span<const double> action, Observation* obs) override;
+  std::span<const double> info() const override { return info_; }
+  void SetEvalTarget(int index) override;
+  int64_t clipped_actions() const override { return clipped_actions_; }
+  int64_t simulator_faults() const override { return simulator_faults_; }
+
+  /// Writes each episode's space-time record to `path` when the episode ends (needs the option
+  /// "record_space_time" = 1); an empty path writes nothing.
+  void SetSpaceTimePath(std::string path) { space_time_path_ = std::move(path); }
+
+  /// The current episode's space-time record.
+  const std::vector<SpaceTimeSample>& space_time() const { return recorder_.samples(); }
+
+  /// The settings in force.
+  const RingRoadConfig& config() const { return config_; }
+
+  /// Every vehicle's current speed, index 0 the controlled vehicle, then its followers' order
+  /// reversed (vehicle i+1 drives ahead of vehicle i).
+  std::span<const double> speeds_mps() const { return speed_; }
+
+ private:
+  // One simulation step with the controlled vehicle's acceleration `accel` (or IDM when
+  // `as_human`); returns the fault that ended the episode, or nullptr.
+  const char* Advance(double accel, bool as_human, bool count_events);
+  void WriteFrame();
+  void FillObservation(Observation* obs) const;
+  void FillInfo();
+  void FinishEpisode();
+
+  RingRoadConfig config_;
+  EnvSpec spec_;
+  internal::TempDir dir_;
+  internal::SumoSession session_;
+  std::string netconvert_;
+  std::string additional_path_;
+  std::string log_path_;
+  std::string space_time_path_;
+
+  int n_ = 0;  // vehicles
+  std::vector<std::string> ids_;
+  std::vector<double> start_pos_m_;  // ring coordinate of each vehicle's front when inserted
+  std::vector<double> pos_m_;
+  std::vector<double> speed_;
+  std::vector<double> command_;
+  double length_m_ = 0.0;
+  double time_s_ = 0.0;
+  Rng noise_rng_;
+
+  std::array<std::array<double, kFrameSize>, kFrames> frames_{};
+  int newest_frame_ = 0;
+
+  int episode_step_ = 0;
+  bool episode_live_ = false;
+  const char* pending_fault_ = nullptr;  // a fault met during warm-up, reported by Step
+  internal::SpeedStats step_speeds_;
+  internal::SpeedStats episode_speeds_;
+  internal::EventCounters events_;
+  std::vector<double> info_;
+  SpaceTimeRecorder recorder_;
+  bool record_now_ = false;
+  bool record_written_ = false;
+
+  int64_t clipped_actions_ = 0;
+  int64_t simulator_faults_ = 0;
+};
+
+}  // namespace cher::envs::traffic

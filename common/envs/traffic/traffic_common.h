@@ -1,0 +1,152 @@
+#pragma once
+/// @file
+/// Small pieces the Ring Road and the Highway share: option parsing, speed statistics and the
+/// SUMO settings both load with.
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "common/util/check.h"
+
+namespace cher::envs::traffic::internal {
+
+/// Reads named numeric options and rejects, by name, any that nobody asked for.
+class ParamReader {
+ public:
+  /// Reads from `params` (EnvOptions::params) for environment `env_name`.
+  ParamReader(const std::map<std::string, double>& params, std::string env_name)
+      : params_(params), env_name_(std::move(env_name)) {}
+
+  /// The value of `key`, or `fallback` when absent; @throws cher::Error when it lies outside
+  /// [lo, hi] or is not finite.
+  double Get(const std::string& key, double fallback, double lo, double hi) {
+    known_.insert(key);
+    const auto it = params_.find(key);
+    if (it == params_.end()) return fallback;
+    CHER_THROW_UNLESS(std::isfinite(it->second) && it->second >= lo && it->second <= hi, env_name_,
+                      " option '", key, "' is ", it->second, ", expected a value in [", lo, ", ",
+                      hi, "]");
+    return it->second;
+  }
+
+  /// An integer option (the value must be whole).
+  int GetInt(const std::string& key, int fallback, int lo, int hi) {
+    const double value = Get(key, fallback, lo, hi);
+    CHER_THROW_UNLESS(value == std::floor(value), env_name_, " option '", key, "' is ", value,
+                      ", expected a whole number");
+    return static_cast<int>(value);
+  }
+
+  /// A 0/1 option.
+  bool GetFlag(const std::string& key, bool fallback) {
+    return GetInt(key, fallback ? 1 : 0, 0, 1) == 1;
+  }
+
+  /// @throws cher::Error naming every option that was given but not read, and the known ones.
+  void Finish() const {
+    std::string unknown;
+    for (const auto& [key, value] : params_) {
+      if (!known_.contains(key)) unknown += (unknown.empty() ? "" : ", ") + key;
+    }
+    std::string known;
+    for (const auto& key : known_) known += (known.empty() ? "" : ", ") + key;
+    CHER_THROW_UNLESS(unknown.empty(), env_name_, " does not know the option(s) ", unknown,
+                      "; known: ", known);
+  }
+
+ private:
+  const std::map<std::string, double>& params_;
+  std::string env_name_;
+  std::set<std::string> known_;
+};
+
+/// Mean, spread and minimum of speeds pooled over vehicles (and steps).
+struct SpeedStats {
+  double sum = 0.0;
+  double sum_sq = 0.0;
+  int64_t count = 0;
+  double min = std::numeric_limits<double>::infinity();
+
+  void Clear() { *this = SpeedStats{}; }
+  void Add(double v) {
+    sum += v;
+    sum_sq += v * v;
+    ++count;
+    min = std::min(min, v);
+  }
+  double mean() const { return count > 0 ? sum / static_cast<double>(count) : 0.0; }
+  /// Population standard deviation.
+  double stddev() const {
+    if (count == 0) return 0.0;
+    const double m = mean();
+    return std::sqrt(std::max(0.0, sum_sq / static_cast<double>(count) - m * m));
+  }
+  double minimum() const { return count > 0 ? min : 0.0; }
+};
+
+/// Episode counters of unsafe or unusual events.
+struct EventCounters {
+  int64_t collisions = 0;            ///< SUMO-detected collisions
+  int64_t emergency_brakes = 0;      ///< vehicle-steps braking harder than kEmergencyDecelMps2
+  int64_t teleports = 0;             ///< SUMO teleports (disabled, so a fault when seen)
+  int64_t safety_interventions = 0;  ///< vehicle-steps where SUMO's checks changed our command
+};
+
+/// A deceleration beyond this counts as an emergency brake: SUMO's default passenger-car
+/// deceleration; IDM's comfortable deceleration is 2 m/s².
+inline constexpr double kEmergencyDecelMps2 = 4.5;
+
+/// SUMO's realised speed differing from the commanded one by more than this counts as an
+/// intervention of its safety checks.
+inline constexpr double kInterventionToleranceMps = 1e-3;
+
+/// Speed mode of every commanded vehicle: all of SUMO's checks on (safe speed, maximum
+/// acceleration and deceleration, right of way, red lights).
+inline constexpr int kSpeedModeAllChecks = 31;
+
+/// Vehicle types shared by both networks. Krauss with sigma 0 is only SUMO's safety envelope
+/// (its safe speed lets a vehicle stop behind its leader at 7.5 m/s²): the speeds themselves are
+/// ours, set every step. speedDev 0 keeps every vehicle's speed limit exactly the road's.
+inline std::string VehicleTypesXml() {
+  const std::string common =
+      "accel=\"3.0\" decel=\"7.5\" emergencyDecel=\"9.0\" sigma=\"0\" tau=\"1.0\" minGap=\"0\" "
+      "length=\"5\" maxSpeed=\"30\" speedFactor=\"1\" speedDev=\"0\" carFollowModel=\"Krauss\"";
+  return "  <vType id=\"human\" " + common + " color=\"1,1,1\"/>\n  <vType id=\"controlled\" " +
+         common + " color=\"1,0,0\"/>\n";
+}
+
+/// The `sumo` arguments both environments load with: collisions only on real overlap and only
+/// warned about (we end the episode ourselves), teleports off, quiet unless `verbose`.
+inline std::vector<std::string> CommonSumoArgs(double step_length_s, uint64_t seed,
+                                               const std::string& log_path, bool verbose) {
+  std::vector<std::string> args = {"--step-length",
+                                   std::to_string(step_length_s),
+                                   "--seed",
+                                   std::to_string(seed % 2147483647ULL),
+                                   "--time-to-teleport",
+                                   "-1",
+                                   "--collision.action",
+                                   "warn",
+                                   "--collision.mingap-factor",
+                                   "0",
+                                   "--collision.check-junctions",
+                                   "true",
+                                   "--xml-validation",
+                                   "never",
+                                   "--no-step-log",
+                                   "true",
+                                   "--duration-log.disable",
+                                   "true"};
+  if (!verbose) {
+    args.insert(args.end(), {"--log", log_path});
+  }
+  return args;
+}
+
+}  // namespace cher::envs::traffic::internal
