@@ -117,7 +117,8 @@ void RingRoadEnv::Reset(uint64_t seed, Observation* obs) {
   // the ring's length and the drivers' noise come from the seed, on separate streams
   Rng length_rng(seed, 0);
   const double drawn = length_rng.Uniform(config_.length_min_m, config_.length_max_m);
-  length_m_ = std::round(drawn * 100.0) / 100.0;
+  // a multiple of 4 cm: SUMO stores edge lengths in cm, so each quarter is then exact
+  length_m_ = std::round(drawn * 25.0) / 25.0;
   noise_rng_ = Rng(seed, 1);
 
   const std::string net =

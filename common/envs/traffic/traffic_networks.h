@@ -10,9 +10,10 @@ namespace cher::envs::traffic::internal {
 /// Number of arc edges of the ring ("e0".."e3"), each a quarter of its length.
 inline constexpr int kRingEdges = 4;
 
-/// Writes (once per length, rounded to 1 cm, then reused) the network of a closed single-lane
+/// Writes (once per length, in whole centimetres, then reused) the network of a closed single-lane
 /// ring of `length_m` into `dir` and returns its path. `netconvert` is the tool's path; its output
-/// goes to `log_path`. @throws cher::Error when netconvert fails.
+/// goes to `log_path`. @pre length_m is a multiple of 4 cm (SUMO stores lengths in cm).
+/// @throws cher::Error when netconvert fails.
 std::string RingNetwork(const std::string& dir, double length_m, const std::string& netconvert,
                         const std::string& log_path);
 
