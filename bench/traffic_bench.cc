@@ -76,7 +76,8 @@ double BareRingRate(double min_time_s) {
   std::vector<std::string> ids;
   std::vector<double> start(n), pos(n), speed(n, 0.0);
   for (int i = 0; i < n; ++i) {
-    ids.push_back((i == 0 ? "c" : "h") + std::to_string(i));
+    ids.emplace_back(i == 0 ? "c" : "h");
+    ids.back() += std::to_string(i);
     start[i] = kVehicleLengthM + 0.1 + i * length / n;
     const int e = std::min(static_cast<int>(start[i] / edge), internal::kRingEdges - 1);
     libsumo::Vehicle::add(ids[i], "r" + std::to_string(e), i == 0 ? "controlled" : "human", "now",
@@ -128,7 +129,10 @@ double BareHighwayRate(double min_time_s) {
   const double headway = 3600.0 / 2215.0;
   const int capacity = 100000;
   std::vector<std::string> ids;
-  for (int k = 0; k < capacity; ++k) ids.push_back("v" + std::to_string(k));
+  for (int k = 0; k < capacity; ++k) {
+    ids.emplace_back("v");
+    ids.back() += std::to_string(k);
+  }
   std::vector<double> start(capacity), pos(capacity), speed(capacity);
   int first = 0, departed = 0, added = 0;
   double next_insert = 0.0, time = 0.0;

@@ -97,7 +97,10 @@ HighwayEnv::HighwayEnv(const EnvOptions& options)
   headway_s_ = 3600.0 / config_.inflow_veh_per_h;
   const double episode_s = (config_.warmup_steps + config_.horizon + 2) * config_.step_length_s;
   capacity_ = static_cast<int>(std::ceil(episode_s / headway_s_)) + 2;
-  for (int k = 0; k < capacity_; ++k) ids_.push_back("v" + std::to_string(k));
+  for (int k = 0; k < capacity_; ++k) {
+    ids_.emplace_back("v");
+    ids_.back() += std::to_string(k);
+  }
   controlled_.assign(capacity_, 0);
   for (int k = 0; k < capacity_; ++k) {
     controlled_[k] = (k % config_.controlled_every) == config_.controlled_every - 1 ? 1 : 0;

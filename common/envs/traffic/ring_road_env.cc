@@ -94,7 +94,10 @@ RingRoadEnv::RingRoadEnv(const EnvOptions& options)
   additional_path_ = internal::RingAdditional(dir_.path());
 
   n_ = config_.human_vehicles + 1;
-  for (int i = 0; i < n_; ++i) ids_.push_back((i == 0 ? "c" : "h") + std::to_string(i));
+  for (int i = 0; i < n_; ++i) {
+    ids_.emplace_back(i == 0 ? "c" : "h");
+    ids_.back() += std::to_string(i);
+  }
   start_pos_m_.assign(n_, 0.0);
   pos_m_.assign(n_, 0.0);
   speed_.assign(n_, 0.0);

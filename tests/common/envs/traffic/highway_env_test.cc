@@ -70,7 +70,9 @@ TEST(HighwayEnvTest, SlotsHoldControlledVehiclesInTheZoneAndEmptySlotsObserveZer
       EXPECT_GT(frame[2], 0.0) << "leader gap";
       // a vehicle never moves to another slot
       for (int t = 0; t < 10; ++t) {
-        if (t != s) EXPECT_NE(previous[t], slots[s]);
+        if (t != s) {
+          EXPECT_NE(previous[t], slots[s]);
+        }
       }
       kept += previous[s] == slots[s] ? 1 : 0;
     }
