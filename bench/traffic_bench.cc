@@ -80,7 +80,7 @@ double BareRingRate(double min_time_s) {
     ids.back() += std::to_string(i);
     start[i] = kVehicleLengthM + 0.1 + i * length / n;
     const int e = std::min(static_cast<int>(start[i] / edge), internal::kRingEdges - 1);
-    libsumo::Vehicle::add(ids[i], "r" + std::to_string(e), i == 0 ? "controlled" : "human", "now",
+    libsumo::Vehicle::add(ids[i], internal::RingRouteId(e), i == 0 ? "controlled" : "human", "now",
                           "0", std::to_string(start[i] - e * edge), "0");
   }
   libsumo::Simulation::step();
@@ -97,8 +97,9 @@ double BareRingRate(double min_time_s) {
       const int leader = (i + 1) % n;
       const double gap = std::fmod(pos[leader] - pos[i] + length, length) - kVehicleLengthM;
       const double a =
-          i == 0 ? 0.0
-                 : IdmAcceleration(idm, speed[i], speed[leader], gap, 30.0) + noise * rng.Normal();
+          i == 0 && !warming_up
+              ? 0.0
+              : IdmAcceleration(idm, speed[i], speed[leader], gap, 30.0) + noise * rng.Normal();
       libsumo::Vehicle::setSpeed(ids[i], std::max(0.0, speed[i] + a * dt));
     }
     libsumo::Simulation::step();

@@ -242,7 +242,10 @@ const char* HighwayEnv::Advance(std::span<const double> accel, bool as_human, bo
     }
   } catch (const std::exception& e) {
     std::cerr << "cher highway: SUMO error at t=" << time_s_ << " s: " << e.what() << "\n";
-    return "simulator_error";
+    // a vehicle that vanished makes the next call on it fail: name that, not the symptom
+    const bool lost =
+        libsumo::Simulation::isLoaded() && libsumo::Vehicle::getIDCount() != departed_ - first_;
+    return lost ? "vehicle_lost" : "simulator_error";
   }
   UpdateSlots();
   return nullptr;

@@ -140,7 +140,7 @@ void RingRoadEnv::Reset(uint64_t seed, Observation* obs) {
       start_pos_m_[i] = kVehicleLengthM + 0.1 + i * spacing_m;
       const int edge =
           std::min(static_cast<int>(start_pos_m_[i] / edge_m), internal::kRingEdges - 1);
-      libsumo::Vehicle::add(ids_[i], "r" + std::to_string(edge), i == 0 ? "controlled" : "human",
+      libsumo::Vehicle::add(ids_[i], internal::RingRouteId(edge), i == 0 ? "controlled" : "human",
                             "now", "0", std::to_string(start_pos_m_[i] - edge * edge_m), "0");
     }
     libsumo::Simulation::step();
@@ -227,7 +227,9 @@ const char* RingRoadEnv::Advance(double accel, bool as_human, bool count_events)
     }
   } catch (const std::exception& e) {
     std::cerr << "cher ring: SUMO error at t=" << time_s_ << " s: " << e.what() << "\n";
-    return "simulator_error";
+    // a vehicle that vanished makes the next call on it fail: name that, not the symptom
+    const bool lost = libsumo::Simulation::isLoaded() && libsumo::Vehicle::getIDCount() != n_;
+    return lost ? "vehicle_lost" : "simulator_error";
   }
   WriteFrame();
   return nullptr;

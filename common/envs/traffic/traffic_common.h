@@ -122,7 +122,8 @@ inline std::string VehicleTypesXml() {
 }
 
 /// The `sumo` arguments both environments load with: collisions only on real overlap and only
-/// warned about (we end the episode ourselves), teleports off, quiet unless `verbose`.
+/// warned about (we end the episode ourselves), teleports off, quiet unless `verbose` (then
+/// SUMO prints its messages and warnings; otherwise messages go to `log_path`, warnings nowhere).
 inline std::vector<std::string> CommonSumoArgs(double step_length_s, uint64_t seed,
                                                const std::string& log_path, bool verbose) {
   std::vector<std::string> args = {"--step-length",
@@ -144,7 +145,8 @@ inline std::vector<std::string> CommonSumoArgs(double step_length_s, uint64_t se
                                    "--duration-log.disable",
                                    "true"};
   if (!verbose) {
-    args.insert(args.end(), {"--log", log_path});
+    // SUMO prints warnings to the console even with --log; our own line reports faults
+    args.insert(args.end(), {"--log", log_path, "--no-warnings", "true"});
   }
   return args;
 }

@@ -10,6 +10,13 @@ namespace cher::envs::traffic::internal {
 /// Number of arc edges of the ring ("e0".."e3"), each a quarter of its length.
 inline constexpr int kRingEdges = 4;
 
+/// The id of the ring's route that starts on edge "e<edge>".
+inline std::string RingRouteId(int edge) {
+  std::string id = "r";
+  id += std::to_string(edge);
+  return id;
+}
+
 /// Writes (once per length, in whole centimetres, then reused) the network of a closed single-lane
 /// ring of `length_m` into `dir` and returns its path. `netconvert` is the tool's path; its output
 /// goes to `log_path`. @pre length_m is a multiple of 4 cm (SUMO stores lengths in cm).

@@ -272,6 +272,43 @@ TEST(RingRoadEnvTest, ProcessesRunSideBySide) {
   }
 }
 
+// Breaks the running simulation with `sabotage`, then expects the next step to end the episode
+// as truncated for `reason`, without a crash, and a reset to recover.
+template <typename Sabotage>
+void ExpectFaultTruncates(Sabotage sabotage, const std::string& reason) {
+  RingRoadEnv dut(Short(20, 100));
+  Observation obs = Observation::For(dut.spec());
+  dut.Reset(3, &obs);
+  const double action = 0.0;
+  dut.Step({&action, 1}, &obs);
+  sabotage();
+  StepOutcome out;
+  for (int step = 0; step < 5 && !out.truncated; ++step) out = dut.Step({&action, 1}, &obs);
+  EXPECT_TRUE(out.truncated);
+  EXPECT_EQ(out.truncation_reason, reason);
+  EXPECT_EQ(dut.info()[InfoIndex(dut, "success")], 0.0);
+  EXPECT_EQ(dut.simulator_faults(), 1);
+  EXPECT_THROW(dut.Step({&action, 1}, &obs), Error) << "stepping a finished episode";
+  dut.Reset(4, &obs);
+  out = dut.Step({&action, 1}, &obs);
+  EXPECT_FALSE(out.truncated);
+  EXPECT_EQ(dut.info()[InfoIndex(dut, "success")], 1.0);
+}
+
+TEST(RingRoadEnvTest, LostVehicleTruncatesTheEpisode) {
+  ExpectFaultTruncates([] { libsumo::Vehicle::remove("h5"); }, "vehicle_lost");
+}
+
+TEST(RingRoadEnvTest, CollisionTruncatesTheEpisode) {
+  // put h4 onto h5: an overlap SUMO reports as a collision
+  ExpectFaultTruncates(
+      [] {
+        libsumo::Vehicle::moveTo("h4", libsumo::Vehicle::getLaneID("h5"),
+                                 libsumo::Vehicle::getLanePosition("h5") - 1.0);
+      },
+      "collision");
+}
+
 TEST(RingRoadEnvTest, BadOptionsAreRejectedByName) {
   EnvOptions options;
   options.params["warmup"] = 10;
