@@ -121,6 +121,25 @@ TEST(RingRoadEnvTest, LengthDrawIsSeededAndInRange) {
   EXPECT_EQ(std::unique(lengths.begin(), lengths.end()), lengths.end()) << "repeated lengths";
 }
 
+TEST(RingRoadEnvTest, NoiseIsSeeded) {
+  // one fixed length, so only the drivers' noise can tell two seeds apart
+  EnvOptions options = Short(50, 200);
+  options.params["length_min_m"] = 240.0;
+  options.params["length_max_m"] = 240.0;
+  RingRoadEnv dut(options);
+  const auto speeds_after = [&dut](uint64_t seed) {
+    Observation obs = Observation::For(dut.spec());
+    dut.Reset(seed, &obs);
+    const double action = 0.0;
+    for (int step = 0; step < 100; ++step) dut.Step({&action, 1}, &obs);
+    return std::vector<double>(dut.speeds_mps().begin(), dut.speeds_mps().end());
+  };
+  const std::vector<double> first = speeds_after(7);
+  EXPECT_EQ(dut.info()[InfoIndex(dut, "ring_length_m")], 240.0);
+  EXPECT_EQ(speeds_after(7), first);
+  EXPECT_NE(speeds_after(8), first);
+}
+
 TEST(RingRoadEnvTest, ObservationAgreesWithSumo) {
   RingRoadEnv dut(Short(200, 100));
   Observation obs = Observation::For(dut.spec());
