@@ -5,6 +5,8 @@
 #include <map>
 
 #include "common/envs/mujoco/mujoco_envs.h"
+#include "common/envs/traffic/highway_env.h"
+#include "common/envs/traffic/ring_road_env.h"
 #include "common/util/check.h"
 
 namespace cher::envs {
@@ -19,6 +21,8 @@ const std::map<std::string, Factory>& Factories() {
       {"ant-gather", &MakeAntGather},
       {"ant-maze", &MakeAntMaze},
       {"point-maze", &MakePointMaze},
+      {"highway", [](const EnvOptions& o) { return std::make_unique<traffic::HighwayEnv>(o); }},
+      {"ring", [](const EnvOptions& o) { return std::make_unique<traffic::RingRoadEnv>(o); }},
   };
   return factories;
 }
