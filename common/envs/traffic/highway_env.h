@@ -2,7 +2,7 @@
 /// @file
 /// Highway (DESIGN.md §7): an open single-lane road with inflow, a slow downstream stretch that
 /// seeds stop-and-go waves, and 1 in 12 vehicles controlled by one centralised policy through a
-/// fixed number of slots. See docs/ENVIRONMENTS_TRAFFIC.md.
+/// fixed number of slots. See docs/ENVIRONMENTS.md (traffic tasks).
 
 #include <cstdint>
 #include <span>

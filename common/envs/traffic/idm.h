@@ -2,7 +2,7 @@
 /// @file
 /// The Intelligent Driver Model that every human-driven vehicle follows, computed by cher itself
 /// (not by SUMO's car-following model) so that the paper's Gaussian acceleration noise can be
-/// added; see docs/ENVIRONMENTS_TRAFFIC.md.
+/// added; see docs/ENVIRONMENTS.md (traffic tasks).
 
 #include <algorithm>
 #include <cmath>

@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// Ring Road (DESIGN.md §7): one controlled vehicle among 21 human drivers on a closed
-/// single-lane ring, stepped in-process through libsumo. See docs/ENVIRONMENTS_TRAFFIC.md.
+/// single-lane ring, stepped in-process through libsumo. See docs/ENVIRONMENTS.md (traffic tasks).
 
 #include <array>
 #include <cstdint>
