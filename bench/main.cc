@@ -1,0 +1,162 @@
+// cher-bench: runs benchmark suites and prints their rows as a table or as CSV (DESIGN.md §4).
+#include <malloc.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "bench/bench_row.h"
+#include "bench/suites.h"
+#include "cher/build_info.h"
+#include "common/nn/kernels.h"
+
+namespace cher::bench {
+namespace {
+
+struct Suite {
+  const char* name;
+  SuiteFunction run;
+};
+
+// Every suite, in the order `all` runs them. Adding a suite: one line here.
+constexpr Suite kSuites[] = {
+    {"nn", &RunNnSuite},
+};
+
+void Usage(std::FILE* out) {
+  std::fprintf(out,
+               "usage: cher-bench SUITE [--csv] [--min-time SECONDS] [--repetitions N]\n"
+               "  SUITE          all, or one of:");
+  for (const Suite& suite : kSuites) std::fprintf(out, " %s", suite.name);
+  std::fprintf(out,
+               "\n  --csv          only CSV on standard output "
+               "(benchmark,ours,reference,ratio,unit)\n"
+               "  --min-time S   least seconds spent timing each figure (default 1)\n"
+               "  --repetitions  timed repetitions per figure; the median is reported "
+               "(default 5)\n");
+}
+
+[[noreturn]] void BadArguments(const std::string& reason) {
+  std::fprintf(stderr, "cher-bench: %s (try --help)\n", reason.c_str());
+  std::exit(2);
+}
+
+// A plain decimal with about six significant digits and no exponent.
+std::string Decimal(double value) {
+  const double magnitude = value < 0 ? -value : value;
+  int decimals = 6;
+  for (double limit = 1.0; decimals > 0 && magnitude >= limit; limit *= 10) --decimals;
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.*f", decimals, value);
+  return buffer;
+}
+
+void PrintCsv(const std::vector<BenchRow>& rows) {
+  std::printf("benchmark,ours,reference,ratio,unit\n");
+  for (const BenchRow& row : rows) {
+    const std::optional<double> ratio = Ratio(row);
+    std::printf("%s,%s,%s,%s,%s\n", row.name.c_str(), Decimal(row.ours).c_str(),
+                row.reference ? Decimal(*row.reference).c_str() : "",
+                ratio ? Decimal(*ratio).c_str() : "", UnitName(row.unit));
+  }
+}
+
+void PrintTable(const std::vector<BenchRow>& rows) {
+  std::printf("%-40s %14s %14s %8s  %s\n", "benchmark", "ours", "reference", "ratio", "unit");
+  for (const BenchRow& row : rows) {
+    const std::optional<double> ratio = Ratio(row);
+    std::printf("%-40s %14s %14s %8s  %s\n", row.name.c_str(), Decimal(row.ours).c_str(),
+                row.reference ? Decimal(*row.reference).c_str() : "-",
+                ratio ? Decimal(*ratio).c_str() : "-", UnitName(row.unit));
+  }
+}
+
+int Main(int argc, char** argv) {
+  std::vector<const Suite*> selected;
+  bool csv = false;
+  BenchOptions options;
+  for (int i = 1; i < argc; ++i) {
+    const std::string_view arg = argv[i];
+    auto value = [&](const char* flag) -> std::string {
+      if (i + 1 >= argc) BadArguments(std::string(flag) + " needs a value");
+      return argv[++i];
+    };
+    if (arg == "--help" || arg == "-h") {
+      Usage(stdout);
+      return 0;
+    } else if (arg == "--csv") {
+      csv = true;
+    } else if (arg == "--min-time") {
+      const std::string text = value("--min-time");
+      char* end = nullptr;
+      options.min_time_s = std::strtod(text.c_str(), &end);
+      if (*end != '\0' || !(options.min_time_s > 0)) {
+        BadArguments("--min-time needs a positive number of seconds, got '" + text + "'");
+      }
+    } else if (arg == "--repetitions") {
+      const std::string text = value("--repetitions");
+      char* end = nullptr;
+      const long n = std::strtol(text.c_str(), &end, 10);
+      if (*end != '\0' || n < 1 || n > 1000) {
+        BadArguments("--repetitions needs an integer from 1 to 1000, got '" + text + "'");
+      }
+      options.repetitions = static_cast<int>(n);
+    } else if (!arg.empty() && arg[0] == '-') {
+      BadArguments("unknown option '" + std::string(arg) + "'");
+    } else if (arg == "all") {
+      for (const Suite& suite : kSuites) selected.push_back(&suite);
+    } else {
+      const Suite* found = nullptr;
+      for (const Suite& suite : kSuites) {
+        if (arg == suite.name) found = &suite;
+      }
+      if (found == nullptr) {
+        std::string known;
+        for (const Suite& suite : kSuites) known += std::string(" ") + suite.name;
+        BadArguments("unknown suite '" + std::string(arg) + "'; known: all" + known);
+      }
+      selected.push_back(found);
+    }
+  }
+  if (selected.empty()) BadArguments("name a suite");
+
+  // glibc hands freed memory above the trim threshold back to the OS and serves large blocks
+  // with mmap, so code that allocates and frees scratch per call pays page faults every time
+  // (DESIGN.md §8: 3× at batch 256). The nn core allocates nothing per call; this keeps suites
+  // of code that does allocate from measuring the allocator instead.
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
+  mallopt(M_MMAP_THRESHOLD, 512 << 20);
+
+  std::fprintf(stderr,
+               "cher-bench: arch %s (flags '%s'), %s, %s build, nn kernels %s, 1 thread, "
+               "min-time %.2f s, %d repetitions, medians\n",
+               build_info::kArch, build_info::kArchFlags, build_info::kCompiler,
+               build_info::kBuildType, nn::internal::KernelVariant(), options.min_time_s,
+               options.repetitions);
+  std::vector<BenchRow> rows;
+  for (const Suite* suite : selected) {
+    std::vector<BenchRow> suite_rows = suite->run(options);
+    rows.insert(rows.end(), suite_rows.begin(), suite_rows.end());
+  }
+  if (csv) {
+    PrintCsv(rows);
+  } else {
+    PrintTable(rows);
+  }
+  return 0;
+}
+
+}  // namespace
+}  // namespace cher::bench
+
+int main(int argc, char** argv) {
+  try {
+    return cher::bench::Main(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "cher-bench: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,68 @@
+#!/usr/bin/python3
+"""Merges cher-bench's CSV with torch_reference.py's CSV into benchmark,ours,reference,ratio,unit.
+
+A row whose reference cher-bench measured itself keeps it; an empty one takes PyTorch's figure of
+the same name. ratio = ours/reference for per_s, reference/ours for times and costs (DESIGN.md §4).
+"""
+import argparse
+import csv
+import sys
+
+
+def decimal(value):
+    """A plain decimal with about six significant digits, as cher-bench prints them."""
+    magnitude = abs(value)
+    decimals = 6
+    limit = 1.0
+    while decimals > 0 and magnitude >= limit:
+        decimals -= 1
+        limit *= 10
+    return f"{value:.{decimals}f}"
+
+
+def ratio(ours, reference, unit):
+    if reference is None:
+        return None
+    if unit == "per_s":
+        return ours / reference if reference else None
+    return reference / ours if ours else None
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("ours", help="cher-bench --csv output")
+    parser.add_argument("reference", help="torch_reference.py CSV output")
+    parser.add_argument("--csv", action="store_true", help="CSV instead of an aligned table")
+    args = parser.parse_args()
+    with open(args.reference) as f:
+        torch_rows = {r["benchmark"]: r for r in csv.DictReader(f)}
+    rows = []
+    with open(args.ours) as f:
+        for r in csv.DictReader(f):
+            ours = float(r["ours"])
+            reference = float(r["reference"]) if r["reference"] else None
+            if reference is None and r["benchmark"] in torch_rows:
+                peer = torch_rows[r["benchmark"]]
+                if peer["unit"] != r["unit"]:
+                    sys.exit(f"bench/run: {r['benchmark']} is in {r['unit']} but the reference "
+                             f"in {peer['unit']}")
+                reference = float(peer["reference"])
+            rows.append((r["benchmark"], ours, reference, ratio(ours, reference, r["unit"]),
+                         r["unit"]))
+    cells = [(name, decimal(ours), "" if ref is None else decimal(ref),
+              "" if rat is None else decimal(rat), unit) for name, ours, ref, rat, unit in rows]
+    if args.csv:
+        writer = csv.writer(sys.stdout, lineterminator="\n")
+        writer.writerow(["benchmark", "ours", "reference", "ratio", "unit"])
+        writer.writerows(cells)
+        return
+    header = ("benchmark", "ours", "reference", "ratio", "unit")
+    table = [header] + [tuple(c or "-" for c in row) for row in cells]
+    widths = [max(len(row[i]) for row in table) for i in range(5)]
+    for row in table:
+        print(f"{row[0]:<{widths[0]}}  {row[1]:>{widths[1]}}  {row[2]:>{widths[2]}}  "
+              f"{row[3]:>{widths[3]}}  {row[4]}")
+
+
+if __name__ == "__main__":
+    main()

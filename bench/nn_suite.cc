@@ -1,0 +1,95 @@
+// The nn suite: the shapes of TD3 (DESIGN.md §6) at the batch sizes the learner uses.
+#include <cstdio>
+#include <vector>
+
+#include "bench/suites.h"
+#include "bench/timing.h"
+#include "common/nn/adam.h"
+#include "common/nn/mlp.h"
+#include "common/util/rng.h"
+
+namespace cher::bench {
+namespace {
+
+// The shapes bench/torch_reference.py mirrors: state 30, action 8, critic input 30 + 8.
+constexpr int kStateDim = 30;
+constexpr int kActionDim = 8;
+
+nn::MlpShape ActorShape() {
+  nn::MlpShape shape;
+  shape.input_dim = kStateDim;
+  shape.hidden = {256, 256};
+  shape.output_dim = kActionDim;
+  shape.output = nn::OutputActivation::kTanhScaled;
+  shape.output_low.assign(kActionDim, -1.0f);
+  shape.output_high.assign(kActionDim, 1.0f);
+  return shape;
+}
+
+nn::MlpShape CriticShape() {
+  nn::MlpShape shape;
+  shape.input_dim = kStateDim + kActionDim;
+  shape.hidden = {256, 256};
+  shape.output_dim = 1;
+  return shape;
+}
+
+nn::Matrix Filled(int rows, int cols, Rng& rng) {
+  nn::Matrix m(rows, cols);
+  for (int64_t i = 0; i < m.size(); ++i) m.data()[i] = static_cast<float>(rng.Normal());
+  return m;
+}
+
+// Updates per second of zero-grad, forward, backward from a fixed dL/doutput (parameter
+// gradients only, as in a TD3 update) and one Adam step.
+double UpdatesPerSecond(const nn::MlpShape& shape, int batch, const BenchOptions& options,
+                        Rng& rng) {
+  nn::Mlp net(shape);
+  net.Initialize(rng);
+  nn::Adam adam(net.num_params());
+  const nn::Matrix input = Filled(shape.input_dim, batch, rng);
+  // dL/dq of a mean-squared loss is of the order 1/batch; the values do not change the cost
+  const nn::Matrix grad_output = Filled(shape.output_dim, batch, rng) / static_cast<float>(batch);
+  const double seconds = MedianSecondsPerCall(options, [&] {
+    net.ZeroGrad();
+    const nn::Matrix& out = net.Forward(input);
+    DoNotOptimize(out.data()[0]);
+    net.Backward(grad_output, nn::kParamGrads);
+    adam.Step(net.grads(), net.params());
+  });
+  return 1.0 / seconds;
+}
+
+}  // namespace
+
+std::vector<BenchRow> RunNnSuite(const BenchOptions& options) {
+  Rng rng(2024);
+  std::vector<BenchRow> rows;
+
+  std::fprintf(stderr, "cher-bench nn: actor_infer_b1\n");
+  {
+    nn::Mlp actor(ActorShape());
+    actor.Initialize(rng);
+    std::vector<float> state(kStateDim), action(kActionDim);
+    for (float& s : state) s = static_cast<float>(rng.Normal());
+    const double seconds = MedianSecondsPerCall(options, [&] {
+      actor.Infer(state, action);
+      DoNotOptimize(action[0]);
+    });
+    rows.push_back({"actor_infer_b1", seconds * 1e6, std::nullopt, Unit::kUs});
+  }
+  for (int batch : {128, 256}) {
+    const std::string suffix = "_b" + std::to_string(batch);
+    std::fprintf(stderr, "cher-bench nn: critic_fwd_bwd_adam%s\n", suffix.c_str());
+    rows.push_back({"critic_fwd_bwd_adam" + suffix,
+                    UpdatesPerSecond(CriticShape(), batch, options, rng), std::nullopt,
+                    Unit::kPerS});
+    std::fprintf(stderr, "cher-bench nn: actor_fwd_bwd_adam%s\n", suffix.c_str());
+    rows.push_back({"actor_fwd_bwd_adam" + suffix,
+                    UpdatesPerSecond(ActorShape(), batch, options, rng), std::nullopt,
+                    Unit::kPerS});
+  }
+  return rows;
+}
+
+}  // namespace cher::bench

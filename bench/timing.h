@@ -1,0 +1,53 @@
+#pragma once
+/// @file
+/// Timing helpers shared by the benchmark suites: warm-up, calibrated repetitions, medians.
+
+#include <algorithm>
+#include <chrono>
+#include <cstdint>
+#include <vector>
+
+#include "bench/bench_row.h"
+
+namespace cher::bench {
+
+/// Stops the compiler from discarding a value a benchmark computes.
+template <typename T>
+inline void DoNotOptimize(const T& value) {
+  asm volatile("" : : "r,m"(value) : "memory");
+}
+
+/// The median seconds per call of `fn`: a warm-up of a tenth of the time budget (at least one
+/// call), then options.repetitions timed runs of equal call counts, together lasting about
+/// options.min_time_s, each timed with steady_clock.
+template <typename Fn>
+double MedianSecondsPerCall(const BenchOptions& options, Fn&& fn) {
+  using Clock = std::chrono::steady_clock;
+  const int repetitions = std::max(1, options.repetitions);
+  // warm up, and learn how long one call takes
+  const double warmup_s = std::max(0.02, 0.1 * options.min_time_s);
+  int64_t warm_calls = 0;
+  const auto warm_start = Clock::now();
+  double elapsed = 0.0;
+  do {
+    fn();
+    ++warm_calls;
+    elapsed = std::chrono::duration<double>(Clock::now() - warm_start).count();
+  } while (elapsed < warmup_s);
+  const double per_call = elapsed / static_cast<double>(warm_calls);
+  const int64_t calls = std::max<int64_t>(
+      1, static_cast<int64_t>(options.min_time_s / repetitions / std::max(per_call, 1e-9)));
+
+  std::vector<double> seconds;
+  for (int r = 0; r < repetitions; ++r) {
+    const auto start = Clock::now();
+    for (int64_t i = 0; i < calls; ++i) fn();
+    seconds.push_back(std::chrono::duration<double>(Clock::now() - start).count() /
+                      static_cast<double>(calls));
+  }
+  std::sort(seconds.begin(), seconds.end());
+  const size_t n = seconds.size();
+  return n % 2 == 1 ? seconds[n / 2] : 0.5 * (seconds[n / 2 - 1] + seconds[n / 2]);
+}
+
+}  // namespace cher::bench

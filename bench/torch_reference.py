@@ -1,0 +1,166 @@
+#!/usr/bin/python3
+"""PyTorch peer of cher-bench: the same shapes and operations, timed the same way.
+
+Run with Debian's interpreter (/usr/bin/python3, which sees python3-torch). Prints CSV rows
+(benchmark,reference,unit) on standard output, or JSON with --json; what torch runs on (version,
+BLAS as built and as loaded, OPENBLAS_CORETYPE, threads) goes to standard error, and into the JSON.
+"""
+import os
+
+# one thread everywhere, before torch loads OpenBLAS (whose pthread build has its own pool)
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import statistics  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+
+import torch  # noqa: E402
+
+STATE_DIM = 30
+ACTION_DIM = 8
+
+
+def median_seconds_per_call(fn, min_time_s, repetitions):
+    """Warm-up of a tenth of the budget, then `repetitions` equal runs; the median per call."""
+    warmup_s = max(0.02, 0.1 * min_time_s)
+    calls = 0
+    start = time.perf_counter()
+    while True:
+        fn()
+        calls += 1
+        elapsed = time.perf_counter() - start
+        if elapsed >= warmup_s:
+            break
+    per_call = elapsed / calls
+    n = max(1, int(min_time_s / repetitions / max(per_call, 1e-9)))
+    seconds = []
+    for _ in range(repetitions):
+        start = time.perf_counter()
+        for _ in range(n):
+            fn()
+        seconds.append((time.perf_counter() - start) / n)
+    return statistics.median(seconds)
+
+
+class TanhScaled(torch.nn.Module):
+    """low + (tanh(z) + 1)/2·(high − low), as cher's kTanhScaled output."""
+
+    def __init__(self, low, high):
+        super().__init__()
+        self.register_buffer("center", (high + low) / 2)
+        self.register_buffer("scale", (high - low) / 2)
+
+    def forward(self, z):
+        return self.center + self.scale * torch.tanh(z)
+
+
+def mlp(input_dim, output_dim, tanh_scaled):
+    layers = [torch.nn.Linear(input_dim, 256), torch.nn.ReLU(),
+              torch.nn.Linear(256, 256), torch.nn.ReLU(),
+              torch.nn.Linear(256, output_dim)]
+    if tanh_scaled:
+        layers.append(TanhScaled(-torch.ones(output_dim), torch.ones(output_dim)))
+    return torch.nn.Sequential(*layers)
+
+
+def updates_per_second(net, input_dim, output_dim, batch, min_time_s, repetitions):
+    """zero_grad, forward, backward from a fixed dL/doutput, Adam step: as cher's rows."""
+    optimizer = torch.optim.Adam(net.parameters(), lr=3e-4)
+    x = torch.randn(batch, input_dim)
+    grad_output = torch.randn(batch, output_dim) / batch
+
+    def step():
+        optimizer.zero_grad()
+        out = net(x)
+        out.backward(grad_output)
+        optimizer.step()
+
+    return 1.0 / median_seconds_per_call(step, min_time_s, repetitions)
+
+
+def nn_suite(min_time_s, repetitions):
+    rows = []
+    actor = mlp(STATE_DIM, ACTION_DIM, True)
+    state = torch.randn(1, STATE_DIM)
+
+    def infer():
+        with torch.no_grad():
+            actor(state)
+
+    print("torch_reference nn: actor_infer_b1", file=sys.stderr)
+    rows.append(("actor_infer_b1", median_seconds_per_call(infer, min_time_s, repetitions) * 1e6,
+                 "us"))
+    for batch in (128, 256):
+        for name, input_dim, output_dim, tanh_scaled in (
+                ("critic", STATE_DIM + ACTION_DIM, 1, False),
+                ("actor", STATE_DIM, ACTION_DIM, True)):
+            row = f"{name}_fwd_bwd_adam_b{batch}"
+            print(f"torch_reference nn: {row}", file=sys.stderr)
+            net = mlp(input_dim, output_dim, tanh_scaled)
+            rows.append((row, updates_per_second(net, input_dim, output_dim, batch, min_time_s,
+                                                 repetitions), "per_s"))
+    return rows
+
+
+# Suites with a PyTorch peer; other suites' references are measured inside cher-bench.
+SUITES = {"nn": nn_suite}
+
+
+def loaded_blas():
+    """The BLAS/LAPACK shared objects actually mapped into this process."""
+    found = set()
+    with open("/proc/self/maps") as maps:
+        for line in maps:
+            path = line.split()[-1] if len(line.split()) >= 6 else ""
+            base = os.path.basename(path)
+            if "blas" in base or "lapack" in base:
+                found.add(os.path.realpath(path))
+    return sorted(found)
+
+
+def environment():
+    config = torch.__config__.show()
+    blas_info = [part.strip().removeprefix("- Build settings: ") for line in config.splitlines() for part in line.split(",")
+                 if "BLAS_INFO" in part or "LAPACK_INFO" in part]
+    return {
+        "torch": torch.__version__,
+        "threads": torch.get_num_threads(),
+        "blas_built": blas_info,
+        "blas_loaded": loaded_blas(),
+        "OPENBLAS_CORETYPE": os.environ.get("OPENBLAS_CORETYPE", "(unset)"),
+        "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS"),
+        "python": sys.executable,
+    }
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("suite", help="all or one of: " + " ".join(SUITES) +
+                        " (a suite without a PyTorch peer prints no rows)")
+    parser.add_argument("--json", action="store_true", help="JSON instead of CSV")
+    parser.add_argument("--min-time", type=float, default=1.0)
+    parser.add_argument("--repetitions", type=int, default=5)
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    torch.manual_seed(0)
+    env = environment()
+    print("torch_reference: " + json.dumps(env), file=sys.stderr)
+    suites = list(SUITES) if args.suite == "all" else [s for s in [args.suite] if s in SUITES]
+    rows = []
+    for suite in suites:
+        rows += SUITES[suite](args.min_time, args.repetitions)
+    if args.json:
+        print(json.dumps({"environment": env,
+                          "rows": [{"benchmark": n, "reference": v, "unit": u}
+                                   for n, v, u in rows]}, indent=1))
+    else:
+        print("benchmark,reference,unit")
+        for name, value, unit in rows:
+            print(f"{name},{value:.6f},{unit}")
+
+
+if __name__ == "__main__":
+    main()
