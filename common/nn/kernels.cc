@@ -3,9 +3,12 @@
 #include <algorithm>
 
 namespace cher::nn::internal {
+
+#if !CHER_NN_AVX2
 namespace {
 
 // Portable versions: loop orders the compiler vectorises (unit stride innermost), no scratch.
+// They are the implementation on builds without AVX2 and FMA (CHER_ARCH=portable).
 
 void ApplyEpilogue(int m, int n, float* c, int ldc, Epilogue epilogue, const float* aux,
                    int ldaux) {
@@ -72,13 +75,24 @@ void Gemv(int m, int k, const float* w, int ldw, const float* x, const float* bi
   }
 }
 
+#endif  // CHER_NN_AVX2
+
+#if !CHER_NN_AVX2
 void Transpose(int m, int n, const float* in, int ldin, float* out, int ldout) {
-  for (int j = 0; j < n; ++j) {
-    for (int i = 0; i < m; ++i) {
-      out[j + static_cast<long>(i) * ldout] = in[i + static_cast<long>(j) * ldin];
+  // tiles of 16 × 16 keep both the reads and the strided writes within a few cache lines
+  constexpr int kTile = 16;
+  for (int j0 = 0; j0 < n; j0 += kTile) {
+    for (int i0 = 0; i0 < m; i0 += kTile) {
+      const int j1 = std::min(n, j0 + kTile), i1 = std::min(m, i0 + kTile);
+      for (int j = j0; j < j1; ++j) {
+        for (int i = i0; i < i1; ++i) {
+          out[j + static_cast<long>(i) * ldout] = in[i + static_cast<long>(j) * ldin];
+        }
+      }
     }
   }
 }
+#endif
 
 void AddRowSums(int m, int n, const float* a, int lda, float* sums) {
   for (int j = 0; j < n; ++j) {
@@ -87,6 +101,8 @@ void AddRowSums(int m, int n, const float* a, int lda, float* sums) {
   }
 }
 
+#if !CHER_NN_AVX2
 const char* KernelVariant() { return "portable"; }
+#endif
 
 }  // namespace cher::nn::internal

@@ -4,6 +4,14 @@
 /// cher::nn; callers use Mlp. Every kernel works on raw pointers with leading dimensions and
 /// allocates nothing.
 
+// The AVX2 + FMA kernels (kernels_avx2.cc) replace the portable ones (kernels.cc) when the
+// instruction set allows; the default build (x86-64-v3) and -march=native do.
+#if defined(__AVX2__) && defined(__FMA__)
+#define CHER_NN_AVX2 1
+#else
+#define CHER_NN_AVX2 0
+#endif
+
 namespace cher::nn::internal {
 
 /// What a product does to its result before storing it.

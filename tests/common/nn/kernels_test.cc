@@ -82,6 +82,35 @@ TEST(KernelsTest, GemmNTAccumulateMatchesReference) {
   }
 }
 
+TEST(KernelsTest, DeepProductsBeyondThePackedDepthMatchReference) {
+  // depths past the kernels' packing limit take the unpacked path
+  Rng rng(5);
+  for (int m : {9, 16, 33}) {
+    for (int k : {1023, 1024, 1025, 2100}) {
+      const int n = 7;
+      const std::vector<float> a = Random(static_cast<size_t>(m) * k, rng);
+      const std::vector<float> b = Random(static_cast<size_t>(k) * n, rng);
+      const std::vector<float> bias = Random(m, rng);
+      std::vector<float> nn(static_cast<size_t>(m) * n), nt(static_cast<size_t>(m) * n, 0.5f);
+      GemmNN(m, n, k, a.data(), m, b.data(), k, nn.data(), m, Epilogue::kBias, bias.data(), 0);
+      // the NT product takes B as n × k
+      std::vector<float> bt(static_cast<size_t>(n) * k);
+      for (int p = 0; p < k; ++p) {
+        for (int j = 0; j < n; ++j) bt[j + p * n] = b[p + j * k];
+      }
+      GemmNTAccumulate(m, n, k, a.data(), m, bt.data(), n, nt.data(), m);
+      for (int j = 0; j < n; ++j) {
+        for (int i = 0; i < m; ++i) {
+          double sum = 0;
+          for (int p = 0; p < k; ++p) sum += double{a[i + p * m]} * b[p + j * k];
+          ASSERT_NEAR(nn[i + j * m], sum + bias[i], 1e-5 * k) << "m " << m << " k " << k;
+          ASSERT_NEAR(nt[i + j * m], sum + 0.5, 1e-5 * k) << "m " << m << " k " << k;
+        }
+      }
+    }
+  }
+}
+
 TEST(KernelsTest, GemvMatchesReference) {
   Rng rng(3);
   for (int m : {1, 5, 8, 9, 31, 64, 65, 100, 256, 257}) {
