@@ -24,6 +24,9 @@ struct BenchRow {
 struct BenchOptions {
   double min_time_s = 1.0;  ///< least time to spend timing each figure
   int repetitions = 5;      ///< timed repetitions; the median is reported
+  /// Time with the calling thread's CPU clock instead of steady_clock: on a shared machine it
+  /// leaves out the time other processes held the core. Single-threaded figures only.
+  bool thread_cpu_time = false;
 };
 
 /// A suite: measures its figures and returns their rows (progress goes to standard error).

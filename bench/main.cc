@@ -27,16 +27,20 @@ constexpr Suite kSuites[] = {
 };
 
 void Usage(std::FILE* out) {
-  std::fprintf(out,
-               "usage: cher-bench SUITE [--csv] [--min-time SECONDS] [--repetitions N]\n"
-               "  SUITE          all, or one of:");
+  std::fprintf(
+      out,
+      "usage: cher-bench SUITE [--csv] [--min-time SECONDS] [--repetitions N] [--cpu-time]\n"
+      "  SUITE          all, or one of:");
   for (const Suite& suite : kSuites) std::fprintf(out, " %s", suite.name);
-  std::fprintf(out,
-               "\n  --csv          only CSV on standard output "
-               "(benchmark,ours,reference,ratio,unit)\n"
-               "  --min-time S   least seconds spent timing each figure (default 1)\n"
-               "  --repetitions  timed repetitions per figure; the median is reported "
-               "(default 5)\n");
+  std::fprintf(
+      out,
+      "\n  --csv          only CSV on standard output "
+      "(benchmark,ours,reference,ratio,unit)\n"
+      "  --min-time S   least seconds spent timing each figure (default 1)\n"
+      "  --repetitions  timed repetitions per figure; the median is reported "
+      "(default 5)\n"
+      "  --cpu-time     time with the thread's CPU clock instead of steady_clock, which\n"
+      "                 leaves out time other processes held the core (shared machines)\n");
 }
 
 [[noreturn]] void BadArguments(const std::string& reason) {
@@ -89,6 +93,8 @@ int Main(int argc, char** argv) {
       return 0;
     } else if (arg == "--csv") {
       csv = true;
+    } else if (arg == "--cpu-time") {
+      options.thread_cpu_time = true;
     } else if (arg == "--min-time") {
       const std::string text = value("--min-time");
       char* end = nullptr;
@@ -132,10 +138,11 @@ int Main(int argc, char** argv) {
 
   std::fprintf(stderr,
                "cher-bench: arch %s (flags '%s'), %s, %s build, nn kernels %s, 1 thread, "
-               "min-time %.2f s, %d repetitions, medians\n",
+               "min-time %.2f s, %d repetitions, medians of %s\n",
                build_info::kArch, build_info::kArchFlags, build_info::kCompiler,
                build_info::kBuildType, nn::internal::KernelVariant(), options.min_time_s,
-               options.repetitions);
+               options.repetitions,
+               options.thread_cpu_time ? "thread CPU time" : "steady_clock wall time");
   std::vector<BenchRow> rows;
   for (const Suite* suite : selected) {
     std::vector<BenchRow> suite_rows = suite->run(options);

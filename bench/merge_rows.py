@@ -3,9 +3,12 @@
 
 A row whose reference cher-bench measured itself keeps it; an empty one takes PyTorch's figure of
 the same name. ratio = ours/reference for per_s, reference/ours for times and costs (DESIGN.md §4).
+Given several rounds (files alternating ours, reference, ours, reference, ...), each figure is the
+median over the rounds, and the ratio that of the medians.
 """
 import argparse
 import csv
+import statistics
 import sys
 
 
@@ -30,25 +33,37 @@ def ratio(ours, reference, unit):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("ours", help="cher-bench --csv output")
-    parser.add_argument("reference", help="torch_reference.py CSV output")
+    parser.add_argument("files", nargs="+",
+                        help="cher-bench --csv output, then torch_reference.py output; repeated "
+                        "once per round")
     parser.add_argument("--csv", action="store_true", help="CSV instead of an aligned table")
     args = parser.parse_args()
-    with open(args.reference) as f:
-        torch_rows = {r["benchmark"]: r for r in csv.DictReader(f)}
+    if len(args.files) % 2:
+        sys.exit("merge_rows.py: expects pairs of files (ours, reference)")
+    names, units, ours, refs = [], {}, {}, {}
+    for round_index in range(0, len(args.files), 2):
+        with open(args.files[round_index + 1]) as f:
+            torch_rows = {r["benchmark"]: r for r in csv.DictReader(f)}
+        with open(args.files[round_index]) as f:
+            for r in csv.DictReader(f):
+                name = r["benchmark"]
+                if name not in units:
+                    names.append(name)
+                    units[name] = r["unit"]
+                ours.setdefault(name, []).append(float(r["ours"]))
+                if r["reference"]:
+                    refs.setdefault(name, []).append(float(r["reference"]))
+                elif name in torch_rows:
+                    peer = torch_rows[name]
+                    if peer["unit"] != r["unit"]:
+                        sys.exit(f"bench/run: {name} is in {r['unit']} but the reference "
+                                 f"in {peer['unit']}")
+                    refs.setdefault(name, []).append(float(peer["reference"]))
     rows = []
-    with open(args.ours) as f:
-        for r in csv.DictReader(f):
-            ours = float(r["ours"])
-            reference = float(r["reference"]) if r["reference"] else None
-            if reference is None and r["benchmark"] in torch_rows:
-                peer = torch_rows[r["benchmark"]]
-                if peer["unit"] != r["unit"]:
-                    sys.exit(f"bench/run: {r['benchmark']} is in {r['unit']} but the reference "
-                             f"in {peer['unit']}")
-                reference = float(peer["reference"])
-            rows.append((r["benchmark"], ours, reference, ratio(ours, reference, r["unit"]),
-                         r["unit"]))
+    for name in names:
+        o = statistics.median(ours[name])
+        ref = statistics.median(refs[name]) if name in refs else None
+        rows.append((name, o, ref, ratio(o, ref, units[name]), units[name]))
     cells = [(name, decimal(ours), "" if ref is None else decimal(ref),
               "" if rat is None else decimal(rat), unit) for name, ours, ref, rat, unit in rows]
     if args.csv:

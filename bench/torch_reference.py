@@ -23,25 +23,30 @@ STATE_DIM = 30
 ACTION_DIM = 8
 
 
+# what the timings read: wall time (perf_counter, a steady clock) or, with --cpu-time, this
+# thread's CPU time, as cher-bench's --cpu-time
+clock = time.perf_counter
+
+
 def median_seconds_per_call(fn, min_time_s, repetitions):
     """Warm-up of a tenth of the budget, then `repetitions` equal runs; the median per call."""
     warmup_s = max(0.02, 0.1 * min_time_s)
     calls = 0
-    start = time.perf_counter()
+    start = clock()
     while True:
         fn()
         calls += 1
-        elapsed = time.perf_counter() - start
+        elapsed = clock() - start
         if elapsed >= warmup_s:
             break
     per_call = elapsed / calls
     n = max(1, int(min_time_s / repetitions / max(per_call, 1e-9)))
     seconds = []
     for _ in range(repetitions):
-        start = time.perf_counter()
+        start = clock()
         for _ in range(n):
             fn()
-        seconds.append((time.perf_counter() - start) / n)
+        seconds.append((clock() - start) / n)
     return statistics.median(seconds)
 
 
@@ -133,6 +138,7 @@ def environment():
         "OPENBLAS_CORETYPE": os.environ.get("OPENBLAS_CORETYPE", "(unset)"),
         "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS"),
         "python": sys.executable,
+        "clock": "thread CPU time" if clock is time.thread_time else "wall time (perf_counter)",
     }
 
 
@@ -143,7 +149,12 @@ def main():
     parser.add_argument("--json", action="store_true", help="JSON instead of CSV")
     parser.add_argument("--min-time", type=float, default=1.0)
     parser.add_argument("--repetitions", type=int, default=5)
+    parser.add_argument("--cpu-time", action="store_true",
+                        help="time with this thread's CPU clock instead of wall time")
     args = parser.parse_args()
+    global clock
+    if args.cpu_time:
+        clock = time.thread_time
     torch.set_num_threads(1)
     torch.manual_seed(0)
     env = environment()
