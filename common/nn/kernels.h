@@ -4,8 +4,9 @@
 /// cher::nn; callers use Mlp. Every kernel works on raw pointers with leading dimensions and
 /// allocates nothing.
 
-// The AVX2 + FMA kernels (kernels_avx2.cc) replace the portable ones (kernels.cc) when the
-// instruction set allows; the default build (x86-64-v3) and -march=native do.
+// The x86 SIMD kernels (kernels_x86.cc: AVX2 + FMA, or AVX-512 where targeted) replace the
+// portable ones (kernels.cc) when the instruction set allows; the default build (x86-64-v3) and
+// -march=native do.
 #if defined(__AVX2__) && defined(__FMA__)
 #define CHER_NN_AVX2 1
 #else

@@ -2,3 +2,6 @@ cher_add_test(nn_test SOURCES mlp_test.cc adam_test.cc serialize_test.cc kernels
   LIBS cher::nn)
 # its own executable: it replaces malloc to count every allocation in the process
 cher_add_test(nn_no_alloc_test SOURCES no_alloc_test.cc LIBS cher::nn)
+# GCC 12 warns falsely inside its own AVX-512 intrinsics headers when Eigen's double products
+# (the test's reference) are built with -march=native
+target_compile_options(nn_test PRIVATE -Wno-maybe-uninitialized)

@@ -1,0 +1,348 @@
+// x86 SIMD kernels: register-blocked products that read B in place, copy each row panel of A into
+// a contiguous stack buffer, and apply bias, ReLU or the ReLU mask while a tile is still in
+// registers. One template over a vector type serves AVX2 + FMA (8 lanes, tiles of 16 × 6) and,
+// where the compiler targets it, AVX-512 (16 lanes, tiles of 32 × 12).
+#include "common/nn/kernels.h"
+
+#if CHER_NN_AVX2
+
+#include <immintrin.h>
+
+#include <algorithm>
+#include <cstdint>
+
+namespace cher::nn::internal {
+namespace {
+
+// 8 lanes of AVX2; tail lanes through a vector mask.
+struct Avx2 {
+  using V = __m256;
+  using Mask = __m256i;
+  static constexpr int kLanes = 8;
+  static constexpr int kTileCols = 6;  // 12 accumulators + 2 A vectors + 1 broadcast of 16 ymm
+  static constexpr const char* kName = "avx2-fma";
+
+  static Mask FirstLanes(int n) {  // n in 1..8
+    alignas(32) static const int32_t kTable[16] = {-1, -1, -1, -1, -1, -1, -1, -1,
+                                                   0,  0,  0,  0,  0,  0,  0,  0};
+    return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(kTable + 8 - n));
+  }
+  static V Load(const float* p) { return _mm256_loadu_ps(p); }
+  static V LoadMasked(const float* p, Mask m) { return _mm256_maskload_ps(p, m); }
+  static void Store(float* p, V x) { _mm256_storeu_ps(p, x); }
+  static void StoreMasked(float* p, Mask m, V x) { _mm256_maskstore_ps(p, m, x); }
+  static V Broadcast(const float* p) { return _mm256_broadcast_ss(p); }
+  static V Fma(V a, V b, V c) { return _mm256_fmadd_ps(a, b, c); }
+  static V Zero() { return _mm256_setzero_ps(); }
+  static V Relu(V x) { return _mm256_max_ps(x, _mm256_setzero_ps()); }
+  static V Add(V a, V b) { return _mm256_add_ps(a, b); }
+  // x where gate > 0, else 0
+  static V KeepWherePositive(V x, V gate) {
+    return _mm256_and_ps(x, _mm256_cmp_ps(gate, _mm256_setzero_ps(), _CMP_GT_OQ));
+  }
+};
+
+#ifdef __AVX512F__
+// 16 lanes of AVX-512; tail lanes through a 16-bit mask.
+struct Avx512 {
+  using V = __m512;
+  using Mask = __mmask16;
+  static constexpr int kLanes = 16;
+  static constexpr int kTileCols = 12;  // 24 accumulators + 2 A vectors + 1 broadcast of 32 zmm
+  static constexpr const char* kName = "avx512";
+
+  static Mask FirstLanes(int n) { return static_cast<Mask>((1u << n) - 1u); }
+  static V Load(const float* p) { return _mm512_loadu_ps(p); }
+  static V LoadMasked(const float* p, Mask m) { return _mm512_maskz_loadu_ps(m, p); }
+  static void Store(float* p, V x) { _mm512_storeu_ps(p, x); }
+  static void StoreMasked(float* p, Mask m, V x) { _mm512_mask_storeu_ps(p, m, x); }
+  static V Broadcast(const float* p) { return _mm512_set1_ps(*p); }
+  static V Fma(V a, V b, V c) { return _mm512_fmadd_ps(a, b, c); }
+  static V Zero() { return _mm512_setzero_ps(); }
+  // as a masked move: GCC 12 warns falsely inside _mm512_max_ps
+  static V Relu(V x) { return KeepWherePositive(x, x); }
+  static V Add(V a, V b) { return _mm512_add_ps(a, b); }
+  static V KeepWherePositive(V x, V gate) {
+    return _mm512_maskz_mov_ps(_mm512_cmp_ps_mask(gate, _mm512_setzero_ps(), _CMP_GT_OQ), x);
+  }
+};
+using Isa = Avx512;
+#else
+using Isa = Avx2;
+#endif
+
+using V = Isa::V;
+using Mask = Isa::Mask;
+constexpr int kLanes = Isa::kLanes;
+constexpr int kPanelRows = 2 * kLanes;  // rows of a tile: two vectors
+constexpr int kTileCols = Isa::kTileCols;
+
+// Loads vector `v` of a tile column; the last one through `mask` when the tile is ragged.
+template <bool kMasked>
+inline V LoadLane(const float* p, int v, int last, Mask mask) {
+  if (kMasked && v == last) return Isa::LoadMasked(p + v * kLanes, mask);
+  return Isa::Load(p + v * kLanes);
+}
+
+template <bool kMasked>
+inline void StoreLane(float* p, int v, int last, Mask mask, V x) {
+  if (kMasked && v == last) {
+    Isa::StoreMasked(p + v * kLanes, mask, x);
+  } else {
+    Isa::Store(p + v * kLanes, x);
+  }
+}
+
+// How a tile starts and ends.
+enum class Mode { kProduct, kBias, kBiasRelu, kReluMask, kAccumulate };
+
+// One tile of C: kVecs vectors of rows (the last one masked when kMasked) by kCols columns, over
+// the whole depth k. A is read down its columns (stride lda per step of k). B's element (p, j)
+// is b[p + j·ldb] (NN) or b[j + p·ldb] (kTransB, the NT product).
+template <int kVecs, int kCols, bool kMasked, bool kTransB, Mode kMode>
+inline void Tile(int k, const float* a, int lda, const float* b, int ldb, float* c, int ldc,
+                 const float* aux, int ldaux, Mask mask) {
+  constexpr int kLast = kVecs - 1;
+  V acc[kVecs][kCols];
+  // start from zero, the bias, or C itself
+#pragma GCC unroll 16
+  for (int v = 0; v < kVecs; ++v) {
+    V init = Isa::Zero();
+    if constexpr (kMode == Mode::kBias || kMode == Mode::kBiasRelu) {
+      init = LoadLane<kMasked>(aux, v, kLast, mask);
+    }
+#pragma GCC unroll 16
+    for (int j = 0; j < kCols; ++j) {
+      if constexpr (kMode == Mode::kAccumulate) {
+        acc[v][j] = LoadLane<kMasked>(c + static_cast<int64_t>(j) * ldc, v, kLast, mask);
+      } else {
+        acc[v][j] = init;
+      }
+    }
+  }
+  // rank-1 updates down the depth
+  for (int p = 0; p < k; ++p) {
+    V av[kVecs];
+#pragma GCC unroll 16
+    for (int v = 0; v < kVecs; ++v) av[v] = LoadLane<kMasked>(a, v, kLast, mask);
+#pragma GCC unroll 16
+    for (int j = 0; j < kCols; ++j) {
+      const V bj = Isa::Broadcast(kTransB ? b + j : b + static_cast<int64_t>(j) * ldb);
+#pragma GCC unroll 16
+      for (int v = 0; v < kVecs; ++v) acc[v][j] = Isa::Fma(av[v], bj, acc[v][j]);
+    }
+    a += lda;
+    b += kTransB ? ldb : 1;
+  }
+  // finish and store
+#pragma GCC unroll 16
+  for (int j = 0; j < kCols; ++j) {
+    float* cj = c + static_cast<int64_t>(j) * ldc;
+#pragma GCC unroll 16
+    for (int v = 0; v < kVecs; ++v) {
+      V x = acc[v][j];
+      if constexpr (kMode == Mode::kBiasRelu) x = Isa::Relu(x);
+      if constexpr (kMode == Mode::kReluMask) {
+        x = Isa::KeepWherePositive(
+            x, LoadLane<kMasked>(aux + static_cast<int64_t>(j) * ldaux, v, kLast, mask));
+      }
+      StoreLane<kMasked>(cj, v, kLast, mask, x);
+    }
+  }
+}
+
+// The remainder tile of `rest` (1 .. kTileCols − 1) columns, dispatched to its instantiation.
+template <int kVecs, bool kMasked, bool kTransB, Mode kMode, int kCols = 1>
+inline void RestTile(int rest, int k, const float* a, int lda, const float* b, int ldb, float* c,
+                     int ldc, const float* aux, int ldaux, Mask mask) {
+  if constexpr (kCols < kTileCols) {
+    if (rest == kCols) {
+      Tile<kVecs, kCols, kMasked, kTransB, kMode>(k, a, lda, b, ldb, c, ldc, aux, ldaux, mask);
+    } else {
+      RestTile<kVecs, kMasked, kTransB, kMode, kCols + 1>(rest, k, a, lda, b, ldb, c, ldc, aux,
+                                                          ldaux, mask);
+    }
+  }
+}
+
+// A row block of C (up to kPanelRows rows) across all n columns, in tiles of kTileCols.
+template <int kVecs, bool kMasked, bool kTransB, Mode kMode>
+void RowBlock(int n, int k, const float* a, int lda, const float* b, int ldb, float* c, int ldc,
+              const float* aux, int ldaux, Mask mask) {
+  // B's column j starts at b + j·ldb (NN) or b + j (NT); the mask's at aux + j·ldaux
+  const int64_t b_col = kTransB ? 1 : ldb;
+  const int64_t aux_col = kMode == Mode::kReluMask ? ldaux : 0;
+  int j = 0;
+  for (; j + kTileCols <= n; j += kTileCols) {
+    Tile<kVecs, kTileCols, kMasked, kTransB, kMode>(k, a, lda, b + j * b_col, ldb,
+                                                    c + j * static_cast<int64_t>(ldc), ldc,
+                                                    aux + j * aux_col, ldaux, mask);
+  }
+  if (j < n) {
+    RestTile<kVecs, kMasked, kTransB, kMode>(n - j, k, a, lda, b + j * b_col, ldb,
+                                             c + j * static_cast<int64_t>(ldc), ldc,
+                                             aux + j * aux_col, ldaux, mask);
+  }
+}
+
+// Depth up to which a row panel of A is first copied into a contiguous stack buffer.
+constexpr int kMaxPackDepth = 1024;
+
+// Copies rows [0, rows) of A (rows ≤ kPanelRows, k columns, lda) into `panel` as k consecutive
+// groups of kPanelRows floats (rows past `rows` are left as they are: the kernels mask them).
+void PackPanel(int rows, int k, const float* a, int lda, float* panel) {
+  if (rows == kPanelRows) {
+    for (int p = 0; p < k; ++p, a += lda, panel += kPanelRows) {
+      Isa::Store(panel, Isa::Load(a));
+      Isa::Store(panel + kLanes, Isa::Load(a + kLanes));
+    }
+  } else {
+    for (int p = 0; p < k; ++p, a += lda, panel += kPanelRows) {
+      for (int r = 0; r < rows; ++r) panel[r] = a[r];
+    }
+  }
+}
+
+// The whole product: row blocks of kPanelRows (the last one possibly one vector or ragged). Row
+// blocks are the outer loop so that A's panel is reused by every column tile; it is packed
+// first, since read in place with a power-of-two lda its lines fall into a few cache sets and
+// keep leaving L1 (measured: 10–40 % slower).
+template <bool kTransB, Mode kMode>
+void Gemm(int m, int n, int k, const float* a, int lda, const float* b, int ldb, float* c, int ldc,
+          const float* aux, int ldaux) {
+  alignas(64) float panel[kPanelRows * kMaxPackDepth];
+  const bool pack = k <= kMaxPackDepth;
+  for (int i = 0; i < m; i += kPanelRows) {
+    const int rows = std::min(kPanelRows, m - i);
+    const float* ai = a + i;
+    int ldai = lda;
+    if (pack) {
+      PackPanel(rows, k, ai, lda, panel);
+      ai = panel;
+      ldai = kPanelRows;
+    }
+    float* ci = c + i;
+    // the bias is per row, the mask per element: both start at row i
+    const float* auxi = kMode == Mode::kProduct || kMode == Mode::kAccumulate ? aux : aux + i;
+    const Mask mask = Isa::FirstLanes(rows > kLanes ? rows - kLanes : rows);
+    if (rows == kPanelRows) {
+      RowBlock<2, false, kTransB, kMode>(n, k, ai, ldai, b, ldb, ci, ldc, auxi, ldaux, mask);
+    } else if (rows > kLanes) {
+      RowBlock<2, true, kTransB, kMode>(n, k, ai, ldai, b, ldb, ci, ldc, auxi, ldaux, mask);
+    } else if (rows == kLanes) {
+      RowBlock<1, false, kTransB, kMode>(n, k, ai, ldai, b, ldb, ci, ldc, auxi, ldaux, mask);
+    } else {
+      RowBlock<1, true, kTransB, kMode>(n, k, ai, ldai, b, ldb, ci, ldc, auxi, ldaux, mask);
+    }
+  }
+}
+
+// out[0..8, 0..8] = in[0..8, 0..8]ᵀ in AVX registers.
+inline void Transpose8x8(const float* in, int64_t ldin, float* out, int64_t ldout) {
+  __m256 r[8];
+#pragma GCC unroll 8
+  for (int c = 0; c < 8; ++c) r[c] = _mm256_loadu_ps(in + c * ldin);
+  const __m256 t0 = _mm256_unpacklo_ps(r[0], r[1]), t1 = _mm256_unpackhi_ps(r[0], r[1]);
+  const __m256 t2 = _mm256_unpacklo_ps(r[2], r[3]), t3 = _mm256_unpackhi_ps(r[2], r[3]);
+  const __m256 t4 = _mm256_unpacklo_ps(r[4], r[5]), t5 = _mm256_unpackhi_ps(r[4], r[5]);
+  const __m256 t6 = _mm256_unpacklo_ps(r[6], r[7]), t7 = _mm256_unpackhi_ps(r[6], r[7]);
+  const __m256 u0 = _mm256_shuffle_ps(t0, t2, 0x44), u1 = _mm256_shuffle_ps(t0, t2, 0xEE);
+  const __m256 u2 = _mm256_shuffle_ps(t1, t3, 0x44), u3 = _mm256_shuffle_ps(t1, t3, 0xEE);
+  const __m256 u4 = _mm256_shuffle_ps(t4, t6, 0x44), u5 = _mm256_shuffle_ps(t4, t6, 0xEE);
+  const __m256 u6 = _mm256_shuffle_ps(t5, t7, 0x44), u7 = _mm256_shuffle_ps(t5, t7, 0xEE);
+  _mm256_storeu_ps(out + 0 * ldout, _mm256_permute2f128_ps(u0, u4, 0x20));
+  _mm256_storeu_ps(out + 1 * ldout, _mm256_permute2f128_ps(u1, u5, 0x20));
+  _mm256_storeu_ps(out + 2 * ldout, _mm256_permute2f128_ps(u2, u6, 0x20));
+  _mm256_storeu_ps(out + 3 * ldout, _mm256_permute2f128_ps(u3, u7, 0x20));
+  _mm256_storeu_ps(out + 4 * ldout, _mm256_permute2f128_ps(u0, u4, 0x31));
+  _mm256_storeu_ps(out + 5 * ldout, _mm256_permute2f128_ps(u1, u5, 0x31));
+  _mm256_storeu_ps(out + 6 * ldout, _mm256_permute2f128_ps(u2, u6, 0x31));
+  _mm256_storeu_ps(out + 7 * ldout, _mm256_permute2f128_ps(u3, u7, 0x31));
+}
+
+}  // namespace
+
+void GemmNN(int m, int n, int k, const float* a, int lda, const float* b, int ldb, float* c,
+            int ldc, Epilogue epilogue, const float* aux, int ldaux) {
+  switch (epilogue) {
+    case Epilogue::kNone:
+      return Gemm<false, Mode::kProduct>(m, n, k, a, lda, b, ldb, c, ldc, aux, ldaux);
+    case Epilogue::kBias:
+      return Gemm<false, Mode::kBias>(m, n, k, a, lda, b, ldb, c, ldc, aux, ldaux);
+    case Epilogue::kBiasRelu:
+      return Gemm<false, Mode::kBiasRelu>(m, n, k, a, lda, b, ldb, c, ldc, aux, ldaux);
+    case Epilogue::kReluMask:
+      return Gemm<false, Mode::kReluMask>(m, n, k, a, lda, b, ldb, c, ldc, aux, ldaux);
+  }
+}
+
+void GemmNTAccumulate(int m, int n, int k, const float* a, int lda, const float* b, int ldb,
+                      float* c, int ldc) {
+  Gemm<true, Mode::kAccumulate>(m, n, k, a, lda, b, ldb, c, ldc, nullptr, 0);
+}
+
+void Gemv(int m, int k, const float* w, int ldw, const float* x, const float* bias, bool relu,
+          float* y) {
+  // 8 vectors of rows at a time keep eight independent accumulators in flight; then one vector
+  // at a time (two chains over even and odd p), the last one masked
+  constexpr int kBlock = 8 * kLanes;
+  int i = 0;
+  for (; i + kBlock <= m; i += kBlock) {
+    V acc[8];
+#pragma GCC unroll 8
+    for (int v = 0; v < 8; ++v) acc[v] = Isa::Load(bias + i + v * kLanes);
+    const float* wp = w + i;
+    for (int p = 0; p < k; ++p, wp += ldw) {
+      const V xp = Isa::Broadcast(x + p);
+#pragma GCC unroll 8
+      for (int v = 0; v < 8; ++v) acc[v] = Isa::Fma(Isa::Load(wp + v * kLanes), xp, acc[v]);
+    }
+#pragma GCC unroll 8
+    for (int v = 0; v < 8; ++v) Isa::Store(y + i + v * kLanes, relu ? Isa::Relu(acc[v]) : acc[v]);
+  }
+  for (; i < m; i += kLanes) {
+    const Mask mask = Isa::FirstLanes(std::min(kLanes, m - i));
+    V even = Isa::LoadMasked(bias + i, mask), odd = Isa::Zero();
+    const float* wp = w + i;
+    int p = 0;
+    for (; p + 1 < k; p += 2, wp += 2 * static_cast<int64_t>(ldw)) {
+      even = Isa::Fma(Isa::LoadMasked(wp, mask), Isa::Broadcast(x + p), even);
+      odd = Isa::Fma(Isa::LoadMasked(wp + ldw, mask), Isa::Broadcast(x + p + 1), odd);
+    }
+    if (p < k) even = Isa::Fma(Isa::LoadMasked(wp, mask), Isa::Broadcast(x + p), even);
+    const V sum = Isa::Add(even, odd);
+    Isa::StoreMasked(y + i, mask, relu ? Isa::Relu(sum) : sum);
+  }
+}
+
+void Transpose(int m, int n, const float* in, int ldin, float* out, int ldout) {
+  // Bands of 16 rows of `in` (whole cache lines) walked along its columns: the reads use every
+  // byte of a line they fetch and the writes are 16 sequential streams. (Walking the other way
+  // with power-of-two strides thrashes a few cache sets: 8× slower at 256 × 256.)
+  int i = 0;
+  for (; i + 16 <= m; i += 16) {
+    int j = 0;
+    for (; j + 8 <= n; j += 8) {
+      const float* src = in + i + static_cast<int64_t>(j) * ldin;
+      float* dst = out + j + static_cast<int64_t>(i) * ldout;
+      Transpose8x8(src, ldin, dst, ldout);
+      Transpose8x8(src + 8, ldin, dst + 8 * static_cast<int64_t>(ldout), ldout);
+    }
+    for (; j < n; ++j) {
+      for (int r = i; r < i + 16; ++r) {
+        out[j + static_cast<int64_t>(r) * ldout] = in[r + static_cast<int64_t>(j) * ldin];
+      }
+    }
+  }
+  for (; i < m; ++i) {
+    for (int j = 0; j < n; ++j) {
+      out[j + static_cast<int64_t>(i) * ldout] = in[i + static_cast<int64_t>(j) * ldin];
+    }
+  }
+}
+
+const char* KernelVariant() { return Isa::kName; }
+
+}  // namespace cher::nn::internal
+
+#endif  // CHER_NN_AVX2
