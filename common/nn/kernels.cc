@@ -49,6 +49,20 @@ void GemmNN(int m, int n, int k, const float* a, int lda, const float* b, int ld
   ApplyEpilogue(m, n, c, ldc, epilogue, aux, ldaux);
 }
 
+void GemmTN(int m, int n, int k, const float* a, int lda, const float* b, int ldb, float* c,
+            int ldc, Epilogue epilogue, const float* aux, int ldaux) {
+  for (int j = 0; j < n; ++j) {
+    const float* bj = b + static_cast<long>(j) * ldb;
+    for (int i = 0; i < m; ++i) {
+      const float* ai = a + static_cast<long>(i) * lda;
+      float sum = 0.0f;
+      for (int p = 0; p < k; ++p) sum += ai[p] * bj[p];
+      c[i + static_cast<long>(j) * ldc] = sum;
+    }
+  }
+  ApplyEpilogue(m, n, c, ldc, epilogue, aux, ldaux);
+}
+
 void GemmNTAccumulate(int m, int n, int k, const float* a, int lda, const float* b, int ldb,
                       float* c, int ldc) {
   for (int p = 0; p < k; ++p) {
@@ -76,23 +90,6 @@ void Gemv(int m, int k, const float* w, int ldw, const float* x, const float* bi
 }
 
 #endif  // CHER_NN_AVX2
-
-#if !CHER_NN_AVX2
-void Transpose(int m, int n, const float* in, int ldin, float* out, int ldout) {
-  // tiles of 16 × 16 keep both the reads and the strided writes within a few cache lines
-  constexpr int kTile = 16;
-  for (int j0 = 0; j0 < n; j0 += kTile) {
-    for (int i0 = 0; i0 < m; i0 += kTile) {
-      const int j1 = std::min(n, j0 + kTile), i1 = std::min(m, i0 + kTile);
-      for (int j = j0; j < j1; ++j) {
-        for (int i = i0; i < i1; ++i) {
-          out[j + static_cast<long>(i) * ldout] = in[i + static_cast<long>(j) * ldin];
-        }
-      }
-    }
-  }
-}
-#endif
 
 void AddRowSums(int m, int n, const float* a, int lda, float* sums) {
   for (int j = 0; j < n; ++j) {

@@ -2,7 +2,7 @@
 /// @file
 /// The dense kernels under Mlp: column-major float products with fused epilogues. Internal to
 /// cher::nn; callers use Mlp. Every kernel works on raw pointers with leading dimensions and
-/// allocates nothing.
+/// allocates nothing; the x86 products keep one packed panel of A on the stack (up to 128 KiB).
 
 // The x86 SIMD kernels (kernels_x86.cc: AVX2 + FMA, or AVX-512 where targeted) replace the
 // portable ones (kernels.cc) when the instruction set allows; the default build (x86-64-v3) and
@@ -28,6 +28,11 @@ enum class Epilogue {
 void GemmNN(int m, int n, int k, const float* a, int lda, const float* b, int ldb, float* c,
             int ldc, Epilogue epilogue, const float* aux, int ldaux);
 
+/// C (m×n, ldc) = epilogue(Aᵀ · B), where A is k×m (lda) and B k×n (ldb): the input-gradient
+/// product Wᵀ·δ read straight from the weights.
+void GemmTN(int m, int n, int k, const float* a, int lda, const float* b, int ldb, float* c,
+            int ldc, Epilogue epilogue, const float* aux, int ldaux);
+
 /// C (m×n, ldc) += A (m×k, lda) · Bᵀ, where B is n×k (ldb): the weight-gradient product
 /// dW += δ·aᵀ with the batch as k.
 void GemmNTAccumulate(int m, int n, int k, const float* a, int lda, const float* b, int ldb,
@@ -36,9 +41,6 @@ void GemmNTAccumulate(int m, int n, int k, const float* a, int lda, const float*
 /// y (m) = W (m×k, ldw) · x (k) + bias, then max(·, 0) when `relu`: single-sample inference.
 void Gemv(int m, int k, const float* w, int ldw, const float* x, const float* bias, bool relu,
           float* y);
-
-/// out (n×m, ldout) = in (m×n, ldin)ᵀ.
-void Transpose(int m, int n, const float* in, int ldin, float* out, int ldout);
 
 /// sums (m) += row sums of A (m×n, lda): the bias gradient.
 void AddRowSums(int m, int n, const float* a, int lda, float* sums);

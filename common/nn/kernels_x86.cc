@@ -185,58 +185,6 @@ void RowBlock(int n, int k, const float* a, int lda, const float* b, int ldb, fl
   }
 }
 
-// Depth up to which a row panel of A is first copied into a contiguous stack buffer.
-constexpr int kMaxPackDepth = 1024;
-
-// Copies rows [0, rows) of A (rows ≤ kPanelRows, k columns, lda) into `panel` as k consecutive
-// groups of kPanelRows floats (rows past `rows` are left as they are: the kernels mask them).
-void PackPanel(int rows, int k, const float* a, int lda, float* panel) {
-  if (rows == kPanelRows) {
-    for (int p = 0; p < k; ++p, a += lda, panel += kPanelRows) {
-      Isa::Store(panel, Isa::Load(a));
-      Isa::Store(panel + kLanes, Isa::Load(a + kLanes));
-    }
-  } else {
-    for (int p = 0; p < k; ++p, a += lda, panel += kPanelRows) {
-      for (int r = 0; r < rows; ++r) panel[r] = a[r];
-    }
-  }
-}
-
-// The whole product: row blocks of kPanelRows (the last one possibly one vector or ragged). Row
-// blocks are the outer loop so that A's panel is reused by every column tile; it is packed
-// first, since read in place with a power-of-two lda its lines fall into a few cache sets and
-// keep leaving L1 (measured: 10–40 % slower).
-template <bool kTransB, Mode kMode>
-void Gemm(int m, int n, int k, const float* a, int lda, const float* b, int ldb, float* c, int ldc,
-          const float* aux, int ldaux) {
-  alignas(64) float panel[kPanelRows * kMaxPackDepth];
-  const bool pack = k <= kMaxPackDepth;
-  for (int i = 0; i < m; i += kPanelRows) {
-    const int rows = std::min(kPanelRows, m - i);
-    const float* ai = a + i;
-    int ldai = lda;
-    if (pack) {
-      PackPanel(rows, k, ai, lda, panel);
-      ai = panel;
-      ldai = kPanelRows;
-    }
-    float* ci = c + i;
-    // the bias is per row, the mask per element: both start at row i
-    const float* auxi = kMode == Mode::kProduct || kMode == Mode::kAccumulate ? aux : aux + i;
-    const Mask mask = Isa::FirstLanes(rows > kLanes ? rows - kLanes : rows);
-    if (rows == kPanelRows) {
-      RowBlock<2, false, kTransB, kMode>(n, k, ai, ldai, b, ldb, ci, ldc, auxi, ldaux, mask);
-    } else if (rows > kLanes) {
-      RowBlock<2, true, kTransB, kMode>(n, k, ai, ldai, b, ldb, ci, ldc, auxi, ldaux, mask);
-    } else if (rows == kLanes) {
-      RowBlock<1, false, kTransB, kMode>(n, k, ai, ldai, b, ldb, ci, ldc, auxi, ldaux, mask);
-    } else {
-      RowBlock<1, true, kTransB, kMode>(n, k, ai, ldai, b, ldb, ci, ldc, auxi, ldaux, mask);
-    }
-  }
-}
-
 // out[0..8, 0..8] = in[0..8, 0..8]ᵀ in AVX registers.
 inline void Transpose8x8(const float* in, int64_t ldin, float* out, int64_t ldout) {
   __m256 r[8];
@@ -260,6 +208,83 @@ inline void Transpose8x8(const float* in, int64_t ldin, float* out, int64_t ldou
   _mm256_storeu_ps(out + 7 * ldout, _mm256_permute2f128_ps(u3, u7, 0x31));
 }
 
+// Depth up to which a row panel of A is first copied into a contiguous stack buffer.
+constexpr int kMaxPackDepth = 1024;
+
+// Copies rows [0, rows) of A (rows ≤ kPanelRows, k columns, lda) into `panel` as k consecutive
+// groups of kPanelRows floats (rows past `rows` are left as they are: the kernels mask them).
+void PackPanel(int rows, int k, const float* a, int lda, float* panel) {
+  if (rows == kPanelRows) {
+    for (int p = 0; p < k; ++p, a += lda, panel += kPanelRows) {
+      Isa::Store(panel, Isa::Load(a));
+      Isa::Store(panel + kLanes, Isa::Load(a + kLanes));
+    }
+  } else {
+    for (int p = 0; p < k; ++p, a += lda, panel += kPanelRows) {
+      for (int r = 0; r < rows; ++r) panel[r] = a[r];
+    }
+  }
+}
+
+// Like PackPanel for Aᵀ where A is k × m (lda): the panel holds Aᵀ's rows [i0, i0 + rows), i.e.
+// A's columns, transposed 8 × 8 at a time in registers.
+void PackPanelTransposed(int rows, int k, const float* a, int lda, float* panel) {
+  int r = 0;
+  for (; r + 8 <= rows; r += 8) {
+    int p = 0;
+    for (; p + 8 <= k; p += 8) {
+      Transpose8x8(a + p + static_cast<int64_t>(r) * lda, lda, panel + p * kPanelRows + r,
+                   kPanelRows);
+    }
+    for (; p < k; ++p) {
+      for (int c = r; c < r + 8; ++c)
+        panel[p * kPanelRows + c] = a[p + static_cast<int64_t>(c) * lda];
+    }
+  }
+  for (; r < rows; ++r) {
+    for (int p = 0; p < k; ++p) panel[p * kPanelRows + r] = a[p + static_cast<int64_t>(r) * lda];
+  }
+}
+
+// The whole product: row blocks of kPanelRows (the last one possibly one vector or ragged). Row
+// blocks are the outer loop so that A's panel is reused by every column tile; it is packed
+// first, since read in place with a power-of-two lda its lines fall into a few cache sets and
+// keep leaving L1 (measured: 10–40 % slower). With kTransA the product is Aᵀ·B (A is k × m)
+// and A is always packed, transposed: the caller ensures k ≤ kMaxPackDepth.
+template <bool kTransB, Mode kMode, bool kTransA = false>
+void Gemm(int m, int n, int k, const float* a, int lda, const float* b, int ldb, float* c, int ldc,
+          const float* aux, int ldaux) {
+  alignas(64) float panel[kPanelRows * kMaxPackDepth];
+  const bool pack = k <= kMaxPackDepth;
+  for (int i = 0; i < m; i += kPanelRows) {
+    const int rows = std::min(kPanelRows, m - i);
+    const float* ai = a + i;
+    int ldai = lda;
+    if (kTransA) {
+      PackPanelTransposed(rows, k, a + static_cast<int64_t>(i) * lda, lda, panel);
+      ai = panel;
+      ldai = kPanelRows;
+    } else if (pack) {
+      PackPanel(rows, k, ai, lda, panel);
+      ai = panel;
+      ldai = kPanelRows;
+    }
+    float* ci = c + i;
+    // the bias is per row, the mask per element: both start at row i
+    const float* auxi = kMode == Mode::kProduct || kMode == Mode::kAccumulate ? aux : aux + i;
+    const Mask mask = Isa::FirstLanes(rows > kLanes ? rows - kLanes : rows);
+    if (rows == kPanelRows) {
+      RowBlock<2, false, kTransB, kMode>(n, k, ai, ldai, b, ldb, ci, ldc, auxi, ldaux, mask);
+    } else if (rows > kLanes) {
+      RowBlock<2, true, kTransB, kMode>(n, k, ai, ldai, b, ldb, ci, ldc, auxi, ldaux, mask);
+    } else if (rows == kLanes) {
+      RowBlock<1, false, kTransB, kMode>(n, k, ai, ldai, b, ldb, ci, ldc, auxi, ldaux, mask);
+    } else {
+      RowBlock<1, true, kTransB, kMode>(n, k, ai, ldai, b, ldb, ci, ldc, auxi, ldaux, mask);
+    }
+  }
+}
+
 }  // namespace
 
 void GemmNN(int m, int n, int k, const float* a, int lda, const float* b, int ldb, float* c,
@@ -273,6 +298,55 @@ void GemmNN(int m, int n, int k, const float* a, int lda, const float* b, int ld
       return Gemm<false, Mode::kBiasRelu>(m, n, k, a, lda, b, ldb, c, ldc, aux, ldaux);
     case Epilogue::kReluMask:
       return Gemm<false, Mode::kReluMask>(m, n, k, a, lda, b, ldb, c, ldc, aux, ldaux);
+  }
+}
+
+void GemmTN(int m, int n, int k, const float* a, int lda, const float* b, int ldb, float* c,
+            int ldc, Epilogue epilogue, const float* aux, int ldaux) {
+  if (k > kMaxPackDepth) {
+    // too deep for a stack panel (deeper than any layer cher uses): dot products of A's and B's
+    // columns, one element at a time
+    for (int j = 0; j < n; ++j) {
+      for (int i = 0; i < m; ++i) {
+        const float* ai = a + static_cast<int64_t>(i) * lda;
+        const float* bj = b + static_cast<int64_t>(j) * ldb;
+        V sum = Isa::Zero();
+        int p = 0;
+        for (; p + kLanes <= k; p += kLanes)
+          sum = Isa::Fma(Isa::Load(ai + p), Isa::Load(bj + p), sum);
+        alignas(64) float lanes[kLanes];
+        Isa::Store(lanes, sum);
+        float total = 0.0f;
+        for (int l = 0; l < kLanes; ++l) total += lanes[l];
+        for (; p < k; ++p) total += ai[p] * bj[p];
+        float& out = c[i + static_cast<int64_t>(j) * ldc];
+        switch (epilogue) {
+          case Epilogue::kNone:
+            out = total;
+            break;
+          case Epilogue::kBias:
+            out = total + aux[i];
+            break;
+          case Epilogue::kBiasRelu:
+            out = std::max(total + aux[i], 0.0f);
+            break;
+          case Epilogue::kReluMask:
+            out = aux[i + static_cast<int64_t>(j) * ldaux] > 0.0f ? total : 0.0f;
+            break;
+        }
+      }
+    }
+    return;
+  }
+  switch (epilogue) {
+    case Epilogue::kNone:
+      return Gemm<false, Mode::kProduct, true>(m, n, k, a, lda, b, ldb, c, ldc, aux, ldaux);
+    case Epilogue::kBias:
+      return Gemm<false, Mode::kBias, true>(m, n, k, a, lda, b, ldb, c, ldc, aux, ldaux);
+    case Epilogue::kBiasRelu:
+      return Gemm<false, Mode::kBiasRelu, true>(m, n, k, a, lda, b, ldb, c, ldc, aux, ldaux);
+    case Epilogue::kReluMask:
+      return Gemm<false, Mode::kReluMask, true>(m, n, k, a, lda, b, ldb, c, ldc, aux, ldaux);
   }
 }
 
@@ -312,32 +386,6 @@ void Gemv(int m, int k, const float* w, int ldw, const float* x, const float* bi
     if (p < k) even = Isa::Fma(Isa::LoadMasked(wp, mask), Isa::Broadcast(x + p), even);
     const V sum = Isa::Add(even, odd);
     Isa::StoreMasked(y + i, mask, relu ? Isa::Relu(sum) : sum);
-  }
-}
-
-void Transpose(int m, int n, const float* in, int ldin, float* out, int ldout) {
-  // Bands of 16 rows of `in` (whole cache lines) walked along its columns: the reads use every
-  // byte of a line they fetch and the writes are 16 sequential streams. (Walking the other way
-  // with power-of-two strides thrashes a few cache sets: 8× slower at 256 × 256.)
-  int i = 0;
-  for (; i + 16 <= m; i += 16) {
-    int j = 0;
-    for (; j + 8 <= n; j += 8) {
-      const float* src = in + i + static_cast<int64_t>(j) * ldin;
-      float* dst = out + j + static_cast<int64_t>(i) * ldout;
-      Transpose8x8(src, ldin, dst, ldout);
-      Transpose8x8(src + 8, ldin, dst + 8 * static_cast<int64_t>(ldout), ldout);
-    }
-    for (; j < n; ++j) {
-      for (int r = i; r < i + 16; ++r) {
-        out[j + static_cast<int64_t>(r) * ldout] = in[r + static_cast<int64_t>(j) * ldin];
-      }
-    }
-  }
-  for (; i < m; ++i) {
-    for (int j = 0; j < n; ++j) {
-      out[j + static_cast<int64_t>(i) * ldout] = in[i + static_cast<int64_t>(j) * ldin];
-    }
   }
 }
 

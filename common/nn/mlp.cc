@@ -69,11 +69,6 @@ Mlp::Mlp(const MlpShape& shape) : shape_(shape) {
   grads_ = Vector::Zero(offset);
   activations_.resize(layers_.size());
   deltas_.resize(layers_.size());
-  int64_t max_weights = 0;
-  for (const Layer& layer : layers_) {
-    max_weights = std::max(max_weights, static_cast<int64_t>(layer.in) * layer.out);
-  }
-  weights_t_.resize(max_weights, 1);
 }
 
 void Mlp::Initialize(Rng& rng) {
@@ -157,6 +152,7 @@ const Matrix& Mlp::Backward(const Eigen::Ref<const Matrix>& grad_output, unsigne
   const bool want_params = (flags & kParamGrads) != 0u;
   for (int l = last; l >= 0; --l) {
     const Layer& layer = layers_[l];
+    const float* w = params_.data() + layer.weight_offset;
     const float* delta = deltas_[l].data();
     if (want_params) {
       internal::GemmNTAccumulate(layer.out, layer.in, batch, delta, layer.out,
@@ -167,15 +163,13 @@ const Matrix& Mlp::Backward(const Eigen::Ref<const Matrix>& grad_output, unsigne
     if (l == 0 && !want_input) break;
     if (l > 0 && !want_input && !want_params) break;
     // dL/da of this layer's input = Wᵀ·δ, through the ReLU of the layer below
-    internal::Transpose(layer.out, layer.in, params_.data() + layer.weight_offset, layer.out,
-                        weights_t_.data(), layer.in);
     if (l > 0) {
-      internal::GemmNN(layer.in, batch, layer.out, weights_t_.data(), layer.in, delta, layer.out,
+      internal::GemmTN(layer.in, batch, layer.out, w, layer.out, delta, layer.out,
                        Col(deltas_[l - 1], 0), layer.in, Epilogue::kReluMask,
                        activations_[l].data(), layer.in);
     } else {
       if (input_grad_.cols() != batch) input_grad_.resize(shape_.input_dim, batch);
-      internal::GemmNN(layer.in, batch, layer.out, weights_t_.data(), layer.in, delta, layer.out,
+      internal::GemmTN(layer.in, batch, layer.out, w, layer.out, delta, layer.out,
                        input_grad_.data(), layer.in, Epilogue::kNone, nullptr, 0);
     }
   }

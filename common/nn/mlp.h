@@ -105,7 +105,6 @@ class Mlp {
   std::vector<Matrix> activations_;  // activations_[0] = input, then each hidden layer's output
   std::vector<Matrix> deltas_;       // backward workspaces: dL/dz per layer
   Matrix out_tanh_;                  // tanh(z) of the output layer, kTanhScaled
-  Matrix weights_t_;                 // one layer's transposed weights, for input gradients
   Matrix output_;                    // the last Forward's output, exactly output_dim × batch
   Matrix input_grad_;
   Matrix empty_;

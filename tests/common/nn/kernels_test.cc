@@ -133,22 +133,53 @@ TEST(KernelsTest, GemvMatchesReference) {
   }
 }
 
-TEST(KernelsTest, TransposeAndRowSums) {
+TEST(KernelsTest, RowSumsAccumulate) {
   Rng rng(4);
   for (int m : {1, 3, 8, 17, 38, 256}) {
     for (int n : {1, 2, 9, 64, 256}) {
       const std::vector<float> a = Random(static_cast<size_t>(m + 1) * n, rng);
-      std::vector<float> t(static_cast<size_t>(n + 2) * m, 0.0f);
-      Transpose(m, n, a.data(), m + 1, t.data(), n + 2);
       std::vector<float> sums(m, 1.0f);
       AddRowSums(m, n, a.data(), m + 1, sums.data());
       for (int i = 0; i < m; ++i) {
         double sum = 1.0;
-        for (int j = 0; j < n; ++j) {
-          ASSERT_EQ(t[j + i * (n + 2)], a[i + j * (m + 1)]);
-          sum += a[i + j * (m + 1)];
-        }
+        for (int j = 0; j < n; ++j) sum += a[i + j * (m + 1)];
         ASSERT_NEAR(sums[i], sum, 1e-5 * (1 + n));
+      }
+    }
+  }
+}
+
+TEST(KernelsTest, GemmTNMatchesReferenceForEveryEpilogue) {
+  Rng rng(6);
+  // depths past 1024 take the unpacked dot-product path
+  for (int m : kSizes) {
+    for (int n : {1, 5, 6, 7, 12, 13}) {
+      for (int k : {1, 7, 8, 9, 38, 256, 1100}) {
+        if (k == 1100 && m > 17) continue;  // keeps the test fast
+        const int lda = k + 3, ldb = k + 1, ldc = m + 2, ldaux = m + 1;
+        const std::vector<float> a = Random(static_cast<size_t>(lda) * m, rng);
+        const std::vector<float> b = Random(static_cast<size_t>(ldb) * n, rng);
+        const std::vector<float> bias = Random(m, rng);
+        const std::vector<float> mask = Random(static_cast<size_t>(ldaux) * n, rng);
+        for (Epilogue ep :
+             {Epilogue::kNone, Epilogue::kBias, Epilogue::kBiasRelu, Epilogue::kReluMask}) {
+          const float sentinel = -999.0f;
+          std::vector<float> dut(static_cast<size_t>(ldc) * n, sentinel);
+          const float* aux = ep == Epilogue::kReluMask ? mask.data() : bias.data();
+          GemmTN(m, n, k, a.data(), lda, b.data(), ldb, dut.data(), ldc, ep, aux, ldaux);
+          for (int j = 0; j < n; ++j) {
+            for (int i = 0; i < m; ++i) {
+              double sum = 0;
+              for (int p = 0; p < k; ++p) sum += double{a[p + i * lda]} * b[p + j * ldb];
+              if (ep == Epilogue::kBias || ep == Epilogue::kBiasRelu) sum += bias[i];
+              if (ep == Epilogue::kBiasRelu) sum = std::max(sum, 0.0);
+              if (ep == Epilogue::kReluMask && !(mask[i + j * ldaux] > 0)) sum = 0;
+              ASSERT_NEAR(dut[i + j * ldc], sum, 1e-5 * (1 + k))
+                  << "m " << m << " n " << n << " k " << k << " epilogue " << static_cast<int>(ep);
+            }
+            for (int i = m; i < ldc; ++i) ASSERT_EQ(dut[i + j * ldc], sentinel);
+          }
+        }
       }
     }
   }
