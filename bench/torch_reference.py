@@ -126,15 +126,30 @@ def loaded_blas():
     return sorted(found)
 
 
+def openblas_kernels(loaded):
+    """OpenBLAS's own report of the kernels it chose (its core name) and its build, if loaded."""
+    import ctypes
+    for path in loaded:
+        if "libopenblas" in os.path.basename(path):
+            lib = ctypes.CDLL(path)  # already mapped: the same instance torch calls
+            lib.openblas_get_corename.restype = ctypes.c_char_p
+            lib.openblas_get_config.restype = ctypes.c_char_p
+            return {"openblas_core": lib.openblas_get_corename().decode(),
+                    "openblas_config": lib.openblas_get_config().decode()}
+    return {"openblas_core": None}
+
+
 def environment():
     config = torch.__config__.show()
     blas_info = [part.strip().removeprefix("- Build settings: ") for line in config.splitlines() for part in line.split(",")
                  if "BLAS_INFO" in part or "LAPACK_INFO" in part]
+    loaded = loaded_blas()
     return {
         "torch": torch.__version__,
         "threads": torch.get_num_threads(),
         "blas_built": blas_info,
-        "blas_loaded": loaded_blas(),
+        "blas_loaded": loaded,
+        **openblas_kernels(loaded),
         "OPENBLAS_CORETYPE": os.environ.get("OPENBLAS_CORETYPE", "(unset)"),
         "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS"),
         "python": sys.executable,
