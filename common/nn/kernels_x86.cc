@@ -172,16 +172,24 @@ void RowBlock(int n, int k, const float* a, int lda, const float* b, int ldb, fl
   // B's column j starts at b + j·ldb (NN) or b + j (NT); the mask's at aux + j·ldaux
   const int64_t b_col = kTransB ? 1 : ldb;
   const int64_t aux_col = kMode == Mode::kReluMask ? ldaux : 0;
+  // as few tiles as full width allows, their widths differing by at most one: a narrow tail
+  // tile (128 = 21·6 + 2) has too few accumulators to hide the FMA latency
+  const int tiles = (n + kTileCols - 1) / kTileCols;
+  const int narrow = n / tiles, wide_tiles = n % tiles;
   int j = 0;
-  for (; j + kTileCols <= n; j += kTileCols) {
-    Tile<kVecs, kTileCols, kMasked, kTransB, kMode>(k, a, lda, b + j * b_col, ldb,
-                                                    c + j * static_cast<int64_t>(ldc), ldc,
-                                                    aux + j * aux_col, ldaux, mask);
-  }
-  if (j < n) {
-    RestTile<kVecs, kMasked, kTransB, kMode>(n - j, k, a, lda, b + j * b_col, ldb,
-                                             c + j * static_cast<int64_t>(ldc), ldc,
-                                             aux + j * aux_col, ldaux, mask);
+  for (int t = 0; t < tiles; ++t) {
+    const int cols = narrow + (t < wide_tiles ? 1 : 0);
+    const float* bj = b + j * b_col;
+    float* cj = c + j * static_cast<int64_t>(ldc);
+    const float* auxj = aux + j * aux_col;
+    if (cols == kTileCols) {
+      Tile<kVecs, kTileCols, kMasked, kTransB, kMode>(k, a, lda, bj, ldb, cj, ldc, auxj, ldaux,
+                                                      mask);
+    } else {
+      RestTile<kVecs, kMasked, kTransB, kMode>(cols, k, a, lda, bj, ldb, cj, ldc, auxj, ldaux,
+                                               mask);
+    }
+    j += cols;
   }
 }
 

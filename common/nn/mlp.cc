@@ -14,7 +14,7 @@ using internal::Epilogue;
 
 // Infer keeps its two hidden-activation buffers on the stack up to this width; wider networks use
 // a per-thread buffer that grows once.
-constexpr int kInferStackWidth = 1024;
+constexpr int kInferStackWidth = 4096;
 
 // Columns of a workspace matrix as a raw pointer.
 float* Col(Matrix& m, int j) { return m.data() + static_cast<int64_t>(j) * m.rows(); }

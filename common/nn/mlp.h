@@ -61,15 +61,19 @@ class Mlp {
 
   /// Forward pass over a batch (input_dim × batch); caches what Backward needs.
   /// @returns the output (output_dim × batch), valid until the next Forward.
+  /// @throws cher::Error when input has not input_dim rows or has no column.
   const Matrix& Forward(const Eigen::Ref<const Matrix>& input);
 
   /// Backward pass for the last Forward, given dL/doutput (output_dim × batch). With kParamGrads
   /// the parameter gradients are added to grads(); with kInputGrads dL/dinput is returned
   /// (input_dim × batch, valid until the next Backward), otherwise the returned matrix is empty.
+  /// @throws cher::Error before any Forward, or when grad_output is not output_dim × batch.
   const Matrix& Backward(const Eigen::Ref<const Matrix>& grad_output, unsigned flags = kParamGrads);
 
   /// Single-sample inference that touches no cache: `input` has input_dim values, `output`
-  /// output_dim. Allocates nothing.
+  /// output_dim. Allocates nothing (its scratch is on the stack for layers up to 4096 wide; a
+  /// wider network grows a per-thread buffer once). Safe to call from several threads at once.
+  /// @throws cher::Error when the sizes are not input_dim and output_dim.
   void Infer(std::span<const float> input, std::span<float> output) const;
 
   /// Sets grads() to zero.
