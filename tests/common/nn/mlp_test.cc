@@ -201,6 +201,88 @@ TEST(MlpTest, WideLayersWithOddSizesMatchFiniteDifferences) {
   CheckNetworkGradients(Shape(38, {37, 45}, 9, false), 13, 7);
 }
 
+// Parameter and input gradients of L = Σ r ⊙ f(x) by backpropagation in double, straight from
+// the documented layout: the reference for full-size networks, where finite differences over
+// every parameter would take too long.
+void ReferenceBackward(const MlpShape& shape, const VectorD& params, const MatrixD& x,
+                       const MatrixD& r, VectorD* grads, MatrixD* input_grad) {
+  std::vector<int> widths = {shape.input_dim};
+  widths.insert(widths.end(), shape.hidden.begin(), shape.hidden.end());
+  widths.push_back(shape.output_dim);
+  const size_t layers = widths.size() - 1;
+  std::vector<MatrixD> a = {x};
+  std::vector<int64_t> offsets;
+  int64_t offset = 0;
+  MatrixD z_out;
+  for (size_t l = 0; l < layers; ++l) {
+    const int in = widths[l], out = widths[l + 1];
+    offsets.push_back(offset);
+    Eigen::Map<const MatrixD> w(params.data() + offset, out, in);
+    Eigen::Map<const VectorD> b(params.data() + offset + in * out, out);
+    offset += static_cast<int64_t>(in) * out + out;
+    const MatrixD z = (w * a.back()).colwise() + b;
+    if (l + 1 < layers) {
+      a.push_back(z.cwiseMax(0.0));
+    } else {
+      z_out = z;
+    }
+  }
+  MatrixD delta = r;
+  if (shape.output == OutputActivation::kTanhScaled) {
+    for (int i = 0; i < shape.output_dim; ++i) {
+      const double half = (shape.output_high[i] - shape.output_low[i]) / 2.0;
+      for (int j = 0; j < delta.cols(); ++j) {
+        const double t = std::tanh(z_out(i, j));
+        delta(i, j) *= half * (1 - t * t);
+      }
+    }
+  }
+  *grads = VectorD::Zero(params.size());
+  for (size_t l = layers; l-- > 0;) {
+    const int in = widths[l], out = widths[l + 1];
+    Eigen::Map<const MatrixD> w(params.data() + offsets[l], out, in);
+    Eigen::Map<MatrixD>(grads->data() + offsets[l], out, in) = delta * a[l].transpose();
+    grads->segment(offsets[l] + static_cast<int64_t>(in) * out, out) = delta.rowwise().sum();
+    MatrixD back = w.transpose() * delta;
+    if (l > 0) back = back.cwiseProduct((a[l].array() > 0).cast<double>().matrix());
+    delta = back;
+  }
+  *input_grad = delta;
+}
+
+TEST(MlpTest, Td3SizedGradientsMatchDoubleBackpropAcrossBatchSizes) {
+  Rng rng(14);
+  for (bool tanh_scaled : {false, true}) {
+    const MlpShape shape =
+        tanh_scaled ? Shape(30, {256, 256}, 8, true) : Shape(38, {256, 256}, 1, false);
+    Mlp dut(shape);
+    RandomizeParams(dut, rng);
+    dut.params() *= 0.2f;  // keeps activations of order one through 256-wide layers
+    // the larger batch first: the smaller one then runs in workspaces sized for the larger
+    for (int batch : {256, 128, 1}) {
+      const Matrix x = RandomMatrix(shape.input_dim, batch, rng);
+      const Matrix r = RandomMatrix(shape.output_dim, batch, rng);
+      const MatrixD y_ref = ReferenceForward(shape, dut.params().cast<double>(), x.cast<double>());
+      const Matrix& y = dut.Forward(x);
+      EXPECT_LT((y.cast<double>() - y_ref).cwiseAbs().maxCoeff(),
+                1e-5 * (1 + y_ref.cwiseAbs().maxCoeff()))
+          << "batch " << batch;
+      dut.ZeroGrad();
+      const Matrix dx = dut.Backward(r, kParamGrads | kInputGrads);
+      VectorD grads;
+      MatrixD dx_ref;
+      ReferenceBackward(shape, dut.params().cast<double>(), x.cast<double>(), r.cast<double>(),
+                        &grads, &dx_ref);
+      const double g_scale = grads.cwiseAbs().maxCoeff();
+      EXPECT_LT((dut.grads().cast<double>() - grads).cwiseAbs().maxCoeff(), 1e-5 * g_scale)
+          << "batch " << batch;
+      const double x_scale = dx_ref.cwiseAbs().maxCoeff();
+      EXPECT_LT((dx.cast<double>() - dx_ref).cwiseAbs().maxCoeff(), 1e-5 * x_scale)
+          << "batch " << batch;
+    }
+  }
+}
+
 TEST(MlpTest, ParamGradsAccumulateAndInputGradsAloneLeaveThemAlone) {
   Rng rng(8);
   Mlp dut(Shape(4, {6, 5}, 2, true));
