@@ -3,9 +3,12 @@
 #include <algorithm>
 
 namespace cher::nn::internal {
+
+#if !CHER_NN_AVX2
 namespace {
 
 // Portable versions: loop orders the compiler vectorises (unit stride innermost), no scratch.
+// They are the implementation on builds without AVX2 and FMA (CHER_ARCH=portable).
 
 void ApplyEpilogue(int m, int n, float* c, int ldc, Epilogue epilogue, const float* aux,
                    int ldaux) {
@@ -46,6 +49,20 @@ void GemmNN(int m, int n, int k, const float* a, int lda, const float* b, int ld
   ApplyEpilogue(m, n, c, ldc, epilogue, aux, ldaux);
 }
 
+void GemmTN(int m, int n, int k, const float* a, int lda, const float* b, int ldb, float* c,
+            int ldc, Epilogue epilogue, const float* aux, int ldaux) {
+  for (int j = 0; j < n; ++j) {
+    const float* bj = b + static_cast<long>(j) * ldb;
+    for (int i = 0; i < m; ++i) {
+      const float* ai = a + static_cast<long>(i) * lda;
+      float sum = 0.0f;
+      for (int p = 0; p < k; ++p) sum += ai[p] * bj[p];
+      c[i + static_cast<long>(j) * ldc] = sum;
+    }
+  }
+  ApplyEpilogue(m, n, c, ldc, epilogue, aux, ldaux);
+}
+
 void GemmNTAccumulate(int m, int n, int k, const float* a, int lda, const float* b, int ldb,
                       float* c, int ldc) {
   for (int p = 0; p < k; ++p) {
@@ -72,13 +89,7 @@ void Gemv(int m, int k, const float* w, int ldw, const float* x, const float* bi
   }
 }
 
-void Transpose(int m, int n, const float* in, int ldin, float* out, int ldout) {
-  for (int j = 0; j < n; ++j) {
-    for (int i = 0; i < m; ++i) {
-      out[j + static_cast<long>(i) * ldout] = in[i + static_cast<long>(j) * ldin];
-    }
-  }
-}
+#endif  // CHER_NN_AVX2
 
 void AddRowSums(int m, int n, const float* a, int lda, float* sums) {
   for (int j = 0; j < n; ++j) {
@@ -87,6 +98,8 @@ void AddRowSums(int m, int n, const float* a, int lda, float* sums) {
   }
 }
 
+#if !CHER_NN_AVX2
 const char* KernelVariant() { return "portable"; }
+#endif
 
 }  // namespace cher::nn::internal
