@@ -24,6 +24,8 @@ struct Suite {
 // Every suite, in the order `all` runs them. Adding a suite: one line here.
 constexpr Suite kSuites[] = {
     {"nn", &RunNnSuite},
+    {"learner", &RunLearnerSuite},
+    {"envs", &RunEnvsSuite},
 };
 
 void Usage(std::FILE* out) {

@@ -12,4 +12,14 @@ namespace cher::bench {
 /// The NN core: actor inference, critic and actor forward+backward+Adam (bench/nn_suite.cc).
 std::vector<BenchRow> RunNnSuite(const BenchOptions& options);
 
+/// The learning core: one worker TD3 update and one manager CHER update at batch 128, Ant shapes
+/// (bench/learner_suite.cc).
+std::vector<BenchRow> RunLearnerSuite(const BenchOptions& options);
+
+/// Environment step rates beside the bare simulator doing the same work: the MuJoCo tasks
+/// (bench/mujoco_suite.cc) then Ring Road and Highway (bench/traffic_suite.cc).
+std::vector<BenchRow> RunEnvsSuite(const BenchOptions& options);
+std::vector<BenchRow> RunMujocoSuite(const BenchOptions& options);
+std::vector<BenchRow> RunTrafficSuite(const BenchOptions& options);
+
 }  // namespace cher::bench

@@ -110,8 +110,14 @@ def nn_suite(min_time_s, repetitions):
     return rows
 
 
+def learner_suite(min_time_s, repetitions):
+    # the learning core's peer lives in its own file; it times with this module's clock
+    import torch_learner
+    return torch_learner.learner_suite(min_time_s, repetitions, median_seconds_per_call)
+
+
 # Suites with a PyTorch peer; other suites' references are measured inside cher-bench.
-SUITES = {"nn": nn_suite}
+SUITES = {"nn": nn_suite, "learner": learner_suite}
 
 
 def loaded_blas():

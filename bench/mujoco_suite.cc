@@ -1,4 +1,4 @@
-// The "envs" benchmark suite: each MuJoCo environment's step rate beside the bare
+// The MuJoCo half of the "envs" benchmark suite: each MuJoCo environment's step rate beside the bare
 // frame_skip × mj_step rate of the same model doing the same physics (DESIGN.md §4, §7). The
 // cher-bench binary links cher::envs and cher::envs_mujoco for it.
 #include <algorithm>
@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "bench/bench_row.h"
+#include "bench/suites.h"
 #include "common/envs/mujoco/mujoco_environment.h"
 #include "common/envs/mujoco/step_replay.h"
 #include "common/envs/registry.h"
@@ -21,10 +22,10 @@ double Median(std::vector<double> values) {
 
 }  // namespace
 
-/// The "envs" suite: rows env_step_<name>_vs_raw, ours = environment steps/s, reference = the
+/// The MuJoCo rows of the "envs" suite: env_step_<name>_vs_raw, ours = environment steps/s, reference = the
 /// raw frame_skip × mj_step rate of the same model in environment steps/s (median of
 /// interleaved repetitions of one recorded stretch of experience, replayed through each).
-std::vector<BenchRow> RunEnvsSuite(const BenchOptions& options) {
+std::vector<BenchRow> RunMujocoSuite(const BenchOptions& options) {
   std::vector<BenchRow> rows;
   const int repetitions = std::max(options.repetitions, 1);
   const double seconds = options.min_time_s / repetitions;

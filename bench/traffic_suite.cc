@@ -12,6 +12,7 @@
 #include <libsumo/libsumo.h>
 
 #include "bench/bench_row.h"
+#include "bench/suites.h"
 #include "common/envs/traffic/highway_env.h"
 #include "common/envs/traffic/idm.h"
 #include "common/envs/traffic/ring_road_env.h"
@@ -209,6 +210,12 @@ std::vector<BenchRow> RunTrafficSuite(const BenchOptions& options) {
       Measure("env_step_ring_vs_raw", options, EnvRate<envs::traffic::RingRoadEnv>, BareRingRate));
   rows.push_back(Measure("env_step_highway_vs_raw", options, EnvRate<envs::traffic::HighwayEnv>,
                          BareHighwayRate));
+  return rows;
+}
+
+std::vector<BenchRow> RunEnvsSuite(const BenchOptions& options) {
+  std::vector<BenchRow> rows = RunMujocoSuite(options);
+  for (BenchRow& row : RunTrafficSuite(options)) rows.push_back(std::move(row));
   return rows;
 }
 
