@@ -19,6 +19,24 @@ constexpr int kInferStackWidth = 4096;
 // Columns of a workspace matrix as a raw pointer.
 float* Col(Matrix& m, int j) { return m.data() + static_cast<int64_t>(j) * m.rows(); }
 
+// Distinct batch sizes whose exactly-sized results are kept (TD3 uses two or three).
+constexpr size_t kSizedResults = 8;
+
+// The matrix of `cache` with `cols` columns, made on first use; once the cache is full, the
+// oldest is resized instead.
+Matrix& SizedFor(std::vector<Matrix>& cache, int rows, int cols) {
+  for (Matrix& m : cache) {
+    if (m.cols() == cols) return m;
+  }
+  if (cache.size() < kSizedResults) {
+    cache.emplace_back(rows, cols);
+    return cache.back();
+  }
+  std::rotate(cache.begin(), cache.begin() + 1, cache.end());
+  cache.back().resize(rows, cols);
+  return cache.back();
+}
+
 }  // namespace
 
 Mlp::Mlp(const MlpShape& shape) : shape_(shape) {
@@ -101,7 +119,7 @@ const Matrix& Mlp::Forward(const Eigen::Ref<const Matrix>& input) {
                     ") rows and at least one column, got ", input.rows(), " × ", input.cols());
   const int batch = static_cast<int>(input.cols());
   Reserve(batch);
-  if (output_.cols() != batch) output_.resize(shape_.output_dim, batch);
+  Matrix& output = SizedFor(outputs_, shape_.output_dim, batch);
   activations_[0].leftCols(batch) = input;
 
   const int last = static_cast<int>(layers_.size()) - 1;
@@ -114,18 +132,18 @@ const Matrix& Mlp::Forward(const Eigen::Ref<const Matrix>& input) {
       internal::GemmNN(layer.out, batch, layer.in, w, layer.out, x, layer.in,
                        activations_[l + 1].data(), layer.out, Epilogue::kBiasRelu, b, 0);
     } else if (shape_.output == OutputActivation::kLinear) {
-      internal::GemmNN(layer.out, batch, layer.in, w, layer.out, x, layer.in, output_.data(),
+      internal::GemmNN(layer.out, batch, layer.in, w, layer.out, x, layer.in, output.data(),
                        layer.out, Epilogue::kBias, b, 0);
     } else {
       internal::GemmNN(layer.out, batch, layer.in, w, layer.out, x, layer.in, out_tanh_.data(),
                        layer.out, Epilogue::kBias, b, 0);
       auto t = out_tanh_.leftCols(batch).array();
       t = t.tanh();
-      output_.array() = (t.colwise() * out_scale_.array()).colwise() + out_center_.array();
+      output.array() = (t.colwise() * out_scale_.array()).colwise() + out_center_.array();
     }
   }
   batch_ = batch;
-  return output_;
+  return output;
 }
 
 const Matrix& Mlp::Backward(const Eigen::Ref<const Matrix>& grad_output, unsigned flags) {
@@ -149,6 +167,7 @@ const Matrix& Mlp::Backward(const Eigen::Ref<const Matrix>& grad_output, unsigne
   }
 
   const bool want_input = (flags & kInputGrads) != 0u;
+  Matrix* input_grad = nullptr;
   const bool want_params = (flags & kParamGrads) != 0u;
   for (int l = last; l >= 0; --l) {
     const Layer& layer = layers_[l];
@@ -168,12 +187,12 @@ const Matrix& Mlp::Backward(const Eigen::Ref<const Matrix>& grad_output, unsigne
                        Col(deltas_[l - 1], 0), layer.in, Epilogue::kReluMask,
                        activations_[l].data(), layer.in);
     } else {
-      if (input_grad_.cols() != batch) input_grad_.resize(shape_.input_dim, batch);
+      input_grad = &SizedFor(input_grads_, shape_.input_dim, batch);
       internal::GemmTN(layer.in, batch, layer.out, w, layer.out, delta, layer.out,
-                       input_grad_.data(), layer.in, Epilogue::kNone, nullptr, 0);
+                       input_grad->data(), layer.in, Epilogue::kNone, nullptr, 0);
     }
   }
-  return want_input ? input_grad_ : empty_;
+  return input_grad != nullptr ? *input_grad : empty_;
 }
 
 void Mlp::Infer(std::span<const float> input, std::span<float> output) const {

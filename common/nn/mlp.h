@@ -109,8 +109,10 @@ class Mlp {
   std::vector<Matrix> activations_;  // activations_[0] = input, then each hidden layer's output
   std::vector<Matrix> deltas_;       // backward workspaces: dL/dz per layer
   Matrix out_tanh_;                  // tanh(z) of the output layer, kTanhScaled
-  Matrix output_;                    // the last Forward's output, exactly output_dim × batch
-  Matrix input_grad_;
+  // exactly-sized results, one per batch size seen (a few), so that alternating batch sizes
+  // reallocates nothing either
+  std::vector<Matrix> outputs_;
+  std::vector<Matrix> input_grads_;
   Matrix empty_;
   int batch_ = 0;      // columns of the last Forward; 0 before the first
   int capacity_ = 0;   // columns the workspaces hold

@@ -331,6 +331,20 @@ TEST(MlpTest, BatchSizeChangesGiveConsistentResults) {
   EXPECT_LT((part - full.leftCols(2)).cwiseAbs().maxCoeff(), 1e-6f);
   const Matrix again = dut.Forward(x);
   EXPECT_EQ(again, full);
+  // more distinct sizes than the results kept per size, twice over, with input gradients
+  const Matrix r = RandomMatrix(3, 9, rng);
+  dut.Backward(r, kInputGrads);
+  const Matrix full_dx = dut.Backward(r, kInputGrads);
+  for (int round = 0; round < 2; ++round) {
+    for (int batch = 1; batch <= 9; ++batch) {
+      const Matrix& y = dut.Forward(x.leftCols(batch));
+      ASSERT_EQ(y.cols(), batch);
+      EXPECT_LT((y - full.leftCols(batch)).cwiseAbs().maxCoeff(), 1e-6f) << "batch " << batch;
+      const Matrix& dx = dut.Backward(r.leftCols(batch), kInputGrads);
+      ASSERT_EQ(dx.cols(), batch);
+      EXPECT_LT((dx - full_dx.leftCols(batch)).cwiseAbs().maxCoeff(), 1e-6f) << "batch " << batch;
+    }
+  }
 }
 
 TEST(MlpTest, TanhScaledOutputStaysWithinBounds) {

@@ -123,16 +123,13 @@ TEST(NoAllocTest, ForwardBackwardInferAdamPolyakAllocateNothingOnceSized) {
         PolyakUpdate(dut, 5e-3f, &target);
         dut.Infer(in, out);
       }
-      // the internal workspaces do not shrink, so a smaller batch needs none either
-      // (the returned output and input-gradient matrices are resized, so it is checked apart)
+      // alternating batch sizes already seen allocates nothing either
+      dut.Forward(x256);
+      dut.Backward(g256, kParamGrads | kInputGrads);
+      dut.Forward(x128);
+      dut.Backward(g128, kParamGrads | kInputGrads);
     });
     EXPECT_EQ(seen, 0) << (tanh_scaled ? "actor" : "critic");
-    const long at_256 = AllocationsDuring([&] {
-      dut.Forward(x256);
-      dut.Backward(g256, kParamGrads);
-    });
-    // only the exactly-sized output matrix changes size between the two batches
-    EXPECT_LE(at_256, 1);
   }
 }
 
