@@ -16,9 +16,6 @@ using internal::Epilogue;
 // a per-thread buffer that grows once.
 constexpr int kInferStackWidth = 4096;
 
-// Columns of a workspace matrix as a raw pointer.
-float* Col(Matrix& m, int j) { return m.data() + static_cast<int64_t>(j) * m.rows(); }
-
 // Distinct batch sizes whose exactly-sized results are kept (TD3 uses two or three).
 constexpr size_t kSizedResults = 8;
 
@@ -184,8 +181,8 @@ const Matrix& Mlp::Backward(const Eigen::Ref<const Matrix>& grad_output, unsigne
     // dL/da of this layer's input = Wᵀ·δ, through the ReLU of the layer below
     if (l > 0) {
       internal::GemmTN(layer.in, batch, layer.out, w, layer.out, delta, layer.out,
-                       Col(deltas_[l - 1], 0), layer.in, Epilogue::kReluMask,
-                       activations_[l].data(), layer.in);
+                       deltas_[l - 1].data(), layer.in, Epilogue::kReluMask, activations_[l].data(),
+                       layer.in);
     } else {
       input_grad = &SizedFor(input_grads_, shape_.input_dim, batch);
       internal::GemmTN(layer.in, batch, layer.out, w, layer.out, delta, layer.out,
