@@ -1,0 +1,228 @@
+// cher-coordinator: runs, sweeps, supervision, results and reports (DESIGN.md §4).
+#include <unistd.h>
+
+#include <iostream>
+#include <set>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "common/util/check.h"
+#include "coordinator/report.h"
+#include "coordinator/run_setup.h"
+#include "coordinator/status.h"
+#include "coordinator/sweep.h"
+#include "coordinator/train.h"
+
+namespace {
+
+using namespace cher::coordinator;
+
+const char* const kSubcommands = "train, sweep, report, status, quickstart";
+
+// the train flags shared by train and quickstart
+struct TrainFlags {
+  std::string config_file;
+  std::string env;
+  std::string algo;
+  uint64_t seed = 0;
+  double lambda = 0;
+  double delta = 0;
+  double coop_ratio = 0;
+  std::string reference;
+  int actors = 0;
+  int64_t steps = 0;
+  std::vector<std::string> sets;
+  CLI::Option* env_opt = nullptr;
+  CLI::Option* algo_opt = nullptr;
+  CLI::Option* seed_opt = nullptr;
+  CLI::Option* lambda_opt = nullptr;
+  CLI::Option* delta_opt = nullptr;
+  CLI::Option* coop_opt = nullptr;
+  CLI::Option* actors_opt = nullptr;
+  CLI::Option* steps_opt = nullptr;
+  CLI::Option* config_opt = nullptr;
+  CLI::Option* set_opt = nullptr;
+
+  TrainRequest Request() const {
+    TrainRequest r;
+    r.config_file = config_file;
+    if (*env_opt) r.env = env;
+    if (*algo_opt) r.algo = algo;
+    if (*seed_opt) r.seed = seed;
+    if (*lambda_opt) r.lambda = lambda;
+    if (*delta_opt) r.delta = delta;
+    if (*coop_opt) r.coop_ratio = coop_ratio;
+    r.reference = reference;
+    if (*actors_opt) r.actors = actors;
+    if (*steps_opt) r.steps = steps;
+    r.sets = sets;
+    return r;
+  }
+
+  bool AnyConfigFlag() const {
+    return *env_opt || *algo_opt || *seed_opt || *lambda_opt || *delta_opt || *coop_opt ||
+           *actors_opt || *steps_opt || *config_opt || *set_opt;
+  }
+};
+
+void AddTrainFlags(CLI::App* app, TrainFlags* f) {
+  f->config_opt = app->add_option("--config", f->config_file,
+                                  "a run config (TOML) over the "
+                                  "shipped configs/<env>-<algo>.toml")
+                      ->check(CLI::ExistingFile);
+  f->env_opt = app->add_option("--env", f->env,
+                               "point-maze, ant-maze, ant-four-rooms, ant-gather, ring, highway");
+  f->algo_opt = app->add_option("--algo", f->algo, "td3, hrl, cher, hiro, hac");
+  f->seed_opt = app->add_option("--seed", f->seed, "random seed");
+  f->lambda_opt = app->add_option("--lambda", f->lambda, "fixed λ (cher)");
+  f->delta_opt = app->add_option("--delta", f->delta, "target δ of the dynamic λ (cher)");
+  f->coop_opt = app->add_option("--coop-ratio", f->coop_ratio,
+                                "cooperation ratio ρ: δ = (1 − ρ)·J of the --reference runs");
+  auto* reference = app->add_option("--reference", f->reference,
+                                    "HRL run directory (or a directory of them) giving J");
+  f->lambda_opt->excludes(f->delta_opt)->excludes(f->coop_opt);
+  f->delta_opt->excludes(f->coop_opt);
+  f->coop_opt->needs(reference);
+  reference->needs(f->coop_opt);
+  f->actors_opt = app->add_option("--actors", f->actors, "training actors (eval actor is extra)");
+  f->steps_opt = app->add_option("--steps", f->steps, "environment steps to train");
+  f->set_opt = app->add_option("--set", f->sets, "override any key: section.key=value")
+                   ->allow_extra_args(false);
+}
+
+int ParseErrorCode(const CLI::App& app, const CLI::ParseError& e) {
+  const int code = app.exit(e);
+  return code == 0 ? 0 : 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // an unknown subcommand lists the known ones (DESIGN.md §4)
+  static const std::set<std::string> known = {"train", "sweep", "report", "status", "quickstart"};
+  if (argc >= 2 && argv[1][0] != '-' && known.count(argv[1]) == 0) {
+    std::cerr << "cher-coordinator: unknown subcommand '" << argv[1] << "'; known: " << kSubcommands
+              << "\n";
+    return 2;
+  }
+
+  CLI::App app{"cher-coordinator: runs, sweeps, supervision, results and reports"};
+  app.require_subcommand(1);
+  const bool terminal = ::isatty(STDERR_FILENO) != 0;
+
+  // train
+  CLI::App* train = app.add_subcommand("train", "train one run: learner, actors, eval actor");
+  TrainFlags train_flags;
+  AddTrainFlags(train, &train_flags);
+  TrainOptions train_options;
+  train->add_option("--out", train_options.out, "parent of the run directory")
+      ->capture_default_str();
+  train->add_flag("--log", train_options.log, "record the bus with lcm-logger into log.lcm");
+  train->add_option("--resume", train_options.resume_dir, "continue this run directory")
+      ->check(CLI::ExistingDirectory);
+  train->add_option("--transfer-worker", train_options.transfer_worker,
+                    "start the worker from this checkpoint");
+  train
+      ->add_option("--max-restarts", train_options.max_restarts,
+                   "restarts per process after abnormal exits")
+      ->capture_default_str();
+  train->add_option("--run-id", train_options.run_id, "use this run id (sweeps)")->group("");
+
+  // sweep
+  CLI::App* sweep = app.add_subcommand("sweep", "run a sweep: seeds × algos × λ/δ/ρ × envs");
+  std::string sweep_file;
+  SweepOptions sweep_options;
+  sweep->add_option("SWEEP", sweep_file, "the sweep file (TOML)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sweep->add_option("--out", sweep_options.out, "the sweep directory")->required();
+  sweep->add_option("--max-parallel", sweep_options.max_parallel,
+                    "runs at once (default: cores / 2, at least 1)");
+  sweep->add_flag("--log", sweep_options.train.log, "record each run's bus into its log.lcm");
+  sweep->add_option("--point", sweep_options.only_point,
+                    "run only point I (a cluster array task; see --plan)");
+  sweep->add_flag("--merge-only", sweep_options.merge_only,
+                  "write results.csv and the report only");
+  sweep->add_flag("--plan", sweep_options.plan_only,
+                  "bind points to run ids and list them; run nothing");
+
+  // report
+  CLI::App* report = app.add_subcommand("report", "plots and a table for a run or a sweep");
+  std::string report_dir;
+  report->add_option("DIR", report_dir, "a run or sweep directory")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+
+  // status
+  CLI::App* status = app.add_subcommand("status", "what runs where, steps/s, return, ETA");
+  std::string status_dir = "runs";
+  status->add_option("DIR", status_dir, "a run, a sweep or a directory of runs")
+      ->capture_default_str();
+
+  // quickstart
+  CLI::App* quick =
+      app.add_subcommand("quickstart", "CHER on point-maze, 2 actors and an eval actor");
+  TrainOptions quick_options;
+  double target_success = 0.8;
+  int64_t quick_steps = 0;
+  quick->add_option("--out", quick_options.out, "parent of the run directory")
+      ->capture_default_str();
+  quick->add_option("--target-success", target_success, "stop at this eval success rate")
+      ->capture_default_str();
+  auto* quick_steps_opt =
+      quick->add_option("--steps", quick_steps, "step cap (default: the shipped config's)");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return ParseErrorCode(app, e);
+  }
+
+  try {
+    if (*train) {
+      if (!train_options.resume_dir.empty() && train_flags.AnyConfigFlag()) {
+        std::cerr << "cher-coordinator: --resume continues a run with its own config.toml; it "
+                     "takes no config flags\n";
+        return 2;
+      }
+      train_options.terminal = terminal;
+      return Train(train_flags.Request(), train_options, RegistrySpec, std::cout, std::cerr)
+          .exit_code;
+    }
+    if (*sweep) {
+      sweep_options.train.terminal = false;
+      return RunSweep(sweep_file, sweep_options, RegistrySpec, std::cout, std::cerr);
+    }
+    if (*report) {
+      std::cout << "report: " << WriteReport(report_dir) << "\n";
+      return 0;
+    }
+    if (*status) {
+      PrintStatus(status_dir, std::cout);
+      return 0;
+    }
+    if (*quick) {
+      TrainRequest request;
+      request.env = "point-maze";
+      request.algo = "cher";
+      request.actors = 2;
+      request.sets = {"eval.enabled=true"};
+      if (*quick_steps_opt) request.steps = quick_steps;
+      quick_options.stop_at_eval_success = target_success;
+      quick_options.terminal = terminal;
+      std::cerr << "cher: quickstart: CHER on point-maze with a learner, 2 actors and an eval "
+                   "actor, until eval success >= "
+                << target_success << " or the step cap\n";
+      const TrainResult result = Train(request, quick_options, RegistrySpec, std::cout, std::cerr);
+      if (result.exit_code == 0) {
+        std::cout << "quickstart done: the report is in " << result.run_dir << "/report/\n";
+      }
+      return result.exit_code;
+    }
+  } catch (const cher::Error& e) {
+    std::cerr << "cher-coordinator: " << e.what() << "\n";
+    return 1;
+  }
+  return 2;
+}

@@ -1,0 +1,307 @@
+#include "coordinator/report.h"
+
+#include <array>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "common/util/check.h"
+#include "coordinator/csv_table.h"
+
+namespace cher::coordinator {
+namespace fs = std::filesystem;
+namespace {
+
+using Series = std::vector<std::pair<double, double>>;
+
+Series ReadSeries(const fs::path& csv, const char* x_name, const char* y_name) {
+  const CsvTable table = CsvTable::Read(csv.string());
+  const std::vector<double> x = table.Numbers(x_name);
+  const std::vector<double> y = table.Numbers(y_name);
+  Series out;
+  for (size_t i = 0; i < x.size(); ++i) {
+    if (std::isfinite(x[i]) && std::isfinite(y[i])) out.emplace_back(x[i], y[i]);
+  }
+  return out;
+}
+
+std::string Num(double v, int digits = 3) {
+  if (!std::isfinite(v)) return "-";
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.*f", digits, v);
+  return buffer;
+}
+
+std::string Opt(const std::optional<double>& v, int digits = 3) {
+  return v ? Num(*v, digits) : std::string("-");
+}
+
+// a file-name-safe form of a label
+std::string Slug(const std::string& label) {
+  std::string out;
+  for (unsigned char c : label) {
+    if (std::isalnum(c) || c == '.' || c == '-') {
+      out += static_cast<char>(c);
+    } else if (!out.empty() && out.back() != '_') {
+      out += '_';
+    }
+  }
+  return out.empty() ? "run" : out;
+}
+
+// gnuplot single-quoted string
+std::string Quote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("''") : std::string(1, c);
+  return out + "'";
+}
+
+void WriteData(const fs::path& path, const std::vector<std::array<double, 4>>& rows) {
+  std::ofstream out(path);
+  out << "# steps mean std runs\n";
+  for (const auto& r : rows) out << r[0] << " " << r[1] << " " << r[2] << " " << r[3] << "\n";
+}
+
+// one curve of a plot: a data file with (steps, mean, std, runs) rows
+struct Curve {
+  fs::path data;
+  std::string title;
+};
+
+// a horizontal line (δ) drawn on a plot
+struct Level {
+  double value = 0;
+  std::string title;
+};
+
+void Plot(const fs::path& png, const std::string& title, const std::string& ylabel,
+          const std::vector<Curve>& curves, const std::vector<Level>& levels, bool bands) {
+  if (curves.empty()) return;
+  const fs::path script = fs::path(png).replace_extension(".gp");
+  {
+    std::ofstream gp(script);
+    gp << "set terminal " << GnuplotTerminal() << " size 900,540\n"
+       << "set output " << Quote(png.string()) << "\n"
+       << "set title " << Quote(title) << " noenhanced\n"
+       << "set xlabel 'environment steps'\nset ylabel " << Quote(ylabel) << " noenhanced\n"
+       << "set grid\nset key outside right top noenhanced\nset style fill transparent solid "
+          "0.2 noborder\n";
+    std::string plot = "plot ";
+    for (size_t i = 0; i < curves.size(); ++i) {
+      const std::string file = Quote(curves[i].data.string());
+      const int color = static_cast<int>(i % 8) + 1;
+      if (bands) {
+        plot += file + " using 1:($2-$3):($2+$3) with filledcurves lc " + std::to_string(color) +
+                " notitle, ";
+      }
+      plot += file + " using 1:2 with linespoints lw 2 pt 7 ps 0.5 lc " + std::to_string(color) +
+              " title " + Quote(curves[i].title) + ", ";
+    }
+    for (const Level& level : levels) {
+      plot += Num(level.value, 6) + " with lines dt 2 lw 2 title " + Quote(level.title) + ", ";
+    }
+    plot.resize(plot.size() - 2);
+    gp << plot << "\n";
+  }
+  const std::string command =
+      "gnuplot " + Quote(script.string()) + " > " + Quote(script.string() + ".log") + " 2>&1";
+  const int rc = std::system(command.c_str());
+  CHER_THROW_UNLESS(rc == 0 && fs::exists(png), "gnuplot failed drawing ", png.string(), " (see ",
+                    script.string(), ".log)");
+  fs::remove(script.string() + ".log");
+}
+
+// the plots of one group of runs (one configuration, or several side by side)
+struct Group {
+  std::string label;
+  std::vector<RunSnapshot> runs;
+};
+
+double EvalBin(const RunSnapshot& run) {
+  const config::RunConfig c = config::LoadRunConfig((fs::path(run.dir) / "config.toml").string());
+  return static_cast<double>(c.eval.every_steps);
+}
+
+double ProgressBin(const RunSnapshot& run) {
+  return std::max(1.0, static_cast<double>(run.target_steps) / 50.0);
+}
+
+// curves of `y` from `csv` for each group, binned across its runs
+std::vector<Curve> GroupCurves(const std::vector<Group>& groups, const fs::path& data_dir,
+                               const char* csv, const char* y, bool eval_bins) {
+  std::vector<Curve> curves;
+  for (const Group& group : groups) {
+    std::vector<Series> series;
+    for (const RunSnapshot& run : group.runs) {
+      series.push_back(ReadSeries(fs::path(run.dir) / csv, "steps", y));
+    }
+    const double bin = eval_bins ? EvalBin(group.runs.front()) : ProgressBin(group.runs.front());
+    const auto rows = MeanStdOverRuns(series, bin);
+    if (rows.empty()) continue;
+    const fs::path data = data_dir / (Slug(group.label) + "." + y + ".dat");
+    WriteData(data, rows);
+    const std::string n = group.runs.size() > 1
+                              ? " (" + std::to_string(group.runs.size()) + " seeds)"
+                              : std::string();
+    curves.push_back({data, group.label + n});
+  }
+  return curves;
+}
+
+}  // namespace
+
+std::string GnuplotTerminal() {
+  static const std::string terminal = [] {
+    CHER_THROW_UNLESS(std::system("command -v gnuplot > /dev/null 2>&1") == 0,
+                      "gnuplot is not installed (Debian: apt-get install gnuplot-nox)");
+    const int rc = std::system("gnuplot -e 'set terminal pngcairo' > /dev/null 2>&1");
+    return std::string(rc == 0 ? "pngcairo" : "png");
+  }();
+  return terminal;
+}
+
+std::string ConfigurationLabel(const RunSnapshot& run) {
+  std::string label = run.env + " " + run.algo;
+  if (run.coop_ratio) {
+    label += " ρ=" + Num(*run.coop_ratio, 3);
+  } else if (run.delta) {
+    label += " δ=" + Num(*run.delta, 3);
+  } else if (run.fixed_lambda) {
+    label += " λ=" + Num(*run.fixed_lambda, 4);
+  }
+  return label;
+}
+
+std::vector<std::array<double, 4>> MeanStdOverRuns(const std::vector<Series>& series, double bin) {
+  CHER_THROW_UNLESS(bin > 0, "bin width must be positive, got ", bin);
+  // per bin, one value per run (a run's last value in that bin)
+  std::map<double, std::vector<double>> bins;
+  for (const Series& s : series) {
+    std::map<double, double> per_run;
+    for (const auto& [x, y] : s) {
+      if (std::isfinite(x) && std::isfinite(y)) per_run[std::round(x / bin) * bin] = y;
+    }
+    for (const auto& [x, y] : per_run) bins[x].push_back(y);
+  }
+  std::vector<std::array<double, 4>> rows;
+  for (const auto& [x, values] : bins) {
+    double mean = 0;
+    for (double v : values) mean += v;
+    mean /= static_cast<double>(values.size());
+    double var = 0;
+    for (double v : values) var += (v - mean) * (v - mean);
+    const double std = values.size() > 1 ? std::sqrt(var / (values.size() - 1)) : 0.0;
+    rows.push_back({x, mean, std, static_cast<double>(values.size())});
+  }
+  return rows;
+}
+
+std::string WriteReport(const std::string& dir) {
+  const std::vector<std::string> run_dirs = FindRunDirs(dir);
+  CHER_THROW_UNLESS(!run_dirs.empty(), "'", dir, "' holds no run (no config.toml in it or its ",
+                    "subdirectories)");
+  const bool single = IsRunDir(dir);
+  const fs::path report = fs::path(dir) / "report";
+  const fs::path data_dir = report / "data";
+  fs::create_directories(data_dir);
+
+  // runs grouped by configuration, groups by environment
+  std::map<std::string, std::map<std::string, Group>> by_env;
+  std::vector<RunSnapshot> runs;
+  for (const std::string& run_dir : run_dirs) {
+    RunSnapshot run = ReadRunSnapshot(run_dir);
+    Group& group = by_env[run.env][ConfigurationLabel(run)];
+    group.label = single ? run.run_id : ConfigurationLabel(run);
+    group.runs.push_back(run);
+    runs.push_back(std::move(run));
+  }
+
+  std::ostringstream md;
+  md << "# cher report: " << fs::path(dir).lexically_normal().filename().string() << "\n\n";
+  md << (single ? "One run.\n\n"
+                : std::to_string(runs.size()) +
+                      " runs; curves are the mean over seeds, bands ± "
+                      "one standard deviation.\n\n");
+  std::vector<std::string> images;
+  for (const auto& [env, groups_by_label] : by_env) {
+    std::vector<Group> groups;
+    for (const auto& [label, group] : groups_by_label) groups.push_back(group);
+    const std::string prefix = single ? "" : Slug(env) + "_";
+    const bool bands = !single;
+    std::vector<Level> deltas;
+    for (const Group& g : groups) {
+      if (g.runs.front().delta) {
+        deltas.push_back({*g.runs.front().delta, "δ " + g.label});
+      }
+    }
+    auto add = [&](const std::string& name, const std::string& title, const std::string& ylabel,
+                   const std::vector<Curve>& curves, const std::vector<Level>& levels) {
+      if (curves.empty()) return;
+      const fs::path png = report / (prefix + name + ".png");
+      Plot(png, env + ": " + title, ylabel, curves, levels, bands);
+      images.push_back(png.filename().string());
+      md << "![" << env << " " << title << "](" << png.filename().string() << ")\n\n";
+    };
+    md << "## " << env << "\n\n";
+    add("eval_success", "evaluation success rate", "success rate",
+        GroupCurves(groups, data_dir, "eval.csv", "success_rate", true), {});
+    add("eval_return", "evaluation return", "average return",
+        GroupCurves(groups, data_dir, "eval.csv", "average_return", true), {});
+    add("train_return", "training return (mean of last 100 episodes)", "return_mean100",
+        GroupCurves(groups, data_dir, "progress.csv", "return_mean100", false), {});
+    add("lambda", "λ over time", "λ",
+        GroupCurves(groups, data_dir, "progress.csv", "lambda", false), {});
+    add("q_worker", "worker value q_worker (Q_w + r_w) and its target δ", "q_worker",
+        GroupCurves(groups, data_dir, "progress.csv", "q_worker", false), deltas);
+  }
+
+  // the table of runs
+  md << "## Runs\n\n| run | env | algo | seed | λ | δ | ρ | steps | eval success | eval return | "
+        "return_mean100 | wall | state |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const RunSnapshot& r : runs) {
+    md << "| " << r.run_id << " | " << r.env << " | " << r.algo << " | " << r.seed << " | "
+       << Opt(r.fixed_lambda, 4) << " | " << Opt(r.delta) << " | " << Opt(r.coop_ratio) << " | "
+       << Opt(r.steps, 0) << " | " << Opt(r.eval_success) << " | " << Opt(r.eval_return) << " | "
+       << Opt(r.return_mean100) << " | " << (r.wall_s ? FormatDuration(*r.wall_s) : "-") << " | "
+       << (r.finished ? "finished" : "unfinished") << " |\n";
+  }
+  if (!single) {
+    md << "\n## Per configuration (final evaluation, mean ± std over seeds)\n\n"
+          "| configuration | runs | eval success | eval return | return_mean100 |\n"
+          "|---|---|---|---|---|\n";
+    for (const auto& [env, groups] : by_env) {
+      for (const auto& [label, group] : groups) {
+        auto stat = [&](auto field) {
+          std::vector<double> v;
+          for (const RunSnapshot& r : group.runs) {
+            if (const std::optional<double> x = field(r)) v.push_back(*x);
+          }
+          if (v.empty()) return std::string("-");
+          double mean = 0;
+          for (double x : v) mean += x;
+          mean /= static_cast<double>(v.size());
+          double var = 0;
+          for (double x : v) var += (x - mean) * (x - mean);
+          const double sd = v.size() > 1 ? std::sqrt(var / (v.size() - 1)) : 0.0;
+          return Num(mean) + " ± " + Num(sd);
+        };
+        md << "| " << label << " | " << group.runs.size() << " | "
+           << stat([](const RunSnapshot& r) { return r.eval_success; }) << " | "
+           << stat([](const RunSnapshot& r) { return r.eval_return; }) << " | "
+           << stat([](const RunSnapshot& r) { return r.return_mean100; }) << " |\n";
+      }
+    }
+  }
+  const fs::path readme = report / "README.md";
+  std::ofstream out(readme);
+  out << md.str();
+  CHER_THROW_UNLESS(out.good(), "cannot write ", readme.string());
+  return readme.string();
+}
+
+}  // namespace cher::coordinator

@@ -1,0 +1,32 @@
+#pragma once
+/// @file
+/// `cher-coordinator report DIR`: PNG plots drawn by gnuplot and a Markdown table in DIR/report/,
+/// for one run (its curves) or a directory of runs such as a sweep (mean ± std over seeds per
+/// configuration).
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "coordinator/run_files.h"
+
+namespace cher::coordinator {
+
+/// Writes DIR/report/ (README.md, *.png, data/*.dat) for the run or runs in `dir`.
+/// @returns the path of README.md. @throws cher::Error when `dir` holds no run or gnuplot fails.
+std::string WriteReport(const std::string& dir);
+
+/// The label of a run's configuration: "env algo" plus "λ=…", "δ=…" or "ρ=…" where set.
+std::string ConfigurationLabel(const RunSnapshot& run);
+
+/// Mean and standard deviation of `values` at common step bins: values[i] is one run's series of
+/// (steps, value) pairs; steps are rounded to the nearest multiple of `bin`. Bins with no finite
+/// value are left out. Each row is (step, mean, std, count).
+std::vector<std::array<double, 4>> MeanStdOverRuns(
+    const std::vector<std::vector<std::pair<double, double>>>& series, double bin);
+
+/// The gnuplot terminal to use: "pngcairo" when this gnuplot has it, else "png".
+/// @throws cher::Error when gnuplot is not installed.
+std::string GnuplotTerminal();
+
+}  // namespace cher::coordinator

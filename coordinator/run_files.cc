@@ -1,0 +1,264 @@
+#include "coordinator/run_files.h"
+
+#include <signal.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "common/util/check.h"
+#include "coordinator/csv_table.h"
+
+namespace cher::coordinator {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+std::string HostName() {
+  char name[256] = {};
+  if (::gethostname(name, sizeof name - 1) != 0) return "unknown";
+  return name;
+}
+
+bool PidAlive(pid_t pid) { return pid > 0 && (::kill(pid, 0) == 0 || errno == EPERM); }
+
+std::optional<json> ReadJson(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in.good()) return std::nullopt;
+  try {
+    return json::parse(in);
+  } catch (const json::exception&) {
+    return std::nullopt;
+  }
+}
+
+json Optional(const std::optional<double>& value) {
+  return value && std::isfinite(*value) ? json(*value) : json(nullptr);
+}
+
+std::string Fixed(double value, int digits) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.*f", digits, value);
+  return buffer;
+}
+
+}  // namespace
+
+std::optional<double> RunSnapshot::eta_s() const {
+  if (finished || !steps || !steps_per_s || *steps_per_s <= 0) return std::nullopt;
+  return std::max(0.0, (static_cast<double>(target_steps) - *steps) / *steps_per_s);
+}
+
+bool IsRunDir(const std::string& dir) {
+  std::error_code ec;
+  return fs::is_regular_file(fs::path(dir) / "config.toml", ec);
+}
+
+std::vector<std::string> FindRunDirs(const std::string& dir) {
+  if (IsRunDir(dir)) return {dir};
+  std::vector<std::string> runs;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    if (entry.is_directory() && IsRunDir(entry.path().string())) {
+      runs.push_back(entry.path().string());
+    }
+  }
+  std::sort(runs.begin(), runs.end());
+  return runs;
+}
+
+RunSnapshot ReadRunSnapshot(const std::string& dir) {
+  const fs::path root(dir);
+  const config::RunConfig c = config::LoadRunConfig((root / "config.toml").string());
+  RunSnapshot s;
+  s.dir = dir;
+  s.run_id = c.run.run_id;
+  s.env = c.run.env;
+  s.algo = c.run.algo;
+  s.seed = c.run.seed;
+  s.target_steps = c.run.steps;
+  s.port = 0;
+  if (c.algo.algo == rl::Algo::kCher) {
+    if (c.algo.delta) {
+      s.delta = c.algo.delta;
+    } else {
+      s.fixed_lambda = c.algo.lambda;
+    }
+  }
+  s.coop_ratio = c.cooperation.coop_ratio;
+
+  const CsvTable progress = CsvTable::Read((root / "progress.csv").string());
+  s.steps = progress.Last("steps");
+  s.steps_per_s = progress.Last("steps_per_s");
+  s.return_mean100 = progress.Last("return_mean100");
+  s.lambda = progress.Last("lambda");
+  const CsvTable eval = CsvTable::Read((root / "eval.csv").string());
+  s.eval_success = eval.Last("success_rate");
+  s.eval_return = eval.Last("average_return");
+
+  if (std::optional<json> pids = ReadJson(root / "pids.json")) {
+    s.host = pids->value("host", "");
+    s.coordinator_pid = pids->value("coordinator_pid", 0);
+    s.port = pids->value("port", 0);
+    s.wall_s = pids->value("wall_s", 0.0);
+    const bool here = s.host == HostName();
+    s.coordinator_alive = here && PidAlive(s.coordinator_pid);
+    for (const json& p : pids->value("processes", json::array())) {
+      ProcessEntry entry;
+      entry.name = p.value("name", "");
+      entry.pid = p.value("pid", 0);
+      entry.alive = here && p.value("running", false) && s.coordinator_alive && PidAlive(entry.pid);
+      s.processes.push_back(entry);
+    }
+  }
+  if (std::optional<json> summary = ReadJson(root / "summary.json")) {
+    s.finished = true;
+    if (summary->contains("wall_s") && (*summary)["wall_s"].is_number()) {
+      s.wall_s = (*summary)["wall_s"].get<double>();
+    }
+  }
+  return s;
+}
+
+std::string FormatDuration(double seconds) {
+  if (!std::isfinite(seconds) || seconds < 0) return "?";
+  const long total = std::lround(seconds);
+  char buffer[32];
+  if (total >= 3600) {
+    std::snprintf(buffer, sizeof buffer, "%ldh%02ldm", total / 3600, (total / 60) % 60);
+  } else if (total >= 60) {
+    std::snprintf(buffer, sizeof buffer, "%ldm%02lds", total / 60, total % 60);
+  } else {
+    std::snprintf(buffer, sizeof buffer, "%lds", total);
+  }
+  return buffer;
+}
+
+std::string ProgressLine(const RunSnapshot& s) {
+  auto or_dash = [](const std::optional<double>& v, int digits) {
+    return v && std::isfinite(*v) ? Fixed(*v, digits) : std::string("-");
+  };
+  std::string line = "steps " + or_dash(s.steps, 0) + "/" + std::to_string(s.target_steps);
+  line += "  " + or_dash(s.steps_per_s, 0) + " steps/s";
+  line += "  return " + or_dash(s.return_mean100, 2);
+  line += "  eval " + or_dash(s.eval_success, 2);
+  line += "  λ " + or_dash(s.lambda, 4);
+  const std::optional<double> eta = s.eta_s();
+  line += "  ETA " + (eta ? FormatDuration(*eta) : std::string("-"));
+  return line;
+}
+
+void WriteFileAtomically(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp" + std::to_string(::getpid());
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    CHER_THROW_UNLESS(out.good(), "cannot write '", tmp, "'");
+    out << text;
+    out.flush();
+    CHER_THROW_UNLESS(out.good(), "writing '", tmp, "' failed");
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  CHER_THROW_UNLESS(!ec, "cannot rename '", tmp, "' to '", path, "': ", ec.message());
+}
+
+void WritePidsJson(const std::string& run_dir, int port, double wall_s,
+                   const std::vector<ChildStatus>& children) {
+  json out;
+  out["host"] = HostName();
+  out["coordinator_pid"] = ::getpid();
+  out["port"] = port;
+  out["wall_s"] = wall_s;
+  json processes = json::array();
+  for (const ChildStatus& c : children) {
+    processes.push_back({{"name", c.name},
+                         {"pid", c.pid},
+                         {"running", c.state == ChildState::kRunning},
+                         {"starts", c.starts},
+                         {"restarts", c.restarts},
+                         {"last_exit", c.last_exit_text}});
+  }
+  out["processes"] = processes;
+  WriteFileAtomically((fs::path(run_dir) / "pids.json").string(), out.dump(2) + "\n");
+}
+
+double PreviousWallSeconds(const std::string& run_dir) {
+  if (std::optional<json> pids = ReadJson(fs::path(run_dir) / "pids.json")) {
+    return pids->value("wall_s", 0.0);
+  }
+  return 0.0;
+}
+
+void WriteSummaryJson(const std::string& run_dir, const config::RunConfig& config, double wall_s,
+                      const std::vector<ChildStatus>& children, const std::string& stop_reason) {
+  const fs::path root(run_dir);
+  const CsvTable progress = CsvTable::Read((root / "progress.csv").string());
+  const CsvTable eval = CsvTable::Read((root / "eval.csv").string());
+  const CsvTable transport = CsvTable::Read((root / "transport.csv").string());
+
+  json out;
+  out["run_id"] = config.run.run_id;
+  out["env"] = config.run.env;
+  out["algo"] = config.run.algo;
+  out["seed"] = config.run.seed;
+  out["target_steps"] = config.run.steps;
+  out["steps"] = Optional(progress.Last("steps"));
+  out["episodes"] = Optional(progress.Last("episodes"));
+  out["wall_s"] = wall_s;
+  out["stop_reason"] = stop_reason;
+  out["return_mean100"] = Optional(progress.Last("return_mean100"));
+  out["lambda"] = Optional(progress.Last("lambda"));
+  out["delta"] = config.algo.delta ? json(*config.algo.delta) : json(nullptr);
+  if (eval.empty()) {
+    out["final_eval"] = nullptr;
+  } else {
+    out["final_eval"] = {{"steps", Optional(eval.Last("steps"))},
+                         {"weights_version", Optional(eval.Last("weights_version"))},
+                         {"episodes", Optional(eval.Last("episodes"))},
+                         {"success_rate", Optional(eval.Last("success_rate"))},
+                         {"average_return", Optional(eval.Last("average_return"))}};
+  }
+
+  // peak resident memory per process name, over all its incarnations (ru_maxrss is in KiB)
+  json rss;
+  json restarts;
+  struct rusage self {};
+  ::getrusage(RUSAGE_SELF, &self);
+  rss["coordinator"] = static_cast<double>(self.ru_maxrss) / 1024.0;
+  for (const ChildStatus& c : children) {
+    rss[c.name] = static_cast<double>(c.peak_rss_kb) / 1024.0;
+    restarts[c.name] = c.restarts;
+  }
+  out["peak_rss_mb"] = rss;
+  out["restarts"] = restarts;
+
+  // transport totals: counts summed over (actor, incarnation) rows, staleness as its maximum
+  json totals;
+  totals["rows"] = transport.rows().size();
+  for (const std::string& column : transport.header()) {
+    if (column == "actor" || column == "incarnation") continue;
+    const std::vector<double> values = transport.Numbers(column);
+    const bool is_max = column.find("staleness") != std::string::npos;
+    double total = is_max ? -INFINITY : 0.0;
+    bool any = false;
+    for (double v : values) {
+      if (!std::isfinite(v)) continue;
+      total = is_max ? std::max(total, v) : total + v;
+      any = true;
+    }
+    if (any) totals[is_max ? column + "_max" : column] = total;
+  }
+  out["transport"] = totals;
+  WriteFileAtomically((root / "summary.json").string(), out.dump(2) + "\n");
+}
+
+}  // namespace cher::coordinator

@@ -1,0 +1,64 @@
+#include "coordinator/status.h"
+
+#include <cmath>
+#include <cstdio>
+#include <ostream>
+
+#include "coordinator/run_files.h"
+
+namespace cher::coordinator {
+namespace {
+
+std::string Cell(const std::optional<double>& v, int digits) {
+  if (!v || !std::isfinite(*v)) return "-";
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.*f", digits, *v);
+  return buffer;
+}
+
+}  // namespace
+
+int PrintStatus(const std::string& dir, std::ostream& out) {
+  const std::vector<std::string> runs = FindRunDirs(dir);
+  if (runs.empty()) {
+    out << "no runs in " << dir << "\n";
+    return 0;
+  }
+  char line[512];
+  std::snprintf(line, sizeof line, "%-36s %-9s %-22s %12s %8s %9s %6s %8s  %s\n", "run", "state",
+                "where", "steps", "steps/s", "return", "eval", "ETA", "processes");
+  out << line;
+  for (const std::string& run_dir : runs) {
+    RunSnapshot s;
+    try {
+      s = ReadRunSnapshot(run_dir);
+    } catch (const std::exception& e) {
+      out << run_dir << ": unreadable: " << e.what() << "\n";
+      continue;
+    }
+    std::string state = s.finished ? "finished" : s.coordinator_alive ? "running" : "stopped";
+    std::string where = s.host.empty() ? "-" : s.host + ":" + std::to_string(s.port);
+    std::string processes;
+    int alive = 0;
+    for (const ProcessEntry& p : s.processes) {
+      if (!p.alive) continue;
+      ++alive;
+      processes += (processes.empty() ? "" : " ") + p.name + "=" + std::to_string(p.pid);
+    }
+    if (s.coordinator_alive) {
+      processes = "coordinator=" + std::to_string(s.coordinator_pid) +
+                  (processes.empty() ? "" : " " + processes);
+    }
+    const std::string steps = Cell(s.steps, 0) + "/" + std::to_string(s.target_steps);
+    const std::optional<double> eta = s.coordinator_alive ? s.eta_s() : std::nullopt;
+    std::snprintf(line, sizeof line, "%-36s %-9s %-22s %12s %8s %9s %6s %8s  %s\n",
+                  s.run_id.c_str(), state.c_str(), where.c_str(), steps.c_str(),
+                  Cell(s.steps_per_s, 0).c_str(), Cell(s.return_mean100, 2).c_str(),
+                  Cell(s.eval_success, 2).c_str(), eta ? FormatDuration(*eta).c_str() : "-",
+                  processes.c_str());
+    out << line;
+  }
+  return static_cast<int>(runs.size());
+}
+
+}  // namespace cher::coordinator

@@ -1,0 +1,15 @@
+#pragma once
+/// @file
+/// `cher-coordinator status [DIR]`: what runs where, from the run files (config.toml,
+/// progress.csv, eval.csv, summary.json, pids.json).
+
+#include <iosfwd>
+#include <string>
+
+namespace cher::coordinator {
+
+/// Prints one line per run in `dir` (a run directory, or a directory of runs such as a sweep or
+/// the default `runs/`). @returns the number of runs listed.
+int PrintStatus(const std::string& dir, std::ostream& out);
+
+}  // namespace cher::coordinator

@@ -1,0 +1,113 @@
+#pragma once
+/// @file
+/// Starting and supervising a run's processes (DESIGN.md §1): every child dies with the
+/// coordinator (PR_SET_PDEATHSIG), writes its output to its own log file, and is restarted when
+/// it dies abnormally, up to a limit; each start is a new incarnation.
+
+#include <sys/types.h>
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace cher::coordinator {
+
+/// One supervised process.
+struct ChildSpec {
+  std::string name;               ///< "learner", "actor-0", "eval", "logger"
+  std::vector<std::string> argv;  ///< program (a path) and arguments of the first start
+  /// Arguments of a restart (called at restart time, e.g. to add --resume once a checkpoint
+  /// exists); empty means `argv` again.
+  std::function<std::vector<std::string>()> restart_argv;
+  std::string log_path;  ///< standard output and error are appended here
+  int max_restarts = 0;  ///< restarts allowed after abnormal exits
+  /// Exit codes that are final (no restart), besides 0: e.g. 2 (bad arguments).
+  std::vector<int> final_exit_codes = {2};
+};
+
+/// How a child stands.
+enum class ChildState {
+  kRunning,
+  kFinished,  ///< exited 0
+  kFailed,    ///< exited abnormally with no restart left (or with a final exit code)
+  kStopped,   ///< ended by Stop()
+};
+
+/// What the supervisor knows about one child.
+struct ChildStatus {
+  std::string name;
+  ChildState state = ChildState::kRunning;
+  pid_t pid = 0;               ///< current (or last) process id
+  int starts = 0;              ///< incarnations started
+  int restarts = 0;            ///< of them, restarts
+  int last_status = 0;         ///< raw wait status of the last exit
+  long peak_rss_kb = 0;        ///< largest ru_maxrss over all incarnations
+  double started_at_s = 0;     ///< monotonic time of the current start
+  std::string last_exit_text;  ///< "exit 1", "signal 9", ...
+};
+
+/// Something that happened during Poll().
+struct ChildEvent {
+  std::string name;
+  std::string what;  ///< "exited 0", "killed by signal 9, restarted (2 of 5)", ...
+  bool restarted = false;
+};
+
+/// Starts and supervises children. Call from one thread only: PR_SET_PDEATHSIG fires when the
+/// thread that forked the child ends.
+class Supervisor {
+ public:
+  Supervisor() = default;
+  Supervisor(const Supervisor&) = delete;
+  Supervisor& operator=(const Supervisor&) = delete;
+  /// Kills (SIGKILL) and reaps every child still running.
+  ~Supervisor();
+
+  /// Starts `spec`. @throws cher::Error when fork fails or the name is taken.
+  void Start(ChildSpec spec);
+
+  /// Reaps children that exited, restarting those that may be restarted. Never blocks.
+  std::vector<ChildEvent> Poll();
+
+  /// Sends `signal` to child `name` if it runs. @returns whether it was sent.
+  bool Signal(const std::string& name, int signal);
+
+  /// Ends child `name`: SIGTERM (or `signal`), then SIGKILL after `grace_s`; no restart.
+  void Stop(const std::string& name, double grace_s, int signal = 15);
+
+  /// Ends every child as Stop() does, all at once.
+  void StopAll(double grace_s, int signal = 15);
+
+  /// Waits up to `timeout_s` for the running children whose names satisfy `which` to exit by
+  /// themselves, polling (and restarting) meanwhile. @returns whether none of them runs.
+  bool WaitFor(const std::function<bool(const std::string&)>& which, double timeout_s);
+
+  /// The status of child `name`. @throws cher::Error for an unknown name.
+  const ChildStatus& status(const std::string& name) const;
+  /// All children, in start order.
+  std::vector<ChildStatus> statuses() const;
+  /// Whether any child is running.
+  bool AnyRunning() const;
+
+ private:
+  struct Child {
+    ChildSpec spec;
+    ChildStatus status;
+    bool stopping = false;
+  };
+
+  void Spawn(Child* child, const std::vector<std::string>& argv);
+  // reaps one child if it exited; returns the event, if any
+  std::optional<ChildEvent> Reap(Child* child, bool block);
+
+  std::vector<Child> children_;
+};
+
+/// Seconds on the monotonic clock.
+double MonotonicSeconds();
+
+/// "exit 1", "signal 9 (Killed)" for a raw wait status.
+std::string DescribeWaitStatus(int status);
+
+}  // namespace cher::coordinator

@@ -1,0 +1,591 @@
+#include "coordinator/sweep.h"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/file.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <random>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include <toml++/toml.h>
+#include <nlohmann/json.hpp>
+
+#include "common/util/check.h"
+#include "coordinator/report.h"
+#include "coordinator/run_files.h"
+
+namespace cher::coordinator {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+const char* const kResultsHeader =
+    "run_id,env,algo,seed,lambda,delta,coop_ratio,steps,eval_success,eval_return,return_mean100,"
+    "wall_s";
+
+namespace {
+
+volatile sig_atomic_t g_sweep_stop = 0;
+void OnSweepStop(int) { g_sweep_stop = 1; }
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path);
+  CHER_THROW_UNLESS(in.good(), "cannot read sweep file '", path, "'");
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+toml::table ParseToml(const std::string& text, const std::string& source) {
+  try {
+    return toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream where;
+    where << e.source().begin;
+    throw Error(internal::Concat(source, ": ", e.description(), " at ", where.str()));
+  }
+}
+
+template <typename T>
+std::vector<T> ReadList(const toml::table& table, const char* key, const std::string& source) {
+  std::vector<T> out;
+  const toml::node* node = table.get(key);
+  if (node == nullptr) return out;
+  const toml::array* array = node->as_array();
+  CHER_THROW_UNLESS(array != nullptr, source, ": 'sweep.", key, "' must be an array");
+  for (const toml::node& item : *array) {
+    if constexpr (std::is_same_v<T, std::string>) {
+      CHER_THROW_UNLESS(item.is_string(), source, ": 'sweep.", key, "' must hold strings");
+      out.push_back(item.as_string()->get());
+    } else if constexpr (std::is_same_v<T, uint64_t>) {
+      CHER_THROW_UNLESS(item.is_integer() && item.as_integer()->get() >= 0, source, ": 'sweep.",
+                        key, "' must hold integers >= 0");
+      out.push_back(static_cast<uint64_t>(item.as_integer()->get()));
+    } else {
+      CHER_THROW_UNLESS(item.is_number(), source, ": 'sweep.", key, "' must hold numbers");
+      out.push_back(item.is_integer() ? static_cast<double>(item.as_integer()->get())
+                                      : item.as_floating_point()->get());
+    }
+  }
+  return out;
+}
+
+std::string Short(double v) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%g", v);
+  return buffer;
+}
+
+std::string Cell(const std::optional<double>& v) {
+  if (!v || !std::isfinite(*v)) return "";
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.10g", *v);
+  return buffer;
+}
+
+// an flock held for a scope
+class DirLock {
+ public:
+  explicit DirLock(const fs::path& path) {
+    fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    CHER_THROW_UNLESS(fd_ >= 0, "cannot open lock '", path.string(), "'");
+    ::flock(fd_, LOCK_EX);
+  }
+  ~DirLock() { ::close(fd_); }
+  DirLock(const DirLock&) = delete;
+  DirLock& operator=(const DirLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
+}  // namespace
+
+int DefaultMaxParallel() {
+  return std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / 2);
+}
+
+SweepSpec ParseSweep(const std::string& text, const std::string& source) {
+  const toml::table root = ParseToml(text, source);
+  for (const auto& [key, node] : root) {
+    CHER_THROW_UNLESS(key == "sweep" || key == "base", source, ": unknown table '", key.str(),
+                      "'; known: sweep, base");
+  }
+  const toml::table* sweep = root["sweep"].as_table();
+  CHER_THROW_UNLESS(sweep != nullptr, source, ": missing [sweep] table");
+  static const std::set<std::string> known = {"name",        "envs",      "algos",
+                                              "seeds",       "lambdas",   "deltas",
+                                              "coop_ratios", "reference", "reference_seeds"};
+  for (const auto& [key, node] : *sweep) {
+    CHER_THROW_UNLESS(known.count(std::string(key.str())) != 0, source, ": unknown key 'sweep.",
+                      key.str(),
+                      "'; known: name, envs, algos, seeds, lambdas, deltas, coop_ratios, "
+                      "reference, reference_seeds");
+  }
+  SweepSpec spec;
+  spec.envs = ReadList<std::string>(*sweep, "envs", source);
+  spec.algos = ReadList<std::string>(*sweep, "algos", source);
+  spec.seeds = ReadList<uint64_t>(*sweep, "seeds", source);
+  spec.lambdas = ReadList<double>(*sweep, "lambdas", source);
+  spec.deltas = ReadList<double>(*sweep, "deltas", source);
+  spec.coop_ratios = ReadList<double>(*sweep, "coop_ratios", source);
+  spec.reference_seeds = ReadList<uint64_t>(*sweep, "reference_seeds", source);
+  if (const toml::node* ref = sweep->get("reference")) {
+    CHER_THROW_UNLESS(ref->is_string(), source, ": 'sweep.reference' must be a string");
+    spec.reference = ref->as_string()->get();
+  }
+  CHER_THROW_UNLESS(!spec.envs.empty(), source, ": 'sweep.envs' must list at least one env");
+  CHER_THROW_UNLESS(!spec.algos.empty(), source, ": 'sweep.algos' must list at least one algo");
+  CHER_THROW_UNLESS(!spec.seeds.empty(), source, ": 'sweep.seeds' must list at least one seed");
+  const int value_lists = !spec.lambdas.empty() + !spec.deltas.empty() + !spec.coop_ratios.empty();
+  CHER_THROW_UNLESS(value_lists <= 1, source, ": set one of 'sweep.lambdas', 'sweep.deltas' and ",
+                    "'sweep.coop_ratios', not ", value_lists);
+  const bool has_cher = std::find(spec.algos.begin(), spec.algos.end(), "cher") != spec.algos.end();
+  CHER_THROW_UNLESS(value_lists == 0 || has_cher, source,
+                    ": λ, δ or cooperation ratios need \"cher\" in 'sweep.algos'");
+  for (double rho : spec.coop_ratios) {
+    CHER_THROW_UNLESS(rho >= 0 && rho < 1, source, ": 'sweep.coop_ratios' must be in [0, 1), got ",
+                      rho);
+  }
+  CHER_THROW_UNLESS(
+      spec.coop_ratios.empty() ? spec.reference.empty() && spec.reference_seeds.empty() : true,
+      source, ": 'sweep.reference' and 'sweep.reference_seeds' go with coop_ratios");
+  if (spec.reference_seeds.empty()) spec.reference_seeds = spec.seeds;
+
+  toml::table base;
+  if (const toml::node* node = root.get("base")) {
+    CHER_THROW_UNLESS(node->is_table(), source, ": 'base' must be a table");
+    base = *node->as_table();
+  }
+  std::ostringstream base_text;
+  base_text << base;
+  spec.base_toml = base_text.str();
+  // the base is a run config: its keys are checked now, by name, before anything starts
+  config::ParseRunConfig(spec.base_toml, source + " [base]");
+  CHER_THROW_UNLESS(!base.contains("task"), source, ": [base.task] comes from the environment");
+  std::ostringstream canonical;
+  canonical << root;
+  spec.canonical = canonical.str();
+  return spec;
+}
+
+SweepSpec LoadSweep(const std::string& path) { return ParseSweep(ReadText(path), path); }
+
+std::vector<SweepPoint> ExpandSweep(const SweepSpec& spec) {
+  std::vector<SweepPoint> points;
+  std::set<std::string> keys;
+  auto add = [&](SweepPoint p) {
+    p.key = p.env + "/" + p.algo + "/s" + std::to_string(p.seed);
+    if (p.lambda) p.key += "/lambda=" + Short(*p.lambda);
+    if (p.delta) p.key += "/delta=" + Short(*p.delta);
+    if (p.coop_ratio) p.key += "/rho=" + Short(*p.coop_ratio);
+    if (keys.insert(p.key).second) {
+      points.push_back(p);
+    } else if (p.reference) {
+      for (SweepPoint& q : points) q.reference |= q.key == p.key;
+    }
+  };
+  // the HRL references come first: cooperation points wait for them
+  if (!spec.coop_ratios.empty() && spec.reference.empty()) {
+    for (const std::string& env : spec.envs) {
+      for (uint64_t seed : spec.reference_seeds) {
+        SweepPoint p;
+        p.env = env;
+        p.algo = "hrl";
+        p.seed = seed;
+        p.reference = true;
+        add(p);
+      }
+    }
+  }
+  for (const std::string& env : spec.envs) {
+    for (const std::string& algo : spec.algos) {
+      // the λ/δ/ρ dimension belongs to cher; other algorithms are one point per seed
+      const bool cher = algo == "cher";
+      const size_t values = cher ? std::max({spec.lambdas.size(), spec.deltas.size(),
+                                             spec.coop_ratios.size(), size_t{1}})
+                                 : 1;
+      for (size_t v = 0; v < values; ++v) {
+        for (uint64_t seed : spec.seeds) {
+          SweepPoint p;
+          p.env = env;
+          p.algo = algo;
+          p.seed = seed;
+          if (cher && !spec.lambdas.empty()) p.lambda = spec.lambdas[v];
+          if (cher && !spec.deltas.empty()) p.delta = spec.deltas[v];
+          if (cher && !spec.coop_ratios.empty()) p.coop_ratio = spec.coop_ratios[v];
+          add(p);
+        }
+      }
+    }
+  }
+  return points;
+}
+
+void PrepareSweepDir(const std::string& sweep_dir, const std::string& sweep_text,
+                     const SweepSpec& spec) {
+  const fs::path dir(sweep_dir);
+  fs::create_directories(dir);
+  const fs::path file = dir / "sweep.toml";
+  if (fs::exists(file)) {
+    const SweepSpec existing = LoadSweep(file.string());
+    CHER_THROW_UNLESS(existing.canonical == spec.canonical, "sweep directory '", sweep_dir,
+                      "' holds another sweep (its sweep.toml differs from this one); use another "
+                      "--out or the same sweep file");
+    return;
+  }
+  const std::vector<std::string> runs = FindRunDirs(sweep_dir);
+  CHER_THROW_UNLESS(runs.empty() && !IsRunDir(sweep_dir), "directory '", sweep_dir, "' holds ",
+                    runs.size(), " runs but no sweep.toml; refusing to mix them with this sweep");
+  WriteFileAtomically(file.string(), sweep_text);
+}
+
+std::map<std::string, std::string> AssignRunIds(const std::string& sweep_dir,
+                                                const std::vector<SweepPoint>& points) {
+  const fs::path dir(sweep_dir);
+  fs::create_directories(dir);
+  DirLock lock(dir / ".runs.lock");
+  std::map<std::string, std::string> ids;
+  const fs::path file = dir / "runs.json";
+  if (fs::exists(file)) {
+    std::ifstream in(file);
+    const json j = json::parse(in);
+    for (const auto& [key, value] : j.items()) ids[key] = value.get<std::string>();
+  }
+  bool changed = false;
+  std::random_device device;
+  for (const SweepPoint& p : points) {
+    if (ids.count(p.key)) continue;
+    config::RunConfig c;
+    c.run.env = p.env;
+    c.run.algo = p.algo;
+    c.run.seed = p.seed;
+    ids[p.key] = config::MakeRunId(c, (static_cast<uint64_t>(device()) << 32) ^ device());
+    changed = true;
+  }
+  if (changed) {
+    json j = json::object();
+    for (const auto& [key, id] : ids) j[key] = id;
+    WriteFileAtomically(file.string(), j.dump(2) + "\n");
+  }
+  return ids;
+}
+
+PointAction ActionFor(const std::string& sweep_dir, const std::string& run_id) {
+  const fs::path run = fs::path(sweep_dir) / run_id;
+  if (fs::exists(run / "summary.json")) return PointAction::kSkip;
+  if (IsRunDir(run.string())) return PointAction::kResume;
+  return PointAction::kStart;
+}
+
+std::string PointConfigText(const SweepSpec& spec, const SweepPoint& point,
+                            std::optional<double> reference_j, const std::string& reference) {
+  toml::table table = ParseToml(spec.base_toml, "[base]");
+  auto section = [&table](const char* name) -> toml::table& {
+    if (!table.contains(name) || !table[name].is_table()) {
+      table.insert_or_assign(name, toml::table{});
+    }
+    return *table[name].as_table();
+  };
+  toml::table& run = section("run");
+  run.insert_or_assign("env", point.env);
+  run.insert_or_assign("algo", point.algo);
+  run.insert_or_assign("seed", static_cast<int64_t>(point.seed));
+  toml::table& algo = section("algo");
+  // the point's λ/δ replace whatever the base said about them
+  if (point.lambda || point.delta || point.coop_ratio || point.algo != "cher") {
+    algo.erase("lambda");
+    algo.erase("delta");
+  }
+  if (point.lambda) algo.insert_or_assign("lambda", *point.lambda);
+  if (point.delta) algo.insert_or_assign("delta", *point.delta);
+  if (point.coop_ratio) {
+    CHER_THROW_UNLESS(reference_j.has_value(), "point ", point.key,
+                      " needs J from its HRL reference runs");
+    algo.insert_or_assign("delta", (1.0 - *point.coop_ratio) * *reference_j);
+    toml::table& coop = section("cooperation");
+    coop.insert_or_assign("coop_ratio", *point.coop_ratio);
+    coop.insert_or_assign("reference_j", *reference_j);
+    coop.insert_or_assign("reference", reference);
+  }
+  if (algo.empty()) table.erase("algo");
+  std::ostringstream out;
+  out << "# sweep point " << point.key << "\n" << table << "\n";
+  return out.str();
+}
+
+std::optional<double> SweepReferenceJ(const std::string& sweep_dir, const SweepSpec& spec,
+                                      const std::vector<SweepPoint>& points,
+                                      const std::map<std::string, std::string>& run_ids,
+                                      const std::string& env, std::string* reference) {
+  if (!spec.reference.empty()) {
+    *reference = fs::absolute(spec.reference).lexically_normal().string();
+    return ReferenceJ(spec.reference, env);
+  }
+  *reference = fs::absolute(sweep_dir).lexically_normal().string();
+  double sum = 0;
+  int count = 0;
+  for (const SweepPoint& p : points) {
+    if (!p.reference || p.env != env) continue;
+    const fs::path run = fs::path(sweep_dir) / run_ids.at(p.key);
+    if (!fs::exists(run / "summary.json")) return std::nullopt;
+    const std::optional<double> j = FinalQWorker((run / "progress.csv").string());
+    CHER_THROW_UNLESS(j.has_value(), "reference run ", run.string(),
+                      " finished without q_worker values in progress.csv");
+    sum += *j;
+    ++count;
+  }
+  CHER_THROW_UNLESS(count > 0, "no HRL reference runs for environment '", env, "' in the sweep");
+  return sum / count;
+}
+
+int WriteResultsCsv(const std::string& sweep_dir, const std::vector<SweepPoint>& points,
+                    const std::map<std::string, std::string>& run_ids) {
+  std::ostringstream csv;
+  csv << kResultsHeader << "\n";
+  int rows = 0;
+  for (const SweepPoint& p : points) {
+    const auto it = run_ids.find(p.key);
+    if (it == run_ids.end()) continue;
+    const fs::path run = fs::path(sweep_dir) / it->second;
+    if (!fs::exists(run / "summary.json")) continue;
+    const RunSnapshot s = ReadRunSnapshot(run.string());
+    const config::RunConfig c = config::LoadRunConfig((run / "config.toml").string());
+    std::optional<double> lambda;
+    if (c.algo.algo == rl::Algo::kHrl) lambda = 0.0;
+    if (c.algo.algo == rl::Algo::kCher && !c.algo.delta) lambda = c.algo.lambda;
+    csv << s.run_id << "," << s.env << "," << s.algo << "," << s.seed << "," << Cell(lambda) << ","
+        << Cell(c.algo.delta) << "," << Cell(c.cooperation.coop_ratio) << "," << Cell(s.steps)
+        << "," << Cell(s.eval_success) << "," << Cell(s.eval_return) << ","
+        << Cell(s.return_mean100) << "," << Cell(s.wall_s) << "\n";
+    ++rows;
+  }
+  WriteFileAtomically((fs::path(sweep_dir) / "results.csv").string(), csv.str());
+  return rows;
+}
+
+namespace {
+
+// one point running as a forked `train` (in this binary, so the same environments and runtime)
+struct Running {
+  size_t index = 0;
+  pid_t pid = 0;
+};
+
+pid_t ForkTrain(const TrainRequest& request, const TrainOptions& options, const SpecProvider& specs,
+                const fs::path& log_path) {
+  std::cout.flush();
+  std::cerr.flush();
+  const pid_t parent = ::getpid();
+  const pid_t pid = ::fork();
+  CHER_THROW_UNLESS(pid >= 0, "fork failed");
+  if (pid != 0) return pid;
+  ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+  if (::getppid() != parent) ::_exit(1);
+  ::setpgid(0, 0);
+  const int fd = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+  if (fd >= 0) {
+    ::dup2(fd, STDOUT_FILENO);
+    ::dup2(fd, STDERR_FILENO);
+    ::close(fd);
+  }
+  ::signal(SIGINT, SIG_DFL);
+  ::signal(SIGTERM, SIG_DFL);
+  int code = 1;
+  try {
+    code = Train(request, options, specs, std::cout, std::cerr).exit_code;
+  } catch (...) {
+  }
+  std::cout.flush();
+  std::cerr.flush();
+  ::_exit(code);
+}
+
+}  // namespace
+
+int RunSweep(const std::string& sweep_file, const SweepOptions& options, const SpecProvider& specs,
+             std::ostream& out, std::ostream& err) {
+  SweepSpec spec;
+  std::vector<SweepPoint> points;
+  std::map<std::string, std::string> ids;
+  const std::string dir = options.out;
+  try {
+    CHER_THROW_UNLESS(!dir.empty(), "sweep: --out DIR is required (the sweep directory)");
+    const std::string text = ReadText(sweep_file);
+    spec = ParseSweep(text, sweep_file);
+    points = ExpandSweep(spec);
+    PrepareSweepDir(dir, text, spec);
+    ids = AssignRunIds(dir, points);
+    CHER_THROW_UNLESS(options.only_point < static_cast<int>(points.size()), "--point ",
+                      options.only_point, " is out of range: the sweep has ", points.size(),
+                      " points");
+  } catch (const std::exception& e) {
+    err << "cher: error: " << e.what() << "\n";
+    return 2;
+  }
+  fs::create_directories(fs::path(dir) / "logs");
+  fs::create_directories(fs::path(dir) / "points");
+
+  if (options.plan_only) {
+    int references = 0;
+    for (const SweepPoint& p : points) references += p.reference;
+    out << "points " << points.size() << "\nreferences " << references << "\n";
+    for (size_t i = 0; i < points.size(); ++i) {
+      out << i << " " << points[i].key << " " << ids[points[i].key] << "\n";
+    }
+    return 0;
+  }
+
+  int failed = 0;
+  if (!options.merge_only) {
+    // which points to run: all, or one (a cluster array task)
+    std::vector<size_t> pending;
+    for (size_t i = 0; i < points.size(); ++i) {
+      if (options.only_point >= 0 && static_cast<int>(i) != options.only_point) continue;
+      const std::string& id = ids[points[i].key];
+      if (ActionFor(dir, id) == PointAction::kSkip) {
+        err << "cher: " << points[i].key << ": finished (" << id << "), skipped\n";
+        continue;
+      }
+      pending.push_back(i);
+    }
+    const int parallel = options.max_parallel > 0 ? options.max_parallel : DefaultMaxParallel();
+    err << "cher: sweep " << dir << ": " << points.size() << " points, " << pending.size()
+        << " to run, at most " << parallel << " at once\n";
+
+    struct sigaction action {};
+    struct sigaction old_int {};
+    struct sigaction old_term {};
+    action.sa_handler = OnSweepStop;
+    sigemptyset(&action.sa_mask);
+    g_sweep_stop = 0;
+    ::sigaction(SIGINT, &action, &old_int);
+    ::sigaction(SIGTERM, &action, &old_term);
+
+    std::vector<Running> running;
+    std::set<std::string> failed_envs;  // envs whose references failed
+    while ((!pending.empty() || !running.empty())) {
+      if (g_sweep_stop) {
+        for (const Running& r : running) ::kill(r.pid, SIGTERM);
+        for (const Running& r : running) ::waitpid(r.pid, nullptr, 0);
+        err << "cher: sweep interrupted; run it again to resume\n";
+        ::sigaction(SIGINT, &old_int, nullptr);
+        ::sigaction(SIGTERM, &old_term, nullptr);
+        return 1;
+      }
+      // reap finished runs
+      for (size_t r = 0; r < running.size();) {
+        int status = 0;
+        if (::waitpid(running[r].pid, &status, WNOHANG) == running[r].pid) {
+          const SweepPoint& p = points[running[r].index];
+          const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+          err << "cher: " << p.key << " (" << ids[p.key] << "): "
+              << (ok ? "finished"
+                     : "failed, " + DescribeWaitStatus(status) + "; see " +
+                           (fs::path(dir) / "logs" / (ids[p.key] + ".log")).string())
+              << "\n";
+          if (!ok) {
+            ++failed;
+            if (p.reference) failed_envs.insert(p.env);
+          }
+          running.erase(running.begin() + static_cast<long>(r));
+        } else {
+          ++r;
+        }
+      }
+      // start what is ready, in order, while there is room
+      for (size_t q = 0; q < pending.size() && static_cast<int>(running.size()) < parallel;) {
+        const SweepPoint& p = points[pending[q]];
+        std::optional<double> j;
+        std::string reference;
+        if (p.coop_ratio) {
+          if (failed_envs.count(p.env)) {
+            err << "cher: " << p.key << ": not started, its HRL reference runs failed\n";
+            ++failed;
+            pending.erase(pending.begin() + static_cast<long>(q));
+            continue;
+          }
+          try {
+            j = SweepReferenceJ(dir, spec, points, ids, p.env, &reference);
+          } catch (const std::exception& e) {
+            err << "cher: " << p.key << ": " << e.what() << "\n";
+            ++failed;
+            pending.erase(pending.begin() + static_cast<long>(q));
+            continue;
+          }
+          if (!j) {
+            // its references are still running (or not yet started: they come first)
+            if (options.only_point >= 0) {
+              err << "cher: " << p.key << ": its HRL reference runs have not finished\n";
+              ++failed;
+              pending.erase(pending.begin() + static_cast<long>(q));
+              continue;
+            }
+            ++q;
+            continue;
+          }
+        }
+        const std::string& id = ids[p.key];
+        TrainOptions train = options.train;
+        train.out = dir;
+        train.run_id = id;
+        train.terminal = false;
+        TrainRequest request;
+        if (ActionFor(dir, id) == PointAction::kResume) {
+          train.resume_dir = (fs::path(dir) / id).string();
+          err << "cher: " << p.key << ": resuming " << id << "\n";
+        } else {
+          const fs::path config = fs::path(dir) / "points" / (id + ".toml");
+          WriteFileAtomically(config.string(), PointConfigText(spec, p, j, reference));
+          request.config_file = config.string();
+          err << "cher: " << p.key << ": starting " << id << "\n";
+        }
+        const fs::path log = fs::path(dir) / "logs" / (id + ".log");
+        running.push_back({pending[q], ForkTrain(request, train, specs, log)});
+        pending.erase(pending.begin() + static_cast<long>(q));
+      }
+      // nothing can start and nothing runs: cooperation points wait on references that are not
+      // part of this invocation
+      if (running.empty() && !pending.empty()) {
+        bool startable = false;
+        for (size_t i : pending) startable |= !points[i].coop_ratio;
+        if (!startable) {
+          err << "cher: " << pending.size()
+              << " cooperation points wait for reference runs that did not finish\n";
+          failed += static_cast<int>(pending.size());
+          break;
+        }
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+    ::sigaction(SIGINT, &old_int, nullptr);
+    ::sigaction(SIGTERM, &old_term, nullptr);
+  }
+
+  // a single array task leaves the merge to the merge job
+  if (options.only_point >= 0) return failed ? 1 : 0;
+  const int rows = WriteResultsCsv(dir, points, ids);
+  out << "results: " << (fs::path(dir) / "results.csv").string() << " (" << rows << " of "
+      << points.size() << " runs finished)\n";
+  if (rows > 0) {
+    try {
+      out << "report: " << WriteReport(dir) << "\n";
+    } catch (const std::exception& e) {
+      err << "cher: report not drawn: " << e.what() << "\n";
+      return 1;
+    }
+  }
+  return failed ? 1 : 0;
+}
+
+}  // namespace cher::coordinator

@@ -1,0 +1,389 @@
+#include "coordinator/train.h"
+
+#include <signal.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <random>
+#include <thread>
+
+#include "common/util/check.h"
+#include "coordinator/csv_table.h"
+#include "coordinator/report.h"
+#include "coordinator/run_files.h"
+#include "coordinator/supervisor.h"
+
+namespace cher::coordinator {
+namespace fs = std::filesystem;
+namespace {
+
+volatile sig_atomic_t g_stop = 0;
+
+void OnStopSignal(int) { g_stop = 1; }
+
+// installs the stop handlers for the lifetime of a Train call
+class StopSignals {
+ public:
+  StopSignals() {
+    g_stop = 0;
+    struct sigaction action {};
+    action.sa_handler = OnStopSignal;
+    sigemptyset(&action.sa_mask);
+    ::sigaction(SIGINT, &action, &old_int_);
+    ::sigaction(SIGTERM, &action, &old_term_);
+  }
+  ~StopSignals() {
+    ::sigaction(SIGINT, &old_int_, nullptr);
+    ::sigaction(SIGTERM, &old_term_, nullptr);
+  }
+
+ private:
+  struct sigaction old_int_ {};
+  struct sigaction old_term_ {};
+};
+
+uint64_t RandomBits() {
+  std::random_device device;
+  return (static_cast<uint64_t>(device()) << 32) ^ device();
+}
+
+// a line for the run's own coordinator log and the user's terminal
+class EventLog {
+ public:
+  EventLog(std::ostream& err, bool terminal) : err_(err), terminal_(terminal) {}
+  void Open(const fs::path& path) { file_.open(path, std::ios::app); }
+  void Line(const std::string& text) {
+    ClearProgress();
+    err_ << "cher: " << text << "\n";
+    err_.flush();
+    if (file_.is_open()) file_ << Stamp() << " " << text << "\n" << std::flush;
+  }
+  void Progress(const std::string& text) {
+    if (terminal_) {
+      err_ << "\r\033[K" << text << std::flush;
+      progress_shown_ = true;
+    } else {
+      err_ << "cher: " << text << "\n" << std::flush;
+    }
+  }
+  void ClearProgress() {
+    if (progress_shown_) err_ << "\r\033[K";
+    progress_shown_ = false;
+  }
+
+ private:
+  static std::string Stamp() {
+    const std::time_t now = std::time(nullptr);
+    char buffer[32];
+    std::strftime(buffer, sizeof buffer, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+    return buffer;
+  }
+
+  std::ostream& err_;
+  bool terminal_;
+  bool progress_shown_ = false;
+  std::ofstream file_;
+};
+
+bool HasCheckpoint(const fs::path& run_dir) {
+  return fs::exists(run_dir / "checkpoints" / "latest.ckpt");
+}
+
+// whether `program --help` mentions `flag` (a capability of a binary that may not have it yet)
+bool HelpMentions(const std::string& program, const std::string& flag) {
+  const std::string command = "'" + program + "' --help 2>&1";
+  FILE* pipe = ::popen(command.c_str(), "r");
+  if (pipe == nullptr) return false;
+  std::string text;
+  char buffer[512];
+  while (size_t n = std::fread(buffer, 1, sizeof buffer, pipe)) text.append(buffer, n);
+  ::pclose(pipe);
+  return text.find(flag) != std::string::npos;
+}
+
+}  // namespace
+
+bool StopRequested() { return g_stop != 0; }
+
+std::string ExecutableDirectory() {
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string(".") : exe.parent_path().string();
+}
+
+TrainResult Train(const TrainRequest& request, const TrainOptions& options,
+                  const SpecProvider& specs, std::ostream& out, std::ostream& err) {
+  TrainResult result;
+  EventLog log(err, options.terminal);
+  const double started = MonotonicSeconds();
+
+  // 1. the configuration and the run directory; any error here is a bad argument or config
+  config::RunConfig config;
+  fs::path run_dir;
+  bool resuming = false;
+  std::optional<PortLock> port;
+  try {
+    if (!options.resume_dir.empty()) {
+      run_dir = options.resume_dir;
+      CHER_THROW_UNLESS(IsRunDir(run_dir.string()), "--resume '", run_dir.string(),
+                        "' is not a run directory (no config.toml)");
+      config = config::LoadRunConfig((run_dir / "config.toml").string());
+      if (fs::exists(run_dir / "summary.json")) {
+        out << run_dir.string() << "\n";
+        log.Line("run " + config.run.run_id + " is already finished (summary.json exists)");
+        result.exit_code = 0;
+        result.run_dir = run_dir.string();
+        return result;
+      }
+      resuming = true;
+    } else {
+      const std::string configs_dir = FindConfigsDir();
+      config = ResolveTrainConfig(request, configs_dir, specs);
+      config.run.run_id =
+          options.run_id.empty() ? config::MakeRunId(config, RandomBits()) : options.run_id;
+      fs::create_directories(options.out);
+      run_dir = fs::path(options.out) / config.run.run_id;
+      // mkdir is the claim: an existing directory is never overwritten
+      if (::mkdir(run_dir.c_str(), 0755) != 0) {
+        CHER_THROW_UNLESS(errno != EEXIST, "run directory '", run_dir.string(),
+                          "' already exists; a run directory is never overwritten (continue it "
+                          "with --resume)");
+        CHER_THROW_UNLESS(false, "cannot create run directory '", run_dir.string(),
+                          "': ", std::strerror(errno));
+      }
+    }
+    if (!options.transfer_worker.empty()) {
+      CHER_THROW_UNLESS(fs::is_regular_file(options.transfer_worker), "--transfer-worker '",
+                        options.transfer_worker, "' is not a file");
+    }
+  } catch (const std::exception& e) {
+    log.Line(std::string("error: ") + e.what());
+    result.exit_code = 2;
+    return result;
+  }
+  result.run_dir = run_dir.string();
+
+  try {
+    // 2. a port of our own, held until we return; the config's port is the first one tried
+    const int first_port = UrlPort(config.run.lcm_url);
+    port = PortLock::Acquire(first_port, options.port_range, options.port_lock_dir);
+    CHER_THROW_UNLESS(port.has_value(), "no free LCM port in [", first_port, ", ",
+                      first_port + options.port_range, "): every lock in ", options.port_lock_dir,
+                      " is held");
+    const std::string url = UrlWithPort(config.run.lcm_url, port->port());
+    if (!resuming || url != config.run.lcm_url) {
+      config.run.lcm_url = url;
+      WriteFileAtomically((run_dir / "config.toml").string(), config::ToToml(config));
+    }
+    out << run_dir.string() << "\n" << std::flush;
+    fs::create_directories(run_dir / "logs");
+    log.Open(run_dir / "logs" / "coordinator.log");
+    log.Line(std::string(resuming ? "resuming " : "starting ") + config.run.run_id + " on " + url);
+
+    // 3. the processes
+    const fs::path bin =
+        options.bin_dir.empty() ? fs::path(ExecutableDirectory()) : fs::path(options.bin_dir);
+    const std::string learner = (bin / "cher-learner").string();
+    const std::string actor = (bin / "cher-actor").string();
+    for (const std::string& program : {learner, actor}) {
+      CHER_THROW_UNLESS(::access(program.c_str(), X_OK) == 0, "cannot execute '", program,
+                        "': the runtime binaries are built with the learner and actor targets");
+    }
+    const std::string config_path = (run_dir / "config.toml").string();
+    std::vector<std::string> learner_argv = {learner, "--config", config_path, "--run-dir",
+                                             run_dir.string()};
+    if (!options.transfer_worker.empty()) {
+      CHER_THROW_UNLESS(HelpMentions(learner, "--transfer-worker"),
+                        "--transfer-worker: this cher-learner does not take a worker checkpoint "
+                        "(its --help does not list --transfer-worker)");
+    }
+    Supervisor supervisor;
+    ChildSpec learner_spec;
+    learner_spec.name = "learner";
+    learner_spec.argv = learner_argv;
+    if (resuming && HasCheckpoint(run_dir)) learner_spec.argv.push_back("--resume");
+    if (!resuming && !options.transfer_worker.empty()) {
+      learner_spec.argv.push_back("--transfer-worker");
+      learner_spec.argv.push_back(fs::absolute(options.transfer_worker).string());
+    }
+    // a restarted learner continues from its newest checkpoint, when it has written one
+    learner_spec.restart_argv = [learner_argv, run_dir] {
+      std::vector<std::string> argv = learner_argv;
+      if (HasCheckpoint(run_dir)) argv.push_back("--resume");
+      return argv;
+    };
+    learner_spec.log_path = (run_dir / "logs" / "learner.log").string();
+    learner_spec.max_restarts = options.max_restarts;
+    supervisor.Start(learner_spec);
+
+    std::vector<std::string> actor_names;
+    for (int i = 0; i < config.run.actors; ++i) {
+      ChildSpec spec;
+      spec.name = "actor-" + std::to_string(i);
+      spec.argv = {actor, "--config", config_path, "--actor-id", std::to_string(i)};
+      spec.log_path = (run_dir / "logs" / (spec.name + ".log")).string();
+      spec.max_restarts = options.max_restarts;
+      supervisor.Start(spec);
+      actor_names.push_back(spec.name);
+    }
+    if (config.eval.enabled) {
+      ChildSpec spec;
+      spec.name = "eval";
+      spec.argv = {actor, "--config", config_path, "--actor-id", "0", "--eval"};
+      spec.log_path = (run_dir / "logs" / "eval.log").string();
+      spec.max_restarts = options.max_restarts;
+      supervisor.Start(spec);
+    }
+    if (options.log) {
+      // -l is broken in LCM 1.3.1 (--lcm-url= works); SIGINT drops what is buffered, so flush often
+      const std::string log_file = (run_dir / "log.lcm").string();
+      std::vector<std::string> argv = {options.lcm_logger, "--lcm-url=" + url,
+                                       "--flush-interval=100", "--quiet"};
+      ChildSpec spec;
+      spec.name = "logger";
+      spec.argv = argv;
+      if (fs::exists(log_file)) spec.argv.push_back("--append");
+      spec.argv.push_back(log_file);
+      argv.push_back("--append");
+      argv.push_back(log_file);
+      spec.restart_argv = [argv] { return argv; };
+      spec.log_path = (run_dir / "logs" / "logger.log").string();
+      spec.max_restarts = options.max_restarts;
+      supervisor.Start(spec);
+    }
+
+    // 4. supervise until the learner is done, fails, the user stops us, or eval is good enough
+    StopSignals signals;
+    const double wall_before = PreviousWallSeconds(run_dir.string());
+    const double progress_s =
+        options.progress_s > 0 ? options.progress_s : (options.terminal ? 1.0 : 30.0);
+    double next_progress = MonotonicSeconds() + std::min(progress_s, 2.0);
+    double next_pids = 0;
+    std::string stop_reason;
+    enum class End { kFinished, kEarly, kFailed, kInterrupted } end = End::kFailed;
+    while (true) {
+      bool changed = false;
+      for (const ChildEvent& event : supervisor.Poll()) {
+        log.Line(event.name + ": " + event.what);
+        changed = true;
+      }
+      const double now = MonotonicSeconds();
+      if (changed || now >= next_pids) {
+        WritePidsJson(run_dir.string(), port->port(), wall_before + now - started,
+                      supervisor.statuses());
+        next_pids = now + 5.0;
+      }
+      const ChildStatus& l = supervisor.status("learner");
+      if (l.state == ChildState::kFinished) {
+        end = End::kFinished;
+        stop_reason = "steps reached";
+        break;
+      }
+      if (l.state == ChildState::kFailed) {
+        log.Line("learner failed: " + l.last_exit_text + "; see " + learner_spec.log_path);
+        end = End::kFailed;
+        break;
+      }
+      bool any_actor = false;
+      for (const std::string& name : actor_names) {
+        any_actor |= supervisor.status(name).state == ChildState::kRunning;
+      }
+      if (!any_actor) {
+        log.Line("every training actor has failed; see " + (run_dir / "logs").string());
+        end = End::kFailed;
+        break;
+      }
+      if (StopRequested()) {
+        end = End::kInterrupted;
+        break;
+      }
+      if (options.stop_at_eval_success) {
+        const CsvTable eval = CsvTable::Read((run_dir / "eval.csv").string());
+        const std::optional<double> success = eval.Last("success_rate");
+        if (success && *success >= *options.stop_at_eval_success) {
+          char text[128];
+          std::snprintf(text, sizeof text, "eval success %.3f >= %.3f", *success,
+                        *options.stop_at_eval_success);
+          stop_reason = text;
+          end = End::kEarly;
+          break;
+        }
+      }
+      if (now >= next_progress) {
+        log.Progress(ProgressLine(ReadRunSnapshot(run_dir.string())));
+        next_progress = now + progress_s;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    log.ClearProgress();
+
+    // 5. wind down: actors stop by themselves after the learner's stop; otherwise we stop them
+    auto not_logger = [](const std::string& name) { return name != "logger"; };
+    if (end == End::kFinished) {
+      if (!supervisor.WaitFor(not_logger, options.actor_exit_s)) {
+        log.Line("actors still running " + std::to_string(options.actor_exit_s) +
+                 " s after the learner finished; stopping them");
+      }
+    } else {
+      if (end == End::kEarly) log.Line("stopping: " + stop_reason);
+      if (end == End::kInterrupted) log.Line("interrupted; stopping the run");
+    }
+    for (const ChildStatus& s : supervisor.statuses()) {
+      if (s.name != "logger") supervisor.Stop(s.name, options.stop_grace_s);
+    }
+    if (options.log) {
+      // the logger last, so it heard the whole run
+      std::this_thread::sleep_for(std::chrono::milliseconds(300));
+      supervisor.Stop("logger", options.stop_grace_s, SIGINT);
+    }
+    const double wall_s = wall_before + MonotonicSeconds() - started;
+    WritePidsJson(run_dir.string(), port->port(), wall_s, supervisor.statuses());
+
+    if (end == End::kFailed || end == End::kInterrupted) {
+      log.Line("run " + config.run.run_id + " not finished; continue it with: cher-coordinator " +
+               "train --resume " + run_dir.string());
+      result.exit_code = 1;
+      return result;
+    }
+
+    // 6. the summary marks the run finished; the report is drawn from its files
+    WriteSummaryJson(run_dir.string(), config, wall_s, supervisor.statuses(), stop_reason);
+    const RunSnapshot final_state = ReadRunSnapshot(run_dir.string());
+    std::string report_path;
+    if (options.report) {
+      try {
+        report_path = WriteReport(run_dir.string());
+      } catch (const std::exception& e) {
+        log.Line(std::string("report not drawn: ") + e.what());
+      }
+    }
+    auto show = [](const std::optional<double>& v, int digits) {
+      if (!v || !std::isfinite(*v)) return std::string("-");
+      char buffer[64];
+      std::snprintf(buffer, sizeof buffer, "%.*f", digits, *v);
+      return std::string(buffer);
+    };
+    out << "finished " << config.run.run_id << " (" << stop_reason
+        << "): " << show(final_state.steps, 0) << " steps in " << FormatDuration(wall_s)
+        << ", final eval success " << show(final_state.eval_success, 3) << ", eval return "
+        << show(final_state.eval_return, 3) << ", return_mean100 "
+        << show(final_state.return_mean100, 3) << "\n"
+        << "summary: " << (run_dir / "summary.json").string() << "\n";
+    if (!report_path.empty()) out << "report: " << report_path << "\n";
+    result.exit_code = 0;
+    return result;
+  } catch (const std::exception& e) {
+    log.Line(std::string("error: ") + e.what());
+    result.exit_code = 1;
+    return result;
+  }
+}
+
+}  // namespace cher::coordinator

@@ -1,0 +1,26 @@
+# The coordinator's tests. fake_runtime stands in for cher-learner / cher-actor (same command-line
+# and file contract) so supervision and sweeps run real processes; e2e_test uses the real runtime
+# and skips, saying so, while it is not built.
+add_executable(fake_runtime fake_runtime.cc)
+target_link_libraries(fake_runtime PRIVATE cher::config)
+set_target_properties(fake_runtime PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+
+set(coordinator_test_defs
+  CHER_SOURCE_DIR="${CMAKE_SOURCE_DIR}" CHER_BINARY_DIR="${CMAKE_BINARY_DIR}"
+  CHER_FAKE_RUNTIME="$<TARGET_FILE:fake_runtime>"
+  CHER_COORDINATOR="$<TARGET_FILE:cher-coordinator>")
+
+cher_add_test(coordinator_test
+  SOURCES csv_table_test.cc port_lock_test.cc run_setup_test.cc supervisor_test.cc
+          report_test.cc
+  LIBS cher::coordinator cher::rl)
+cher_add_test(coordinator_process_test
+  SOURCES train_test.cc sweep_test.cc
+  LIBS cher::coordinator cher::rl nlohmann_json::nlohmann_json TIMEOUT 60)
+cher_add_test(coordinator_cli_test SOURCES cli_test.cc LIBS cher::rl)
+cher_add_test(coordinator_e2e_test SOURCES e2e_test.cc
+  LIBS cher::coordinator nlohmann_json::nlohmann_json SERIAL TIMEOUT 600)
+foreach(t coordinator_test coordinator_process_test coordinator_cli_test coordinator_e2e_test)
+  target_compile_definitions(${t} PRIVATE ${coordinator_test_defs})
+  add_dependencies(${t} fake_runtime cher-coordinator)
+endforeach()

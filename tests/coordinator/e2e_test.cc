@@ -1,0 +1,125 @@
+// Tests coordinator/ end to end with the real cher-learner and cher-actor on point-maze, inside a
+// private network namespace (LCM traffic never leaves it). Skipped, saying so, until the runtime
+// (actor/, learner/) and the environments have merged and build/bin/cher-learner exists.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
+
+#include "coordinator/csv_table.h"
+#include "tests/coordinator/test_support.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using cher::coordinator::CsvTable;
+using cher::coordinator::testing::ReadFile;
+using cher::coordinator::testing::TempDir;
+using cher::coordinator::testing::WaitUntil;
+using nlohmann::json;
+
+const fs::path kBin = CHER_BINARY_DIR "/bin";
+
+#define SKIP_WITHOUT_RUNTIME()                                                              \
+  if (!fs::exists(kBin / "cher-learner") || !fs::exists(kBin / "cher-actor")) {             \
+    GTEST_SKIP() << "waits for the runtime: " << (kBin / "cher-learner").string()           \
+                 << " is not built (actor/ and learner/ have not merged into this branch)"; \
+  }
+
+// `command` in a private network namespace with loopback multicast, as DESIGN.md §2 asks
+std::string InNetns(const std::string& command) {
+  return "unshare -n sh -c 'ip link set lo up multicast on && ip route add 224.0.0.0/4 dev lo && "
+         "exec " +
+         command + "'";
+}
+
+// starts `command` in the namespace; the returned pid is the coordinator itself (unshare and sh
+// exec in place)
+pid_t Launch(const std::string& command, const fs::path& log) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const std::string line = InNetns(command) + " > '" + log.string() + "' 2>&1";
+    ::execl("/bin/sh", "sh", "-c", ("exec " + line).c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  return pid;
+}
+
+int WaitExit(pid_t pid, double timeout_s) {
+  int status = 0;
+  const bool done = WaitUntil([&] { return ::waitpid(pid, &status, WNOHANG) == pid; }, timeout_s);
+  if (!done) {
+    ::kill(pid, SIGKILL);
+    ::waitpid(pid, &status, 0);
+    return -1;
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+pid_t RunningPid(const fs::path& run, const std::string& name) {
+  try {
+    const json pids = json::parse(ReadFile(run / "pids.json"));
+    for (const json& p : pids["processes"]) {
+      if (p["name"] == name && p["running"]) return p["pid"];
+    }
+  } catch (const json::exception&) {
+  }
+  return 0;
+}
+
+TEST(E2eTest, SmokeSweepGivesFourFinishedRuns) {
+  SKIP_WITHOUT_RUNTIME();
+  TempDir dir;
+  const fs::path sweep = dir.path() / "smoke";
+  const pid_t pid = Launch(kBin.string() +
+                               "/cher-coordinator sweep " CHER_SOURCE_DIR
+                               "/configs/sweeps/smoke.toml --max-parallel 2 --out " +
+                               sweep.string(),
+                           dir.path() / "sweep.log");
+  const int code = WaitExit(pid, 280);
+  ASSERT_EQ(code, 0) << ReadFile(dir.path() / "sweep.log");
+  const CsvTable results = CsvTable::Read((sweep / "results.csv").string());
+  ASSERT_EQ(results.rows().size(), 4u) << ReadFile(sweep / "results.csv");
+  for (double steps : results.Numbers("steps")) EXPECT_GE(steps, 4000.0);
+  for (double success : results.Numbers("eval_success")) EXPECT_TRUE(std::isfinite(success));
+  EXPECT_TRUE(fs::exists(sweep / "report" / "README.md"));
+}
+
+TEST(E2eTest, KilledActorAndLearnerAreRestartedAndTheRunFinishes) {
+  SKIP_WITHOUT_RUNTIME();
+  TempDir dir;
+  const fs::path out = dir.path() / "runs";
+  const pid_t pid = Launch(kBin.string() +
+                               "/cher-coordinator train --env point-maze --algo cher --steps 6000 "
+                               "--actors 2 --set exploration.random_steps=500 --set "
+                               "algo.learning_starts=500 --set learner.checkpoint_every_steps=1000 "
+                               "--set eval.every_steps=2000 --set eval.episodes=2 --out " +
+                               out.string(),
+                           dir.path() / "train.log");
+  fs::path run;
+  ASSERT_TRUE(WaitUntil(
+      [&] {
+        std::error_code ec;
+        for (const auto& entry : fs::directory_iterator(out, ec)) run = entry.path();
+        return !run.empty() && RunningPid(run, "actor-0") != 0;
+      },
+      60))
+      << ReadFile(dir.path() / "train.log");
+  ASSERT_TRUE(WaitUntil(
+      [&] { return CsvTable::Read((run / "progress.csv").string()).rows().size() >= 2; }, 120));
+  ASSERT_EQ(::kill(RunningPid(run, "actor-0"), SIGKILL), 0);
+  ASSERT_TRUE(WaitUntil([&] { return fs::exists(run / "checkpoints" / "latest.ckpt"); }, 120));
+  ASSERT_EQ(::kill(RunningPid(run, "learner"), SIGKILL), 0);
+  const int code = WaitExit(pid, 240);
+  ASSERT_EQ(code, 0) << ReadFile(dir.path() / "train.log");
+  const json summary = json::parse(ReadFile(run / "summary.json"));
+  EXPECT_GE(summary["restarts"]["actor-0"].get<int>(), 1);
+  EXPECT_GE(summary["restarts"]["learner"].get<int>(), 1);
+  EXPECT_GE(summary["steps"].get<double>(), 6000.0);
+}
+
+}  // namespace

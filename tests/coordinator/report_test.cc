@@ -1,0 +1,97 @@
+// Tests coordinator/report.cc: plots from CSV files written here, and the mean ± std over seeds.
+#include "coordinator/report.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "common/util/check.h"
+#include "tests/coordinator/test_support.h"
+
+namespace cher::coordinator {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::ReadFile;
+using testing::TempDir;
+using testing::WriteFile;
+
+bool IsPng(const fs::path& path) {
+  const std::string bytes = ReadFile(path);
+  return bytes.size() > 1000 && bytes.substr(1, 3) == "PNG";
+}
+
+// a run directory with a config and curves that depend on the seed
+void WriteRun(const fs::path& run, const std::string& algo, int seed, double delta) {
+  fs::create_directories(run);
+  std::string config = "[run]\nenv = \"point-maze\"\nalgo = \"" + algo +
+                       "\"\nsteps = 1000\nseed = " + std::to_string(seed) + "\nrun_id = \"" +
+                       run.filename().string() + "\"\n[eval]\nevery_steps = 250\n";
+  if (delta != 0) config += "[algo]\ndelta = " + std::to_string(delta) + "\n";
+  WriteFile(run / "config.toml", config);
+  std::string progress = "steps,return_mean100,lambda,q_worker\n";
+  std::string eval = "steps,weights_version,episodes,success_rate,average_return\n";
+  for (int i = 1; i <= 4; ++i) {
+    const int steps = 250 * i + seed;  // learner steps at evaluation differ a little by seed
+    progress += std::to_string(steps) + "," + std::to_string(-10 + i + seed) + "," +
+                std::to_string(0.01 * i) + "," + std::to_string(-5 + i) + "\n";
+    eval += std::to_string(steps) + "," + std::to_string(i) + ",5," +
+            std::to_string(0.2 * i + 0.1 * seed) + "," + std::to_string(-4 + i) + "\n";
+  }
+  WriteFile(run / "progress.csv", progress);
+  WriteFile(run / "eval.csv", eval);
+}
+
+TEST(ReportTest, MeanAndStdOverRunsAtCommonSteps) {
+  const std::vector<std::vector<std::pair<double, double>>> series = {
+      {{250, 1.0}, {502, 3.0}}, {{249, 3.0}, {500, 5.0}, {751, 7.0}}};
+  const auto dut = MeanStdOverRuns(series, 250.0);
+  ASSERT_EQ(dut.size(), 3u);
+  EXPECT_EQ(dut[0][0], 250.0);
+  EXPECT_DOUBLE_EQ(dut[0][1], 2.0);
+  EXPECT_NEAR(dut[0][2], std::sqrt(2.0), 1e-12);  // sample std of {1, 3}
+  EXPECT_EQ(dut[0][3], 2.0);
+  EXPECT_DOUBLE_EQ(dut[1][1], 4.0);
+  EXPECT_EQ(dut[2][3], 1.0);
+  EXPECT_EQ(dut[2][2], 0.0);
+}
+
+TEST(ReportTest, RunReportDrawsPngsFromItsCsvs) {
+  TempDir dir;
+  const fs::path run = dir.path() / "point-maze-cher-s0-aaaaaa";
+  WriteRun(run, "cher", 0, -3.0);
+  const std::string readme = WriteReport(run.string());
+  EXPECT_EQ(readme, (run / "report" / "README.md").string());
+  for (const char* png : {"eval_success", "eval_return", "train_return", "lambda", "q_worker"}) {
+    EXPECT_TRUE(IsPng(run / "report" / (std::string(png) + ".png"))) << png;
+  }
+  const std::string md = ReadFile(readme);
+  EXPECT_NE(md.find("point-maze-cher-s0-aaaaaa"), std::string::npos);
+  EXPECT_NE(md.find("![point-maze evaluation success rate](eval_success.png)"), std::string::npos);
+}
+
+TEST(ReportTest, SweepReportAveragesSeedsPerConfiguration) {
+  TempDir dir;
+  WriteRun(dir.path() / "point-maze-hrl-s0-aaaaaa", "hrl", 0, 0);
+  WriteRun(dir.path() / "point-maze-hrl-s1-bbbbbb", "hrl", 1, 0);
+  WriteRun(dir.path() / "point-maze-cher-s0-cccccc", "cher", 0, -3.0);
+  WriteRun(dir.path() / "point-maze-cher-s1-dddddd", "cher", 1, -3.0);
+  const std::string readme = WriteReport(dir.str());
+  EXPECT_TRUE(IsPng(dir.path() / "report" / "point-maze_eval_success.png"));
+  EXPECT_TRUE(IsPng(dir.path() / "report" / "point-maze_q_worker.png"));
+  // the hrl group's success at step 250: seeds give 0.2 and 0.3 → 0.25 ± 0.0707
+  const std::string data =
+      ReadFile(dir.path() / "report" / "data" / "point-maze_hrl.success_rate.dat");
+  EXPECT_NE(data.find("250 0.25 0.0707107 2"), std::string::npos) << data;
+  const std::string md = ReadFile(readme);
+  EXPECT_NE(md.find("| point-maze hrl | 2 | 0.850 ± 0.071 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("point-maze cher δ=-3.000"), std::string::npos) << md;
+}
+
+TEST(ReportTest, EmptyDirectoryIsAnError) {
+  TempDir dir;
+  EXPECT_THROW(WriteReport(dir.str()), Error);
+}
+
+}  // namespace
+}  // namespace cher::coordinator

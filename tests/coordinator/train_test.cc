@@ -1,0 +1,251 @@
+// Tests coordinator/train.cc with real processes: the fake runtime (fake_runtime.cc) keeps the
+// learner's and actors' command-line and file contract while the runtime is built elsewhere.
+#include "coordinator/train.h"
+
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <sstream>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "coordinator/csv_table.h"
+#include "coordinator/status.h"
+#include "tests/coordinator/test_support.h"
+
+namespace cher::coordinator {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using testing::CountLines;
+using testing::PointSpec;
+using testing::ProcessGone;
+using testing::ReadFile;
+using testing::TempDir;
+using testing::WaitUntil;
+
+class TrainTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    testing::MakeFakeBin(dir_.path() / "bin");
+    ::setenv("CHER_CONFIGS_DIR", CHER_SOURCE_DIR "/configs", 1);
+    ::setenv("CHER_FAKE_ROWS", "10", 1);
+    ::setenv("CHER_FAKE_ROW_MS", "30", 1);
+    request_.env = "point-maze";
+    request_.algo = "cher";
+    request_.steps = 1000;
+    request_.actors = 2;
+    request_.sets = {"eval.every_steps=200", "eval.episodes=3",
+                     "run.lcm_url=\"udpm://239.255.76.67:" +
+                         std::to_string(testing::TestBasePort()) + "?ttl=0\""};
+    options_.out = (dir_.path() / "runs").string();
+    options_.bin_dir = (dir_.path() / "bin").string();
+    options_.port_lock_dir = (dir_.path() / "ports").string();
+    options_.progress_s = 0.2;
+    options_.stop_grace_s = 2;
+  }
+
+  TrainResult RunTrain() {
+    std::ostringstream out;
+    std::ostringstream err;
+    const TrainResult result = Train(request_, options_, PointSpec, out, err);
+    out_ = out.str();
+    err_ = err.str();
+    return result;
+  }
+
+  json Summary(const std::string& run_dir) {
+    return json::parse(ReadFile(fs::path(run_dir) / "summary.json"));
+  }
+
+  // the pid of child `name` in pids.json, once it runs
+  pid_t ChildPid(const fs::path& run_dir, const std::string& name) {
+    pid_t pid = 0;
+    WaitUntil(
+        [&] {
+          try {
+            const json pids = json::parse(ReadFile(run_dir / "pids.json"));
+            for (const json& p : pids["processes"]) {
+              if (p["name"] == name && p["running"]) pid = p["pid"];
+            }
+          } catch (const json::exception&) {
+          }
+          return pid != 0;
+        },
+        10.0);
+    return pid;
+  }
+
+  TempDir dir_;
+  TrainRequest request_;
+  TrainOptions options_;
+  std::string out_;
+  std::string err_;
+};
+
+TEST_F(TrainTest, FinishedRunWritesConfigSummaryAndReport) {
+  const TrainResult result = RunTrain();
+  ASSERT_EQ(result.exit_code, 0) << err_;
+  const fs::path run = result.run_dir;
+  // the run directory is printed first, named by the run id
+  EXPECT_EQ(out_.substr(0, out_.find('\n')), run.string());
+  EXPECT_EQ(run.parent_path(), fs::path(options_.out));
+  EXPECT_EQ(run.filename().string().rfind("point-maze-cher-s0-", 0), 0u) << run;
+  const config::RunConfig config = config::LoadRunConfig((run / "config.toml").string());
+  EXPECT_EQ(config.run.run_id, run.filename().string());
+  EXPECT_EQ(config.run.lcm_url,
+            "udpm://239.255.76.67:" + std::to_string(testing::TestBasePort()) + "?ttl=0");
+  EXPECT_EQ(config.eval.episodes, 3);
+
+  const json summary = Summary(run.string());
+  EXPECT_EQ(summary["steps"], 1000.0);
+  EXPECT_EQ(summary["target_steps"], 1000);
+  EXPECT_EQ(summary["stop_reason"], "steps reached");
+  EXPECT_DOUBLE_EQ(summary["final_eval"]["success_rate"].get<double>(), 1.0);
+  EXPECT_DOUBLE_EQ(summary["final_eval"]["average_return"].get<double>(), -5.0);
+  EXPECT_DOUBLE_EQ(summary["return_mean100"].get<double>(), -10.0);
+  EXPECT_GT(summary["wall_s"].get<double>(), 0.2);
+  // transport totals over the (actor, incarnation) rows of transport.csv
+  EXPECT_EQ(summary["transport"]["chunks"], 220.0);
+  EXPECT_EQ(summary["transport"]["lost"], 5.0);
+  EXPECT_EQ(summary["transport"]["rejected_run_id"], 4.0);
+  EXPECT_EQ(summary["transport"]["staleness_mean_max"], 2.5);
+  for (const char* name : {"coordinator", "learner", "actor-0", "actor-1", "eval"}) {
+    EXPECT_GT(summary["peak_rss_mb"][name].get<double>(), 0.1) << name;
+  }
+  EXPECT_EQ(CountLines(run / "starts.eval"), 1);
+  EXPECT_TRUE(fs::exists(run / "logs" / "learner.log"));
+  EXPECT_TRUE(fs::exists(run / "logs" / "actor-1.log"));
+  EXPECT_TRUE(fs::exists(run / "report" / "README.md"));
+  EXPECT_TRUE(fs::exists(run / "report" / "eval_success.png"));
+
+  // status lists it as finished, with its steps
+  std::ostringstream status;
+  EXPECT_EQ(PrintStatus(options_.out, status), 1);
+  EXPECT_NE(status.str().find(config.run.run_id), std::string::npos);
+  EXPECT_NE(status.str().find("finished"), std::string::npos) << status.str();
+  EXPECT_NE(status.str().find("1000/1000"), std::string::npos) << status.str();
+}
+
+TEST_F(TrainTest, RunDirectoryIsNeverOverwritten) {
+  options_.run_id = "point-maze-cher-s0-abcdef";
+  ASSERT_EQ(RunTrain().exit_code, 0) << err_;
+  const fs::path run = fs::path(options_.out) / options_.run_id;
+  const std::string summary = ReadFile(run / "summary.json");
+  const std::string progress = ReadFile(run / "progress.csv");
+  const TrainResult again = RunTrain();
+  EXPECT_EQ(again.exit_code, 2);
+  EXPECT_NE(err_.find("never overwritten"), std::string::npos) << err_;
+  EXPECT_EQ(ReadFile(run / "summary.json"), summary);
+  EXPECT_EQ(ReadFile(run / "progress.csv"), progress);
+  EXPECT_EQ(CountLines(run / "starts.learner"), 1);
+}
+
+TEST_F(TrainTest, BadConfigIsRejectedBeforeAnythingStarts) {
+  request_.sets.push_back("algo.lamda=0.2");
+  const TrainResult result = RunTrain();
+  EXPECT_EQ(result.exit_code, 2);
+  EXPECT_NE(err_.find("algo.lamda"), std::string::npos) << err_;
+  EXPECT_FALSE(fs::exists(options_.out) && !fs::is_empty(options_.out));
+}
+
+TEST_F(TrainTest, KilledActorIsRestartedAndTheRunFinishes) {
+  ::setenv("CHER_FAKE_ROWS", "20", 1);
+  ::setenv("CHER_FAKE_ROW_MS", "100", 1);
+  options_.run_id = "point-maze-cher-s0-000001";
+  const fs::path run = fs::path(options_.out) / options_.run_id;
+  TrainResult result;
+  std::thread coordinator([&] { result = RunTrain(); });
+  const pid_t actor = ChildPid(run, "actor-1");
+  ASSERT_GT(actor, 0);
+  ASSERT_TRUE(WaitUntil([&] { return CountLines(run / "starts.actor-1") == 1; }, 5.0));
+  ASSERT_EQ(::kill(actor, SIGKILL), 0);
+  coordinator.join();
+  ASSERT_EQ(result.exit_code, 0) << err_;
+  EXPECT_EQ(CountLines(run / "starts.actor-1"), 2);  // a new incarnation
+  EXPECT_EQ(CountLines(run / "starts.actor-0"), 1);
+  const json summary = Summary(run.string());
+  EXPECT_EQ(summary["restarts"]["actor-1"], 1);
+  EXPECT_EQ(summary["restarts"]["actor-0"], 0);
+  EXPECT_NE(err_.find("actor-1: signal 9"), std::string::npos) << err_;
+}
+
+TEST_F(TrainTest, KilledLearnerResumesFromItsCheckpoint) {
+  ::setenv("CHER_FAKE_ROWS", "20", 1);
+  ::setenv("CHER_FAKE_ROW_MS", "100", 1);
+  options_.run_id = "point-maze-cher-s0-000002";
+  const fs::path run = fs::path(options_.out) / options_.run_id;
+  TrainResult result;
+  std::thread coordinator([&] { result = RunTrain(); });
+  const pid_t learner = ChildPid(run, "learner");
+  ASSERT_GT(learner, 0);
+  ASSERT_TRUE(WaitUntil([&] { return CountLines(run / "progress.csv") >= 4; }, 10.0));
+  ASSERT_EQ(::kill(learner, SIGKILL), 0);
+  coordinator.join();
+  ASSERT_EQ(result.exit_code, 0) << err_;
+  EXPECT_EQ(ReadFile(run / "starts.learner"), "fresh\nresume\n");
+  EXPECT_EQ(*CsvTable::Read((run / "progress.csv").string()).Last("steps"), 1000.0);
+  EXPECT_EQ(Summary(run.string())["restarts"]["learner"], 1);
+}
+
+TEST_F(TrainTest, DeadCoordinatorLeavesNoProcessAndTheRunResumes) {
+  ::setenv("CHER_FAKE_ROWS", "40", 1);
+  ::setenv("CHER_FAKE_ROW_MS", "100", 1);
+  options_.run_id = "point-maze-cher-s0-000003";
+  const fs::path run = fs::path(options_.out) / options_.run_id;
+  const pid_t coordinator = ::fork();
+  ASSERT_GE(coordinator, 0);
+  if (coordinator == 0) {
+    std::ostringstream out;
+    std::ostringstream err;
+    ::_exit(Train(request_, options_, PointSpec, out, err).exit_code);
+  }
+  std::vector<pid_t> children;
+  for (const char* name : {"learner", "actor-0", "actor-1", "eval"}) {
+    children.push_back(ChildPid(run, name));
+    ASSERT_GT(children.back(), 0) << name;
+  }
+  ASSERT_TRUE(WaitUntil([&] { return CountLines(run / "progress.csv") >= 3; }, 10.0));
+  ASSERT_EQ(::kill(coordinator, SIGKILL), 0);
+  ::waitpid(coordinator, nullptr, 0);
+  for (pid_t pid : children) {
+    EXPECT_TRUE(WaitUntil([pid] { return ProcessGone(pid); }, 5.0)) << pid << " outlived it";
+  }
+  EXPECT_FALSE(fs::exists(run / "summary.json"));
+  std::ostringstream status;
+  PrintStatus(run.string(), status);
+  EXPECT_NE(status.str().find("stopped"), std::string::npos) << status.str();
+
+  // the unfinished run continues from its checkpoint
+  ::setenv("CHER_FAKE_ROW_MS", "10", 1);
+  TrainOptions resume = options_;
+  resume.run_id.clear();
+  resume.resume_dir = run.string();
+  std::ostringstream out;
+  std::ostringstream err;
+  const TrainResult result = Train({}, resume, PointSpec, out, err);
+  ASSERT_EQ(result.exit_code, 0) << err.str();
+  EXPECT_EQ(ReadFile(run / "starts.learner"), "fresh\nresume\n");
+  EXPECT_TRUE(fs::exists(run / "summary.json"));
+  EXPECT_EQ(*CsvTable::Read((run / "progress.csv").string()).Last("steps"), 1000.0);
+}
+
+TEST_F(TrainTest, StopsEarlyAtTheEvalTarget) {
+  ::setenv("CHER_FAKE_ROWS", "50", 1);
+  ::setenv("CHER_FAKE_ROW_MS", "40", 1);
+  options_.stop_at_eval_success = 0.39;
+  const TrainResult result = RunTrain();
+  ASSERT_EQ(result.exit_code, 0) << err_;
+  const json summary = Summary(result.run_dir);
+  EXPECT_NE(summary["stop_reason"].get<std::string>().find("eval success 0.400"), std::string::npos)
+      << summary["stop_reason"];
+  EXPECT_LT(summary["steps"].get<double>(), 1000.0);
+}
+
+}  // namespace
+}  // namespace cher::coordinator
