@@ -89,8 +89,8 @@ void Plot(const fs::path& png, const std::string& title, const std::string& ylab
        << "set output " << Quote(png.string()) << "\n"
        << "set title " << Quote(title) << " noenhanced\n"
        << "set xlabel 'environment steps'\nset ylabel " << Quote(ylabel) << " noenhanced\n"
-       << "set grid\nset key outside right top noenhanced\nset style fill transparent solid "
-          "0.2 noborder\n";
+       << "set grid\nset key below noenhanced\nset format x '%.1s%c'\n"
+       << "set style fill transparent solid 0.2 noborder\n";
     std::string plot = "plot ";
     for (size_t i = 0; i < curves.size(); ++i) {
       const std::string file = Quote(curves[i].data.string());
@@ -171,7 +171,7 @@ std::string ConfigurationLabel(const RunSnapshot& run) {
     label += " ρ=" + Num(*run.coop_ratio, 3);
   } else if (run.delta) {
     label += " δ=" + Num(*run.delta, 3);
-  } else if (run.fixed_lambda) {
+  } else if (run.fixed_lambda && run.algo == "cher") {
     label += " λ=" + Num(*run.fixed_lambda, 4);
   }
   return label;

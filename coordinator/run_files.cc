@@ -93,6 +93,8 @@ RunSnapshot ReadRunSnapshot(const std::string& dir) {
     } else {
       s.fixed_lambda = c.algo.lambda;
     }
+  } else if (c.algo.algo == rl::Algo::kHrl) {
+    s.fixed_lambda = 0.0;
   }
   s.coop_ratio = c.cooperation.coop_ratio;
 

@@ -18,7 +18,7 @@ struct Outcome {
   std::string output;
 };
 
-Outcome Run(const std::string& args) {
+Outcome RunCoordinator(const std::string& args) {
   const std::string command = std::string("'") + CHER_COORDINATOR + "' " + args + " 2>&1";
   FILE* pipe = ::popen(command.c_str(), "r");
   Outcome outcome;
@@ -32,7 +32,7 @@ Outcome Run(const std::string& args) {
 }
 
 TEST(CliTest, UnknownSubcommandListsTheKnownOnes) {
-  const Outcome dut = Run("frobnicate");
+  const Outcome dut = RunCoordinator("frobnicate");
   EXPECT_EQ(dut.code, 2);
   EXPECT_NE(dut.output.find("unknown subcommand 'frobnicate'"), std::string::npos);
   EXPECT_NE(dut.output.find("train, sweep, report, status, quickstart"), std::string::npos);
@@ -40,7 +40,7 @@ TEST(CliTest, UnknownSubcommandListsTheKnownOnes) {
 
 TEST(CliTest, HelpEverywhere) {
   for (const char* sub : {"", "train", "sweep", "report", "status", "quickstart"}) {
-    const Outcome dut = Run(std::string(sub) + " --help");
+    const Outcome dut = RunCoordinator(std::string(sub) + " --help");
     EXPECT_EQ(dut.code, 0) << sub << ": " << dut.output;
     EXPECT_NE(dut.output.find("Usage"), std::string::npos) << sub;
   }
@@ -50,31 +50,31 @@ TEST(CliTest, BadConfigExitsTwoNamingKeyAndFile) {
   TempDir dir;
   const std::string file = (dir.path() / "bad.toml").string();
   WriteFile(file, "[eval]\nepisodez = 3\n");
-  const Outcome dut = Run("train --config " + file + " --out " + dir.str());
+  const Outcome dut = RunCoordinator("train --config " + file + " --out " + dir.str());
   EXPECT_EQ(dut.code, 2) << dut.output;
   EXPECT_NE(dut.output.find(file), std::string::npos) << dut.output;
   EXPECT_NE(dut.output.find("eval.episodez"), std::string::npos) << dut.output;
 }
 
 TEST(CliTest, LambdaAndDeltaTogetherExitTwo) {
-  const Outcome dut = Run("train --lambda 0.1 --delta -2");
+  const Outcome dut = RunCoordinator("train --lambda 0.1 --delta -2");
   EXPECT_EQ(dut.code, 2);
   EXPECT_NE(dut.output.find("--lambda excludes --delta"), std::string::npos) << dut.output;
-  const Outcome coop = Run("train --coop-ratio 0.5");
+  const Outcome coop = RunCoordinator("train --coop-ratio 0.5");
   EXPECT_EQ(coop.code, 2);
   EXPECT_NE(coop.output.find("--reference"), std::string::npos) << coop.output;
 }
 
 TEST(CliTest, ResumeTakesNoConfigFlags) {
   TempDir dir;
-  const Outcome dut = Run("train --resume " + dir.str() + " --steps 5");
+  const Outcome dut = RunCoordinator("train --resume " + dir.str() + " --steps 5");
   EXPECT_EQ(dut.code, 2);
   EXPECT_NE(dut.output.find("takes no config flags"), std::string::npos) << dut.output;
 }
 
 TEST(CliTest, StatusOfAnEmptyDirectory) {
   TempDir dir;
-  const Outcome dut = Run("status " + dir.str());
+  const Outcome dut = RunCoordinator("status " + dir.str());
   EXPECT_EQ(dut.code, 0);
   EXPECT_NE(dut.output.find("no runs in"), std::string::npos) << dut.output;
 }

@@ -9,6 +9,7 @@
 
 #include "common/util/check.h"
 #include "coordinator/csv_table.h"
+#include "coordinator/run_files.h"
 #include "tests/coordinator/test_support.h"
 
 namespace cher::coordinator {
