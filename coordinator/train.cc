@@ -125,6 +125,17 @@ TrainResult Train(const TrainRequest& request, const TrainOptions& options,
   const double started = MonotonicSeconds();
 
   // 1. the configuration and the run directory; any error here is a bad argument or config
+  const fs::path bin =
+      options.bin_dir.empty() ? fs::path(ExecutableDirectory()) : fs::path(options.bin_dir);
+  const std::string learner = (bin / "cher-learner").string();
+  const std::string actor = (bin / "cher-actor").string();
+  // checked once the config is known good and before anything is made
+  auto runtime_missing = [&]() -> std::optional<std::string> {
+    for (const std::string& program : {learner, actor}) {
+      if (::access(program.c_str(), X_OK) != 0) return program;
+    }
+    return std::nullopt;
+  };
   config::RunConfig config;
   fs::path run_dir;
   bool resuming = false;
@@ -143,11 +154,21 @@ TrainResult Train(const TrainRequest& request, const TrainOptions& options,
         return result;
       }
       resuming = true;
+      if (const auto missing = runtime_missing()) {
+        log.Line("error: cannot execute '" + *missing +
+                 "': build the cher-learner and cher-actor targets");
+        return result;
+      }
     } else {
       const std::string configs_dir = FindConfigsDir();
       config = ResolveTrainConfig(request, configs_dir, specs);
       config.run.run_id =
           options.run_id.empty() ? config::MakeRunId(config, RandomBits()) : options.run_id;
+      if (const auto missing = runtime_missing()) {
+        log.Line("error: cannot execute '" + *missing +
+                 "': build the cher-learner and cher-actor targets");
+        return result;
+      }
       fs::create_directories(options.out);
       run_dir = fs::path(options.out) / config.run.run_id;
       // mkdir is the claim: an existing directory is never overwritten
@@ -188,14 +209,6 @@ TrainResult Train(const TrainRequest& request, const TrainOptions& options,
     log.Line(std::string(resuming ? "resuming " : "starting ") + config.run.run_id + " on " + url);
 
     // 3. the processes
-    const fs::path bin =
-        options.bin_dir.empty() ? fs::path(ExecutableDirectory()) : fs::path(options.bin_dir);
-    const std::string learner = (bin / "cher-learner").string();
-    const std::string actor = (bin / "cher-actor").string();
-    for (const std::string& program : {learner, actor}) {
-      CHER_THROW_UNLESS(::access(program.c_str(), X_OK) == 0, "cannot execute '", program,
-                        "': the runtime binaries are built with the learner and actor targets");
-    }
     const std::string config_path = (run_dir / "config.toml").string();
     std::vector<std::string> learner_argv = {learner, "--config", config_path, "--run-dir",
                                              run_dir.string()};
