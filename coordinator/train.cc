@@ -306,7 +306,8 @@ TrainResult Train(const TrainRequest& request, const TrainOptions& options,
       }
       bool any_actor = false;
       for (const std::string& name : actor_names) {
-        any_actor |= supervisor.status(name).state == ChildState::kRunning;
+        // an actor that exited 0 was told to stop by the learner, which is about to finish
+        any_actor |= supervisor.status(name).state != ChildState::kFailed;
       }
       if (!any_actor) {
         log.Line("every training actor has failed; see " + (run_dir / "logs").string());

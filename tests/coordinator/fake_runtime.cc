@@ -5,8 +5,8 @@
 // cher-learner --config C --run-dir D [--resume]: writes progress.csv, eval.csv, transport.csv
 //   and checkpoints/latest.ckpt in CHER_FAKE_ROWS rows (default 10) of CHER_FAKE_ROW_MS ms
 //   (default 30) until run.steps, continuing from the checkpoint with --resume; then creates D/stop
-//   (the "stop" the actors obey) and exits 0. Every start appends "fresh" or "resume" to
-//   D/starts.learner.
+//   (the "stop" the actors obey), waits CHER_FAKE_LINGER_MS (default 0) and exits 0. Every start
+//   appends "fresh" or "resume" to D/starts.learner.
 // cher-actor --config C --actor-id N [--eval]: appends a line to D/starts.<name>, then waits for
 //   D/stop and exits 0 (exits 1 after 60 s without it).
 #include <unistd.h>
@@ -86,6 +86,8 @@ int Learner(const std::string& config_path, const fs::path& run_dir, bool resume
       << "actor,incarnation,chunks,lost,duplicates,late,rejected_run_id,staleness_mean\n"
       << "0,11,100,2,1,0,0,1.5\n1,12,120,3,0,1,0,2.5\nunattributed,0,0,0,0,0,4,\n";
   std::ofstream(run_dir / "stop") << "stop\n";
+  // like the real learner, it may outlive its actors' exit for a while (final checkpoint)
+  std::this_thread::sleep_for(std::chrono::milliseconds(EnvInt("CHER_FAKE_LINGER_MS", 0)));
   return 0;
 }
 

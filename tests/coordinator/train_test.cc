@@ -132,6 +132,14 @@ TEST_F(TrainTest, FinishedRunWritesConfigSummaryAndReport) {
   EXPECT_NE(status.str().find("1000/1000"), std::string::npos) << status.str();
 }
 
+TEST_F(TrainTest, ActorsStoppingBeforeTheLearnerExitsIsNoFailure) {
+  ::setenv("CHER_FAKE_LINGER_MS", "600", 1);
+  const TrainResult result = RunTrain();
+  ::unsetenv("CHER_FAKE_LINGER_MS");
+  ASSERT_EQ(result.exit_code, 0) << err_;
+  EXPECT_EQ(Summary(result.run_dir)["stop_reason"], "steps reached");
+}
+
 TEST_F(TrainTest, RunDirectoryIsNeverOverwritten) {
   options_.run_id = "point-maze-cher-s0-abcdef";
   ASSERT_EQ(RunTrain().exit_code, 0) << err_;
