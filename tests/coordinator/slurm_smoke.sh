@@ -4,13 +4,24 @@
 # spool directories under a temp dir, slurmctld and slurmd; then a 2 seeds × {hrl, cher}
 # point-maze sweep is submitted as a job array plus the dependent merge job, and checked.
 # Run by hand, as root (it is not part of ctest): tests/coordinator/slurm_smoke.sh [BUILD_DIR]
-# Needs the Debian packages slurm-wlm and munge. The daemons are stopped by their pid files.
+# Needs the Debian packages slurm-wlm and munge. It runs in a private network namespace
+# (unshare -n), so neither Slurm nor LCM traffic touches the host's network. The daemons are
+# stopped by their pid files.
 #
 # With the runtime built (BUILD_DIR/bin/cher-learner), every point must finish: results.csv has
 # 4 rows. Without it, only the Slurm wiring is checked: 4 array tasks and the merge job ran the
 # coordinator (each point's log names its run), and results.csv exists with its header.
 set -euo pipefail
 
+# the whole cluster, and the runs' LCM traffic, live in a private network namespace
+if [ "${CHER_SLURM_SMOKE_NETNS:-}" != 1 ]; then
+  exec unshare -n env CHER_SLURM_SMOKE_NETNS=1 bash -c \
+    'ip link set lo up multicast on && ip route add 224.0.0.0/4 dev lo &&
+     ip addr add 10.254.0.1/32 dev lo &&
+     exec "$0" "$@"' "$0" "$@"
+fi
+# (the extra address: Slurm binds through getaddrinfo(AI_ADDRCONFIG), which finds nothing to bind
+# to when 127.0.0.1 is the only address)
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 build=$(realpath "${1:-$root/build}")
 for cmd in munged slurmctld slurmd sbatch squeue; do
@@ -29,6 +40,7 @@ cleanup() {
   [ "${KEEP:-0}" = 1 ] && echo "slurm_smoke: kept $tmp" || rm -rf "$tmp"
 }
 trap cleanup EXIT
+trap 'exit 1' INT TERM
 
 # munge on its own socket
 mkdir -p "$tmp/munge" && chmod 700 "$tmp/munge"
@@ -69,10 +81,10 @@ CONF
 slurmctld -f "$SLURM_CONF"
 slurmd -f "$SLURM_CONF"
 for _ in $(seq 1 60); do
-  sinfo -h -o '%T' 2>/dev/null | grep -qE '^idle' && break
+  timeout 5 sinfo -h -o '%T' 2>/dev/null | grep -qE '^idle' && break
   sleep 0.5
 done
-sinfo -h -o '%T' | grep -qE '^idle' || { echo "slurm_smoke: the node did not come up" >&2; cat "$tmp/slurmctld.log" "$tmp/slurmd.log" >&2; exit 1; }
+timeout 5 sinfo -h -o '%T' | grep -qE '^idle' || { echo "slurm_smoke: the node did not come up" >&2; cat "$tmp/slurmctld.log" "$tmp/slurmd.log" >&2; exit 1; }
 echo "slurm_smoke: one-node cluster up ($host at 127.0.0.1, ports $base_port-$((base_port + 1)))"
 
 # a small sweep: the smoke settings, 2 seeds × {hrl, cher}
@@ -95,7 +107,7 @@ SWEEP
 CHER_COORDINATOR="$build/bin/cher-coordinator" CHER_SLURM_CPUS=1 \
   "$root/deploy/slurm/cher-sweep" "$tmp/sweep.toml" "$tmp/sweep" --time=30
 for _ in $(seq 1 600); do
-  [ -z "$(squeue -h 2>/dev/null)" ] && break
+  [ -z "$(timeout 5 squeue -h 2>/dev/null)" ] && break
   sleep 1
 done
 [ -z "$(squeue -h)" ] || { echo "slurm_smoke: jobs still queued after 600 s" >&2; squeue >&2; exit 1; }
