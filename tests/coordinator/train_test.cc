@@ -243,6 +243,25 @@ TEST_F(TrainTest, DeadCoordinatorLeavesNoProcessAndTheRunResumes) {
   EXPECT_EQ(*CsvTable::Read((run / "progress.csv").string()).Last("steps"), 1000.0);
 }
 
+TEST_F(TrainTest, InterruptStopsTheRunUnfinishedAndResumable) {
+  ::setenv("CHER_FAKE_ROWS", "40", 1);
+  ::setenv("CHER_FAKE_ROW_MS", "100", 1);
+  options_.run_id = "point-maze-cher-s0-000004";
+  const fs::path run = fs::path(options_.out) / options_.run_id;
+  TrainResult result;
+  std::thread coordinator([&] { result = RunTrain(); });
+  // pids.json is first written inside the supervision loop, once Ctrl-C is handled
+  const pid_t learner = ChildPid(run, "learner");
+  ASSERT_GT(learner, 0);
+  ASSERT_EQ(::kill(::getpid(), SIGINT), 0);
+  coordinator.join();
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_NE(err_.find("interrupted"), std::string::npos) << err_;
+  EXPECT_NE(err_.find("--resume " + run.string()), std::string::npos) << err_;
+  EXPECT_FALSE(fs::exists(run / "summary.json"));
+  EXPECT_TRUE(ProcessGone(learner));
+}
+
 TEST_F(TrainTest, StopsEarlyAtTheEvalTarget) {
   ::setenv("CHER_FAKE_ROWS", "50", 1);
   ::setenv("CHER_FAKE_ROW_MS", "40", 1);
