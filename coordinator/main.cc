@@ -195,7 +195,8 @@ int main(int argc, char** argv) {
       return RunSweep(sweep_file, sweep_options, RegistrySpec, std::cout, std::cerr);
     }
     if (*report) {
-      std::cout << "report: " << WriteReport(report_dir) << "\n";
+      const std::string readme = WriteReport(report_dir);
+      std::cout << "report: " << readme << "\n";
       return 0;
     }
     if (*status) {

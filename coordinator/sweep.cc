@@ -579,7 +579,8 @@ int RunSweep(const std::string& sweep_file, const SweepOptions& options, const S
       << points.size() << " runs finished)\n";
   if (rows > 0) {
     try {
-      out << "report: " << WriteReport(dir) << "\n";
+      const std::string readme = WriteReport(dir);
+      out << "report: " << readme << "\n";
     } catch (const std::exception& e) {
       err << "cher: report not drawn: " << e.what() << "\n";
       return 1;
