@@ -545,6 +545,9 @@ int RunSweep(const std::string& sweep_file, const SweepOptions& options, const S
           train.resume_dir = (fs::path(dir) / id).string();
           err << "cher: " << p.key << ": resuming " << id << "\n";
         } else {
+          // a run directory claimed by a train that died before writing its config is empty
+          std::error_code ec;
+          fs::remove(fs::path(dir) / id, ec);
           const fs::path config = fs::path(dir) / "points" / (id + ".toml");
           WriteFileAtomically(config.string(), PointConfigText(spec, p, j, reference));
           request.config_file = config.string();
