@@ -127,7 +127,9 @@ TEST(Td3Test, DivergedGradientStopsWithNamedNetwork) {
   config.hidden = {4};
   Rng init(1);
   Td3 dut("worker", 2, {-1.f}, {1.f}, config, init);
-  dut.critic1().params()[0] = std::nanf("");
+  // a diverged critic: its value is NaN (the output bias, the last parameter); the fused ReLU of
+  // the kernels maps a NaN pre-activation of a hidden unit to 0, so a NaN there would not show
+  dut.critic1().params()[dut.critic1().num_params() - 1] = std::nanf("");
   const nn::Vector actor_before = dut.actor().params();
   nn::Matrix state = nn::Matrix::Ones(2, 4), action = nn::Matrix::Zero(1, 4);
   nn::Matrix reward = nn::Matrix::Ones(1, 4), not_done = nn::Matrix::Ones(1, 4);
