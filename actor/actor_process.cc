@@ -331,6 +331,7 @@ int ActorProcess::RunTraining() {
     record.episode_step = episode_step;
     record.episode_index = episodes_;
     record.period_start = period_start;
+    record.subgoal_tested = policy_.subgoal_tested();
     record.done = out.done;
     record.truncated = out.truncated;
     record.info = env_->info().data();

@@ -276,6 +276,11 @@ RunConfig ParseRunConfig(const std::string& text, const std::string& source) {
   std::string cg_form = rl::CgFormName(c.algo.cg_form);
   algo.Get("cg_form", &cg_form);
   c.algo.cg_form = rl::ParseCgForm(cg_form);
+  algo.Get("hiro_candidates", &c.algo.hiro_candidates);
+  algo.Get("hac_test_rate", &c.algo.hac_test_rate);
+  algo.Get("hac_threshold", &c.algo.hac_threshold);
+  algo.Get("hac_hindsight_goal_fraction", &c.algo.hac_hindsight_goal_fraction);
+  algo.Get("transfer_worker", &c.algo.transfer_worker);
   ReadTd3(algo.Sub("worker"), &c.algo.worker);
   ReadTd3(algo.Sub("manager"), &c.algo.manager);
   algo.Finish();
@@ -285,6 +290,7 @@ RunConfig ParseRunConfig(const std::string& text, const std::string& source) {
   exploration.Get("random_steps", &c.exploration.random_steps);
   exploration.Get("noise", &c.exploration.noise);
   exploration.Finish();
+  c.algo.hiro_action_noise = c.exploration.noise;  // HIRO scores the actions the actors noised
 
   Section actor = top.Sub("actor");
   actor.Get("chunk_steps", &c.actor.chunk_steps);
@@ -430,7 +436,12 @@ std::string ToToml(const RunConfig& c) {
   out << "lambda_log_init = " << Number(a.lambda_log_init) << "\n"
       << "lambda_lr = " << Number(a.lambda_lr) << "\n"
       << "lambda_start_updates = " << a.lambda_start_updates << "\n"
-      << "cg_form = " << Quoted(rl::CgFormName(a.cg_form)) << "\n";
+      << "cg_form = " << Quoted(rl::CgFormName(a.cg_form)) << "\n"
+      << "hiro_candidates = " << a.hiro_candidates << "\n"
+      << "hac_test_rate = " << Number(a.hac_test_rate) << "\n"
+      << "hac_threshold = " << Number(a.hac_threshold) << "\n"
+      << "hac_hindsight_goal_fraction = " << Number(a.hac_hindsight_goal_fraction) << "\n"
+      << "transfer_worker = " << Quoted(a.transfer_worker) << "\n";
   WriteTd3(out, "worker", a.worker);
   WriteTd3(out, "manager", a.manager);
   out << "\n[exploration]\n"

@@ -8,7 +8,9 @@ Algo ParseAlgo(const std::string& name) {
   if (name == "td3") return Algo::kTd3;
   if (name == "hrl") return Algo::kHrl;
   if (name == "cher") return Algo::kCher;
-  CHER_THROW_UNLESS(false, "unknown algorithm '", name, "'; known: td3, hrl, cher");
+  if (name == "hiro") return Algo::kHiro;
+  if (name == "hac") return Algo::kHac;
+  CHER_THROW_UNLESS(false, "unknown algorithm '", name, "'; known: td3, hrl, cher, hiro, hac");
   return Algo::kCher;
 }
 
@@ -20,6 +22,10 @@ const char* AlgoName(Algo algo) {
       return "hrl";
     case Algo::kCher:
       return "cher";
+    case Algo::kHiro:
+      return "hiro";
+    case Algo::kHac:
+      return "hac";
   }
   return "?";
 }
@@ -48,6 +54,18 @@ void RlConfig::Validate() const {
       "update periods must be at least 1");
   CHER_THROW_UNLESS(reward_scale > 0, "reward_scale must be positive, got ", reward_scale);
   CHER_THROW_UNLESS(lambda >= 0, "lambda must be >= 0, got ", lambda);
+  CHER_THROW_UNLESS(hiro_candidates >= 2,
+                    "hiro_candidates must be at least 2 (the original goal "
+                    "and s_{t+k} - s_t), got ",
+                    hiro_candidates);
+  CHER_THROW_UNLESS(hiro_action_noise > 0, "hiro_action_noise must be positive, got ",
+                    hiro_action_noise);
+  CHER_THROW_UNLESS(hac_test_rate >= 0 && hac_test_rate <= 1,
+                    "hac_test_rate must be in [0, 1], got ", hac_test_rate);
+  CHER_THROW_UNLESS(hac_threshold > 0, "hac_threshold must be positive, got ", hac_threshold);
+  CHER_THROW_UNLESS(hac_hindsight_goal_fraction >= 0 && hac_hindsight_goal_fraction <= 1,
+                    "hac_hindsight_goal_fraction must be in [0, 1], got ",
+                    hac_hindsight_goal_fraction);
   for (const Td3Config* level : {&worker, &manager}) {
     CHER_THROW_UNLESS(level->gamma > 0 && level->gamma <= 1, "gamma must be in (0, 1], got ",
                       level->gamma);

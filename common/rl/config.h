@@ -11,10 +11,11 @@
 namespace cher::rl {
 
 /// Which learning algorithm: flat TD3, or the hierarchy without (hrl) or with (cher) the
-/// cooperative gradient.
-enum class Algo { kTd3, kHrl, kCher };
+/// cooperative gradient, or the paper's hierarchical baselines HIRO (off-policy goal relabelling)
+/// and HAC (hindsight transitions and subgoal testing).
+enum class Algo { kTd3, kHrl, kCher, kHiro, kHac };
 
-/// Parses "td3", "hrl", "cher". @throws cher::Error naming the known ones.
+/// Parses "td3", "hrl", "cher", "hiro", "hac". @throws cher::Error naming the known ones.
 Algo ParseAlgo(const std::string& name);
 /// The name ParseAlgo reads.
 const char* AlgoName(Algo algo);
@@ -65,6 +66,18 @@ struct RlConfig {
   float lambda_lr = 3e-4f;              ///< Adam learning rate on ℓ
   int64_t lambda_start_updates = 1000;  ///< manager critic updates before λ adapts
   CooperativeGradientForm cg_form = CooperativeGradientForm::kPaper;
+
+  // HIRO (paper appendix D): goal candidates scored per sampled meta-period
+  int hiro_candidates = 10;  ///< original, s_{t+k} − s_t, and the rest Gaussian around it
+  /// σ of the stored worker actions as a fraction of the half-range (the actors' exploration
+  /// noise; the run config copies exploration.noise here).
+  double hiro_action_noise = 0.1;
+  // HAC (paper appendix D)
+  double hac_test_rate = 0.3;  ///< fraction of periods acted as subgoal tests (worker noiseless)
+  double hac_threshold = 0.1;  ///< a goal is reached within this distance over the goal indices
+  double hac_hindsight_goal_fraction = 0.5;  ///< worker samples given a hindsight goal
+  /// A learner checkpoint whose worker (actor and critics) is loaded and frozen (empty: none).
+  std::string transfer_worker;
 
   bool hierarchical() const { return algo != Algo::kTd3; }
 

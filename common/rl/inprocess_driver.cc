@@ -87,6 +87,7 @@ DriverResult InProcessDriver::Run(const std::function<void(const EvalPoint&)>& o
     record.episode_step = episode_step;
     record.episode_index = episode;
     record.period_start = period_start;
+    record.subgoal_tested = policy.subgoal_tested();
     record.done = out.done;
     record.truncated = out.truncated;
     record.info = train_env_->info().data();

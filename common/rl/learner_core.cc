@@ -1,8 +1,11 @@
 #include "common/rl/learner_core.h"
 
 #include <cmath>
+#include <fstream>
 #include <istream>
 #include <ostream>
+
+#include "common/rl/hac.h"
 
 #include "common/util/check.h"
 
@@ -16,6 +19,15 @@ std::vector<float> ToFloats(const std::vector<double>& values) {
 }
 
 GoalSpace GoalsOrEmpty(const TaskSpec& task) { return task.goals; }
+
+// HIRO's σ of the stored actions: the actors' exploration noise times each half-range.
+std::vector<float> ActionSigma(const TaskSpec& task, double noise) {
+  std::vector<float> sigma(task.action_low.size());
+  for (size_t i = 0; i < sigma.size(); ++i) {
+    sigma[i] = static_cast<float>(noise * 0.5 * (task.action_high[i] - task.action_low[i]));
+  }
+  return sigma;
+}
 
 }  // namespace
 
@@ -55,7 +67,47 @@ LearnerCore::LearnerCore(const RlConfig& config, const TaskSpec& task)
     CHER_THROW_UNLESS(task.shape.goal_dim == 0, "flat td3 takes no goals; the task has ",
                       task.shape.goal_dim);
   }
+  if (config_.algo == Algo::kHiro) {
+    hiro_.emplace(task.shape, task.goals, config.meta_period, config.hiro_candidates,
+                  ActionSigma(task, config.hiro_action_noise));
+  }
+  if (!config_.transfer_worker.empty()) {
+    std::ifstream file(config_.transfer_worker, std::ios::binary);
+    CHER_THROW_UNLESS(file.good(), "cannot open transfer_worker checkpoint '",
+                      config_.transfer_worker, "'");
+    LoadTransferWorker(file);
+  }
   metrics_.lambda = lambda();
+}
+
+void LearnerCore::LoadTransferWorker(std::istream& in_stream) {
+  CHER_THROW_UNLESS(config_.hierarchical(),
+                    "a transferred worker needs a hierarchical algorithm, "
+                    "this learner runs ",
+                    AlgoName(config_.algo));
+  BinaryReader in(&in_stream);
+  in.ExpectTag(kCheckpointMagic);
+  const std::string algo = in.ReadString();
+  CHER_THROW_UNLESS(ParseAlgo(algo) != Algo::kTd3,
+                    "a transfer checkpoint needs a goal-conditioned worker; it was written by td3");
+  const auto shape = in.Read<TaskShape>();
+  const TaskShape& mine = task_.shape;
+  CHER_THROW_UNLESS(shape.obs_dim == mine.obs_dim && shape.goal_dim == mine.goal_dim &&
+                        shape.action_dim == mine.action_dim,
+                    "transfer checkpoint's worker has observation ", shape.obs_dim, ", goal ",
+                    shape.goal_dim, " and action ", shape.action_dim,
+                    " sizes; this task's worker has observation ", mine.obs_dim, ", goal ",
+                    mine.goal_dim, " and action ", mine.action_dim);
+  // skip what precedes the worker in Save's layout: RNG, metrics, λ and its optimizer
+  in.Read<Rng::State>();
+  in.Read<LearnerMetrics>();
+  in.Read<int64_t>();
+  float log_lambda = 0.f;
+  in.ReadArrayInto(&log_lambda, 1);
+  nn::Adam skipped(1, {config_.lambda_lr});
+  LoadAdam(&skipped, in);
+  worker_.Load(in);
+  worker_frozen_ = true;
 }
 
 double LearnerCore::lambda() const {
@@ -94,8 +146,14 @@ void LearnerCore::UpdateOnce() {
 }
 
 void LearnerCore::UpdateWorker(bool with_actor) {
+  if (worker_frozen_) return;  // a transferred worker keeps its parameters exactly
   WorkerBatch& b = worker_batch_;
-  replay_.SampleWorker(config_.batch_size, rng_, &b);
+  if (config_.algo == Algo::kHac) {
+    replay_.SampleWorkerHindsight(config_.batch_size, config_.hac_hindsight_goal_fraction, rng_,
+                                  &b);
+  } else {
+    replay_.SampleWorker(config_.batch_size, rng_, &b);
+  }
   const CriticStats stats =
       worker_.UpdateCritics(b.state, b.action, b.reward, b.next_state, b.not_done, rng_);
   metrics_.critic_loss_worker = stats.loss;
@@ -107,10 +165,23 @@ void LearnerCore::UpdateWorker(bool with_actor) {
 }
 
 void LearnerCore::UpdateManagerCritic() {
-  ManagerBatch& b = manager_batch_;
-  replay_.SampleManager(config_.batch_size, rng_, &b);
+  CHER_DEMAND(manager_.has_value());
+  ManagerBatch& b = manager_critic_batch_;
+  replay_.SampleManager(config_.batch_size, rng_, &b, /*whole_periods=*/hiro_.has_value());
+  if (hiro_) {
+    nn::Mlp& actor = worker_.actor();
+    hiro_->Relabel(
+        &b,
+        [&actor](const nn::Matrix& state, nn::Matrix* action) { *action = actor.Forward(state); },
+        rng_);
+  }
+  const bool hac = config_.algo == Algo::kHac;
+  if (hac) {
+    BuildHacManagerBatch(b, task_.goals, config_.meta_period, config_.hac_threshold, &hac_batch_);
+  }
+  const ManagerBatch& t = hac ? hac_batch_ : b;
   const CriticStats stats =
-      manager_->UpdateCritics(b.state, b.goal, b.reward, b.next_state, b.not_done, rng_);
+      manager_->UpdateCritics(t.state, t.goal, t.reward, t.next_state, t.not_done, rng_);
   ++metrics_.updates_manager;
   metrics_.critic_loss_manager = stats.loss;
   // the worker's value under the manager's current goals: q_worker, and the λ loss's input

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "common/rl/config.h"
+#include "common/rl/hiro.h"
 #include "common/rl/replay.h"
 #include "common/rl/td3.h"
 #include "common/transport/messages.h"
@@ -65,6 +66,23 @@ class LearnerCore {
   /// manager_actor_every-th the manager actor and targets.
   void UpdateOnce();
 
+  /// One manager critic update (and λ step): on a fresh manager batch, relabelled by HIRO or
+  /// turned into HAC's hindsight and penalty transitions. Called by UpdateOnce.
+  void UpdateManagerCritic();
+
+  /// The batch the last manager critic update trained on (after HIRO / HAC processing).
+  const ManagerBatch& last_manager_critic_batch() const {
+    return config_.algo == Algo::kHac ? hac_batch_ : manager_critic_batch_;
+  }
+
+  /// Loads the worker (actor, critics, targets) from a learner checkpoint (Save's format, any
+  /// hierarchical algorithm, any environment) and freezes it: no worker update runs afterwards.
+  /// Also done by the constructor when config.transfer_worker names a file.
+  /// @throws cher::Error when the checkpoint's worker observation, goal or action sizes differ
+  /// from this task's, naming both.
+  void LoadTransferWorker(std::istream& in);
+  bool worker_frozen() const { return worker_frozen_; }
+
   /// The worker's value term for a manager batch, with its gradient when `with_grad`.
   /// Paper form: r_w(s_i, g_i, s_i') + Q_w1(s_i, g_i held, π_w(s_i, g_i)); code form:
   /// r_w + Q_w1(s_i, g_i, a_i stored). g_i = h carried from g0 (the manager's output).
@@ -98,7 +116,6 @@ class LearnerCore {
 
  private:
   void UpdateWorker(bool with_actor);
-  void UpdateManagerCritic();
   void UpdateManagerActor();
 
   RlConfig config_;
@@ -113,7 +130,9 @@ class LearnerCore {
   int64_t learning_started_at_ = -1;  // steps when learning began, -1 before
   LearnerMetrics metrics_;
   WorkerBatch worker_batch_;
-  ManagerBatch manager_batch_;
+  ManagerBatch manager_batch_, manager_critic_batch_, hac_batch_;
+  std::optional<HiroRelabeler> hiro_;
+  bool worker_frozen_ = false;
   nn::Matrix goal_i_, worker_in_, critic_in_, grad_out_, grad_goal_;
 };
 

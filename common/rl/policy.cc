@@ -85,6 +85,8 @@ bool ActingPolicy::Act(const float* obs, const float* context, ActMode mode, Rng
       std::copy_n(context, s.context_dim, manager_in_.begin() + s.obs_dim);
       if (mode != ActMode::kRandom) manager_->Infer(manager_in_, goal_);
       Explore(mode, task_.goals.low(), task_.goals.high(), rng, goal_.data());
+      tested_ = config_.algo == Algo::kHac && mode == ActMode::kNoisy &&
+                rng.Uniform() < config_.hac_test_rate;
     }
     std::copy(goal_.begin(), goal_.end(), worker_in_.begin() + s.obs_dim);
   } else {
@@ -92,7 +94,8 @@ bool ActingPolicy::Act(const float* obs, const float* context, ActMode mode, Rng
   }
   std::span<float> out(action, static_cast<size_t>(s.action_dim));
   if (mode != ActMode::kRandom) worker_.Infer(worker_in_, out);
-  Explore(mode, task_.action_low, task_.action_high, rng, action);
+  Explore(tested_ ? ActMode::kDeterministic : mode, task_.action_low, task_.action_high, rng,
+          action);
   ++t_;
   return period_start;
 }

@@ -41,7 +41,9 @@ class ActingPolicy {
   void BeginEpisode() { t_ = 0; }
 
   /// Chooses the action for worker observation `obs` and manager extras `context`. On a period
-  /// start the manager picks a goal; otherwise the goal carried by h is used. Writes the action
+  /// start the manager picks a goal; otherwise the goal carried by h is used. Under HAC a noisy
+  /// period start is a subgoal test with probability hac_test_rate (drawn from `rng`): the
+  /// worker then acts without noise for the whole period. Writes the action
   /// into `action` and returns whether this step started a period.
   bool Act(const float* obs, const float* context, ActMode mode, Rng& rng, float* action);
 
@@ -50,6 +52,8 @@ class ActingPolicy {
 
   /// The goal the last Act used (goal_dim values; empty for flat TD3).
   const std::vector<float>& goal() const { return goal_; }
+  /// Whether the period of the last Act is a HAC subgoal test.
+  bool subgoal_tested() const { return tested_; }
   int64_t steps_in_episode() const { return t_; }
   bool hierarchical() const { return config_.hierarchical(); }
 
@@ -63,6 +67,7 @@ class ActingPolicy {
   nn::Mlp worker_;
   std::optional<nn::Mlp> manager_;
   int64_t t_ = 0;
+  bool tested_ = false;
   std::vector<float> goal_, next_goal_, worker_in_, manager_in_;
 };
 

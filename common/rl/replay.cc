@@ -45,6 +45,7 @@ HierarchicalReplay::HierarchicalReplay(const TaskShape& shape, const GoalSpace& 
   worker_reward_.assign(rows, 0.f);
   done_.assign(rows, 0);
   truncated_.assign(rows, 0);
+  tested_.assign(rows, 0);
 }
 
 bool HierarchicalReplay::Validate(const TransitionChunk& c, IngestStatus* status) const {
@@ -56,7 +57,7 @@ bool HierarchicalReplay::Validate(const TransitionChunk& c, IngestStatus* status
       c.context.size() == n * c.context_dim && c.next_context.size() == n * c.context_dim &&
       c.goal.size() == n * c.goal_dim && c.action.size() == n * c.action_dim &&
       c.reward.size() == n && c.period_start.size() == n && c.done.size() == n &&
-      c.truncated.size() == n;
+      c.truncated.size() == n && c.subgoal_tested.size() == n;
   if (!dims_ok) {
     *status = IngestStatus::kRejectedDimensions;
     return false;
@@ -128,6 +129,7 @@ void HierarchicalReplay::ResetOpen(OpenPeriod* open) {
   }
   open->done.clear();
   open->truncated.clear();
+  open->tested.clear();
 }
 
 void HierarchicalReplay::AppendStep(const TransitionChunk& c, int t, OpenPeriod* open) {
@@ -144,6 +146,7 @@ void HierarchicalReplay::AppendStep(const TransitionChunk& c, int t, OpenPeriod*
   open->reward.push_back(c.reward[t]);
   open->done.push_back(c.done[t]);
   open->truncated.push_back(c.truncated[t]);
+  open->tested.push_back(c.subgoal_tested[t]);
   ++open->length;
 }
 
@@ -165,6 +168,7 @@ void HierarchicalReplay::Commit(OpenPeriod* open) {
     reward_[row] = open->reward[i];
     done_[row] = open->done[i];
     truncated_[row] = open->truncated[i];
+    tested_[row] = open->tested[i];
     worker_reward_[row] =
         s.goal_dim > 0
             ? goals_.IntrinsicReward(obs_.data() + row * s.obs_dim, goal_.data() + row * s.goal_dim,
@@ -223,7 +227,49 @@ void HierarchicalReplay::SampleWorker(int batch_size, Rng& rng, WorkerBatch* b) 
   }
 }
 
-void HierarchicalReplay::SampleManager(int batch_size, Rng& rng, ManagerBatch* b) const {
+void HierarchicalReplay::SampleWorkerHindsight(int batch_size, double fraction, Rng& rng,
+                                               WorkerBatch* b) const {
+  CHER_DEMAND(size_transitions_ > 0 && shape_.goal_dim > 0);
+  const TaskShape& s = shape_;
+  b->state.resize(s.obs_dim + s.goal_dim, batch_size);
+  b->next_state.resize(s.obs_dim + s.goal_dim, batch_size);
+  b->action.resize(s.action_dim, batch_size);
+  b->reward.resize(1, batch_size);
+  b->not_done.resize(1, batch_size);
+  for (int col = 0; col < batch_size; ++col) {
+    int64_t p;
+    int i;
+    do {
+      p = static_cast<int64_t>(rng.Below(static_cast<uint64_t>(size_periods_)));
+      i = static_cast<int>(rng.Below(static_cast<uint64_t>(k_)));
+    } while (i >= length_[p]);
+    const int64_t row = StepIndex(p, i);
+    const float* obs = obs_.data() + row * s.obs_dim;
+    const float* next = next_obs_.data() + row * s.obs_dim;
+    float* goal = b->state.col(col).data() + s.obs_dim;
+    CopyColumn(obs_, row, s.obs_dim, &b->state, col);
+    CopyColumn(next_obs_, row, s.obs_dim, &b->next_state, col);
+    const bool hindsight = rng.Uniform() < fraction;
+    if (hindsight) {
+      // the goal the period actually achieved, as step i would have carried it by h
+      const float* end = next_obs_.data() + StepIndex(p, length_[p] - 1) * s.obs_dim;
+      for (int g = 0; g < s.goal_dim; ++g) {
+        const int j = goals_.indices()[g];
+        goal[g] = goals_.mode() == envs::GoalMode::kRelative ? end[j] - obs[j] : end[j];
+      }
+      b->reward(0, col) = goals_.IntrinsicReward(obs, goal, next);
+    } else {
+      CopyColumn(goal_, row, s.goal_dim, &b->state, col, s.obs_dim);
+      b->reward(0, col) = worker_reward_[row];
+    }
+    goals_.Transition(obs, goal, next, b->next_state.col(col).data() + s.obs_dim);
+    CopyColumn(action_, row, s.action_dim, &b->action, col);
+    b->not_done(0, col) = done_[row] ? 0.f : 1.f;
+  }
+}
+
+void HierarchicalReplay::SampleManager(int batch_size, Rng& rng, ManagerBatch* b,
+                                       bool whole_periods) const {
   CHER_DEMAND(size_periods_ > 0);
   const TaskShape& s = shape_;
   const int state_dim = s.obs_dim + s.context_dim;
@@ -236,6 +282,12 @@ void HierarchicalReplay::SampleManager(int batch_size, Rng& rng, ManagerBatch* b
   b->worker_obs.resize(s.obs_dim, batch_size);
   b->worker_next_obs.resize(s.obs_dim, batch_size);
   b->worker_action.resize(s.action_dim, batch_size);
+  b->tested.resize(batch_size);
+  if (whole_periods) {
+    b->period_obs.resize(static_cast<int64_t>(s.obs_dim) * k_, batch_size);
+    b->period_action.resize(static_cast<int64_t>(s.action_dim) * k_, batch_size);
+    b->period_length.resize(batch_size);
+  }
   for (int col = 0; col < batch_size; ++col) {
     const auto p = static_cast<int64_t>(rng.Below(static_cast<uint64_t>(size_periods_)));
     const int length = length_[p];
@@ -255,11 +307,20 @@ void HierarchicalReplay::SampleManager(int batch_size, Rng& rng, ManagerBatch* b
     CopyColumn(obs_, first + i, s.obs_dim, &b->worker_obs, col);
     CopyColumn(next_obs_, first + i, s.obs_dim, &b->worker_next_obs, col);
     CopyColumn(action_, first + i, s.action_dim, &b->worker_action, col);
+    b->tested[col] = tested_[first];
+    if (whole_periods) {
+      // period rows are contiguous in storage, so the whole period is one copy per field
+      b->period_length[col] = length;
+      std::copy_n(obs_.data() + first * s.obs_dim, static_cast<int64_t>(length) * s.obs_dim,
+                  b->period_obs.col(col).data());
+      std::copy_n(action_.data() + first * s.action_dim,
+                  static_cast<int64_t>(length) * s.action_dim, b->period_action.col(col).data());
+    }
   }
 }
 
 void HierarchicalReplay::Save(BinaryWriter& out) const {
-  out.WriteTag("replay");
+  out.WriteTag("replay-v2");
   out.Write(shape_);
   out.Write<int32_t>(k_);
   out.Write(capacity_periods_);
@@ -274,6 +335,7 @@ void HierarchicalReplay::Save(BinaryWriter& out) const {
   }
   out.WriteVector(done_);
   out.WriteVector(truncated_);
+  out.WriteVector(tested_);
   out.Write<int64_t>(static_cast<int64_t>(open_.size()));
   for (const auto& [actor, open] : open_) {
     out.Write(actor);
@@ -287,11 +349,12 @@ void HierarchicalReplay::Save(BinaryWriter& out) const {
     }
     out.WriteVector(open.done);
     out.WriteVector(open.truncated);
+    out.WriteVector(open.tested);
   }
 }
 
 void HierarchicalReplay::Load(BinaryReader& in) {
-  in.ExpectTag("replay");
+  in.ExpectTag("replay-v2");
   const auto shape = in.Read<TaskShape>();
   const auto k = in.Read<int32_t>();
   const auto capacity = in.Read<int64_t>();
@@ -314,6 +377,7 @@ void HierarchicalReplay::Load(BinaryReader& in) {
   }
   in.ReadArrayInto(done_.data(), static_cast<int64_t>(done_.size()));
   in.ReadArrayInto(truncated_.data(), static_cast<int64_t>(truncated_.size()));
+  in.ReadArrayInto(tested_.data(), static_cast<int64_t>(tested_.size()));
   open_.clear();
   const auto streams = in.Read<int64_t>();
   CHER_THROW_UNLESS(streams >= 0 && streams < (1 << 20), "checkpoint has ", streams, " streams");
@@ -330,6 +394,7 @@ void HierarchicalReplay::Load(BinaryReader& in) {
     }
     open.done = in.ReadVector<int8_t>();
     open.truncated = in.ReadVector<int8_t>();
+    open.tested = in.ReadVector<int8_t>();
   }
 }
 

@@ -45,6 +45,12 @@ struct ManagerBatch {
   nn::Matrix worker_obs;       ///< obs_i
   nn::Matrix worker_next_obs;  ///< obs_{i+1}
   nn::Matrix worker_action;    ///< stored a_i
+  std::vector<int8_t> tested;  ///< whether the period was acted as a HAC subgoal test
+  // the whole period, filled only when SampleManager is asked for it (HIRO); step i of column j
+  // at rows i·dim .. (i+1)·dim − 1, steps at and after period_length[j] undefined
+  nn::Matrix period_obs;           ///< obs_0 .. obs_{k−1} (obs_dim·k × B)
+  nn::Matrix period_action;        ///< a_0 .. a_{k−1} (action_dim·k × B)
+  std::vector<int> period_length;  ///< steps in each sampled period (1 .. k)
 };
 
 /// Why a chunk (or part of one) did not reach the buffer.
@@ -84,8 +90,18 @@ class HierarchicalReplay {
 
   /// Uniform over stored (period, step) pairs. @pre size_transitions() > 0.
   void SampleWorker(int batch_size, Rng& rng, WorkerBatch* batch) const;
-  /// Uniform over periods, with a uniform step of each. @pre size_periods() > 0.
-  void SampleManager(int batch_size, Rng& rng, ManagerBatch* batch) const;
+  /// Uniform over periods, with a uniform step of each; with `whole_periods` also every step's
+  /// observation and action (period_obs, period_action, period_length). @pre size_periods() > 0.
+  void SampleManager(int batch_size, Rng& rng, ManagerBatch* batch,
+                     bool whole_periods = false) const;
+
+  /// The stored meta-period length (the learner's k).
+  int meta_period() const { return k_; }
+
+  /// A worker batch where each sample, with probability `fraction`, has its goal replaced by the
+  /// goal h-consistent with the period's end (HAC hindsight goals: relative s_end − s_i, absolute
+  /// s_end over the goal indices), its intrinsic reward recomputed. @pre goal_dim > 0.
+  void SampleWorkerHindsight(int batch_size, double fraction, Rng& rng, WorkerBatch* batch) const;
 
   /// Writes / restores the whole buffer, open periods included.
   void Save(BinaryWriter& out) const;
@@ -99,7 +115,7 @@ class HierarchicalReplay {
     bool started = false;  // a period_start step has been seen since the stream (re)started
     int length = 0;
     std::vector<float> obs, next_obs, context, next_context, goal, action, reward;
-    std::vector<int8_t> done, truncated;
+    std::vector<int8_t> done, truncated, tested;
   };
 
   bool Validate(const TransitionChunk& chunk, IngestStatus* status) const;
@@ -123,7 +139,7 @@ class HierarchicalReplay {
   std::vector<int> length_;
   std::vector<float> obs_, next_obs_, context_, next_context_, goal_, action_, reward_;
   std::vector<float> worker_reward_;  // intrinsic (hierarchical) or scaled env reward (flat)
-  std::vector<int8_t> done_, truncated_;
+  std::vector<int8_t> done_, truncated_, tested_;
 };
 
 }  // namespace cher::rl
