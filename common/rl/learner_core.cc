@@ -12,7 +12,7 @@
 namespace cher::rl {
 namespace {
 
-constexpr const char* kCheckpointMagic = "cher-learner-checkpoint-v1";
+constexpr const char* kCheckpointMagic = "cher-learner-checkpoint-v2";
 
 std::vector<float> ToFloats(const std::vector<double>& values) {
   return std::vector<float>(values.begin(), values.end());
@@ -325,6 +325,7 @@ void LearnerCore::Save(std::ostream& out_stream, bool with_replay) const {
   SaveAdam(lambda_opt_, out);
   worker_.Save(out);
   if (manager_) manager_->Save(out);
+  out.Write<int8_t>(worker_frozen_);  // a resumed transfer run keeps its worker frozen
   out.Write<int8_t>(with_replay);
   if (with_replay) replay_.Save(out);
   out.WriteTag("end");
@@ -353,6 +354,7 @@ void LearnerCore::Load(std::istream& in_stream) {
   LoadAdam(&lambda_opt_, in);
   worker_.Load(in);
   if (manager_) manager_->Load(in);
+  worker_frozen_ = in.Read<int8_t>() != 0;
   if (in.Read<int8_t>()) replay_.Load(in);
   in.ExpectTag("end");
 }

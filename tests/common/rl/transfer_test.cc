@@ -66,6 +66,15 @@ TEST(TransferTest, TheFrozenWorkerStaysBitIdenticalWhileTheManagerTrains) {
   for (size_t n = 0; n < manager_after.size(); ++n) {
     EXPECT_NE(manager_after[n], manager_before[n]) << "manager network " << n << " did not train";
   }
+  // a resumed transfer run (its own checkpoint, no transfer path) keeps the worker frozen
+  std::ostringstream saved;
+  dut.Save(saved);
+  LearnerCore resumed(config, TaskFromSpec(PointTask().spec(), Algo::kHrl));
+  std::istringstream saved_in(saved.str());
+  resumed.Load(saved_in);
+  EXPECT_TRUE(resumed.worker_frozen());
+  EXPECT_GT(Feed(&resumed, testing::PointChunks(4, 50, 0, 2, true, 9)), 100);
+  EXPECT_EQ(AllParams(resumed.worker()), source_worker);
 }
 
 TEST(TransferTest, TheConfigKeyLoadsTheWorkerFromAFile) {
