@@ -63,6 +63,21 @@ TEST(HiroTest, ScoresMatchAHandComputedCase) {
   EXPECT_NEAR(scores[1], -0.18, 1e-5);
 }
 
+TEST(HiroTest, AbsoluteGoalsStayFixedAndTheCandidateIsTheEndState) {
+  const GoalSpace goals({0}, {-1.f}, {1.f}, envs::GoalMode::kAbsolute);
+  HiroRelabeler dut(TaskShape{1, 0, 1, 1}, goals, 2, 2, {0.5f});
+  const ManagerBatch b = OnePeriod({{0.f}, {0.5f}}, {{0.4f}, {0.2f}}, {0.7f}, {1.0f});
+  Rng rng(3);
+  nn::Matrix cand;
+  dut.Candidates(b, 0, rng, &cand);
+  EXPECT_FLOAT_EQ(cand(0, 1), 0.7f);  // s_{t+k}
+  // g = 1.0 held: residuals −0.6, −0.8 → −½(1.44 + 2.56); g = 0.7: −0.3, −0.5 → −½(0.36 + 1)
+  std::vector<double> scores;
+  dut.Score(b, 0, cand, IdentityPolicy, &scores);
+  EXPECT_NEAR(scores[0], -2.0, 1e-5);
+  EXPECT_NEAR(scores[1], -0.68, 1e-5);
+}
+
 TEST(HiroTest, GaussianCandidatesHaveHalfTheHalfWidth) {
   // bounds ±10: σ = 0.5·10 = 5 around s_{t+k} − s_t = 0 (wide enough that clipping is rare)
   const GoalSpace goals({0}, {-10.f}, {10.f}, envs::GoalMode::kRelative);
