@@ -4,6 +4,7 @@
 #include "common/rl/hac.h"
 
 #include <cmath>
+#include <sstream>
 
 #include <gtest/gtest.h>
 
@@ -113,6 +114,31 @@ TEST(HacTest, WorkerHindsightGoalsAreRecomputedThroughH) {
     EXPECT_NEAR(b.reward(0, j), kGoals.IntrinsicReward(s, s + 2, b.next_state.col(j).data()),
                 1e-6f);
   }
+}
+
+TEST(HacTest, TestMarksSurviveACheckpoint) {
+  HierarchicalReplay source(TaskShape{2, 2, 2, 2}, kGoals, 4, 400, 1.0);
+  const float start[2] = {0.f, 0.f}, velocity[2] = {0.01f, 0.f}, goal[2] = {0.5f, 0.f};
+  TransitionChunk tested = StraightPeriods(1, 4, start, velocity, goal, true, 0);
+  TransitionChunk untested = StraightPeriods(1, 4, velocity, velocity, goal, false, 1);
+  ASSERT_EQ(source.Ingest(tested), IngestStatus::kAccepted);
+  ASSERT_EQ(source.Ingest(untested), IngestStatus::kAccepted);
+  std::stringstream bytes;
+  BinaryWriter out(&bytes);
+  source.Save(out);
+  HierarchicalReplay dut(TaskShape{2, 2, 2, 2}, kGoals, 4, 400, 1.0);
+  BinaryReader in(&bytes);
+  dut.Load(in);
+  Rng rng(1);
+  ManagerBatch b;
+  dut.SampleManager(64, rng, &b);
+  int marked = 0;
+  for (int j = 0; j < 64; ++j) {
+    EXPECT_EQ(b.tested[j] != 0, b.state(0, j) == start[0]) << j;
+    marked += b.tested[j];
+  }
+  EXPECT_GT(marked, 0);
+  EXPECT_LT(marked, 64);
 }
 
 TEST(HacTest, TheActorTestsThirtyPercentOfPeriodsNoiselessly) {
