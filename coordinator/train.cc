@@ -96,18 +96,6 @@ bool HasCheckpoint(const fs::path& run_dir) {
   return fs::exists(run_dir / "checkpoints" / "latest.ckpt");
 }
 
-// whether `program --help` mentions `flag` (a capability of a binary that may not have it yet)
-bool HelpMentions(const std::string& program, const std::string& flag) {
-  const std::string command = "'" + program + "' --help 2>&1";
-  FILE* pipe = ::popen(command.c_str(), "r");
-  if (pipe == nullptr) return false;
-  std::string text;
-  char buffer[512];
-  while (size_t n = std::fread(buffer, 1, sizeof buffer, pipe)) text.append(buffer, n);
-  ::pclose(pipe);
-  return text.find(flag) != std::string::npos;
-}
-
 }  // namespace
 
 bool StopRequested() { return g_stop != 0; }
@@ -181,8 +169,11 @@ TrainResult Train(const TrainRequest& request, const TrainOptions& options,
       }
     }
     if (!options.transfer_worker.empty()) {
+      CHER_THROW_UNLESS(!resuming, "--transfer-worker starts a run; a resumed run keeps its own");
       CHER_THROW_UNLESS(fs::is_regular_file(options.transfer_worker), "--transfer-worker '",
                         options.transfer_worker, "' is not a file");
+      // the run's config names the checkpoint, so learner and actors share one config hash
+      config.algo.transfer_worker = fs::absolute(options.transfer_worker).string();
     }
   } catch (const std::exception& e) {
     log.Line(std::string("error: ") + e.what());
@@ -212,20 +203,11 @@ TrainResult Train(const TrainRequest& request, const TrainOptions& options,
     const std::string config_path = (run_dir / "config.toml").string();
     std::vector<std::string> learner_argv = {learner, "--config", config_path, "--run-dir",
                                              run_dir.string()};
-    if (!options.transfer_worker.empty()) {
-      CHER_THROW_UNLESS(HelpMentions(learner, "--transfer-worker"),
-                        "--transfer-worker: this cher-learner does not take a worker checkpoint "
-                        "(its --help does not list --transfer-worker)");
-    }
     Supervisor supervisor;
     ChildSpec learner_spec;
     learner_spec.name = "learner";
     learner_spec.argv = learner_argv;
     if (resuming && HasCheckpoint(run_dir)) learner_spec.argv.push_back("--resume");
-    if (!resuming && !options.transfer_worker.empty()) {
-      learner_spec.argv.push_back("--transfer-worker");
-      learner_spec.argv.push_back(fs::absolute(options.transfer_worker).string());
-    }
     // a restarted learner continues from its newest checkpoint, when it has written one
     learner_spec.restart_argv = [learner_argv, run_dir] {
       std::vector<std::string> argv = learner_argv;

@@ -117,21 +117,20 @@ TEST(RunSetupTest, DeltaFlagReplacesALambdaBelow) {
   EXPECT_FALSE(dut.lambda_set);
 }
 
-TEST(RunSetupTest, UnknownEnvironmentOrPendingAlgorithmIsNamed) {
+TEST(RunSetupTest, UnknownEnvironmentOrAlgorithmIsNamed) {
   TrainRequest env;
   env.env = "moon-maze";
   ExpectRejected(env, {"moon-maze", "no shipped configuration", "point-maze-cher"});
-  // the baselines ship their config files but this build's ParseAlgo rejects them clearly
-  TrainRequest hiro;
-  hiro.algo = "hiro";
-  ExpectRejected(hiro, {"configs/point-maze-hiro.toml", "hiro"});
+  TrainRequest algo;
+  algo.algo = "sac";
+  ExpectRejected(algo, {"sac", "no shipped configuration"});
 }
 
 TEST(RunSetupTest, EveryShippedConfigParses) {
   int files = 0;
   for (const std::string env :
        {"point-maze", "ant-maze", "ant-four-rooms", "ant-gather", "ring", "highway"}) {
-    for (const std::string algo : {"td3", "hrl", "cher"}) {
+    for (const std::string algo : {"td3", "hrl", "cher", "hiro", "hac"}) {
       TrainRequest request;
       request.env = env;
       request.algo = algo;
@@ -140,11 +139,8 @@ TEST(RunSetupTest, EveryShippedConfigParses) {
       EXPECT_EQ(dut.run.algo, algo);
       ++files;
     }
-    for (const std::string algo : {"hiro", "hac"}) {
-      EXPECT_TRUE(fs::exists(fs::path(kConfigs) / (env + "-" + algo + ".toml")));
-    }
   }
-  EXPECT_EQ(files, 18);
+  EXPECT_EQ(files, 30);
 }
 
 // a progress.csv whose q_worker over the last 10 % of steps averages to a known value
