@@ -8,18 +8,52 @@
 #include "common/util/check.h"
 #include "common/util/process.h"
 #include "learner/learner_process.h"
+#include "learner/replay.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"cher-learner: ingests transitions over LCM, trains, broadcasts weights"};
-  std::string config_path, run_dir;
+  std::string config_path, run_dir, replay_journal, replay_out;
   bool resume = false;
-  app.add_option("--config", config_path, "the run's resolved config.toml")->required();
-  app.add_option("--run-dir", run_dir, "the run directory to write")->required();
+  int64_t until_step = -1;
+  app.add_option("--config", config_path, "the run's resolved config.toml");
+  app.add_option("--run-dir", run_dir, "the run directory to write");
   app.add_flag("--resume", resume, "continue from RUN_DIR/checkpoints/latest.ckpt");
+  app.add_option("--replay", replay_journal,
+                 "rebuild the learner from a run's journal.lcm alone (no LCM, no actors)");
+  app.add_option("--out", replay_out, "with --replay: the folder to write the checkpoint into");
+  app.add_option("--until-step", until_step, "with --replay: stop once this many steps are in");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return e.get_exit_code() == 0 ? app.exit(e) : (app.exit(e), 2);
+  }
+  if (!replay_journal.empty()) {
+    if (replay_out.empty() || !config_path.empty() || !run_dir.empty() || resume) {
+      std::fprintf(stderr, "cher-learner: --replay takes --out DIR [--until-step N] only\n");
+      return 2;
+    }
+    try {
+      const auto result = cher::learner::ReplayJournal(
+          replay_journal, replay_out,
+          until_step >= 0 ? std::optional<int64_t>(until_step) : std::nullopt);
+      std::printf(
+          "replayed %lld chunks (%lld ingest records checked) of run %s: %lld steps, "
+          "%lld worker updates\n%s",
+          static_cast<long long>(result.chunks), static_cast<long long>(result.records),
+          result.run_id.c_str(), static_cast<long long>(result.steps),
+          static_cast<long long>(result.updates_worker),
+          cher::inspect::ToText(result.params).c_str());
+      return 0;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "cher-learner: %s\n", e.what());
+      return 1;
+    }
+  }
+  if (config_path.empty() || run_dir.empty() || until_step >= 0 || !replay_out.empty()) {
+    std::fprintf(stderr,
+                 "cher-learner: training needs --config and --run-dir (--out and "
+                 "--until-step go with --replay)\n");
+    return 2;
   }
   cher::DieWithParent();
   cher::OnStopSignal(&cher::learner::LearnerProcess::RequestStop);

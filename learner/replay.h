@@ -1,0 +1,37 @@
+#pragma once
+/// @file
+/// `cher-learner --replay JOURNAL --out DIR [--until-step N]`: rebuilds a run's learner from its
+/// journal alone. The journal's CONFIG event gives the resolved config; every journaled chunk is
+/// then applied in journal order exactly as the live learner applied it (LearnerCore::Ingest,
+/// then RunDueUpdates), and every INGEST record that follows a chunk is checked against the
+/// rebuilt learner (same chunk, same step and update counts), so a replay that drifts stops at
+/// the first record it disagrees with.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "inspect/params.h"
+
+namespace cher::learner {
+
+/// What a replay did.
+struct ReplayResult {
+  std::string run_id;
+  int64_t chunks = 0;   ///< chunks applied
+  int64_t records = 0;  ///< ingest records checked
+  int64_t steps = 0;    ///< environment steps ingested
+  int64_t updates_worker = 0;
+  inspect::ParamsHash params;  ///< hash of the rebuilt learner's parameters
+};
+
+/// Replays `journal` into `out_dir` (created; must not hold a checkpoint already): writes
+/// out_dir/config.toml (the journal's config), out_dir/checkpoints/latest.ckpt (the rebuilt
+/// learner) and out_dir/params.txt (its parameter hash). With `until_step`, stops after the
+/// first chunk that brings the ingested steps to at least that many.
+/// @throws cher::Error when the journal has no CONFIG first, holds a resumed run (a second learner
+/// incarnation), is damaged before its end, or disagrees with the rebuilt learner.
+ReplayResult ReplayJournal(const std::string& journal, const std::string& out_dir,
+                           std::optional<int64_t> until_step);
+
+}  // namespace cher::learner

@@ -1,0 +1,2 @@
+cher_add_test(log_summary_test SOURCES log_summary_test.cc LIBS cher::inspect)
+cher_add_test(csv_export_test SOURCES csv_export_test.cc LIBS cher::inspect)
