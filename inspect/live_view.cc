@@ -67,7 +67,7 @@ LiveView::Process& LiveView::ProcessOf(const std::string& role, int32_t actor_id
 void LiveView::OnHeartbeat(const Heartbeat& hb, int64_t utime) {
   if (hb.role == "learner") {
     learner_state_ = hb.state;
-    learner_version_ = hb.weights_version;
+    if (learner_version_ == 0) learner_version_ = hb.weights_version;
     return;
   }
   if (hb.role != "actor" && hb.role != "eval") return;
@@ -123,8 +123,10 @@ void LiveView::Handle(const std::string& channel, std::span<const uint8_t> bytes
   } else if (stream == "METRICS") {
     if (auto d = decode(Metrics{})) {
       metrics_ = std::move(d).value();
-      learner_version_ = std::max(learner_version_, metrics_->weights_version);
     }
+  } else if (stream == "WEIGHTS") {
+    // the newest version the learner sent (re-sends repeat it; a new learner starts again at 1)
+    if (auto d = decode(WeightsFragment{})) learner_version_ = d.value().version;
   } else if (stream == "CONFIG") {
     if (auto d = decode(ConfigMessage{})) {
       try {
@@ -248,7 +250,11 @@ int RunLive(const LiveOptions& options) {
   auto next = start;
   view.Render(NowUtime(), options.terminal);  // starts the rate clock
   for (;;) {
-    transport.HandleTimeout(20);
+    try {
+      transport.HandleTimeout(20);
+    } catch (const std::exception&) {
+      if (!g_stop) throw;  // a stop signal interrupts LCM's wait, which it reports as a failure
+    }
     const auto now = std::chrono::steady_clock::now();
     if (now >= next + std::chrono::duration<double>(options.period_s)) {
       next = now;

@@ -6,3 +6,11 @@ target_compile_definitions(runtime_test PRIVATE CHER_BIN_DIR="${CMAKE_BINARY_DIR
 set_target_properties(runtime_test PROPERTIES
   CROSSCOMPILING_EMULATOR ${CMAKE_SOURCE_DIR}/tests/netns_run.sh)
 add_dependencies(runtime_test cher-learner cher-actor)
+
+# cher-inspect and cher-learner --replay against a real logged run.
+cher_add_test(inspect_test SOURCES inspect_test.cc test_run.cc
+  LIBS cher::config cher::envs cher::transport nlohmann_json::nlohmann_json SERIAL TIMEOUT 180)
+target_compile_definitions(inspect_test PRIVATE CHER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+set_target_properties(inspect_test PROPERTIES
+  CROSSCOMPILING_EMULATOR ${CMAKE_SOURCE_DIR}/tests/netns_run.sh)
+add_dependencies(inspect_test cher-learner cher-actor cher-inspect)

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -87,6 +88,12 @@ void TestRun::Start(const std::string& name, const std::vector<std::string>& ext
             name.substr(5)};
   }
   args.insert(args.end(), extra.begin(), extra.end());
+  StartProgram(name, args, "");
+}
+
+void TestRun::StartProgram(const std::string& name, const std::vector<std::string>& program_args,
+                           const std::string& stdout_path) {
+  std::vector<std::string> args = program_args;
   const std::string log = run_dir_ + "/logs/" + name + ".log";
   const pid_t pid = ::fork();
   CHER_THROW_UNLESS(pid >= 0, "fork failed");
@@ -94,6 +101,10 @@ void TestRun::Start(const std::string& name, const std::vector<std::string>& ext
     ::prctl(PR_SET_PDEATHSIG, SIGKILL);
     const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
     ::dup2(fd, 2);
+    if (!stdout_path.empty()) {
+      const int out = ::open(stdout_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      ::dup2(out, 1);
+    }
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
@@ -102,6 +113,17 @@ void TestRun::Start(const std::string& name, const std::vector<std::string>& ext
   }
   pids_[name] = pid;
   exit_codes_.erase(name);
+}
+
+std::string RunCommand(const std::string& command, int* exit_code) {
+  std::FILE* pipe = ::popen(command.c_str(), "r");
+  CHER_THROW_UNLESS(pipe != nullptr, "cannot run ", command);
+  std::string out;
+  char buffer[4096];
+  for (size_t n; (n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0;) out.append(buffer, n);
+  const int status = ::pclose(pipe);
+  *exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return out;
 }
 
 void TestRun::Signal(const std::string& name, int signal) { ::kill(pids_.at(name), signal); }

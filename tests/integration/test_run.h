@@ -34,6 +34,10 @@ class TestRun {
   /// logs/<name>.log. `extra` arguments are appended; `config` replaces the run's config file.
   void Start(const std::string& name, const std::vector<std::string>& extra = {},
              const std::string& config = "");
+  /// Starts any program (`args[0]` is its path) under `name`, like Start: its stderr goes to
+  /// logs/<name>.log, and its stdout to `stdout_path` (or the same log when empty).
+  void StartProgram(const std::string& name, const std::vector<std::string>& args,
+                    const std::string& stdout_path = "");
   /// Sends `signal` to a running process.
   void Signal(const std::string& name, int signal);
   /// Waits up to `timeout_s` for a process to exit; returns its exit code (128 + signal when
@@ -53,6 +57,10 @@ class TestRun {
   std::map<std::string, pid_t> pids_;
   std::map<std::string, int> exit_codes_;
 };
+
+/// Runs a shell command to its end and returns its standard output; `exit_code` receives its
+/// exit status.
+std::string RunCommand(const std::string& command, int* exit_code);
 
 /// Sleeps briefly between polls.
 void PollPause();

@@ -1,0 +1,229 @@
+// Integration test of inspect/ and learner/replay.cc against a real run: learner, two actors and
+// an eval actor in a private network namespace, lcm-logger and `cher-inspect live` beside them.
+// The run's journal must be summarised exactly as the learner counted it (transport.csv), the
+// bus log as heard, the live view must show every process soon after it starts, and replaying
+// the journal must rebuild the learner's final parameters bit for bit.
+#include <signal.h>
+
+#include <chrono>
+#include <fstream>
+#include <map>
+#include <regex>
+#include <sstream>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "common/transport/channels.h"
+#include "common/transport/codec.h"
+#include "common/transport/lcm_transport.h"
+#include "tests/integration/test_run.h"
+
+namespace cher::testing {
+namespace {
+
+std::string Config(int64_t steps) {
+  return R"([run]
+env = "point-maze"
+algo = "cher"
+seed = 3
+steps = )" +
+         std::to_string(steps) +
+         R"(
+actors = 2
+[algo]
+learning_starts = 500
+batch_size = 64
+buffer_transitions = 20000
+[algo.worker]
+hidden = [64, 64]
+[algo.manager]
+hidden = [64, 64]
+[exploration]
+random_steps = 500
+[learner]
+weights_every_updates = 100
+checkpoint_every_steps = 1000
+log_interval_s = 0.5
+[eval]
+every_steps = 1000
+episodes = 2
+[actor]
+learner_timeout_s = 20
+)";
+}
+
+double NowS() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+std::string Bin(const std::string& name) { return std::string(CHER_BIN_DIR) + "/" + name; }
+
+nlohmann::json InspectLog(const std::string& path) {
+  int code = 0;
+  const std::string out = RunCommand(Bin("cher-inspect") + " log " + path + " --json", &code);
+  EXPECT_EQ(code, 0) << out;
+  return nlohmann::json::parse(out);
+}
+
+std::string ParamsLine(const std::string& text) {
+  std::smatch match;
+  EXPECT_TRUE(std::regex_search(text, match, std::regex("params [0-9a-f]{16}"))) << text;
+  return match.empty() ? "" : match.str(0);
+}
+
+// forged chunks of a third actor, as a real one of this run would send them, with sequence
+// gaps and a restart, so the counts compared below are not all zero
+void PublishGappedActor(const TestRun& run) {
+  transport::LcmTransport lcm(run.config().run.lcm_url);
+  const std::string channel =
+      transport::ChannelName(run.config().run.run_id, transport::Stream::kTransitions);
+  TransitionChunk c;
+  c.run_id = run.config().run.run_id;
+  c.actor_id = 7;
+  c.env_name = run.config().run.env;
+  c.config_hash = config::ConfigHash(run.config());
+  const rl::TaskShape shape = config::TaskOf(run.config()).shape;
+  c.obs_dim = shape.obs_dim;
+  c.context_dim = shape.context_dim;
+  c.goal_dim = shape.goal_dim;
+  c.action_dim = shape.action_dim;
+  c.Resize(10, 0);
+  const std::vector<std::pair<int64_t, int64_t>> sends = {
+      {1001, 0}, {1001, 1}, {1001, 4}, {1002, 0}, {1002, 2}};  // (incarnation, seq)
+  for (const auto& [incarnation, seq] : sends) {
+    c.actor_incarnation = incarnation;
+    c.seq = seq;
+    c.actor_steps = seq * 10;
+    lcm.Publish(channel, transport::Encode(c));
+    std::this_thread::sleep_for(std::chrono::milliseconds(30));
+  }
+}
+
+TEST(InspectTest, LoggedRunIsSummarisedWatchedAndReplayed) {
+  TestRun run(Config(3000));
+  const std::string dir = run.run_dir();
+  run.StartProgram("logger", {"/usr/bin/lcm-logger", "--lcm-url=" + run.config().run.lcm_url,
+                              "--flush-interval=100", "--quiet", dir + "/log.lcm"});
+  run.StartProgram("live", {Bin("cher-inspect"), "live", "--run", dir, "--seconds", "200"},
+                   dir + "/live.txt");
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  std::map<std::string, double> started_s;
+  for (const char* name : {"learner", "actor0", "actor1", "eval"}) {
+    started_s[name] = NowS();
+    run.Start(name);
+  }
+  ASSERT_TRUE(run.WaitFor(
+      [&] {
+        for (const auto& row : ReadCsv(dir + "/transport.csv")) {
+          if (row.at("actor") == "0" && std::stoll(row.at("chunks")) > 0) return true;
+        }
+        return false;
+      },
+      60))
+      << run.Log("learner");
+  PublishGappedActor(run);
+  EXPECT_EQ(run.Wait("learner", 120), 0) << run.Log("learner");
+  for (const char* name : {"actor0", "actor1", "eval"}) {
+    EXPECT_EQ(run.Wait(name, 10), 0) << name << ":\n" << run.Log(name);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // the logger's last flush
+  run.Signal("logger", SIGINT);
+  run.Signal("live", SIGTERM);
+  EXPECT_EQ(run.Wait("live", 5), 0) << run.Log("live");
+  run.Wait("logger", 5);
+
+  // the journal, summarised, holds exactly what the learner counted per (actor, incarnation)
+  const nlohmann::json journal = InspectLog(dir + "/journal.lcm");
+  EXPECT_TRUE(journal["complete"].get<bool>()) << journal.dump(2);
+  std::map<std::pair<std::string, std::string>, nlohmann::json> streams;
+  for (const auto& s : journal["actor_streams"]) {
+    streams[{std::to_string(s["actor"].get<int>()),
+             std::to_string(s["incarnation"].get<int64_t>())}] = s;
+  }
+  int checked = 0;
+  int64_t gaps = 0;
+  for (const auto& row : ReadCsv(dir + "/transport.csv")) {
+    if (row.at("actor") == "unattributed") continue;
+    // a late chunk that fills a gap would be a gap in the journal but not lost in transport.csv
+    ASSERT_EQ(row.at("late"), "0");
+    const auto found = streams.find({row.at("actor"), row.at("incarnation")});
+    ASSERT_NE(found, streams.end()) << row.at("actor") << "/" << row.at("incarnation");
+    EXPECT_EQ(found->second["chunks"].get<int64_t>(), std::stoll(row.at("chunks")));
+    EXPECT_EQ(found->second["steps"].get<int64_t>(), std::stoll(row.at("steps")));
+    EXPECT_EQ(found->second["gaps"].get<int64_t>(), std::stoll(row.at("lost")));
+    gaps += found->second["gaps"].get<int64_t>();
+    ++checked;
+  }
+  EXPECT_EQ(checked, 4);  // actors 0 and 1, and the forged actor's two incarnations
+  EXPECT_EQ(static_cast<size_t>(checked), streams.size());
+  EXPECT_EQ(gaps, 3);  // seqs 2 and 3 of incarnation 1001, seq 1 of 1002
+  EXPECT_EQ(journal["restarts"]["7"], 1);
+  const std::string run_id = run.config().run.run_id;
+  const std::string ingest = transport::ChannelName(run_id, transport::Stream::kIngest);
+  const std::string transitions = transport::ChannelName(run_id, transport::Stream::kTransitions);
+  const int64_t journal_chunks = journal["channels"][transitions]["messages"].get<int64_t>();
+  EXPECT_EQ(journal["channels"][ingest]["messages"].get<int64_t>(), journal_chunks);
+
+  // the bus log holds every stream of the run, as heard: every chunk the learner took, and more
+  const nlohmann::json bus = InspectLog(dir + "/log.lcm");
+  for (const transport::Stream stream :
+       {transport::Stream::kTransitions, transport::Stream::kWeights, transport::Stream::kEpisodes,
+        transport::Stream::kMetrics, transport::Stream::kHeartbeat, transport::Stream::kControl,
+        transport::Stream::kIngest, transport::Stream::kConfig}) {
+    const std::string channel = transport::ChannelName(run_id, stream);
+    ASSERT_TRUE(bus["channels"].contains(channel)) << channel << "\n" << bus.dump(2);
+    EXPECT_GT(bus["channels"][channel]["messages"].get<int64_t>(), 0) << channel;
+    EXPECT_EQ(bus["channels"][channel]["fingerprint_mismatch"].get<int64_t>(), 0) << channel;
+  }
+  EXPECT_EQ(bus["channels"][ingest]["messages"].get<int64_t>(), journal_chunks);
+  EXPECT_GE(bus["channels"][transitions]["messages"].get<int64_t>(), journal_chunks);
+  EXPECT_EQ(bus["restarts"]["7"], 1);
+
+  // replaying the journal rebuilds the final parameters bit for bit
+  int code = 0;
+  const std::string replay = RunCommand(
+      Bin("cher-learner") + " --replay " + dir + "/journal.lcm --out " + dir + "/replay", &code);
+  ASSERT_EQ(code, 0) << replay;
+  const std::string live_params =
+      RunCommand(Bin("cher-inspect") + " params " + dir + "/checkpoints/latest.ckpt", &code);
+  ASSERT_EQ(code, 0) << live_params;
+  const std::string replayed_params =
+      RunCommand(Bin("cher-inspect") + " params " + dir + "/replay/checkpoints/latest.ckpt", &code);
+  ASSERT_EQ(code, 0) << replayed_params;
+  EXPECT_EQ(ParamsLine(replay), ParamsLine(live_params)) << replay << live_params;
+  EXPECT_EQ(replayed_params, live_params);  // every network's hash
+  // ... and the hash sees a difference: half the journal gives other parameters
+  const std::string half =
+      RunCommand(Bin("cher-learner") + " --replay " + dir + "/journal.lcm --out " + dir +
+                     "/replay-half --until-step 1500",
+                 &code);
+  ASSERT_EQ(code, 0) << half;
+  EXPECT_NE(ParamsLine(half), ParamsLine(live_params));
+
+  // the live view showed every process within 2 s of its start
+  std::ifstream live_file(dir + "/live.txt");
+  std::map<std::string, double> first_seen_s;
+  bool learner_metrics = false;
+  const std::regex line_pattern(R"(^live t=([0-9.]+) (actor=[0-9]+|eval|learner) (.*)$)");
+  for (std::string line; std::getline(live_file, line);) {
+    std::smatch match;
+    if (!std::regex_match(line, match, line_pattern)) continue;
+    const std::string who = match.str(2) == "actor=0"   ? "actor0"
+                            : match.str(2) == "actor=1" ? "actor1"
+                                                        : match.str(2);
+    first_seen_s.try_emplace(who, std::stod(match.str(1)));
+    if (who == "learner" && match.str(3).find("updates_per_s=") != std::string::npos) {
+      learner_metrics = true;
+    }
+  }
+  for (const char* name : {"actor0", "actor1", "eval"}) {
+    ASSERT_TRUE(first_seen_s.count(name)) << name << " never shown:\n" << run.Log("live");
+    EXPECT_LE(first_seen_s[name] - started_s[name], 2.0) << name;
+  }
+  EXPECT_TRUE(learner_metrics);
+}
+
+}  // namespace
+}  // namespace cher::testing
