@@ -210,10 +210,15 @@ std::string LiveView::Render(int64_t now_utime, bool terminal) {
         << Fixed(m.updates_per_s, 1) << "/s)   weights v" << m.weights_version << "\n";
     out << "  replay " << replay << "   lambda " << General(m.lambda) << "   q_worker "
         << General(m.q_worker) << "\n";
+    // short labels, so the view fits 80 columns
     out << "  losses";
-    for (const char* name : {"critic_loss_worker", "critic_loss_manager", "actor_loss_worker",
-                             "actor_loss_manager", "lambda_loss"}) {
-      if (const auto v = Named(m, name)) out << "  " << name << " " << General(*v);
+    const std::pair<const char*, const char*> losses[] = {{"critic_loss_worker", "critic w"},
+                                                          {"critic_loss_manager", "critic m"},
+                                                          {"actor_loss_worker", "actor w"},
+                                                          {"actor_loss_manager", "actor m"},
+                                                          {"lambda_loss", "lambda"}};
+    for (const auto& [name, label] : losses) {
+      if (const auto v = Named(m, name)) out << "  " << label << " " << General(*v);
     }
   }
   out << "\n\n";
