@@ -1,2 +1,3 @@
 cher_add_test(log_summary_test SOURCES log_summary_test.cc LIBS cher::inspect)
 cher_add_test(csv_export_test SOURCES csv_export_test.cc LIBS cher::inspect)
+cher_add_test(live_view_test SOURCES live_view_test.cc LIBS cher::inspect)

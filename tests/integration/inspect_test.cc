@@ -166,6 +166,24 @@ TEST(InspectTest, LoggedRunIsSummarisedWatchedAndReplayed) {
   const int64_t journal_chunks = journal["channels"][transitions]["messages"].get<int64_t>();
   EXPECT_EQ(journal["channels"][ingest]["messages"].get<int64_t>(), journal_chunks);
 
+  // the ingest records, exported: one CSV row each, in journal order
+  int export_code = 0;
+  const std::string csv =
+      RunCommand(Bin("cher-inspect") + " log " + dir + "/journal.lcm --export " + ingest + " --csv",
+                 &export_code);
+  ASSERT_EQ(export_code, 0) << csv;
+  std::stringstream csv_lines(csv);
+  std::string header;
+  std::getline(csv_lines, header);
+  EXPECT_EQ(header.rfind("log_utime,utime,run_id,learner_incarnation,record_index,", 0), 0u)
+      << header;
+  int64_t rows = 0;
+  for (std::string line; std::getline(csv_lines, line);) {
+    EXPECT_NE(line.find("," + std::to_string(rows) + ","), std::string::npos) << line;
+    ++rows;
+  }
+  EXPECT_EQ(rows, journal_chunks);
+
   // the bus log holds every stream of the run, as heard: every chunk the learner took, and more
   const nlohmann::json bus = InspectLog(dir + "/log.lcm");
   for (const transport::Stream stream :
