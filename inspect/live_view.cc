@@ -51,7 +51,8 @@ LiveView::LiveView(std::string run_id) : run_id_(std::move(run_id)) {}
 
 LiveView::Process& LiveView::ProcessOf(const std::string& role, int32_t actor_id,
                                        int64_t incarnation, int64_t utime) {
-  const std::string key = role == "eval" ? "eval" : "actor " + std::to_string(actor_id);
+  const std::string key =
+      role == "eval" ? "eval" : std::string("actor ") + std::to_string(actor_id);
   Process& p = processes_[key];
   if (p.first_heard_utime == 0 || p.incarnation != incarnation) {
     // a new process start: its own counters
@@ -82,7 +83,8 @@ void LiveView::Handle(const std::string& channel, std::span<const uint8_t> bytes
   if (type == nullptr) return;
   if (const auto parts = SplitChannel(channel)) {
     if (runs_heard_.find(parts->first) == std::string::npos) {
-      runs_heard_ += (runs_heard_.empty() ? "" : " ") + parts->first;
+      if (!runs_heard_.empty()) runs_heard_ += ' ';
+      runs_heard_ += parts->first;
     }
   }
   t::Expectations expect;
@@ -160,7 +162,7 @@ std::string LiveView::Render(int64_t now_utime, bool terminal) {
   if (metrics_) {
     replay = std::to_string(metrics_->replay_size);
     if (buffer_transitions_ > 0) {
-      replay += "/" + std::to_string(buffer_transitions_) + " (" +
+      replay += std::string("/") + std::to_string(buffer_transitions_) + " (" +
                 Fixed(100.0 * static_cast<double>(metrics_->replay_size) /
                           static_cast<double>(buffer_transitions_),
                       1) +
@@ -171,11 +173,12 @@ std::string LiveView::Render(int64_t now_utime, bool terminal) {
   if (eval_last_success_) {
     eval = std::string("last episode ") + (*eval_last_success_ ? "success" : "failure") +
            ", version " + std::to_string(eval_version_) + ": " + std::to_string(eval_successes_) +
-           "/" + std::to_string(eval_episodes_);
+           std::string("/") + std::to_string(eval_episodes_);
   }
   std::ostringstream out;
   if (!terminal) {
-    const std::string stamp = "live t=" + Fixed(static_cast<double>(now_utime) * 1e-6, 3) + " ";
+    const std::string stamp =
+        std::string("live t=") + Fixed(static_cast<double>(now_utime) * 1e-6, 3) + " ";
     out << stamp << "learner state=" << learner_state_;
     if (metrics_) {
       const Metrics& m = *metrics_;
@@ -189,7 +192,8 @@ std::string LiveView::Render(int64_t now_utime, bool terminal) {
     }
     out << " rejected=" << rejected() << "\n";
     for (const auto& [key, p] : processes_) {
-      out << stamp << (p.role == "eval" ? "eval" : "actor=" + std::to_string(p.actor_id))
+      out << stamp
+          << (p.role == "eval" ? "eval" : std::string("actor=") + std::to_string(p.actor_id))
           << " incarnation=" << p.incarnation << " state=" << p.state
           << " chunks_per_s=" << Fixed(p.chunks_per_s, 1)
           << " steps_per_s=" << Fixed(p.steps_per_s, 1) << " staleness=" << staleness(p)

@@ -6,6 +6,7 @@
 #include <signal.h>
 
 #include <chrono>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <regex>
@@ -219,6 +220,16 @@ TEST(InspectTest, LoggedRunIsSummarisedWatchedAndReplayed) {
                  &code);
   ASSERT_EQ(code, 0) << half;
   EXPECT_NE(ParamsLine(half), ParamsLine(live_params));
+
+  // a damaged journal is refused, saying where, rather than replayed to a wrong end
+  std::filesystem::copy_file(dir + "/journal.lcm", dir + "/torn.lcm");
+  std::filesystem::resize_file(dir + "/torn.lcm",
+                               std::filesystem::file_size(dir + "/torn.lcm") - 7);
+  const std::string torn = RunCommand(
+      Bin("cher-learner") + " --replay " + dir + "/torn.lcm --out " + dir + "/replay-torn 2>&1",
+      &code);
+  EXPECT_EQ(code, 1) << torn;
+  EXPECT_NE(torn.find("is damaged at byte"), std::string::npos) << torn;
 
   // the live view showed every process within 2 s of its start
   std::ifstream live_file(dir + "/live.txt");
