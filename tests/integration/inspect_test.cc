@@ -100,6 +100,12 @@ void PublishGappedActor(const TestRun& run) {
     lcm.Publish(channel, transport::Encode(c));
     std::this_thread::sleep_for(std::chrono::milliseconds(30));
   }
+  // an episode summary of another version of the types: same body, another fingerprint
+  EpisodeSummary episode;
+  episode.run_id = run.config().run.run_id;
+  std::vector<uint8_t> other = transport::Encode(episode);
+  other[7] ^= 0x5a;
+  lcm.Publish(transport::ChannelName(run.config().run.run_id, transport::Stream::kEpisodes), other);
 }
 
 TEST(InspectTest, LoggedRunIsSummarisedWatchedAndReplayed) {
@@ -194,7 +200,9 @@ TEST(InspectTest, LoggedRunIsSummarisedWatchedAndReplayed) {
     const std::string channel = transport::ChannelName(run_id, stream);
     ASSERT_TRUE(bus["channels"].contains(channel)) << channel << "\n" << bus.dump(2);
     EXPECT_GT(bus["channels"][channel]["messages"].get<int64_t>(), 0) << channel;
-    EXPECT_EQ(bus["channels"][channel]["fingerprint_mismatch"].get<int64_t>(), 0) << channel;
+    EXPECT_EQ(bus["channels"][channel]["fingerprint_mismatch"].get<int64_t>(),
+              stream == transport::Stream::kEpisodes ? 1 : 0)
+        << channel;
   }
   EXPECT_EQ(bus["channels"][ingest]["messages"].get<int64_t>(), journal_chunks);
   EXPECT_GE(bus["channels"][transitions]["messages"].get<int64_t>(), journal_chunks);
@@ -234,7 +242,7 @@ TEST(InspectTest, LoggedRunIsSummarisedWatchedAndReplayed) {
   // the live view showed every process within 2 s of its start
   std::ifstream live_file(dir + "/live.txt");
   std::map<std::string, double> first_seen_s;
-  bool learner_metrics = false;
+  bool learner_metrics = false, counted_rejection = false;
   const std::regex line_pattern(R"(^live t=([0-9.]+) (actor=[0-9]+|eval|learner) (.*)$)");
   for (std::string line; std::getline(live_file, line);) {
     std::smatch match;
@@ -246,12 +254,16 @@ TEST(InspectTest, LoggedRunIsSummarisedWatchedAndReplayed) {
     if (who == "learner" && match.str(3).find("updates_per_s=") != std::string::npos) {
       learner_metrics = true;
     }
+    if (who == "learner" && match.str(3).find("rejected=1") != std::string::npos) {
+      counted_rejection = true;  // the other version's episode summary
+    }
   }
   for (const char* name : {"actor0", "actor1", "eval"}) {
     ASSERT_TRUE(first_seen_s.count(name)) << name << " never shown:\n" << run.Log("live");
     EXPECT_LE(first_seen_s[name] - started_s[name], 2.0) << name;
   }
   EXPECT_TRUE(learner_metrics);
+  EXPECT_TRUE(counted_rejection);
 }
 
 }  // namespace
