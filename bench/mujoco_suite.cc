@@ -1,5 +1,5 @@
-// The MuJoCo half of the "envs" benchmark suite: each MuJoCo environment's step rate beside the bare
-// frame_skip × mj_step rate of the same model doing the same physics (DESIGN.md §4, §7). The
+// The MuJoCo half of the "envs" benchmark suite: each MuJoCo environment's step rate beside the
+// bare frame_skip × mj_step rate of the same model doing the same physics (DESIGN.md §4, §7). The
 // cher-bench binary links cher::envs and cher::envs_mujoco for it.
 #include <algorithm>
 #include <cstdio>
@@ -22,9 +22,9 @@ double Median(std::vector<double> values) {
 
 }  // namespace
 
-/// The MuJoCo rows of the "envs" suite: env_step_<name>_vs_raw, ours = environment steps/s, reference = the
-/// raw frame_skip × mj_step rate of the same model in environment steps/s (median of
-/// interleaved repetitions of one recorded stretch of experience, replayed through each).
+/// The MuJoCo rows of the "envs" suite: env_step_<name>_vs_raw, ours = environment steps/s,
+/// reference = the raw frame_skip × mj_step rate of the same model in environment steps/s (median
+/// of interleaved repetitions of one recorded stretch of experience, replayed through each).
 std::vector<BenchRow> RunMujocoSuite(const BenchOptions& options) {
   std::vector<BenchRow> rows;
   const int repetitions = std::max(options.repetitions, 1);

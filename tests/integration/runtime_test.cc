@@ -175,7 +175,8 @@ TEST(RuntimeTest, KilledLearnerResumesFromCheckpoint) {
 }
 
 TEST(RuntimeTest, HostilePublisherIsCountedAndHarmless) {
-  TestRun run(Config(3000));
+  // long enough that the learner outlives the 2 s of hostile traffic on a fast machine
+  TestRun run(Config(10000));
   StartAll(run);
   const std::string run_id = run.config().run.run_id;
   transport::LcmTransport hostile(run.config().run.lcm_url);
@@ -196,7 +197,7 @@ TEST(RuntimeTest, HostilePublisherIsCountedAndHarmless) {
   const std::string weights = transport::ChannelName(run_id, transport::Stream::kWeights);
   const std::string control = transport::ChannelName(run_id, transport::Stream::kControl);
   int sent = 0;
-  for (int round = 0; round < 40 && run.Running("learner"); ++round) {
+  for (int round = 0; round < 40; ++round) {
     for (const std::string* channel : {&transitions, &weights, &control}) {
       std::vector<uint8_t> bytes = valid;
       switch (rng.Below(4)) {
@@ -229,11 +230,12 @@ TEST(RuntimeTest, HostilePublisherIsCountedAndHarmless) {
                     transport::Encode(foreign));
     foreign.run_id = "someone-else-entirely";
     hostile.Publish(transitions, transport::Encode(foreign));
-    sent += 3;
+    sent += 4;
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
+  ASSERT_TRUE(run.Running("learner")) << "the run ended before the hostile traffic did";
   ExpectAllExitCleanly(run, 120);
-  EXPECT_GT(sent, 100);
+  EXPECT_EQ(sent, 40 * 7);
   // counted and dropped; the real actors trained on, losing nothing
   int64_t rejected = 0;
   for (const auto& row : ReadCsv(run.run_dir() + "/transport.csv")) {
