@@ -11,17 +11,25 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 
 # LCM: its lcm.pc names glib, which Debian does not pull in, so the library is linked directly.
-find_library(CHER_LCM_LIBRARY lcm REQUIRED)
-find_path(CHER_LCM_INCLUDE_DIR lcm/lcm-cpp.hpp REQUIRED)
-find_program(CHER_LCM_GEN lcm-gen REQUIRED)
+find_library(CHER_LCM_LIBRARY lcm)
+find_path(CHER_LCM_INCLUDE_DIR lcm/lcm-cpp.hpp)
+find_program(CHER_LCM_GEN lcm-gen)
+if(NOT CHER_LCM_LIBRARY OR NOT CHER_LCM_INCLUDE_DIR OR NOT CHER_LCM_GEN)
+  message(FATAL_ERROR "LCM not found: install the Debian packages 'liblcm-dev' and 'liblcm-bin' "
+                      "(deploy/cher does this when run as root)")
+endif()
 add_library(cher_lcm INTERFACE)
 target_link_libraries(cher_lcm INTERFACE ${CHER_LCM_LIBRARY})
 target_include_directories(cher_lcm INTERFACE ${CHER_LCM_INCLUDE_DIR})
 add_library(cher::lcm ALIAS cher_lcm)
 
 # libsumo (SUMO's in-process C++ API) from the sumo package.
-find_library(CHER_SUMO_LIBRARY sumocpp REQUIRED)
-find_path(CHER_SUMO_INCLUDE_DIR libsumo/Simulation.h REQUIRED)
+find_library(CHER_SUMO_LIBRARY sumocpp)
+find_path(CHER_SUMO_INCLUDE_DIR libsumo/Simulation.h)
+if(NOT CHER_SUMO_LIBRARY OR NOT CHER_SUMO_INCLUDE_DIR)
+  message(FATAL_ERROR "libsumo (libsumocpp.so and /usr/include/libsumo) not found: install the "
+                      "Debian package 'sumo' (deploy/cher does this when run as root)")
+endif()
 add_library(cher_sumo INTERFACE)
 target_link_libraries(cher_sumo INTERFACE ${CHER_SUMO_LIBRARY})
 target_include_directories(cher_sumo INTERFACE ${CHER_SUMO_INCLUDE_DIR})
