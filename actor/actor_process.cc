@@ -4,14 +4,13 @@
 
 #include <algorithm>
 #include <cstdio>
-#include <fstream>
-#include <random>
 #include <thread>
 
 #include "common/envs/registry.h"
 #include "common/transport/channels.h"
 #include "common/transport/codec.h"
 #include "common/util/check.h"
+#include "common/util/process.h"
 
 namespace cher::actor {
 
@@ -20,26 +19,6 @@ namespace t = cher::transport;
 std::atomic<bool> ActorProcess::stop_requested_{false};
 
 namespace {
-
-int64_t NowUtime() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
-int64_t NewIncarnation() {
-  std::random_device device;
-  const uint64_t high = device(), low = device();
-  const int64_t id = static_cast<int64_t>(((high << 32) | low) & 0x7fffffffffffffffULL);
-  return id == 0 ? 1 : id;
-}
-
-double ResidentMb() {
-  std::ifstream statm("/proc/self/statm");
-  long total = 0, resident = 0;
-  statm >> total >> resident;
-  return static_cast<double>(resident) * static_cast<double>(sysconf(_SC_PAGESIZE)) / (1 << 20);
-}
 
 // The environment's facts must be the ones the config was resolved with.
 void CheckTask(const envs::EnvSpec& env, const envs::EnvSpec& task) {
@@ -160,9 +139,7 @@ void ActorProcess::MaybeHeartbeat(const char* state, bool force) {
   hb.actor_id = actor_id_;
   hb.incarnation = incarnation_;
   hb.pid = static_cast<int32_t>(::getpid());
-  char host[256] = {};
-  ::gethostname(host, sizeof host - 1);
-  hb.hostname = host;
+  hb.hostname = HostName();
   hb.state = state;
   hb.env_name = config_.run.env;
   hb.config_hash = config_hash_;

@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/util/check.h"
+#include "common/util/process.h"
 #include "coordinator/csv_table.h"
 
 namespace cher::coordinator {
@@ -22,12 +23,6 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
-
-std::string HostName() {
-  char name[256] = {};
-  if (::gethostname(name, sizeof name - 1) != 0) return "unknown";
-  return name;
-}
 
 bool PidAlive(pid_t pid) { return pid > 0 && (::kill(pid, 0) == 0 || errno == EPERM); }
 

@@ -10,6 +10,7 @@
 #include "common/transport/channels.h"
 #include "common/transport/codec.h"
 #include "common/transport/lcm_transport.h"
+#include "common/util/process.h"
 #include "inspect/wire_types.h"
 
 namespace cher::inspect {
@@ -19,12 +20,6 @@ namespace {
 
 std::atomic<bool> g_stop{false};
 void OnSignal(int) { g_stop = true; }
-
-int64_t NowUtime() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
 
 std::string Fixed(double value, int decimals) {
   char text[64];

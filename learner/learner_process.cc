@@ -4,7 +4,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <random>
 #include <sstream>
 #include <thread>
 
@@ -67,13 +66,6 @@ t::ExpectedDims DimsOf(const rl::TaskShape& s) {
 }
 
 }  // namespace
-
-int64_t NewIncarnation() {
-  std::random_device device;
-  const uint64_t high = device(), low = device();
-  const int64_t id = static_cast<int64_t>(((high << 32) | low) & 0x7fffffffffffffffULL);
-  return id == 0 ? 1 : id;
-}
 
 LearnerProcess::LearnerProcess(const config::RunConfig& config, const std::string& run_dir,
                                bool resume)
@@ -344,9 +336,7 @@ void LearnerProcess::PublishHeartbeat(const char* state) {
   hb.actor_id = -1;
   hb.incarnation = incarnation_;
   hb.pid = static_cast<int32_t>(::getpid());
-  char host[256] = {};
-  ::gethostname(host, sizeof host - 1);
-  hb.hostname = host;
+  hb.hostname = HostName();
   hb.state = state;
   hb.env_name = config_.run.env;
   hb.config_hash = config_hash_;

@@ -100,7 +100,4 @@ class LearnerProcess {
   static std::atomic<bool> stop_requested_;
 };
 
-/// A random 64-bit incarnation id from the operating system's entropy.
-int64_t NewIncarnation();
-
 }  // namespace cher::learner

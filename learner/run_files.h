@@ -9,9 +9,14 @@
 #include <string>
 #include <vector>
 
+#include "common/util/process.h"
+
 struct _lcm_eventlog_t;
 
 namespace cher::learner {
+
+using cher::NowUtime;
+using cher::ResidentMb;
 
 /// An append-only CSV file with a fixed header; resuming a run appends to the existing file.
 class CsvTable {
@@ -61,11 +66,5 @@ class Journal {
 
 /// Writes `bytes` to `path` atomically: a temporary file in the same folder, fsync, rename.
 void WriteFileAtomically(const std::string& path, const std::string& bytes);
-
-/// Microseconds since the Unix epoch.
-int64_t NowUtime();
-
-/// Resident memory of this process in MiB (from /proc/self/statm).
-double ResidentMb();
 
 }  // namespace cher::learner

@@ -3,6 +3,9 @@
 /// Process lifecycle shared by every cher binary: die with the parent, and turn SIGINT/SIGTERM
 /// into a stop request.
 
+#include <cstdint>
+#include <string>
+
 namespace cher {
 
 /// Makes the kernel send SIGTERM to this process when its parent dies (PR_SET_PDEATHSIG), and
@@ -11,5 +14,18 @@ void DieWithParent();
 
 /// Calls `request_stop` (which must only set a flag) on SIGINT and SIGTERM.
 void OnStopSignal(void (*request_stop)());
+
+/// Microseconds since the Unix epoch (the `utime` of every message).
+int64_t NowUtime();
+
+/// A random, positive 64-bit id for one process start (an incarnation), from the operating
+/// system's entropy.
+int64_t NewIncarnation();
+
+/// This process's resident memory in MiB (from /proc/self/statm).
+double ResidentMb();
+
+/// The host's name, or "unknown".
+std::string HostName();
 
 }  // namespace cher
