@@ -20,36 +20,7 @@
 namespace cher::testing {
 namespace {
 
-std::string Config(int64_t steps, const std::string& extra = "") {
-  return R"([run]
-env = "point-maze"
-algo = "cher"
-seed = 1
-steps = )" +
-         std::to_string(steps) +
-         R"(
-actors = 2
-[algo]
-learning_starts = 500
-batch_size = 64
-buffer_transitions = 20000
-[algo.worker]
-hidden = [64, 64]
-[algo.manager]
-hidden = [64, 64]
-[exploration]
-random_steps = 500
-[learner]
-weights_every_updates = 100
-checkpoint_every_steps = 1000
-log_interval_s = 0.5
-[eval]
-every_steps = 1000
-episodes = 2
-[actor]
-learner_timeout_s = 20
-)" + extra;
-}
+std::string Config(int64_t steps) { return SmallPointMazeConfig(steps); }
 
 int64_t Int(const std::map<std::string, std::string>& row, const std::string& column) {
   return std::stoll(row.at(column));

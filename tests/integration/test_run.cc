@@ -25,6 +25,32 @@ namespace cher::testing {
 
 namespace fs = std::filesystem;
 
+std::string SmallPointMazeConfig(int64_t steps, uint64_t seed, const std::string& extra) {
+  return "[run]\nenv = \"point-maze\"\nalgo = \"cher\"\nseed = " + std::to_string(seed) +
+         "\nsteps = " + std::to_string(steps) + R"(
+actors = 2
+[algo]
+learning_starts = 500
+batch_size = 64
+buffer_transitions = 20000
+[algo.worker]
+hidden = [64, 64]
+[algo.manager]
+hidden = [64, 64]
+[exploration]
+random_steps = 500
+[learner]
+weights_every_updates = 100
+checkpoint_every_steps = 1000
+log_interval_s = 0.5
+[eval]
+every_steps = 1000
+episodes = 2
+[actor]
+learner_timeout_s = 20
+)" + extra;
+}
+
 CsvRows ReadCsv(const std::string& path) {
   CsvRows rows;
   std::ifstream in(path);

@@ -15,6 +15,10 @@ namespace cher::testing {
 /// One CSV file as rows of column → value.
 using CsvRows = std::vector<std::map<std::string, std::string>>;
 
+/// A small, fast point-maze config for integration tests: (64, 64) networks, short warm-ups,
+/// frequent checkpoints, logs and evaluations. `extra` TOML is appended.
+std::string SmallPointMazeConfig(int64_t steps, uint64_t seed = 1, const std::string& extra = "");
+
 /// Reads a CSV file with a header line; missing file → no rows.
 CsvRows ReadCsv(const std::string& path);
 
