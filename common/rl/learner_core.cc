@@ -305,6 +305,10 @@ double LearnerCore::ManagerActorLoss(const ManagerBatch& b, double lambda, bool 
 WeightsVersion LearnerCore::PolicyWeights() const {
   WeightsVersion w;
   auto add = [&w](const char* name, const nn::Mlp& net) {
+    // a NaN weight behind a ReLU can leave every loss finite; actors must never act on it
+    CHER_THROW_UNLESS(
+        net.params().allFinite(), "the ", name,
+        " has non-finite parameters: the learning diverged; refusing to publish them");
     w.net_names.push_back(name);
     w.net_params.emplace_back(net.params().data(), net.params().data() + net.num_params());
   };

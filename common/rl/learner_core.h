@@ -98,6 +98,7 @@ class LearnerCore {
   void AdaptLambda(double q_worker);
 
   /// The policies actors need: "worker_actor", and "manager_actor" when hierarchical.
+  /// @throws cher::Error naming the network when one has a non-finite parameter.
   WeightsVersion PolicyWeights() const;
 
   const LearnerMetrics& metrics() const { return metrics_; }

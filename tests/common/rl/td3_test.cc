@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include "common/rl/learner_core.h"
+#include "common/rl/point_task.h"
 #include "common/util/check.h"
 
 namespace cher::rl {
@@ -141,6 +143,23 @@ TEST(Td3Test, DivergedGradientStopsWithNamedNetwork) {
     EXPECT_NE(std::string(e.what()).find("worker critic 1"), std::string::npos) << e.what();
   }
   EXPECT_EQ(dut.actor().params(), actor_before);
+}
+
+TEST(Td3Test, NonFinitePolicyIsNeverPublished) {
+  RlConfig config;
+  config.algo = Algo::kCher;
+  config.worker.hidden = {4};
+  config.manager.hidden = {4};
+  PointTask env;
+  LearnerCore dut(config, TaskFromSpec(env.spec(), config.algo));
+  EXPECT_EQ(dut.PolicyWeights().net_names.size(), 2u);
+  dut.manager()->actor().params()[0] = std::nanf("");
+  try {
+    dut.PolicyWeights();
+    FAIL() << "non-finite weights must not be published";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("manager_actor"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
