@@ -1,11 +1,47 @@
 // Helpers for the tests in tests/common/rl.
 #include "tests/common/rl/test_chunks.h"
 
+#include <algorithm>
+#include <cstdio>
+
 #include "common/rl/chunk_builder.h"
+#include "common/rl/inprocess_driver.h"
 #include "common/rl/point_task.h"
 #include "common/rl/policy.h"
 
 namespace cher::rl::testing {
+
+double TrainOnPointTask(Algo algo, int64_t steps) {
+  RlConfig config;
+  config.algo = algo;
+  config.seed = 5;
+  config.worker.hidden = {64, 64};
+  config.manager.hidden = {64, 64};
+  config.batch_size = 128;
+  config.learning_starts = 1000;
+  config.lambda = 0.01;        // cher only
+  config.hac_threshold = 0.1;  // hac only: PointTask moves at most 0.1 per step
+  PointTask train_env, eval_env;
+  LearnerCore learner(config, TaskFromSpec(train_env.spec(), algo));
+  DriverConfig driver_config;
+  driver_config.total_steps = steps;
+  driver_config.eval_every = steps / 10;
+  driver_config.eval_episodes = 10;
+  driver_config.exploration.random_steps = 1000;  // shortened through config for the test
+  InProcessDriver driver(&train_env, &eval_env, &learner, driver_config);
+  const DriverResult result = driver.Run([algo](const EvalPoint& p) {
+    std::printf("curve %s steps=%lld success=%.2f return=%.2f\n", AlgoName(algo),
+                static_cast<long long>(p.steps), p.success_rate, p.average_return);
+  });
+  std::printf("%s: %lld steps, %lld updates, %.1f s\n", AlgoName(algo),
+              static_cast<long long>(result.steps), static_cast<long long>(result.updates),
+              result.wall_s);
+  double best_late = 0.0;
+  for (size_t i = result.curve.size() - 3; i < result.curve.size(); ++i) {
+    best_late = std::max(best_late, result.curve[i].success_rate);
+  }
+  return best_late;
+}
 
 RlConfig SmallConfig(Algo algo) {
   RlConfig config;

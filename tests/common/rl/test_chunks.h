@@ -14,6 +14,11 @@ namespace cher::rl::testing {
 std::vector<TransitionChunk> PointChunks(int count, int steps, int actor_id, int64_t incarnation,
                                          bool hierarchical, uint64_t seed, int meta_period = 10);
 
+/// Trains `algo` on PointTask through the in-process driver ((64, 64) networks, seed 5, 1 000
+/// random steps, 10 evaluations) and returns the best of the last three evaluations' success
+/// rates, printing the learning curve (steps vs success) for the record.
+double TrainOnPointTask(Algo algo, int64_t steps);
+
 /// A small config for fast tests: (32, 32) networks, batch 16, learning from 64 transitions.
 RlConfig SmallConfig(Algo algo);
 
