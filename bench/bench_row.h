@@ -3,6 +3,7 @@
 /// One benchmark figure beside its reference, as `deploy/cher bench --csv` prints it
 /// (DESIGN.md §4: benchmark,ours,reference,ratio,unit).
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -27,6 +28,8 @@ struct BenchOptions {
   /// Time with the calling thread's CPU clock instead of steady_clock: on a shared machine it
   /// leaves out the time other processes held the core. Single-threaded figures only.
   bool thread_cpu_time = false;
+  /// e2e: environment steps per training run (0: the suite's default).
+  int64_t run_steps = 0;
 };
 
 /// A suite: measures its figures and returns their rows (progress goes to standard error).

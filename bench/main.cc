@@ -23,15 +23,16 @@ struct Suite {
 
 // Every suite, in the order `all` runs them. Adding a suite: one line here.
 constexpr Suite kSuites[] = {
-    {"nn", &RunNnSuite},
-    {"learner", &RunLearnerSuite},
-    {"envs", &RunEnvsSuite},
+    {"nn", &RunNnSuite},     {"learner", &RunLearnerSuite},
+    {"envs", &RunEnvsSuite}, {"transport", &RunTransportSuite},
+    {"e2e", &RunE2eSuite},
 };
 
 void Usage(std::FILE* out) {
   std::fprintf(
       out,
       "usage: cher-bench SUITE [--csv] [--min-time SECONDS] [--repetitions N] [--cpu-time]\n"
+      "                  [--run-steps N]\n"
       "  SUITE          all, or one of:");
   for (const Suite& suite : kSuites) std::fprintf(out, " %s", suite.name);
   std::fprintf(
@@ -42,7 +43,10 @@ void Usage(std::FILE* out) {
       "  --repetitions  timed repetitions per figure; the median is reported "
       "(default 5)\n"
       "  --cpu-time     time with the thread's CPU clock instead of steady_clock, which\n"
-      "                 leaves out time other processes held the core (shared machines)\n");
+      "                 leaves out time other processes held the core (shared machines)\n"
+      "  --run-steps N  e2e: environment steps per training run (default 6000)\n"
+      "transport and e2e talk LCM between processes: they need a multicast route, and are\n"
+      "best run in a private network namespace (bench/run does: tests/netns_run.sh)\n");
 }
 
 [[noreturn]] void BadArguments(const std::string& reason) {
@@ -112,6 +116,13 @@ int Main(int argc, char** argv) {
         BadArguments("--repetitions needs an integer from 1 to 1000, got '" + text + "'");
       }
       options.repetitions = static_cast<int>(n);
+    } else if (arg == "--run-steps") {
+      const std::string text = value("--run-steps");
+      char* end = nullptr;
+      options.run_steps = std::strtoll(text.c_str(), &end, 10);
+      if (*end != '\0' || options.run_steps < 1000) {
+        BadArguments("--run-steps needs an integer of at least 1000, got '" + text + "'");
+      }
     } else if (!arg.empty() && arg[0] == '-') {
       BadArguments("unknown option '" + std::string(arg) + "'");
     } else if (arg == "all") {

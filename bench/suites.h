@@ -22,4 +22,12 @@ std::vector<BenchRow> RunEnvsSuite(const BenchOptions& options);
 std::vector<BenchRow> RunMujocoSuite(const BenchOptions& options);
 std::vector<BenchRow> RunTrafficSuite(const BenchOptions& options);
 
+/// LCM between real processes: chunk traffic from 1, 2 and 4 publishers into the learner's inbox,
+/// and weights broadcast latency (bench/transport_suite.cc). Needs a multicast route.
+std::vector<BenchRow> RunTransportSuite(const BenchOptions& options);
+
+/// Whole runs of real processes beside the in-process driver and the learner alone, and one actor
+/// beside the bare environment loop (bench/e2e_suite.cc). Needs a multicast route.
+std::vector<BenchRow> RunE2eSuite(const BenchOptions& options);
+
 }  // namespace cher::bench

@@ -168,6 +168,7 @@ void LearnerProcess::HandleChunk(ReceivedChunk& received) {
   journal_.Write(t::ChannelName(config_.run.run_id, t::Stream::kTransitions),
                  received.received_utime, received.bytes);
   if (core_.Ingest(chunk) == rl::IngestStatus::kAccepted) TrackEpisodes(chunk);
+  chunks_since_control_ = true;
   core_.RunDueUpdates();
 
   IngestRecord record;
@@ -280,7 +281,8 @@ void LearnerProcess::Periodic(bool force) {
     last = now;
     return true;
   };
-  if (due(last_control_, 0.1)) {
+  // credit returns soon after chunks come in, so a fast actor never waits out a whole period
+  if (due(last_control_, chunks_since_control_ ? kControlAfterChunksS : kControlPeriodS)) {
     PublishControl(finishing_ ? ControlCommand::kPause : ControlCommand::kRun,
                    finishing_ ? "final evaluation" : "");
   }
@@ -288,10 +290,8 @@ void LearnerProcess::Periodic(bool force) {
   if (due(last_config_, 5.0)) PublishConfig();
   if (due(last_weights_send_, config_.learner.weights_resend_s)) {
     // a lost fragment costs only this version's delivery until the re-send
-    for (const auto& fragment : last_fragments_) {
-      Publish(t::Stream::kWeights, fragment);
-      std::this_thread::sleep_for(std::chrono::microseconds(100));
-    }
+    t::PublishFragments(*transport_, t::ChannelName(config_.run.run_id, t::Stream::kWeights),
+                        last_fragments_);
   }
   if (due(last_log_, config_.learner.log_interval_s)) {
     WriteProgress();
@@ -307,10 +307,8 @@ void LearnerProcess::PublishWeights() {
   weights.config_hash = config_hash_;
   last_fragments_ = t::SplitWeights(weights, config_.run.run_id, NowUtime());
   // paced, so a version never floods a receive buffer
-  for (const auto& fragment : last_fragments_) {
-    Publish(t::Stream::kWeights, fragment);
-    std::this_thread::sleep_for(std::chrono::microseconds(100));
-  }
+  t::PublishFragments(*transport_, t::ChannelName(config_.run.run_id, t::Stream::kWeights),
+                      last_fragments_);
   updates_at_last_weights_ = core_.metrics().updates_worker;
   last_weights_send_ = Clock::now();
 }
@@ -326,6 +324,7 @@ void LearnerProcess::PublishControl(ControlCommand command, const std::string& r
   control.step_limit = config_.run.steps;
   actors_.FillControl(config_.learner.credit_steps, &control);
   Publish(t::Stream::kControl, control);
+  chunks_since_control_ = false;
 }
 
 void LearnerProcess::PublishHeartbeat(const char* state) {

@@ -79,6 +79,9 @@ class LearnerProcess {
   double last_eval_return_ = 0.0;
   int64_t last_eval_version_ = 0;
   bool finishing_ = false;
+  bool chunks_since_control_ = false;  // ingested chunks whose credit no CONTROL has returned yet
+  static constexpr double kControlPeriodS = 0.1;         // CONTROL cadence when no chunks arrive
+  static constexpr double kControlAfterChunksS = 0.005;  // and soonest after chunks arrive
   struct EpisodeSum {
     double ret = 0.0;
     int32_t length = 0;

@@ -1,5 +1,6 @@
 #include "learner/replay.h"
 
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -67,8 +68,11 @@ ReplayResult ReplayJournal(const std::string& journal, const std::string& out_di
       CHER_THROW_UNLESS(chunk.ok(), journal, ": chunk at byte ", event->offset,
                         " does not decode: ", chunk.error().message);
       updates_before = core.metrics().updates_worker;
+      const auto learn_start = std::chrono::steady_clock::now();
       core.Ingest(chunk.value());
       core.RunDueUpdates();
+      result.learn_s +=
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - learn_start).count();
       ++result.chunks;
       last_chunk = std::move(chunk).value();
     } else if (event->channel == ingest) {

@@ -22,6 +22,9 @@ struct ReplayResult {
   int64_t records = 0;  ///< ingest records checked
   int64_t steps = 0;    ///< environment steps ingested
   int64_t updates_worker = 0;
+  /// Seconds spent in the learner's own work (LearnerCore::Ingest and RunDueUpdates), without
+  /// reading or decoding the journal: the learner's rate measured alone (cher-bench e2e).
+  double learn_s = 0.0;
   inspect::ParamsHash params;  ///< hash of the rebuilt learner's parameters
 };
 

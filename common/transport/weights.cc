@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <bit>
+#include <thread>
 
+#include "common/transport/codec.h"
 #include "common/util/check.h"
 
 namespace cher::transport {
@@ -259,6 +261,15 @@ void WeightsReassembler::DropOlderThan(Key key) {
   const auto before = pending_.size();
   std::erase_if(pending_, [&key](const Assembly& a) { return a.key < key; });
   stats_.versions_dropped += static_cast<int64_t>(before - pending_.size());
+}
+
+void PublishFragments(Transport& transport, const std::string& channel,
+                      const std::vector<WeightsFragment>& fragments,
+                      std::chrono::microseconds gap) {
+  for (size_t i = 0; i < fragments.size(); ++i) {
+    if (i > 0) std::this_thread::sleep_for(gap);
+    transport.Publish(channel, Encode(fragments[i]));
+  }
 }
 
 }  // namespace cher::transport

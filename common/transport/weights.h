@@ -7,6 +7,7 @@
 /// seen later is newer whatever its version numbers, so a learner resumed from an older
 /// checkpoint is followed.
 
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <deque>
@@ -16,6 +17,7 @@
 #include <vector>
 
 #include "common/transport/messages.h"
+#include "common/transport/transport.h"
 #include "common/transport/validation.h"
 
 namespace cher::transport {
@@ -33,6 +35,16 @@ std::vector<uint8_t> PackWeights(const WeightsVersion& weights);
 std::vector<WeightsFragment> SplitWeights(const WeightsVersion& weights, const std::string& run_id,
                                           int64_t utime, int32_t max_payload = kMaxFragmentPayload,
                                           int64_t max_total_bytes = Limits{}.max_weights_bytes);
+
+/// The pause between two fragments of one version: a 1 MB version then takes about 2 ms to send
+/// and never arrives as one burst that overflows a receive buffer.
+inline constexpr std::chrono::microseconds kFragmentGap{100};
+
+/// Publishes `fragments` on `channel` in order, `gap` apart (the learner's weights broadcast).
+/// @throws cher::Error when the transport refuses a fragment.
+void PublishFragments(Transport& transport, const std::string& channel,
+                      const std::vector<WeightsFragment>& fragments,
+                      std::chrono::microseconds gap = kFragmentGap);
 
 /// What a WeightsReassembler has seen, for the counters actors report.
 struct ReassemblyStats {

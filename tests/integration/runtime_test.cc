@@ -22,6 +22,10 @@ namespace {
 
 std::string Config(int64_t steps) { return SmallPointMazeConfig(steps); }
 
+// A budget no test reaches: the test ends the run with SIGTERM once it has seen what it needs,
+// so how fast this machine trains cannot end the run before the test's event happens.
+constexpr int64_t kOpenEndedSteps = 100000000;
+
 int64_t Int(const std::map<std::string, std::string>& row, const std::string& column) {
   return std::stoll(row.at(column));
 }
@@ -86,7 +90,7 @@ TEST(RuntimeTest, TwoActorsAndEvalOnPointMaze) {
 }
 
 TEST(RuntimeTest, RestartedActorIsNotStitched) {
-  TestRun run(Config(4000));
+  TestRun run(Config(kOpenEndedSteps));
   StartAll(run);
   // kill actor 0 once the learner has taken some of its steps, then start it again
   ASSERT_TRUE(run.WaitFor(
@@ -101,7 +105,16 @@ TEST(RuntimeTest, RestartedActorIsNotStitched) {
   run.Signal("actor0", SIGKILL);
   EXPECT_EQ(run.Wait("actor0", 5), 128 + SIGKILL);
   run.Start("actor0");
-  ExpectAllExitCleanly(run, 120);
+  // training goes on with the new incarnation's chunks
+  const auto incarnations_with_chunks = [&] {
+    int n = 0;
+    for (const auto& row : ActorRows(run)) n += row.at("actor") == "0" && Int(row, "chunks") > 0;
+    return n;
+  };
+  EXPECT_TRUE(run.WaitFor([&] { return incarnations_with_chunks() == 2; }, 60))
+      << run.Log("learner");
+  run.Signal("learner", SIGTERM);
+  ExpectAllExitCleanly(run, 30);
   EXPECT_NE(run.Log("learner").find("actor 0 restarted"), std::string::npos);
   // two incarnations of actor 0, each its own stream
   int incarnations = 0;
@@ -146,8 +159,7 @@ TEST(RuntimeTest, KilledLearnerResumesFromCheckpoint) {
 }
 
 TEST(RuntimeTest, HostilePublisherIsCountedAndHarmless) {
-  // long enough that the learner outlives the 2 s of hostile traffic on a fast machine
-  TestRun run(Config(10000));
+  TestRun run(Config(kOpenEndedSteps));
   StartAll(run);
   const std::string run_id = run.config().run.run_id;
   transport::LcmTransport hostile(run.config().run.lcm_url);
@@ -204,21 +216,29 @@ TEST(RuntimeTest, HostilePublisherIsCountedAndHarmless) {
     sent += 4;
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
-  ASSERT_TRUE(run.Running("learner")) << "the run ended before the hostile traffic did";
-  ExpectAllExitCleanly(run, 120);
+  ASSERT_TRUE(run.Running("learner")) << run.Log("learner");
   EXPECT_EQ(sent, 40 * 7);
-  // counted and dropped; the real actors trained on, losing nothing
-  int64_t rejected = 0;
-  for (const auto& row : ReadCsv(run.run_dir() + "/transport.csv")) {
-    for (const auto& [column, value] : row) {
-      if (column.rfind("rejected_", 0) == 0) rejected += std::stoll(value);
+  const auto rejected = [&] {
+    int64_t total = 0;
+    for (const auto& row : ReadCsv(run.run_dir() + "/transport.csv")) {
+      for (const auto& [column, value] : row) {
+        if (column.rfind("rejected_", 0) == 0) total += std::stoll(value);
+      }
     }
+    return total;
+  };
+  // transport.csv is rewritten every log interval; then the run is ended on purpose
+  EXPECT_TRUE(run.WaitFor([&] { return rejected() > 40; }, 10));
+  run.Signal("learner", SIGTERM);
+  ExpectAllExitCleanly(run, 30);
+  // counted and dropped; the real actors trained on, losing nothing
+  for (const auto& row : ActorRows(run)) {
     if (row.at("actor") == "0" || row.at("actor") == "1") {
       EXPECT_EQ(Int(row, "lost"), 0);
       EXPECT_GT(Int(row, "chunks"), 10);
     }
   }
-  EXPECT_GT(rejected, 40);
+  EXPECT_GT(rejected(), 40);
 }
 
 TEST(RuntimeTest, MismatchedActorIsRejectedByName) {

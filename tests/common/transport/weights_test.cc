@@ -3,12 +3,14 @@
 #include "common/transport/weights.h"
 
 #include <algorithm>
+#include <chrono>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 
 #include "common/transport/codec.h"
+#include "common/transport/lcm_transport.h"
 #include "common/util/check.h"
 #include "tests/common/transport/sample_messages.h"
 
@@ -221,6 +223,38 @@ TEST(WeightsTest, SplitRejectsBadArguments) {
   ASSERT_EQ(fragments.size(), 1u);
   WeightsReassembler dut;
   EXPECT_EQ(Feed(dut, fragments).size(), 1u);
+}
+
+TEST(WeightsTest, PublishFragmentsSendsEveryFragmentInOrderAndPaced) {
+  Rng rng(9);
+  const WeightsVersion original = MakeVersion(5, 2, rng, {60000, 30000});  // 6 fragments
+  const std::vector<WeightsFragment> fragments = SplitWeights(original, kRunId, 456);
+  ASSERT_EQ(fragments.size(), 6u);
+  LcmTransport lcm("memq://");
+  std::vector<int32_t> indices;
+  WeightsReassembler dut;
+  std::vector<WeightsVersion> done;
+  lcm.Subscribe(
+      "W",
+      [&](const std::string&, std::span<const uint8_t> bytes) {
+        const Decoded<WeightsFragment> wire =
+            Decode<WeightsFragment>(bytes, testing::TestExpectations());
+        ASSERT_TRUE(wire.ok()) << wire.error().message;
+        indices.push_back(wire.value().fragment_index);
+        if (auto version = dut.Add(wire.value())) done.push_back(std::move(*version));
+      },
+      SubscribeOptions{/*queue_capacity=*/0});
+  const auto gap = std::chrono::milliseconds(3);
+  const auto start = std::chrono::steady_clock::now();
+  PublishFragments(lcm, "W", fragments, gap);
+  const auto elapsed = std::chrono::steady_clock::now() - start;
+  while (lcm.HandleTimeout(0)) {
+  }
+  EXPECT_EQ(indices, (std::vector<int32_t>{0, 1, 2, 3, 4, 5}));
+  ASSERT_EQ(done.size(), 1u);
+  EXPECT_EQ(done[0], original);
+  // five pauses between six fragments
+  EXPECT_GE(elapsed, 5 * gap);
 }
 
 }  // namespace

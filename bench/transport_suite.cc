@@ -1,0 +1,368 @@
+// cher-bench transport: real LCM (udpm on loopback) between real processes.
+// * Actors at full speed: cher-coordinator runs of 1, 2 and 4 cher-actor processes against a
+//   cher-learner that ingests every chunk but never updates (no eval actor either): chunk
+//   messages/s, MB/s and loss learner-side, and the single actor's steps/s beside the bare
+//   environment loop.
+// * Capacity: 1, 2 and 4 processes publishing Ant Maze chunks as fast as they can encode them,
+//   into the learner's own receiving side (learner::Inbox: LCM thread, checks before decoding,
+//   bounded queue). Offered beyond what the receiver drains, UDP drops: the loss says how much.
+// * Weights: versions of the real Ant Maze policy size from the learner's paced sender into an
+//   actor-side reassembler that applies each between environment steps, as cher-actor does.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "bench/bench_runs.h"
+#include "bench/child_process.h"
+#include "bench/suites.h"
+#include "bench/timing.h"
+#include "common/config/run_config.h"
+#include "common/envs/registry.h"
+#include "common/rl/learner_core.h"
+#include "common/rl/policy.h"
+#include "common/transport/channels.h"
+#include "common/transport/codec.h"
+#include "common/transport/lcm_transport.h"
+#include "common/transport/weights.h"
+#include "common/util/check.h"
+#include "common/util/process.h"
+#include "learner/inbox.h"
+
+namespace cher::bench {
+namespace {
+
+namespace t = cher::transport;
+using Clock = std::chrono::steady_clock;
+
+// Host-local multicast on a port of its own, with the receive buffer every run URL asks for.
+constexpr char kUrl[] = "udpm://239.255.76.67:7690?ttl=0&recv_buf_size=8388608";
+constexpr char kRunId[] = "bench-transport-s0-000000";
+constexpr double kPublishSeconds = 2.0;
+constexpr int kWeightsVersions = 200;
+constexpr std::chrono::milliseconds kWeightsPeriod{25};
+
+// The shipped Ant Maze CHER run, resolved against the real environment: its dimensions, chunk
+// size and networks are the ones a real run sends.
+config::RunConfig AntMazeConfig() {
+  config::RunConfig config =
+      config::ParseRunConfig("[run]\nenv = \"ant-maze\"\nalgo = \"cher\"\n", "cher-bench");
+  config.run.run_id = kRunId;
+  const auto env = envs::MakeEnvironment(config.run.env, config.env);
+  config::Resolve(env->spec(), &config);
+  return config;
+}
+
+// A chunk of the run's shape: chunk_steps steps of every field, the environment's info names.
+TransitionChunk PrototypeChunk(const config::RunConfig& config) {
+  const rl::TaskShape shape = config::TaskOf(config).shape;
+  TransitionChunk chunk;
+  chunk.run_id = config.run.run_id;
+  chunk.env_name = config.run.env;
+  chunk.config_hash = config::ConfigHash(config);
+  chunk.obs_dim = shape.obs_dim;
+  chunk.context_dim = shape.context_dim;
+  chunk.goal_dim = shape.goal_dim;
+  chunk.action_dim = shape.action_dim;
+  chunk.info_names = config.task.info_names;
+  chunk.Resize(config.actor.chunk_steps, static_cast<int32_t>(chunk.info_names.size()));
+  Rng rng(7);
+  for (auto* v : {&chunk.obs, &chunk.next_obs, &chunk.context, &chunk.next_context, &chunk.goal,
+                  &chunk.action, &chunk.reward, &chunk.info}) {
+    for (float& x : *v) x = static_cast<float>(rng.Uniform(-1, 1));
+  }
+  for (int i = 0; i < chunk.num_steps; ++i) {
+    chunk.episode_step[i] = i;
+    chunk.period_start[i] = i % 10 == 0;
+  }
+  return chunk;
+}
+
+// Child: publishes chunks as actor `actor_id` as fast as it can for kPublishSeconds once told to
+// go, encoding each one as cher-actor does, then reports how many it sent.
+int PublishChunks(int actor_id, TransitionChunk chunk, int from_parent, int to_parent) {
+  t::LcmTransport lcm(kUrl);
+  chunk.actor_id = actor_id;
+  chunk.actor_incarnation = 1000 + actor_id;
+  const std::string channel = t::ChannelName(kRunId, t::Stream::kTransitions);
+  WriteAll(to_parent, "ready\n");
+  ReadLineFrom(from_parent);  // go
+  const auto end = Clock::now() + std::chrono::duration<double>(kPublishSeconds);
+  int64_t sent = 0;
+  while (Clock::now() < end) {
+    chunk.seq = sent;
+    chunk.actor_steps = (sent + 1) * chunk.num_steps;
+    chunk.utime = NowUtime();
+    lcm.Publish(channel, t::Encode(chunk));
+    ++sent;
+  }
+  WriteAll(to_parent, std::to_string(sent) + "\n");
+  return 0;
+}
+
+struct ChunkTraffic {
+  int64_t sent = 0, received = 0, bytes = 0, overflow = 0, rejected = 0;
+  double seconds = 0.0;
+};
+
+ChunkTraffic MeasureChunkTraffic(const TransitionChunk& prototype, int actors) {
+  std::vector<std::unique_ptr<ForkedChild>> children;
+  for (int a = 0; a < actors; ++a) {
+    children.push_back(std::make_unique<ForkedChild>(
+        [&prototype, a](int in, int out) { return PublishChunks(a, prototype, in, out); }));
+  }
+  for (auto& child : children) {
+    CHER_THROW_UNLESS(child->ReadLine() == "ready", "a chunk publisher did not start");
+  }
+  t::LcmTransport lcm(kUrl);
+  learner::Inbox inbox(&lcm, kRunId,
+                       t::ExpectedDims{prototype.obs_dim, prototype.context_dim, prototype.goal_dim,
+                                       prototype.action_dim},
+                       config::LearnerSection{}.ingest_queue);
+  inbox.Start();
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the subscription is live
+
+  ChunkTraffic traffic;
+  std::map<int32_t, int64_t> next_seq;
+  int64_t out_of_order = 0;
+  for (auto& child : children) child->Send("go\n");
+  const auto start = Clock::now();
+  auto last_arrival = start;
+  // until the publishers are done and nothing more arrives for 300 ms
+  while (Clock::now() - start < std::chrono::duration<double>(kPublishSeconds) ||
+         Clock::now() - last_arrival < std::chrono::milliseconds(300)) {
+    auto item = inbox.Pop(20);
+    if (!item) continue;
+    if (auto* chunk = std::get_if<learner::ReceivedChunk>(&*item)) {
+      last_arrival = Clock::now();
+      ++traffic.received;
+      traffic.bytes += static_cast<int64_t>(chunk->bytes.size());
+      int64_t& expected = next_seq[chunk->chunk.actor_id];
+      if (chunk->chunk.seq < expected) ++out_of_order;
+      expected = std::max(expected, chunk->chunk.seq + 1);
+    }
+  }
+  traffic.seconds = std::chrono::duration<double>(last_arrival - start).count();
+  inbox.Stop();
+  for (auto& child : children) {
+    traffic.sent += std::stoll(child->ReadLine());
+    CHER_THROW_UNLESS(child->Wait() == 0, "a chunk publisher failed");
+  }
+  const learner::InboxCounters counters = inbox.counters();
+  traffic.overflow = counters.overflow;
+  traffic.rejected = counters.unattributed.total();
+  for (const auto& [who, counts] : counters.by_actor) traffic.rejected += counts.total();
+  CHER_THROW_UNLESS(out_of_order == 0 && traffic.rejected == 0, "chunk traffic: ", out_of_order,
+                    " chunks out of order, ", traffic.rejected, " rejected");
+  return traffic;
+}
+
+// Child: an actor's receiving side. Steps the environment with the policy and, between steps,
+// applies each newly completed weights version, recording publish → applied in microseconds.
+int ApplyWeights(const config::RunConfig& config, int to_parent) {
+  const auto env = envs::MakeEnvironment(config.run.env, config.env);
+  const rl::TaskSpec task = config::TaskOf(config);
+  rl::ActingPolicy policy(config.algo, task, config.exploration);
+  t::LcmTransport lcm(kUrl);
+  t::WeightsReassembler reassembler(t::WeightsReassembler::Options{});
+  std::optional<WeightsVersion> pending;
+  int64_t pending_utime = 0;
+  t::Expectations expect;
+  expect.run_id = kRunId;
+  t::SubscribeOptions options;
+  options.queue_capacity = 512;  // as cher-actor
+  lcm.Subscribe(
+      t::ChannelName(kRunId, t::Stream::kWeights),
+      [&](const std::string&, std::span<const uint8_t> bytes) {
+        auto fragment = t::Decode<WeightsFragment>(bytes, expect);
+        CHER_THROW_UNLESS(fragment.ok(), "weights fragment: ", fragment.error().message);
+        if (auto version = reassembler.Add(fragment.value())) {
+          pending = std::move(*version);
+          pending_utime = fragment.value().utime;  // every fragment carries the publish time
+        }
+      },
+      options);
+  WriteAll(to_parent, "ready\n");
+
+  envs::Observation obs = envs::Observation::For(env->spec());
+  envs::Observation next = envs::Observation::For(env->spec());
+  std::vector<float> obs_f, ctx_f, next_f, action_f(task.shape.action_dim);
+  std::vector<double> action_d(action_f.size());
+  Rng rng(3);
+  env->Reset(rng.NextU64(), &obs);
+  policy.BeginEpisode();
+  std::vector<int64_t> latencies_us;
+  const auto give_up = Clock::now() + std::chrono::seconds(30);
+  while (static_cast<int>(latencies_us.size()) < kWeightsVersions && Clock::now() < give_up) {
+    while (lcm.HandleTimeout(0)) {
+    }
+    if (pending) {
+      policy.SetWeights(*pending);
+      latencies_us.push_back(NowUtime() - pending_utime);
+      pending.reset();
+    }
+    obs_f.assign(obs.worker.begin(), obs.worker.end());
+    ctx_f.assign(obs.context.begin(), obs.context.end());
+    policy.Act(obs_f.data(), ctx_f.data(), rl::ActMode::kNoisy, rng, action_f.data());
+    std::copy(action_f.begin(), action_f.end(), action_d.begin());
+    const envs::StepOutcome out = env->Step(action_d, &next);
+    next_f.assign(next.worker.begin(), next.worker.end());
+    policy.Advance(obs_f.data(), next_f.data());
+    if (out.done || out.truncated) {
+      env->Reset(rng.NextU64(), &obs);
+      policy.BeginEpisode();
+    } else {
+      std::swap(obs, next);
+    }
+  }
+  std::string line;
+  for (int64_t us : latencies_us) line += std::to_string(us) + " ";
+  WriteAll(to_parent, line + "\n");
+  return 0;
+}
+
+double Percentile(std::vector<int64_t> values, double p) {
+  CHER_THROW_UNLESS(!values.empty(), "no weights version arrived");
+  std::sort(values.begin(), values.end());
+  const size_t index = std::min(values.size() - 1, static_cast<size_t>(p * values.size()));
+  return static_cast<double>(values[index]);
+}
+
+// The bare environment loop: steps with uniform random actions, resetting at episode ends.
+double BareLoopStepsPerS(const std::string& env_name, const BenchOptions& options) {
+  const auto env = envs::MakeEnvironment(env_name, envs::EnvOptions{});
+  const envs::EnvSpec& spec = env->spec();
+  envs::Observation obs = envs::Observation::For(spec);
+  std::vector<double> action(spec.action_dim());
+  Rng rng(5);
+  env->Reset(rng.NextU64(), &obs);
+  const double seconds = MedianSecondsPerCall(options, [&] {
+    for (size_t i = 0; i < action.size(); ++i) {
+      action[i] = rng.Uniform(spec.action_low[i], spec.action_high[i]);
+    }
+    const envs::StepOutcome out = env->Step(action, &obs);
+    if (out.done || out.truncated) env->Reset(rng.NextU64(), &obs);
+  });
+  return 1.0 / seconds;
+}
+
+// Real actors at full speed on `env`: rows of chunk traffic, and for one actor its step rate
+// beside the bare loop.
+void FullSpeedActors(const std::string& env, int64_t steps_per_actor, const BenchOptions& options,
+                     std::vector<BenchRow>* rows) {
+  // the learner only ingests (no updates, no evaluation); flow control stays on, with a window
+  // ten times the training default so that the round trip of the credit never holds back a fast
+  // actor, while a learner short of CPU still holds actors back instead of dropping their chunks
+  const std::vector<std::string> unthrottled = {"eval.enabled=false", "exploration.random_steps=0",
+                                                "algo.learning_starts=1000000000",
+                                                "learner.credit_steps=2000"};
+  ScratchDir scratch;
+  for (int actors : {1, 2, 4}) {
+    const int64_t steps = steps_per_actor * actors;
+    std::fprintf(stderr, "cher-bench transport: %d %s actor(s) at full speed, %lld steps\n", actors,
+                 env.c_str(), static_cast<long long>(steps));
+    const auto run =
+        Train(scratch.path() / std::to_string(actors), env, actors, steps, unthrottled);
+    const RunRates rates = WindowRates(run, steps, 0.2);
+    const config::RunConfig config = config::LoadRunConfig((run / "config.toml").string());
+    const double chunk_steps = config.actor.chunk_steps;
+    const double chunk_bytes = static_cast<double>(t::Encode(PrototypeChunk(config)).size());
+    const ChunkCounts chunks = ChunkCountsOf(run);
+    const std::string name = "_" + env + "_" + std::to_string(actors) + "actors";
+    rows->push_back(
+        {"chunk_msgs_per_s" + name, rates.steps_per_s / chunk_steps, std::nullopt, Unit::kPerS});
+    rows->push_back({"chunk_mb_per_s" + name, rates.steps_per_s / chunk_steps * chunk_bytes / 1e6,
+                     std::nullopt, Unit::kPerS});
+    rows->push_back({"chunk_loss_pct" + name,
+                     100.0 * chunks.lost / static_cast<double>(chunks.received + chunks.lost),
+                     std::nullopt, Unit::kPct});
+    if (actors == 1) {
+      const double bare = BareLoopStepsPerS(env, options);
+      if (env == "point-maze") {
+        // a step this cheap is better read as its cost
+        rows->push_back(
+            {"actor_point-maze_us_per_step", 1e6 / rates.steps_per_s, 1e6 / bare, Unit::kUs});
+      } else {
+        rows->push_back({"actor_" + env + "_steps_per_s", rates.steps_per_s, bare, Unit::kPerS});
+      }
+    }
+  }
+}
+
+}  // namespace
+
+std::vector<BenchRow> RunTransportSuite(const BenchOptions& options) {
+  const config::RunConfig config = AntMazeConfig();
+  const TransitionChunk prototype = PrototypeChunk(config);
+  const size_t chunk_bytes = t::Encode(prototype).size();
+  std::vector<BenchRow> rows;
+  FullSpeedActors("ant-maze", 10000, options, &rows);
+  FullSpeedActors("point-maze", 100000, options, &rows);
+
+  rows.push_back(
+      {"chunk_bytes_ant-maze", static_cast<double>(chunk_bytes), std::nullopt, Unit::kBytes});
+  for (int publishers : {1, 2, 4}) {
+    std::fprintf(stderr, "cher-bench transport: %d publisher process(es), %.0f s, %zu B chunks\n",
+                 publishers, kPublishSeconds, chunk_bytes);
+    const ChunkTraffic traffic = MeasureChunkTraffic(prototype, publishers);
+    const std::string suffix = "_" + std::to_string(publishers) + "publishers";
+    const double lost = static_cast<double>(traffic.sent - traffic.received);
+    std::fprintf(stderr, "  sent %lld, received %lld, queue overflow %lld\n",
+                 static_cast<long long>(traffic.sent), static_cast<long long>(traffic.received),
+                 static_cast<long long>(traffic.overflow));
+    rows.push_back({"capacity_msgs_per_s" + suffix, traffic.received / traffic.seconds,
+                    std::nullopt, Unit::kPerS});
+    rows.push_back({"capacity_mb_per_s" + suffix, traffic.bytes / traffic.seconds / 1e6,
+                    std::nullopt, Unit::kPerS});
+    rows.push_back({"capacity_offered_msgs_per_s" + suffix, traffic.sent / kPublishSeconds,
+                    std::nullopt, Unit::kPerS});
+    rows.push_back({"capacity_loss_pct" + suffix, 100.0 * lost / static_cast<double>(traffic.sent),
+                    std::nullopt, Unit::kPct});
+  }
+
+  std::fprintf(stderr, "cher-bench transport: %d weights versions every %lld ms\n",
+               kWeightsVersions, static_cast<long long>(kWeightsPeriod.count()));
+  ForkedChild receiver([&config](int, int out) { return ApplyWeights(config, out); });
+  CHER_THROW_UNLESS(receiver.ReadLine() == "ready", "the weights receiver did not start");
+  rl::LearnerCore core(config.algo, config::TaskOf(config));
+  WeightsVersion weights = core.PolicyWeights();
+  weights.learner_incarnation = 1;
+  t::LcmTransport lcm(kUrl);
+  const std::string channel = t::ChannelName(kRunId, t::Stream::kWeights);
+  size_t weights_bytes = 0;
+  auto next_send = Clock::now();
+  for (int v = 1; v <= kWeightsVersions; ++v) {
+    std::this_thread::sleep_until(next_send);
+    next_send += kWeightsPeriod;
+    weights.version = v;
+    const auto fragments = t::SplitWeights(weights, kRunId, NowUtime());
+    weights_bytes = static_cast<size_t>(fragments.front().total_bytes);
+    t::PublishFragments(lcm, channel, fragments);
+  }
+  std::vector<int64_t> latencies;
+  const std::string line = receiver.ReadLine();
+  for (size_t pos = 0; pos < line.size();) {
+    const size_t end = line.find(' ', pos);
+    if (end == std::string::npos || end == pos) break;
+    latencies.push_back(std::stoll(line.substr(pos, end - pos)));
+    pos = end + 1;
+  }
+  CHER_THROW_UNLESS(receiver.Wait() == 0, "the weights receiver failed");
+  std::fprintf(stderr, "  %zu of %d versions applied\n", latencies.size(), kWeightsVersions);
+  rows.push_back(
+      {"weights_bytes_ant-maze", static_cast<double>(weights_bytes), std::nullopt, Unit::kBytes});
+  rows.push_back({"weights_applied_pct", 100.0 * latencies.size() / kWeightsVersions, std::nullopt,
+                  Unit::kPct});
+  rows.push_back(
+      {"weights_latency_p50_ms", Percentile(latencies, 0.50) / 1e3, std::nullopt, Unit::kMs});
+  rows.push_back(
+      {"weights_latency_p99_ms", Percentile(latencies, 0.99) / 1e3, std::nullopt, Unit::kMs});
+  return rows;
+}
+
+}  // namespace cher::bench
