@@ -6,12 +6,15 @@
 
 // The x86 SIMD kernels (kernels_x86.cc: AVX2 + FMA, or AVX-512 where targeted) replace the
 // portable ones (kernels.cc) when the instruction set allows; the default build (x86-64-v3) and
-// -march=native do.
+// -march=native do. The default build also holds an AVX-512 copy of them and uses it on CPUs that
+// have AVX-512 (F, BW, DQ, VL), unless the environment says CHER_NN_KERNELS=avx2.
 #if defined(__AVX2__) && defined(__FMA__)
 #define CHER_NN_AVX2 1
 #else
 #define CHER_NN_AVX2 0
 #endif
+
+#include <vector>
 
 namespace cher::nn::internal {
 
@@ -45,7 +48,19 @@ void Gemv(int m, int k, const float* w, int ldw, const float* x, const float* bi
 /// sums (m) += row sums of A (m×n, lda): the bias gradient.
 void AddRowSums(int m, int n, const float* a, int lda, float* sums);
 
-/// The name of the kernel variant compiled in ("avx2-fma", "avx512", "portable"), for reports.
+/// The name of the kernel set in use ("avx2-fma", "avx512", "portable"), for reports.
 const char* KernelVariant();
+
+/// One compiled set of the products above.
+struct KernelSet {
+  const char* name;  ///< as KernelVariant() names it
+  decltype(&GemmNN) gemm_nn;
+  decltype(&GemmTN) gemm_tn;
+  decltype(&GemmNTAccumulate) gemm_nt_accumulate;
+  decltype(&Gemv) gemv;
+};
+
+/// Every kernel set in this build that this CPU can run, the one in use first (tests check each).
+std::vector<const KernelSet*> AvailableKernelSets();
 
 }  // namespace cher::nn::internal

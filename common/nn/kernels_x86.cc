@@ -2,17 +2,28 @@
 // a contiguous stack buffer, and apply bias, ReLU or the ReLU mask while a tile is still in
 // registers. One template over a vector type serves AVX2 + FMA (8 lanes, tiles of 16 × 6) and,
 // where the compiler targets it, AVX-512 (16 lanes, tiles of 32 × 12).
+//
+// The default build compiles this file twice (common/nn/CMakeLists.txt): as the kernel set
+// `base` with the build's flags, and as `avx512` for x86-64-v4; kernels.cc picks one at run time.
+// Both copies live in one binary, so this file calls nothing with external linkage from a
+// header (no standard-library templates): the linker keeps one copy of such a function, which
+// might be the AVX-512 one, and an AVX2-only CPU would then fault on it.
 #include "common/nn/kernels.h"
 
 #if CHER_NN_AVX2
 
 #include <immintrin.h>
 
-#include <algorithm>
 #include <cstdint>
 
-namespace cher::nn::internal {
+#ifndef CHER_NN_KERNEL_SET
+#define CHER_NN_KERNEL_SET base
+#endif
+
+namespace cher::nn::internal::CHER_NN_KERNEL_SET {
 namespace {
+
+inline int Min(int a, int b) { return a < b ? a : b; }
 
 // 8 lanes of AVX2; tail lanes through a vector mask.
 struct Avx2 {
@@ -265,7 +276,7 @@ void Gemm(int m, int n, int k, const float* a, int lda, const float* b, int ldb,
   alignas(64) float panel[kPanelRows * kMaxPackDepth];
   const bool pack = k <= kMaxPackDepth;
   for (int i = 0; i < m; i += kPanelRows) {
-    const int rows = std::min(kPanelRows, m - i);
+    const int rows = Min(kPanelRows, m - i);
     const float* ai = a + i;
     int ldai = lda;
     if (kTransA) {
@@ -336,7 +347,7 @@ void GemmTN(int m, int n, int k, const float* a, int lda, const float* b, int ld
             out = total + aux[i];
             break;
           case Epilogue::kBiasRelu:
-            out = std::max(total + aux[i], 0.0f);
+            out = total + aux[i] > 0.0f ? total + aux[i] : 0.0f;
             break;
           case Epilogue::kReluMask:
             out = aux[i + static_cast<int64_t>(j) * ldaux] > 0.0f ? total : 0.0f;
@@ -383,7 +394,7 @@ void Gemv(int m, int k, const float* w, int ldw, const float* x, const float* bi
     for (int v = 0; v < 8; ++v) Isa::Store(y + i + v * kLanes, relu ? Isa::Relu(acc[v]) : acc[v]);
   }
   for (; i < m; i += kLanes) {
-    const Mask mask = Isa::FirstLanes(std::min(kLanes, m - i));
+    const Mask mask = Isa::FirstLanes(Min(kLanes, m - i));
     V even = Isa::LoadMasked(bias + i, mask), odd = Isa::Zero();
     const float* wp = w + i;
     int p = 0;
@@ -397,8 +408,8 @@ void Gemv(int m, int k, const float* w, int ldw, const float* x, const float* bi
   }
 }
 
-const char* KernelVariant() { return Isa::kName; }
+const char* Name() { return Isa::kName; }
 
-}  // namespace cher::nn::internal
+}  // namespace cher::nn::internal::CHER_NN_KERNEL_SET
 
 #endif  // CHER_NN_AVX2

@@ -1,7 +1,10 @@
-// Tests common/nn/kernels.cc.
+// Tests common/nn/kernels.cc and kernels_x86.cc: every kernel set this build holds and this CPU
+// runs (the default build on an AVX-512 CPU: the AVX-512 copy and the AVX2 one) against double
+// reference sums.
 #include "common/nn/kernels.h"
 
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -17,10 +20,35 @@ std::vector<float> Random(size_t n, Rng& rng) {
   return v;
 }
 
+// Each test runs once per kernel set, calling it directly (not through the dispatch).
+class KernelsTest : public ::testing::TestWithParam<const KernelSet*> {
+ protected:
+  const KernelSet& set() const { return *GetParam(); }
+};
+
+INSTANTIATE_TEST_SUITE_P(EveryKernelSet, KernelsTest, ::testing::ValuesIn(AvailableKernelSets()),
+                         [](const ::testing::TestParamInfo<const KernelSet*>& info) {
+                           std::string name = info.param->name;
+                           for (char& c : name) c = c == '-' ? '_' : c;
+                           return name;
+                         });
+
+TEST(KernelDispatchTest, TheSetInUseIsTheFirstAvailableAndTheBaseOneIsAlwaysThere) {
+  const std::vector<const KernelSet*> sets = AvailableKernelSets();
+  ASSERT_FALSE(sets.empty());
+  EXPECT_STREQ(sets.front()->name, KernelVariant());
+#if CHER_NN_AVX2
+  bool has_avx2 = false;
+  for (const KernelSet* s : sets) has_avx2 |= std::string(s->name) == "avx2-fma";
+  // the native build of an AVX-512 host compiles only its widest set
+  EXPECT_TRUE(has_avx2 || std::string(KernelVariant()) == "avx512");
+#endif
+}
+
 // Shapes around every block edge of the kernels (row blocks of 8/16/32, column blocks of 4–12).
 const int kSizes[] = {1, 2, 3, 5, 7, 8, 9, 15, 16, 17, 24, 31, 33, 38, 47, 64, 65};
 
-TEST(KernelsTest, GemmNNMatchesReferenceForEveryEpilogue) {
+TEST_P(KernelsTest, GemmNNMatchesReferenceForEveryEpilogue) {
   Rng rng(1);
   for (int m : kSizes) {
     for (int n : {1, 2, 5, 6, 7, 12, 13, 25}) {
@@ -36,7 +64,7 @@ TEST(KernelsTest, GemmNNMatchesReferenceForEveryEpilogue) {
           const float sentinel = 12345.0f;
           std::vector<float> dut(static_cast<size_t>(ldc) * n, sentinel);
           const float* aux = ep == Epilogue::kReluMask ? mask.data() : bias.data();
-          GemmNN(m, n, k, a.data(), lda, b.data(), ldb, dut.data(), ldc, ep, aux, ldaux);
+          set().gemm_nn(m, n, k, a.data(), lda, b.data(), ldb, dut.data(), ldc, ep, aux, ldaux);
           for (int j = 0; j < n; ++j) {
             for (int i = 0; i < m; ++i) {
               double sum = 0;
@@ -56,7 +84,7 @@ TEST(KernelsTest, GemmNNMatchesReferenceForEveryEpilogue) {
   }
 }
 
-TEST(KernelsTest, GemmNTAccumulateMatchesReference) {
+TEST_P(KernelsTest, GemmNTAccumulateMatchesReference) {
   Rng rng(2);
   for (int m : kSizes) {
     for (int n : {1, 3, 6, 7, 12, 13, 38}) {
@@ -66,7 +94,7 @@ TEST(KernelsTest, GemmNTAccumulateMatchesReference) {
         const std::vector<float> b = Random(static_cast<size_t>(ldb) * k, rng);
         const std::vector<float> c0 = Random(static_cast<size_t>(ldc) * n, rng);
         std::vector<float> dut = c0;
-        GemmNTAccumulate(m, n, k, a.data(), lda, b.data(), ldb, dut.data(), ldc);
+        set().gemm_nt_accumulate(m, n, k, a.data(), lda, b.data(), ldb, dut.data(), ldc);
         for (int j = 0; j < n; ++j) {
           for (int i = 0; i < ldc; ++i) {
             double sum = c0[i + j * ldc];
@@ -82,7 +110,7 @@ TEST(KernelsTest, GemmNTAccumulateMatchesReference) {
   }
 }
 
-TEST(KernelsTest, DeepProductsBeyondThePackedDepthMatchReference) {
+TEST_P(KernelsTest, DeepProductsBeyondThePackedDepthMatchReference) {
   // depths past the kernels' packing limit take the unpacked path
   Rng rng(5);
   for (int m : {9, 16, 33}) {
@@ -92,13 +120,14 @@ TEST(KernelsTest, DeepProductsBeyondThePackedDepthMatchReference) {
       const std::vector<float> b = Random(static_cast<size_t>(k) * n, rng);
       const std::vector<float> bias = Random(m, rng);
       std::vector<float> nn(static_cast<size_t>(m) * n), nt(static_cast<size_t>(m) * n, 0.5f);
-      GemmNN(m, n, k, a.data(), m, b.data(), k, nn.data(), m, Epilogue::kBias, bias.data(), 0);
+      set().gemm_nn(m, n, k, a.data(), m, b.data(), k, nn.data(), m, Epilogue::kBias, bias.data(),
+                    0);
       // the NT product takes B as n × k
       std::vector<float> bt(static_cast<size_t>(n) * k);
       for (int p = 0; p < k; ++p) {
         for (int j = 0; j < n; ++j) bt[j + p * n] = b[p + j * k];
       }
-      GemmNTAccumulate(m, n, k, a.data(), m, bt.data(), n, nt.data(), m);
+      set().gemm_nt_accumulate(m, n, k, a.data(), m, bt.data(), n, nt.data(), m);
       for (int j = 0; j < n; ++j) {
         for (int i = 0; i < m; ++i) {
           double sum = 0;
@@ -111,7 +140,7 @@ TEST(KernelsTest, DeepProductsBeyondThePackedDepthMatchReference) {
   }
 }
 
-TEST(KernelsTest, GemvMatchesReference) {
+TEST_P(KernelsTest, GemvMatchesReference) {
   Rng rng(3);
   for (int m : {1, 5, 8, 9, 31, 64, 65, 100, 256, 257}) {
     for (int k : {1, 7, 30, 256}) {
@@ -120,7 +149,7 @@ TEST(KernelsTest, GemvMatchesReference) {
         const std::vector<float> w = Random(static_cast<size_t>(ldw) * k, rng);
         const std::vector<float> x = Random(k, rng), bias = Random(m, rng);
         std::vector<float> dut(m + 1, 777.0f);
-        Gemv(m, k, w.data(), ldw, x.data(), bias.data(), relu, dut.data());
+        set().gemv(m, k, w.data(), ldw, x.data(), bias.data(), relu, dut.data());
         for (int i = 0; i < m; ++i) {
           double sum = bias[i];
           for (int p = 0; p < k; ++p) sum += double{w[i + p * ldw]} * x[p];
@@ -133,7 +162,7 @@ TEST(KernelsTest, GemvMatchesReference) {
   }
 }
 
-TEST(KernelsTest, RowSumsAccumulate) {
+TEST(RowSumsTest, RowSumsAccumulate) {
   Rng rng(4);
   for (int m : {1, 3, 8, 17, 38, 256}) {
     for (int n : {1, 2, 9, 64, 256}) {
@@ -149,7 +178,7 @@ TEST(KernelsTest, RowSumsAccumulate) {
   }
 }
 
-TEST(KernelsTest, GemmTNMatchesReferenceForEveryEpilogue) {
+TEST_P(KernelsTest, GemmTNMatchesReferenceForEveryEpilogue) {
   Rng rng(6);
   // depths past 1024 take the unpacked dot-product path
   for (int m : kSizes) {
@@ -166,7 +195,7 @@ TEST(KernelsTest, GemmTNMatchesReferenceForEveryEpilogue) {
           const float sentinel = -999.0f;
           std::vector<float> dut(static_cast<size_t>(ldc) * n, sentinel);
           const float* aux = ep == Epilogue::kReluMask ? mask.data() : bias.data();
-          GemmTN(m, n, k, a.data(), lda, b.data(), ldb, dut.data(), ldc, ep, aux, ldaux);
+          set().gemm_tn(m, n, k, a.data(), lda, b.data(), ldb, dut.data(), ldc, ep, aux, ldaux);
           for (int j = 0; j < n; ++j) {
             for (int i = 0; i < m; ++i) {
               double sum = 0;
