@@ -26,6 +26,22 @@ namespace {
 
 std::string Config(int64_t steps) { return SmallPointMazeConfig(steps, /*seed=*/3); }
 
+// A budget the test never reaches: it ends the run with SIGTERM once the live view has shown
+// what it checks, so a fast machine cannot finish the run before the view sees it.
+constexpr int64_t kOpenEndedSteps = 100000000;
+
+// Whether the live view has printed a learner line holding every one of `parts`.
+bool LiveShowsLearner(const std::string& path, const std::vector<std::string>& parts) {
+  std::ifstream in(path);
+  for (std::string line; std::getline(in, line);) {
+    if (line.find(" learner ") == std::string::npos) continue;
+    bool all = true;
+    for (const std::string& part : parts) all = all && line.find(part) != std::string::npos;
+    if (all) return true;
+  }
+  return false;
+}
+
 double NowS() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
@@ -80,7 +96,7 @@ void PublishGappedActor(const TestRun& run) {
 }
 
 TEST(InspectTest, LoggedRunIsSummarisedWatchedAndReplayed) {
-  TestRun run(Config(3000));
+  TestRun run(Config(kOpenEndedSteps));
   const std::string dir = run.run_dir();
   run.StartProgram("logger", {"/usr/bin/lcm-logger", "--lcm-url=" + run.config().run.lcm_url,
                               "--flush-interval=100", "--quiet", dir + "/log.lcm"});
@@ -102,7 +118,18 @@ TEST(InspectTest, LoggedRunIsSummarisedWatchedAndReplayed) {
       60))
       << run.Log("learner");
   PublishGappedActor(run);
-  EXPECT_EQ(run.Wait("learner", 120), 0) << run.Log("learner");
+  // the run goes on until the view has shown the learner's rates and the counted rejection, and
+  // the journal holds more than the half replayed below
+  EXPECT_TRUE(run.WaitFor(
+      [&] {
+        const CsvRows progress = ReadCsv(dir + "/progress.csv");
+        return !progress.empty() && std::stoll(progress.back().at("steps")) >= 3000 &&
+               LiveShowsLearner(dir + "/live.txt", {"updates_per_s=", "rejected=1"});
+      },
+      60))
+      << run.Log("live");
+  run.Signal("learner", SIGTERM);
+  EXPECT_EQ(run.Wait("learner", 30), 0) << run.Log("learner");
   for (const char* name : {"actor0", "actor1", "eval"}) {
     EXPECT_EQ(run.Wait(name, 10), 0) << name << ":\n" << run.Log(name);
   }
