@@ -1,6 +1,9 @@
 #include "common/rl/hac.h"
 
+#include <algorithm>
 #include <cmath>
+
+#include "common/util/check.h"
 
 namespace cher::rl {
 
@@ -25,7 +28,12 @@ bool GoalMissed(const GoalSpace& goals, const float* start_obs, const float* goa
   return std::sqrt(sum) > threshold;
 }
 
-int BuildHacManagerBatch(const ManagerBatch& in, const GoalSpace& goals, int meta_period,
+float HacPenalty(float period_reward, double gamma) {
+  CHER_DEMAND(gamma >= 0.0 && gamma < 1.0);
+  return static_cast<float>(std::min(static_cast<double>(period_reward), 0.0) / (1.0 - gamma));
+}
+
+int BuildHacManagerBatch(const ManagerBatch& in, const GoalSpace& goals, double gamma,
                          double threshold, ManagerBatch* out) {
   const int batch = static_cast<int>(in.goal.cols());
   int penalties = 0;
@@ -54,7 +62,7 @@ int BuildHacManagerBatch(const ManagerBatch& in, const GoalSpace& goals, int met
       out->state.col(extra) = in.state.col(j);
       out->next_state.col(extra) = in.next_state.col(j);
       out->goal.col(extra) = in.goal.col(j);
-      out->reward(0, extra) = -static_cast<float>(meta_period);
+      out->reward(0, extra) = HacPenalty(in.reward(0, j), gamma);
       out->not_done(0, extra) = 0.f;
       ++extra;
     }

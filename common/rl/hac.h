@@ -3,6 +3,14 @@
 /// HAC's manager transitions (paper appendix D): hindsight action transitions, whose goal is the
 /// one the period achieved, and a penalty transition for every subgoal test the worker missed.
 /// The worker's hindsight goals are HierarchicalReplay::SampleWorkerHindsight.
+///
+/// The penalty. HAC's is −H with no bootstrap: with its rewards of −1 per action that is the
+/// lowest value a level's critic can hold, so a missed subgoal is never worth proposing. The
+/// manager here is rewarded with the period's environment reward sum r (DESIGN.md §6), which is
+/// not −1: on point-maze r ≈ −35 and the bootstrapped values are far below −k, so a penalty of −k
+/// made every missed goal the best action there was. The penalty keeps HAC's meaning in the
+/// manager's own units: min(r, 0) / (1 − γ), the value of paying this period's cost forever (the
+/// critic bootstraps through time limits, so 1 / (1 − γ) is its horizon), with no bootstrap.
 
 #include "common/rl/goals.h"
 #include "common/rl/replay.h"
@@ -21,10 +29,15 @@ bool GoalMissed(const GoalSpace& goals, const float* start_obs, const float* goa
 
 /// The manager critic's batch from a sampled one: column j of `in` gives a hindsight action
 /// transition (goal = AchievedGoal, reward and bootstrap as stored), and, when its period was a
-/// subgoal test whose goal was missed, one more column: the original goal, reward −k (k the
-/// meta-period) and no bootstrap. Writes state, goal, reward, next_state and not_done of `out`.
+/// subgoal test whose goal was missed, one more column: the original goal, reward
+/// HacPenalty(r, gamma) (r the period's stored reward) and no bootstrap. Writes state, goal,
+/// reward, next_state and not_done of `out`.
 /// @returns the number of penalty transitions.
-int BuildHacManagerBatch(const ManagerBatch& in, const GoalSpace& goals, int meta_period,
+int BuildHacManagerBatch(const ManagerBatch& in, const GoalSpace& goals, double gamma,
                          double threshold, ManagerBatch* out);
+
+/// The penalty of a missed subgoal test whose period earned `period_reward` (scaled sum):
+/// min(period_reward, 0) / (1 − gamma). @pre 0 ≤ gamma < 1.
+float HacPenalty(float period_reward, double gamma);
 
 }  // namespace cher::rl

@@ -177,7 +177,7 @@ void LearnerCore::UpdateManagerCritic() {
   }
   const bool hac = config_.algo == Algo::kHac;
   if (hac) {
-    BuildHacManagerBatch(b, task_.goals, config_.meta_period, config_.hac_threshold, &hac_batch_);
+    BuildHacManagerBatch(b, task_.goals, config_.manager.gamma, config_.hac_threshold, &hac_batch_);
   }
   const ManagerBatch& t = hac ? hac_batch_ : b;
   const CriticStats stats =

@@ -32,7 +32,7 @@ TEST(HacTest, HindsightActionsAndOnePenaltyPerMissedTest) {
   in.not_done << 1.f, 1.f, 0.f;
   in.tested = {1, 1, 0};
   ManagerBatch out;
-  const int penalties = BuildHacManagerBatch(in, kGoals, 10, 0.1, &out);
+  const int penalties = BuildHacManagerBatch(in, kGoals, 0.9, 0.1, &out);
   // period 0: carried goal 0 + 0.5 − 0.1 = 0.4 > 0.1, missed; period 1: 0.2 + 0.1 − 0.35 = −0.05
   EXPECT_EQ(penalties, 1);
   ASSERT_EQ(out.goal.cols(), 4);
@@ -44,12 +44,38 @@ TEST(HacTest, HindsightActionsAndOnePenaltyPerMissedTest) {
     EXPECT_TRUE(out.state.col(j) == in.state.col(j));
     EXPECT_TRUE(out.next_state.col(j) == in.next_state.col(j));
   }
-  // the penalty: period 0's state and original goal, reward −k, no bootstrap
+  // the penalty: period 0's state and original goal, its reward −3 forever (−3 / (1 − 0.9)), no
+  // bootstrap
   EXPECT_TRUE(out.state.col(3) == in.state.col(0));
   EXPECT_TRUE(out.next_state.col(3) == in.next_state.col(0));
   EXPECT_TRUE(out.goal.col(3) == in.goal.col(0));
-  EXPECT_EQ(out.reward(0, 3), -10.f);
+  EXPECT_NEAR(out.reward(0, 3), -30.f, 1e-4f);
   EXPECT_EQ(out.not_done(0, 3), 0.f);
+}
+
+TEST(HacTest, AMissedTestIsWorthNoMoreThanPayingItsPeriodForever) {
+  // point-maze's scale: a period costs ≈ −35 (−distance summed over k = 10 steps), so a penalty
+  // of −k would beat every bootstrapped value and make missed goals the manager's best action
+  const double gamma = 0.99;
+  for (const float r : {-35.f, -10.f, -0.5f}) {
+    ManagerBatch in;
+    in.state = nn::Matrix::Zero(2, 1);
+    in.next_state = nn::Matrix::Zero(2, 1);
+    in.goal = nn::Matrix::Constant(2, 1, 0.8f);  // asked 0.8 each way, moved nowhere: missed
+    in.reward = nn::Matrix::Constant(1, 1, r);
+    in.not_done = nn::Matrix::Ones(1, 1);
+    in.tested = {1};
+    ManagerBatch out;
+    ASSERT_EQ(BuildHacManagerBatch(in, kGoals, gamma, 0.1, &out), 1);
+    const float penalty = out.reward(0, 1);
+    EXPECT_EQ(out.not_done(0, 1), 0.f);
+    // the penalty is the lowest value paying r every period can reach: no transition of reward r
+    // whose next state is worth at least the penalty is worth less
+    EXPECT_LE(penalty, r + gamma * penalty + 1e-4 * std::abs(penalty)) << "period reward " << r;
+    EXPECT_NEAR(penalty, r / (1.0 - gamma), 1e-3 * std::abs(r / (1.0 - gamma)));
+  }
+  // rewards at or above 0: nothing is lower than a zero forever
+  EXPECT_EQ(HacPenalty(2.f, gamma), 0.f);
 }
 
 // A chunk of one actor, `periods` periods of k steps moving by `velocity` per step from `start`,
@@ -199,6 +225,7 @@ TEST(HacTest, TheLearnerPenalisesMissedTestsFromTheChunkMarks) {
   config.worker.hidden = {16};
   config.manager.hidden = {16};
   config.hac_threshold = 0.1;
+  config.manager.gamma = 0.99f;
   PointTask env;
   LearnerCore dut(config, TaskFromSpec(env.spec(), Algo::kHac));
   // a tested period that misses (moves 0.1, asked 0.5), one that reaches (moves 0.5, asked 0.5)
@@ -220,8 +247,8 @@ TEST(HacTest, TheLearnerPenalisesMissedTestsFromTheChunkMarks) {
   for (int j = 0; j < config.batch_size; ++j) from_missed += seen.state(0, j) == a[0];
   for (int j = config.batch_size; j < seen.goal.cols(); ++j) {
     ++penalties;
-    EXPECT_EQ(seen.state(0, j), a[0]);  // only the missed test is penalised
-    EXPECT_EQ(seen.reward(0, j), -10.f);
+    EXPECT_EQ(seen.state(0, j), a[0]);               // only the missed test is penalised
+    EXPECT_NEAR(seen.reward(0, j), -1000.f, 1e-2f);  // the period's −10 forever at γ = 0.99
     EXPECT_EQ(seen.not_done(0, j), 0.f);
     EXPECT_EQ(seen.goal(0, j), goal[0]);
   }
