@@ -256,5 +256,34 @@ TEST(HacTest, TheLearnerPenalisesMissedTestsFromTheChunkMarks) {
   EXPECT_EQ(penalties, from_missed);  // one per sampled missed test, none for the others
 }
 
+TEST(HacTest, TheManagerCriticRanksAMissedTestBelowWhatThePeriodAchieved) {
+  // point-maze's scale: every period costs −35 (−3.5 a step) and never ends; the tested goal
+  // (0.9, 0.9) is missed (the period moves 0.1 along x). The critic must value the missed goal
+  // below the achieved one, or the manager's actor climbs towards goals the worker cannot reach
+  RlConfig config;
+  config.algo = Algo::kHac;
+  config.seed = 3;
+  config.batch_size = 64;
+  config.learning_starts = 0;
+  config.buffer_transitions = 1000;
+  config.worker.hidden = {16};
+  config.manager.hidden = {32, 32};
+  config.hac_threshold = 0.1;
+  PointTask env;
+  LearnerCore dut(config, TaskFromSpec(env.spec(), Algo::kHac));
+  const float start[2] = {0.f, 0.f}, slow[2] = {0.01f, 0.f}, goal[2] = {0.9f, 0.9f};
+  for (int seq = 0; seq < 20; ++seq) {
+    TransitionChunk period = StraightPeriods(1, 10, start, slow, goal, true, seq);
+    std::fill(period.reward.begin(), period.reward.end(), -3.5f);
+    ASSERT_EQ(dut.Ingest(period), IngestStatus::kAccepted);
+  }
+  for (int u = 0; u < 1500; ++u) dut.UpdateManagerCritic();
+  nn::Matrix in(6, 2);  // [obs; context; goal]: the missed goal, the achieved one
+  in.col(0) << 0.f, 0.f, 0.f, 0.f, goal[0], goal[1];
+  in.col(1) << 0.f, 0.f, 0.f, 0.f, 10 * slow[0], 10 * slow[1];
+  const nn::Matrix q = dut.manager()->critic1().Forward(in);
+  EXPECT_LT(q(0, 0), q(0, 1) - 10.f) << "Q(missed) " << q(0, 0) << ", Q(achieved) " << q(0, 1);
+}
+
 }  // namespace
 }  // namespace cher::rl
