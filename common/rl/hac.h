@@ -37,7 +37,8 @@ int BuildHacManagerBatch(const ManagerBatch& in, const GoalSpace& goals, double 
                          double threshold, ManagerBatch* out);
 
 /// The penalty of a missed subgoal test whose period earned `period_reward` (scaled sum):
-/// min(period_reward, 0) / (1 − gamma). @pre 0 ≤ gamma < 1.
+/// min(period_reward, 0) / (1 − gamma). A period that earned 0 or more gives 0, earning nothing
+/// forever, the lowest value only where rewards are never negative. @pre 0 ≤ gamma < 1.
 float HacPenalty(float period_reward, double gamma);
 
 }  // namespace cher::rl
