@@ -3,7 +3,6 @@
 // budget is part of the figure) beside the same work done in one process by rl::InProcessDriver
 // on the run's own resolved config, and beside the learner alone: the run's journal replayed
 // (the same chunks, the same updates, checked record by record, no actors).
-#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <optional>
@@ -15,7 +14,6 @@
 #include "common/config/run_config.h"
 #include "common/envs/registry.h"
 #include "common/rl/inprocess_driver.h"
-#include "common/util/check.h"
 #include "learner/replay.h"
 
 namespace cher::bench {
