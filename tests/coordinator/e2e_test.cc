@@ -94,7 +94,7 @@ TEST(E2eTest, KilledActorAndLearnerAreRestartedAndTheRunFinishes) {
   TempDir dir;
   const fs::path out = dir.path() / "runs";
   const pid_t pid = Launch(kBin.string() +
-                               "/cher-coordinator train --env point-maze --algo cher --steps 6000 "
+                               "/cher-coordinator train --env point-maze --algo cher --steps 12000 "
                                "--actors 2 --set exploration.random_steps=500 --set "
                                "algo.learning_starts=500 --set learner.checkpoint_every_steps=1000 "
                                "--set eval.every_steps=2000 --set eval.episodes=2 --out " +
@@ -111,15 +111,21 @@ TEST(E2eTest, KilledActorAndLearnerAreRestartedAndTheRunFinishes) {
       << ReadFile(dir.path() / "train.log");
   ASSERT_TRUE(WaitUntil(
       [&] { return CsvTable::Read((run / "progress.csv").string()).rows().size() >= 2; }, 120));
-  ASSERT_EQ(::kill(RunningPid(run, "actor-0"), SIGKILL), 0);
+  // the run is long enough (≈ 15 s at 800 steps/s) that both are still running; a pid of 0 would
+  // signal this test's own process group
+  const pid_t actor = RunningPid(run, "actor-0");
+  ASSERT_GT(actor, 0) << "the run ended before the actor could be killed";
+  ASSERT_EQ(::kill(actor, SIGKILL), 0);
   ASSERT_TRUE(WaitUntil([&] { return fs::exists(run / "checkpoints" / "latest.ckpt"); }, 120));
-  ASSERT_EQ(::kill(RunningPid(run, "learner"), SIGKILL), 0);
+  const pid_t learner = RunningPid(run, "learner");
+  ASSERT_GT(learner, 0) << "the run ended before the learner could be killed";
+  ASSERT_EQ(::kill(learner, SIGKILL), 0);
   const int code = WaitExit(pid, 240);
   ASSERT_EQ(code, 0) << ReadFile(dir.path() / "train.log");
   const json summary = json::parse(ReadFile(run / "summary.json"));
   EXPECT_GE(summary["restarts"]["actor-0"].get<int>(), 1);
   EXPECT_GE(summary["restarts"]["learner"].get<int>(), 1);
-  EXPECT_GE(summary["steps"].get<double>(), 6000.0);
+  EXPECT_GE(summary["steps"].get<double>(), 12000.0);
 }
 
 }  // namespace

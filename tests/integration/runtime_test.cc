@@ -127,33 +127,52 @@ TEST(RuntimeTest, RestartedActorIsNotStitched) {
   EXPECT_EQ(incarnations, 2);
 }
 
+// The step of the newest "checkpoint at step N" line in a learner log, or -1.
+int64_t LastCheckpointStep(const std::string& log) {
+  const std::string marker = "checkpoint at step ";
+  const size_t at = log.rfind(marker);
+  return at == std::string::npos ? -1 : std::stoll(log.substr(at + marker.size()));
+}
+
 TEST(RuntimeTest, KilledLearnerResumesFromCheckpoint) {
-  TestRun run(Config(5000));
+  TestRun run(Config(kOpenEndedSteps));
   StartAll(run);
-  // kill the learner after its second checkpoint
+  // kill the learner once it has checkpointed past 2000 steps and logged progress
   ASSERT_TRUE(run.WaitFor(
       [&] {
-        const std::string log = run.Log("learner");
-        return log.find("checkpoint at step 2") != std::string::npos;
+        return LastCheckpointStep(run.Log("learner")) >= 2000 &&
+               !ReadCsv(run.run_dir() + "/progress.csv").empty();
       },
       90))
       << run.Log("learner");
   run.Signal("learner", SIGKILL);
   EXPECT_EQ(run.Wait("learner", 5), 128 + SIGKILL);
+  const int64_t checkpoint_step = LastCheckpointStep(run.Log("learner"));
   const CsvRows before = ReadCsv(run.run_dir() + "/progress.csv");
   ASSERT_FALSE(before.empty());
   run.Start("learner", {"--resume"});
-  ExpectAllExitCleanly(run, 120);
+  // training continues from the checkpoint, well past it
+  EXPECT_TRUE(run.WaitFor(
+      [&] {
+        const CsvRows rows = ReadCsv(run.run_dir() + "/progress.csv");
+        return rows.size() > before.size() && Int(rows.back(), "steps") >= checkpoint_step + 2000;
+      },
+      90))
+      << run.Log("learner");
+  run.Signal("learner", SIGTERM);
+  ExpectAllExitCleanly(run, 30);
   const std::string log = run.Log("learner");
-  EXPECT_NE(log.find("(resumed at step 2"), std::string::npos) << log;
-  // counters continued: no progress row after the resume restarts from zero
+  EXPECT_NE(log.find("(resumed at step " + std::to_string(checkpoint_step) + ")"),
+            std::string::npos)
+      << log;
+  // counters continued: no progress row after the resume restarts from zero (updates start at
+  // learning_starts = 500 steps, one per step)
   const CsvRows after = ReadCsv(run.run_dir() + "/progress.csv");
   ASSERT_GT(after.size(), before.size());
   for (size_t i = before.size(); i < after.size(); ++i) {
-    EXPECT_GE(Int(after[i], "steps"), 2000);
-    EXPECT_GE(Int(after[i], "updates_worker"), 1000);
+    EXPECT_GE(Int(after[i], "steps"), checkpoint_step);
+    EXPECT_GE(Int(after[i], "updates_worker"), checkpoint_step - 500);
   }
-  EXPECT_GE(Int(after.back(), "steps"), 5000);
   // the actors followed the new incarnation's weights (its versions restart at 1)
   for (const auto& row : ActorRows(run)) EXPECT_GT(Int(row, "chunks"), 0);
 }
