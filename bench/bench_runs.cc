@@ -8,6 +8,7 @@
 #include "bench/child_process.h"
 #include "common/util/check.h"
 #include "coordinator/csv_table.h"
+#include "coordinator/train.h"
 
 namespace cher::bench {
 
@@ -27,7 +28,7 @@ ScratchDir::~ScratchDir() {
 
 fs::path Train(const fs::path& parent, const std::string& env, int actors, int64_t steps,
                const std::vector<std::string>& sets) {
-  std::vector<std::string> argv = {ExecutableDir() + "/cher-coordinator",
+  std::vector<std::string> argv = {coordinator::ExecutableDirectory() + "/cher-coordinator",
                                    "train",
                                    "--env",
                                    env,

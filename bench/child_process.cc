@@ -8,7 +8,6 @@
 
 #include <cerrno>
 #include <cstring>
-#include <filesystem>
 
 #include "common/util/check.h"
 
@@ -116,10 +115,6 @@ int RunProgram(const std::vector<std::string>& argv, const std::string& log_path
   while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
   }
   return ExitCode(status);
-}
-
-std::string ExecutableDir() {
-  return std::filesystem::read_symlink("/proc/self/exe").parent_path().string();
 }
 
 }  // namespace cher::bench

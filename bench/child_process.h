@@ -51,7 +51,4 @@ std::string ReadLineFrom(int fd);
 /// process. @throws cher::Error when it cannot be started.
 int RunProgram(const std::vector<std::string>& argv, const std::string& log_path);
 
-/// The directory holding this executable (cher-bench's bin/, where its sibling binaries are).
-std::string ExecutableDir();
-
 }  // namespace cher::bench
