@@ -4,6 +4,14 @@ include_guard(GLOBAL)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(GTest REQUIRED)
+# MuJoCo's CMake config calls find_dependency(OpenGL), but libmujoco-dev does not pull in the
+# OpenGL development files; found here first so a missing one names the packages to install.
+find_package(OpenGL QUIET)
+if(NOT OpenGL_FOUND)
+  message(FATAL_ERROR "OpenGL development files not found (MuJoCo's CMake config needs them): "
+                      "install the Debian packages 'libgl-dev', 'libglx-dev' and 'libopengl-dev' "
+                      "(deploy/cher does this when run as root)")
+endif()
 find_package(mujoco 2.2 REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
