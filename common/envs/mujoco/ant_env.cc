@@ -16,10 +16,14 @@ namespace {
 
 constexpr int kFrameSkip = 5;
 constexpr int kOwnState = 30;  // qpos 15 + qvel 14 + 0.001·t
-constexpr int kBodies = 9;     // torso and two segments per leg (the world body is left out)
-constexpr double kWallHalfHeight = 1.0;
+constexpr int kBodies = 13;    // torso and, per leg, the fixed hip, thigh and foot (not the world)
+// wall heights and the Gather arena as h-baselines builds them (docs/FIDELITY.md): Ant Maze's
+// blocks are 4 tall, Four Rooms' 1; Gather's four walls stand at ±(activity range 6 + 1)
+constexpr double kMazeWallHalfHeight = 2.0;
+constexpr double kFourRoomsWallHalfHeight = 0.5;
+constexpr double kGatherWallHalfHeight = 1.0;
 constexpr double kMazeSuccessRadius = 5.0;
-constexpr double kGatherArenaWall = 11.0;  // wall centres at ±11
+constexpr double kGatherArenaWall = 7.0;
 constexpr double kGatherCatchRange = 1.0;
 constexpr int kSensorBins = 10;
 constexpr double kSensorRange = 6.0;
@@ -28,6 +32,11 @@ constexpr double kFallLow = 0.3;
 constexpr double kFallHigh = 1.0;
 constexpr double kResetPositionNoise = 0.1;
 constexpr double kResetVelocityNoise = 0.1;
+// Gather's ant is rllab's: it starts from the model's init_qpos numeric (torso at 0.55, ankles
+// at ±1 rad), with N(0, 0.01) on qpos and N(0, 0.1) on qvel
+constexpr double kGatherStartHeight = 0.55;
+constexpr double kGatherStartAnkle = 1.0;
+constexpr double kGatherResetPositionNoise = 0.01;
 
 // info layout: "success" first, then per-task values
 enum MazeInfo { kMazeSuccess, kMazeDistance };
@@ -88,18 +97,6 @@ EnvSpec AntSpec(AntTask task, bool contact_forces) {
   return spec;
 }
 
-std::string AntModel(AntTask task) {
-  switch (task) {
-    case AntTask::kMaze:
-      return AntXml(MazeLayout::UMaze(8.0).WallBoxes(), kWallHalfHeight);
-    case AntTask::kFourRooms:
-      return AntXml(MazeLayout::FourRooms(2.0).WallBoxes(), kWallHalfHeight);
-    case AntTask::kGather:
-      return AntXml(GatherWalls(), kWallHalfHeight);
-  }
-  return {};
-}
-
 bool ContactForcesOption(const EnvOptions& options) {
   const auto it = options.params.find("contact_forces");
   if (it == options.params.end()) return false;
@@ -110,8 +107,20 @@ bool ContactForcesOption(const EnvOptions& options) {
 
 }  // namespace
 
+std::string AntTaskXml(AntTask task) {
+  switch (task) {
+    case AntTask::kMaze:
+      return AntXml(MazeLayout::UMaze(8.0).WallBoxes(), kMazeWallHalfHeight);
+    case AntTask::kFourRooms:
+      return AntXml(MazeLayout::FourRooms(2.0).WallBoxes(), kFourRoomsWallHalfHeight);
+    case AntTask::kGather:
+      return AntXml(GatherWalls(), kGatherWallHalfHeight);
+  }
+  return {};
+}
+
 AntEnv::AntEnv(AntTask task, const EnvOptions& options)
-    : MujocoEnvironment(AntSpec(task, ContactForcesOption(options)), AntModel(task), kFrameSkip,
+    : MujocoEnvironment(AntSpec(task, ContactForcesOption(options)), AntTaskXml(task), kFrameSkip,
                         {{"contact_forces", 0.0}}, options),
       task_(task),
       contact_forces_(ContactForcesOption(options)) {
@@ -124,9 +133,20 @@ AntEnv::AntEnv(AntTask task, const EnvOptions& options)
 void AntEnv::ResetTask(Rng& rng) {
   const mjModel* m = sim().model();
   mjData* d = sim().data();
-  // the model's initial pose with noise; the quaternion is renormalised
-  for (int i = 0; i < m->nq; ++i) {
-    d->qpos[i] = m->qpos0[i] + rng.Uniform(-kResetPositionNoise, kResetPositionNoise);
+  // the model's initial pose with noise (Gather: rllab's pose); the quaternion is renormalised
+  if (task_ == AntTask::kGather) {
+    for (int i = 0; i < m->nq; ++i) {
+      double base = m->qpos0[i];
+      if (i == 2) base = kGatherStartHeight;
+      // ankles (qpos 8, 10, 12, 14) of legs 1 and 4 bend down at +1 rad, of legs 2 and 3 at −1
+      if (i >= 7 && (i - 7) % 2 == 1)
+        base = (i == 8 || i == 14) ? kGatherStartAnkle : -kGatherStartAnkle;
+      d->qpos[i] = base + rng.Normal(0.0, kGatherResetPositionNoise);
+    }
+  } else {
+    for (int i = 0; i < m->nq; ++i) {
+      d->qpos[i] = m->qpos0[i] + rng.Uniform(-kResetPositionNoise, kResetPositionNoise);
+    }
   }
   const double norm = std::sqrt(d->qpos[3] * d->qpos[3] + d->qpos[4] * d->qpos[4] +
                                 d->qpos[5] * d->qpos[5] + d->qpos[6] * d->qpos[6]);
@@ -147,12 +167,13 @@ void AntEnv::ResetTask(Rng& rng) {
       break;
     }
     case AntTask::kGather: {
-      // distinct even coordinates in [−10, 10]², none at the ant's start
+      // distinct even coordinates in {−6, …, 4}² (rllab's randint(−3, 3)·2, whose upper end is
+      // exclusive), none within 2 of the ant's start; apples first, then bombs
       int placed = 0;
       while (placed < 2 * kGatherObjectsPerKind) {
-        const double x = 2.0 * static_cast<double>(rng.Below(11)) - 10.0;
-        const double y = 2.0 * static_cast<double>(rng.Below(11)) - 10.0;
-        if (x == 0.0 && y == 0.0) continue;
+        const double x = 2.0 * static_cast<double>(rng.Below(6)) - 6.0;
+        const double y = 2.0 * static_cast<double>(rng.Below(6)) - 6.0;
+        if (x * x + y * y < 4.0) continue;
         bool taken = false;
         for (int k = 0; k < placed; ++k) taken |= objects_[k].x == x && objects_[k].y == y;
         if (taken) continue;
@@ -189,7 +210,7 @@ void AntEnv::EvaluateStep(StepOutcome* out) {
   double reward = 0.0;
   for (GatherObject& object : objects_) {
     if (object.collected) continue;
-    if (std::hypot(qpos[0] - object.x, qpos[1] - object.y) <= kGatherCatchRange) {
+    if (std::hypot(qpos[0] - object.x, qpos[1] - object.y) < kGatherCatchRange) {
       object.collected = true;
       reward += object.apple ? 1.0 : -1.0;
       ++(object.apple ? apples_ : bombs_);

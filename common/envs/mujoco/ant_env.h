@@ -3,6 +3,7 @@
 /// The ant tasks of the paper: Ant Maze, Ant Four Rooms and Ant Gather (DESIGN.md §7).
 
 #include <array>
+#include <string>
 #include <vector>
 
 #include "common/envs/mujoco/mujoco_environment.h"
@@ -12,9 +13,12 @@ namespace cher::envs {
 /// Which ant task.
 enum class AntTask { kMaze, kFourRooms, kGather };
 
+/// The MuJoCo model of `task`: the ant and the task's walls.
+std::string AntTaskXml(AntTask task);
+
 /// The 8-joint ant in one of the tasks. The worker observation is the ant's own state in every
 /// task — qpos (15), qvel (14), 0.001·t, and with option "contact_forces" = 1 the external contact
-/// forces of its 9 bodies clipped to ±1 (54 more) — so one worker fits all three; the target (the
+/// forces of its 13 bodies clipped to ±1 (78 more) — so one worker fits all three; the target (the
 /// mazes) or the range sensors (Gather) are context for the manager only. Goals are qpos[0:15],
 /// relative.
 class AntEnv final : public MujocoEnvironment {

@@ -40,17 +40,19 @@ MazeLayout MazeLayout::UMaze(double block_size) {
 }
 
 MazeLayout MazeLayout::FourRooms(double block_size) {
+  // h-baselines' FourRooms grid (hbaselines/envs/efficient_hrl/maze_env_utils.py, construct_maze),
+  // row i at y = 2·(i − 1), column j at x = 2·(j − 1): its doorways are not symmetric
   return MazeLayout({"#############",  //
                      "#r....#.....#",  //
-                     "#.....#.....#",  //
                      "#...........#",  //
                      "#...........#",  //
                      "#.....#.....#",  //
-                     "###..###..###",  //
+                     "#.....#.....#",  //
+                     "##..###.....#",  //
+                     "#.....###..##",  //
                      "#.....#.....#",  //
                      "#...........#",  //
                      "#...........#",  //
-                     "#.....#.....#",  //
                      "#.....#.....#",  //
                      "#############"},
                     block_size);

@@ -15,25 +15,30 @@ void WriteWalls(std::ostringstream& xml, const std::vector<WallBox>& walls, doub
   }
 }
 
-// One leg: the hip hinge (about z) at the torso's edge in direction (dx, dy), the upper segment,
-// then the ankle hinge about the horizontal axis across the leg and the lower segment.
+// One leg as in h-baselines' assets/ant.xml: a body welded to the torso holding the fixed hip
+// capsule (aux_<k>_geom, torso centre → hip), then the hip hinge (about z) with the thigh, then
+// the ankle hinge about the horizontal axis across the leg with the foot.
 void WriteLeg(std::ostringstream& xml, int index, double dx, double dy, double ankle_lo,
               double ankle_hi) {
   // about (−dy, dx, 0) a positive angle turns the leg down; a leg whose range is negative gets
   // the opposite axis, so that every leg bends down inside its range
   const double sign = ankle_lo > 0.0 ? 1.0 : -1.0;
-  xml << "      <body name=\"thigh_" << index << "\" pos=\"" << 0.2 * dx << ' ' << 0.2 * dy
-      << " 0\">\n"
-      << "        <joint name=\"hip_" << index
-      << "\" type=\"hinge\" axis=\"0 0 1\" range=\"-30 30\"/>\n"
-      << "        <geom name=\"thigh_geom_" << index << "\" type=\"capsule\" fromto=\"0 0 0 "
+  xml << "      <body name=\"leg_" << index << "\" pos=\"0 0 0\">\n"
+      << "        <geom name=\"aux_geom_" << index << "\" type=\"capsule\" fromto=\"0 0 0 "
       << 0.2 * dx << ' ' << 0.2 * dy << " 0\" size=\"0.08\"/>\n"
-      << "        <body name=\"shin_" << index << "\" pos=\"" << 0.2 * dx << ' ' << 0.2 * dy
+      << "        <body name=\"thigh_" << index << "\" pos=\"" << 0.2 * dx << ' ' << 0.2 * dy
       << " 0\">\n"
-      << "          <joint name=\"ankle_" << index << "\" type=\"hinge\" axis=\"" << -sign * dy
+      << "          <joint name=\"hip_" << index
+      << "\" type=\"hinge\" axis=\"0 0 1\" range=\"-30 30\"/>\n"
+      << "          <geom name=\"thigh_geom_" << index << "\" type=\"capsule\" fromto=\"0 0 0 "
+      << 0.2 * dx << ' ' << 0.2 * dy << " 0\" size=\"0.08\"/>\n"
+      << "          <body name=\"shin_" << index << "\" pos=\"" << 0.2 * dx << ' ' << 0.2 * dy
+      << " 0\">\n"
+      << "            <joint name=\"ankle_" << index << "\" type=\"hinge\" axis=\"" << -sign * dy
       << ' ' << sign * dx << " 0\" range=\"" << ankle_lo << ' ' << ankle_hi << "\"/>\n"
-      << "          <geom name=\"shin_geom_" << index << "\" type=\"capsule\" fromto=\"0 0 0 "
+      << "            <geom name=\"shin_geom_" << index << "\" type=\"capsule\" fromto=\"0 0 0 "
       << 0.4 * dx << ' ' << 0.4 * dy << " 0\" size=\"0.08\"/>\n"
+      << "          </body>\n"
       << "        </body>\n"
       << "      </body>\n";
 }
@@ -66,7 +71,8 @@ std::string AntXml(const std::vector<WallBox>& walls, double wall_half_height) {
   xml << "    </body>\n"
       << "  </worldbody>\n"
       << "  <actuator>\n";
-  for (int i = 1; i <= 4; ++i) {
+  // h-baselines' actuator order: leg 4 first, then legs 1, 2, 3
+  for (int i : {4, 1, 2, 3}) {
     xml << "    <motor joint=\"hip_" << i << "\"/>\n"
         << "    <motor joint=\"ankle_" << i << "\"/>\n";
   }

@@ -67,6 +67,8 @@ void MujocoEnvironment::Reset(uint64_t seed, Observation* obs) {
   Rng rng(seed);
   sim_->ResetData();
   ResetTask(rng);
+  reset_qpos_.assign(sim_->data()->qpos, sim_->data()->qpos + sim_->model()->nq);
+  reset_qvel_.assign(sim_->data()->qvel, sim_->data()->qvel + sim_->model()->nv);
   const char* fault = sim_->Forward();
   CHER_THROW_UNLESS(fault == nullptr, spec_.name, ": the initial state failed (", fault,
                     "): ", sim_->last_message());

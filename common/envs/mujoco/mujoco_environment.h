@@ -53,6 +53,13 @@ class MujocoEnvironment : public Environment {
   /// The controls MuJoCo received in the last step (after clipping and scaling).
   std::span<const double> ctrl() const;
 
+  /// The state the last reset wrote before MuJoCo's forward pass, which renormalises the free
+  /// joint's quaternion in place (not idempotently to the last bit): a bare simulator started
+  /// from these values repeats the episode exactly, one started from qpos() may not.
+  std::span<const double> reset_qpos() const { return reset_qpos_; }
+  /// The velocities of that state.
+  std::span<const double> reset_qvel() const { return reset_qvel_; }
+
   /// Test hook: overwrites the state, recomputes the info values (without reward) and writes the
   /// observation, as if the simulator had arrived there. @throws cher::Error for wrong sizes.
   void SetStateForTest(std::span<const double> qpos, std::span<const double> qvel,
@@ -103,6 +110,8 @@ class MujocoEnvironment : public Environment {
   std::unique_ptr<internal::MujocoSim> sim_;
   std::string model_xml_;
   std::map<std::string, double> params_;
+  std::vector<double> reset_qpos_;
+  std::vector<double> reset_qvel_;
   int frame_skip_ = 1;
   int elapsed_steps_ = 0;
   int eval_index_ = -1;

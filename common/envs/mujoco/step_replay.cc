@@ -22,8 +22,8 @@ StepReplay::StepReplay(MujocoEnvironment& env, int64_t steps, uint64_t seed)
       env_.Reset(++episode_seed, &obs);
       episodes_.push_back({t,
                            episode_seed,
-                           {env_.qpos().begin(), env_.qpos().end()},
-                           {env_.qvel().begin(), env_.qvel().end()}});
+                           {env_.reset_qpos().begin(), env_.reset_qpos().end()},
+                           {env_.reset_qvel().begin(), env_.reset_qvel().end()}});
       start = false;
     }
     std::vector<double> action(spec.action_dim());

@@ -3,6 +3,7 @@
 cher_add_test(envs_mujoco_test
   SOURCES
     ant_env_test.cc
+    ant_model_test.cc
     maze_layout_test.cc
     mujoco_envs_test.cc
     mujoco_sim_test.cc

@@ -69,13 +69,14 @@ TEST(AntEnvTest, ContactForcesAreAppendedAndClipped) {
   options.params["contact_forces"] = 1.0;
   AntEnv dut(AntTask::kGather, options);
   Observation obs = Observation::For(dut.spec());
-  ASSERT_EQ(dut.spec().obs_dim, 84);
+  ASSERT_EQ(dut.spec().obs_dim, 30 + 6 * 13);
   dut.Reset(1, &obs);
   const std::vector<double> zero(8, 0.0);
   double largest = 0.0;
   for (int t = 0; t < 20; ++t) {
     dut.Step(zero, &obs);
-    for (int i = 30; i < 84; ++i) largest = std::max(largest, std::abs(obs.worker[i]));
+    for (int i = 30; i < dut.spec().obs_dim; ++i)
+      largest = std::max(largest, std::abs(obs.worker[i]));
   }
   // the feet carry the ant's weight, so some force saturates the ±1 clip
   EXPECT_DOUBLE_EQ(largest, 1.0);
@@ -216,7 +217,7 @@ TEST(AntEnvTest, GatherCountsApplesAndBombsAlongAPath) {
                          {0, 6, true, false},
                          {-6, 0, false, false}});
   double total = 0.0;
-  for (double x = 0.5; x <= 8.0; x += 0.5) {
+  for (double x = 0.5; x <= 6.0; x += 0.5) {  // the arena's wall stands at x = 7
     pose.qpos[0] = x;
     pose.qpos[1] = 0.0;
     dut.SetStateForTest(pose.qpos, pose.qvel, &obs);
@@ -268,9 +269,12 @@ TEST(AntEnvTest, GatherObjectsAreFreshEvenCoordinatesAtEachReset) {
     EXPECT_FALSE(o.collected);
     EXPECT_EQ(std::fmod(o.x, 2.0), 0.0);
     EXPECT_EQ(std::fmod(o.y, 2.0), 0.0);
-    EXPECT_LE(std::abs(o.x), 10.0);
-    EXPECT_LE(std::abs(o.y), 10.0);
-    EXPECT_FALSE(o.x == 0.0 && o.y == 0.0);
+    // rllab's randint(−3, 3)·2: {−6, …, 4}, nothing within 2 of the start
+    EXPECT_GE(o.x, -6.0);
+    EXPECT_LE(o.x, 4.0);
+    EXPECT_GE(o.y, -6.0);
+    EXPECT_LE(o.y, 4.0);
+    EXPECT_GE(o.x * o.x + o.y * o.y, 4.0);
     for (size_t j = 0; j < i; ++j) EXPECT_FALSE(o.x == first[j].x && o.y == first[j].y);
     moved |= o.x != second[i].x || o.y != second[i].y;
   }

@@ -1,6 +1,9 @@
 // Tests common/envs/mujoco/maze_layout.cc: cell coordinates, wall boxes, layout checks.
 #include "common/envs/mujoco/maze_layout.h"
 
+#include <set>
+#include <utility>
+
 #include <gtest/gtest.h>
 
 #include "common/util/check.h"
@@ -43,17 +46,28 @@ TEST(MazeLayoutTest, WallBoxesCoverExactlyTheWallCells) {
   }
 }
 
-TEST(MazeLayoutTest, FourRoomsCornersAndDoorways) {
+TEST(MazeLayoutTest, FourRoomsIsTheAuthorsGridCellByCell) {
+  // h-baselines' FourRooms (maze_env_utils.py): a 13 × 13 border, and these interior walls
+  // (row, col); the start is cell (1, 1)
+  const std::set<std::pair<int, int>> interior = {{1, 6},  {4, 6}, {5, 6}, {6, 1}, {6, 4},
+                                                  {6, 5},  {6, 6}, {7, 6}, {7, 7}, {7, 8},
+                                                  {7, 11}, {8, 6}, {11, 6}};
   const MazeLayout dut = MazeLayout::FourRooms(2.0);
-  // corners (0,0), (20,0), (0,20), (20,20) are free; the centre cross is wall except doorways
-  EXPECT_TRUE(dut.DiscIsFree(0.0, 0.0, 0.9));
-  EXPECT_TRUE(dut.DiscIsFree(20.0, 0.0, 0.9));
-  EXPECT_TRUE(dut.DiscIsFree(0.0, 20.0, 0.9));
-  EXPECT_TRUE(dut.DiscIsFree(20.0, 20.0, 0.9));
-  EXPECT_FALSE(dut.DiscIsFree(10.0, 10.0, 0.1));
-  EXPECT_FALSE(dut.DiscIsFree(10.0, 0.0, 0.1));
-  EXPECT_TRUE(dut.DiscIsFree(10.0, 5.0, 1.9));  // a doorway four units wide
-  EXPECT_TRUE(dut.DiscIsFree(5.0, 10.0, 1.9));
+  for (int i = 0; i < 13; ++i) {
+    for (int j = 0; j < 13; ++j) {
+      const bool border = i == 0 || j == 0 || i == 12 || j == 12;
+      EXPECT_EQ(dut.IsWall(i, j), border || interior.contains({i, j})) << "cell " << i << ", " << j;
+    }
+  }
+  EXPECT_TRUE(dut.IsWall(13, 0));  // outside the grid
+  EXPECT_DOUBLE_EQ(dut.CellX(1), 0.0);
+  EXPECT_DOUBLE_EQ(dut.CellY(1), 0.0);
+  EXPECT_DOUBLE_EQ(dut.CellX(11), 20.0);
+  EXPECT_DOUBLE_EQ(dut.CellY(11), 20.0);
+  // the evaluation corners are free
+  for (const auto& [x, y] : {std::pair{0.0, 20.0}, {20.0, 0.0}, {20.0, 20.0}}) {
+    EXPECT_TRUE(dut.DiscIsFree(x, y, 0.9)) << x << ", " << y;
+  }
 }
 
 TEST(MazeLayoutTest, BadLayoutsAreErrors) {
