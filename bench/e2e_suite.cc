@@ -25,6 +25,9 @@ constexpr int64_t kDefaultRunSteps = 6000;  // 5000 of them learning, after lear
 // acting starts from the policy well inside the run (the shipped ant configs act randomly for
 // their first 10 000 steps, which would leave policy inference out of the figure)
 constexpr char kRandomSteps[] = "exploration.random_steps=2000";
+// learning from step 1 000, as when these rows were first measured (the shipped default now
+// follows the authors: no updates during the random steps)
+constexpr char kLearningStarts[] = "algo.learning_starts=1000";
 
 // The same run's work in one process: its resolved config, one acting loop, evaluations at the
 // same steps (those below the budget; the run's final evaluation is outside its timing too).
@@ -64,8 +67,8 @@ std::vector<BenchRow> RunE2eSuite(const BenchOptions& options) {
       const std::string name = "e2e_" + env + "_" + std::to_string(actors) + "actors";
       std::fprintf(stderr, "cher-bench e2e: %s, %lld steps\n", name.c_str(),
                    static_cast<long long>(steps));
-      const fs::path run =
-          Train(scratch.path() / name, env, actors, steps, {std::string(kRandomSteps)});
+      const fs::path run = Train(scratch.path() / name, env, actors, steps,
+                                 {std::string(kRandomSteps), std::string(kLearningStarts)});
       const RunRates rates = WholeRunRates(run, steps);
       if (!in_process) {
         std::fprintf(stderr, "cher-bench e2e: %s in one process\n", env.c_str());

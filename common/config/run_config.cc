@@ -262,11 +262,13 @@ RunConfig ParseRunConfig(const std::string& text, const std::string& source) {
   algo.Get("meta_period", &c.algo.meta_period);
   algo.Get("batch_size", &c.algo.batch_size);
   algo.Get("buffer_transitions", &c.algo.buffer_transitions);
+  const bool learning_starts_set = algo.Has("learning_starts");
   algo.Get("learning_starts", &c.algo.learning_starts);
   algo.Get("updates_per_step", &c.algo.updates_per_step);
   algo.Get("worker_actor_every", &c.algo.worker_actor_every);
   algo.Get("manager_critic_every", &c.algo.manager_critic_every);
   algo.Get("manager_actor_every", &c.algo.manager_actor_every);
+  algo.Get("worker_bootstraps_at_termination", &c.algo.worker_bootstraps_at_termination);
   c.lambda_set = algo.Has("lambda");
   algo.Get("lambda", &c.algo.lambda);
   algo.GetOptional("delta", &c.algo.delta);
@@ -291,6 +293,8 @@ RunConfig ParseRunConfig(const std::string& text, const std::string& source) {
   exploration.Get("noise", &c.exploration.noise);
   exploration.Finish();
   c.algo.hiro_action_noise = c.exploration.noise;  // HIRO scores the actions the actors noised
+  // h-baselines updates nothing during its random steps
+  if (!learning_starts_set) c.algo.learning_starts = c.exploration.random_steps;
 
   Section actor = top.Sub("actor");
   actor.Get("chunk_steps", &c.actor.chunk_steps);
@@ -427,7 +431,9 @@ std::string ToToml(const RunConfig& c) {
       << "updates_per_step = " << Number(a.updates_per_step) << "\n"
       << "worker_actor_every = " << a.worker_actor_every << "\n"
       << "manager_critic_every = " << a.manager_critic_every << "\n"
-      << "manager_actor_every = " << a.manager_actor_every << "\n";
+      << "manager_actor_every = " << a.manager_actor_every << "\n"
+      << "worker_bootstraps_at_termination = "
+      << (a.worker_bootstraps_at_termination ? "true" : "false") << "\n";
   if (a.delta) {
     out << "delta = " << Number(*a.delta) << "\n";
   } else if (a.algo == rl::Algo::kCher) {

@@ -49,12 +49,19 @@ struct RlConfig {
   int meta_period = 10;  ///< k: worker steps per manager goal
   int batch_size = 128;
   int64_t buffer_transitions = 200000;  ///< worker transitions held (as meta-periods of k)
-  int64_t learning_starts = 1000;       ///< worker transitions in replay before updates start
-  double updates_per_step = 1.0;        ///< worker critic updates per ingested environment step
-  int worker_actor_every = 2;           ///< worker actor and targets every this many critic updates
-  int manager_critic_every = 10;        ///< manager critic every this many environment steps
-  int manager_actor_every = 20;         ///< manager actor and targets every this many steps
-  double reward_scale = 1.0;            ///< applied once to the environment reward
+  /// Worker transitions in replay before updates start. A run's config resolves it to
+  /// exploration.random_steps unless set (h-baselines: no updates during the random steps).
+  int64_t learning_starts = 1000;
+  double updates_per_step = 1.0;  ///< worker critic updates per ingested environment step
+  int worker_actor_every = 2;     ///< worker actor and targets every this many critic updates
+  int manager_critic_every = 10;  ///< manager critic every this many environment steps
+  /// Manager actor and targets every this many steps: 10, as the authors' code ran (its flag
+  /// bug); the paper says 20 (docs/FIDELITY.md).
+  int manager_actor_every = 10;
+  double reward_scale = 1.0;  ///< applied once to the environment reward
+  /// The goal-conditioned worker keeps its bootstrap at environment terminations (h-baselines;
+  /// see HierarchicalReplay). false cuts it there like the manager's.
+  bool worker_bootstraps_at_termination = true;
   Td3Config worker;
   Td3Config manager;
 

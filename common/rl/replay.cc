@@ -23,11 +23,12 @@ void CopyColumn(const std::vector<float>& src, int64_t row, int n, nn::Matrix* d
 
 HierarchicalReplay::HierarchicalReplay(const TaskShape& shape, const GoalSpace& goals,
                                        int meta_period, int64_t capacity_transitions,
-                                       double reward_scale)
+                                       double reward_scale, bool worker_bootstraps_at_termination)
     : shape_(shape),
       goals_(goals),
       k_(meta_period),
       reward_scale_(reward_scale),
+      worker_cuts_at_termination_(shape.goal_dim == 0 || !worker_bootstraps_at_termination),
       capacity_periods_(capacity_transitions / meta_period) {
   CHER_THROW_UNLESS(capacity_periods_ >= 1, "replay capacity ", capacity_transitions,
                     " holds no period of ", meta_period, " steps");
@@ -223,7 +224,7 @@ void HierarchicalReplay::SampleWorker(int batch_size, Rng& rng, WorkerBatch* b) 
     }
     CopyColumn(action_, row, s.action_dim, &b->action, col);
     b->reward(0, col) = worker_reward_[row];
-    b->not_done(0, col) = done_[row] ? 0.f : 1.f;
+    b->not_done(0, col) = done_[row] && worker_cuts_at_termination_ ? 0.f : 1.f;
   }
 }
 
@@ -264,7 +265,7 @@ void HierarchicalReplay::SampleWorkerHindsight(int batch_size, double fraction, 
     }
     goals_.Transition(obs, goal, next, b->next_state.col(col).data() + s.obs_dim);
     CopyColumn(action_, row, s.action_dim, &b->action, col);
-    b->not_done(0, col) = done_[row] ? 0.f : 1.f;
+    b->not_done(0, col) = done_[row] && worker_cuts_at_termination_ ? 0.f : 1.f;
   }
 }
 

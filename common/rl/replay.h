@@ -73,8 +73,13 @@ enum class IngestStatus { kAccepted, kRejectedDimensions, kRejectedNonFinite, kD
 class HierarchicalReplay {
  public:
   /// @param capacity_transitions worker transitions held (capacity_transitions / k periods).
+  /// @param worker_bootstraps_at_termination the goal-conditioned worker's samples keep their
+  ///   bootstrap at an environment termination (h-baselines; its rewards are negative distances,
+  ///   so a cut would make ending the episode — falling — the worker's cheapest way out of a
+  ///   goal). The manager's samples, and a flat agent's (goal_dim 0), always stop there.
   HierarchicalReplay(const TaskShape& shape, const GoalSpace& goals, int meta_period,
-                     int64_t capacity_transitions, double reward_scale);
+                     int64_t capacity_transitions, double reward_scale,
+                     bool worker_bootstraps_at_termination = true);
 
   /// Validates `chunk` (dimensions, finite values) and appends its steps to the actor's open
   /// period, committing periods as they complete (k steps, or an episode end). A seq gap or a new
@@ -88,7 +93,8 @@ class HierarchicalReplay {
   const IngestCounters& counters() const { return counters_; }
   const TaskShape& shape() const { return shape_; }
 
-  /// Uniform over stored (period, step) pairs. @pre size_transitions() > 0.
+  /// Uniform over stored (period, step) pairs; not_done is 0 only at terminal steps, and for a
+  /// goal-conditioned worker that bootstraps at termination never. @pre size_transitions() > 0.
   void SampleWorker(int batch_size, Rng& rng, WorkerBatch* batch) const;
   /// Uniform over periods, with a uniform step of each; with `whole_periods` also every step's
   /// observation and action (period_obs, period_action, period_length). @pre size_periods() > 0.
@@ -128,6 +134,7 @@ class HierarchicalReplay {
   GoalSpace goals_;
   int k_;
   double reward_scale_;
+  bool worker_cuts_at_termination_;  // false for a goal-conditioned worker that bootstraps
   int64_t capacity_periods_;
   int64_t head_ = 0;  // next period slot to write
   int64_t size_periods_ = 0;
