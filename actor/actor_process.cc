@@ -57,7 +57,7 @@ ActorProcess::ActorProcess(const config::RunConfig& config, int actor_id, bool e
       transport_(std::make_unique<t::LcmTransport>(config.run.lcm_url)),
       reassembler_(t::WeightsReassembler::Options{}),
       policy_(config.algo, task_, config.exploration),
-      rng_(config.run.seed, eval ? 0xe7a1u : static_cast<uint64_t>(actor_id) + 1) {
+      rng_(config.run.seed, eval ? rl::kEvalStream : static_cast<uint64_t>(actor_id) + 1) {
   CheckTask(env_->spec(), config.task);
   t::SubscribeOptions options;
   options.queue_capacity = 512;  // several weights versions of fragments between two polls

@@ -8,3 +8,7 @@ add_executable(cher-bench main.cc nn_suite.cc learner_suite.cc mujoco_suite.cc t
 target_link_libraries(cher-bench PRIVATE cher::bench_row cher::bench_runs cher::nn cher::rl
   cher::util cher::envs cher::envs_mujoco cher::envs_traffic cher::sumo mujoco::mujoco
   cher::config cher::transport cher::learner_core_process cher::coordinator)
+# the Ring Road's reference policies on a run's evaluation episodes (docs/RESULTS.md)
+add_executable(cher-ring-baselines ring_baselines_main.cc)
+target_link_libraries(cher-ring-baselines PRIVATE cher::envs_traffic cher::rl cher::util
+  CLI11::CLI11)

@@ -297,6 +297,15 @@ std::string WriteReport(const std::string& dir) {
       }
     }
   }
+  // settings outside the paper's grids run, but the report says so
+  bool any_note = false;
+  for (const RunSnapshot& r : runs) {
+    for (const std::string& note : r.notes) {
+      if (!any_note) md << "\n## Outside the paper's settings\n\n";
+      any_note = true;
+      md << "* " << r.run_id << ": " << note << "\n";
+    }
+  }
   const fs::path readme = report / "README.md";
   std::ofstream out(readme);
   out << md.str();

@@ -92,6 +92,7 @@ RunSnapshot ReadRunSnapshot(const std::string& dir) {
     s.fixed_lambda = 0.0;
   }
   s.coop_ratio = c.cooperation.coop_ratio;
+  s.notes = config::PaperRangeNotes(c);
 
   const CsvTable progress = CsvTable::Read((root / "progress.csv").string());
   s.steps = progress.Last("steps");

@@ -46,6 +46,8 @@ struct RunSnapshot {
   bool coordinator_alive = false;
   int port = 0;
   std::vector<ProcessEntry> processes;
+  /// Cooperation settings outside the paper's grids (config::PaperRangeNotes).
+  std::vector<std::string> notes;
 
   /// Seconds left at the current rate, when known.
   std::optional<double> eta_s() const;

@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <random>
 #include <set>
 #include <sstream>
@@ -21,6 +22,7 @@
 #include <toml++/toml.h>
 #include <nlohmann/json.hpp>
 
+#include "common/envs/registry.h"
 #include "common/util/check.h"
 #include "coordinator/report.h"
 #include "coordinator/run_files.h"
@@ -111,6 +113,24 @@ class DirLock {
 
 }  // namespace
 
+namespace {
+
+// The paper's ρ for the sweep's environments (EnvSpec::default_coop_ratio), which must agree.
+double PaperCoopRatio(const std::vector<std::string>& envs, const std::string& source) {
+  CHER_THROW_UNLESS(!envs.empty(), source, ": 'sweep.envs' must list at least one env");
+  std::optional<double> rho;
+  for (const std::string& env : envs) {
+    const double r = envs::MakeEnvironment(env)->spec().default_coop_ratio;
+    CHER_THROW_UNLESS(!rho || *rho == r, source, ": coop_ratios = \"paper\" means ρ ", *rho,
+                      " for ", envs.front(), " but ", r, " for ", env,
+                      ": give each its own sweep, or list the ratios");
+    rho = r;
+  }
+  return *rho;
+}
+
+}  // namespace
+
 int DefaultMaxParallel() {
   return std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / 2);
 }
@@ -138,7 +158,15 @@ SweepSpec ParseSweep(const std::string& text, const std::string& source) {
   spec.seeds = ReadList<uint64_t>(*sweep, "seeds", source);
   spec.lambdas = ReadList<double>(*sweep, "lambdas", source);
   spec.deltas = ReadList<double>(*sweep, "deltas", source);
-  spec.coop_ratios = ReadList<double>(*sweep, "coop_ratios", source);
+  const toml::node* coop = sweep->get("coop_ratios");
+  if (coop != nullptr && coop->is_string()) {
+    CHER_THROW_UNLESS(coop->as_string()->get() == "paper", source,
+                      ": 'sweep.coop_ratios' is a list of numbers or \"paper\", got \"",
+                      coop->as_string()->get(), "\"");
+    spec.coop_ratios = {PaperCoopRatio(spec.envs, source)};
+  } else {
+    spec.coop_ratios = ReadList<double>(*sweep, "coop_ratios", source);
+  }
   spec.reference_seeds = ReadList<uint64_t>(*sweep, "reference_seeds", source);
   if (const toml::node* ref = sweep->get("reference")) {
     CHER_THROW_UNLESS(ref->is_string(), source, ": 'sweep.reference' must be a string");
@@ -208,15 +236,17 @@ std::vector<SweepPoint> ExpandSweep(const SweepSpec& spec) {
       }
     }
   }
+  // seed-major: every configuration of seed 0 runs before seed 1, so a sweep stopped part-way
+  // holds complete comparisons of the seeds it reached
   for (const std::string& env : spec.envs) {
-    for (const std::string& algo : spec.algos) {
-      // the λ/δ/ρ dimension belongs to cher; other algorithms are one point per seed
-      const bool cher = algo == "cher";
-      const size_t values = cher ? std::max({spec.lambdas.size(), spec.deltas.size(),
-                                             spec.coop_ratios.size(), size_t{1}})
-                                 : 1;
-      for (size_t v = 0; v < values; ++v) {
-        for (uint64_t seed : spec.seeds) {
+    for (uint64_t seed : spec.seeds) {
+      for (const std::string& algo : spec.algos) {
+        // the λ/δ/ρ dimension belongs to cher; other algorithms are one point per seed
+        const bool cher = algo == "cher";
+        const size_t values = cher ? std::max({spec.lambdas.size(), spec.deltas.size(),
+                                               spec.coop_ratios.size(), size_t{1}})
+                                   : 1;
+        for (size_t v = 0; v < values; ++v) {
           SweepPoint p;
           p.env = env;
           p.algo = algo;

@@ -198,6 +198,7 @@ TrainResult Train(const TrainRequest& request, const TrainOptions& options,
     fs::create_directories(run_dir / "logs");
     log.Open(run_dir / "logs" / "coordinator.log");
     log.Line(std::string(resuming ? "resuming " : "starting ") + config.run.run_id + " on " + url);
+    for (const std::string& note : config::PaperRangeNotes(config)) log.Line("note: " + note);
 
     // 3. the processes
     const std::string config_path = (run_dir / "config.toml").string();

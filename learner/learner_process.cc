@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <thread>
 
@@ -31,12 +32,17 @@ std::vector<std::string> EpisodeColumns(const envs::EnvSpec& task) {
   return columns;
 }
 
+// eval.csv: a success rate only where the task defines success; then the means of its extras
 std::vector<std::string> EvalColumns(const envs::EnvSpec& task) {
-  std::vector<std::string> columns = {"steps", "weights_version", "episodes", "success_rate",
-                                      "average_return"};
-  for (size_t i = 0; i < task.eval_targets.size(); ++i) {
-    columns.push_back("success_t" + std::to_string(i));
+  std::vector<std::string> columns = {"steps", "weights_version", "episodes"};
+  if (task.has_success) columns.push_back("success_rate");
+  columns.push_back("average_return");
+  if (task.has_success) {
+    for (size_t i = 0; i < task.eval_targets.size(); ++i) {
+      columns.push_back("success_t" + std::to_string(i));
+    }
   }
+  for (const std::string& name : task.eval_extras) columns.push_back(name);
   return columns;
 }
 
@@ -90,6 +96,7 @@ LearnerProcess::LearnerProcess(const config::RunConfig& config, const std::strin
       time_at_last_log_ = Clock::now();
   steps_at_last_log_ = core_.metrics().steps;
   updates_at_last_log_ = core_.metrics().updates_worker;
+  for (const std::string& note : config::PaperRangeNotes(config_)) Log("note: " + note);
   Log("incarnation " + std::to_string(incarnation_) + " on " + transport_->url() + ", run " +
       config.run.run_id +
       (resume ? " (resumed at step " + std::to_string(core_.metrics().steps) + ")" : ""));
@@ -235,6 +242,14 @@ void LearnerProcess::HandleEpisode(const EpisodeSummary& episode) {
   if (e.target_success.empty()) {
     e.target_success.assign(targets, 0.0);
     e.target_episodes.assign(targets, 0);
+    e.extras.assign(config_.task.eval_extras.size(), 0.0);
+  }
+  for (size_t k = 0; k < e.extras.size(); ++k) {
+    const auto& names = episode.info_names;
+    const auto at = std::find(names.begin(), names.end(), config_.task.eval_extras[k]);
+    // an episode without the value counts as NaN: the mean then says it is missing
+    e.extras[k] += at == names.end() ? std::numeric_limits<double>::quiet_NaN()
+                                     : episode.info[static_cast<size_t>(at - names.begin())];
   }
   e.learner_steps = episode.learner_steps;
   ++e.episodes;
@@ -248,20 +263,28 @@ void LearnerProcess::HandleEpisode(const EpisodeSummary& episode) {
   if (e.episodes < config_.eval.episodes * static_cast<int>(targets)) return;
 
   // a whole evaluation: one eval.csv row
-  last_eval_success_ = e.success / e.episodes;
+  const bool has_success = config_.task.has_success;
+  last_eval_success_ =
+      has_success ? e.success / e.episodes : std::numeric_limits<double>::quiet_NaN();
   last_eval_return_ = e.ret / e.episodes;
   last_eval_version_ = episode.weights_version;
   std::vector<std::string> row = {Cell(e.learner_steps), Cell(episode.weights_version),
-                                  Cell(int64_t{e.episodes}), Cell(last_eval_success_),
-                                  Cell(last_eval_return_)};
-  for (size_t i = 0; i < config_.task.eval_targets.size(); ++i) {
+                                  Cell(int64_t{e.episodes})};
+  if (has_success) row.push_back(Cell(last_eval_success_));
+  row.push_back(Cell(last_eval_return_));
+  for (size_t i = 0; has_success && i < config_.task.eval_targets.size(); ++i) {
     row.push_back(Cell(e.target_episodes[i] ? e.target_success[i] / e.target_episodes[i] : 0.0));
   }
+  for (double sum : e.extras) row.push_back(Cell(sum / e.episodes));
   eval_.Row(row);
   eval_.Flush();
+  std::string measures = has_success ? "success " + Cell(last_eval_success_) + ", " : "";
+  measures += "return " + Cell(last_eval_return_);
+  for (size_t k = 0; k < e.extras.size(); ++k) {
+    measures += ", " + config_.task.eval_extras[k] + " " + Cell(e.extras[k] / e.episodes);
+  }
   Log("evaluation of version " + std::to_string(episode.weights_version) + " at step " +
-      std::to_string(e.learner_steps) + ": success " + Cell(last_eval_success_) + ", return " +
-      Cell(last_eval_return_));
+      std::to_string(e.learner_steps) + ": " + measures);
   evals_.erase(episode.weights_version);
   if (finishing_ && episode.weights_version == version_) {
     FinishRun("step budget reached and evaluated");
@@ -388,7 +411,8 @@ void LearnerProcess::WriteProgress() {
                  Cell(m.updates_worker),
                  Cell(m.updates_manager),
                  Cell(return_mean),
-                 Cell(last_eval_success_),
+                 Cell(config_.task.has_success ? last_eval_success_
+                                               : std::numeric_limits<double>::quiet_NaN()),
                  Cell(m.lambda),
                  Cell(m.lambda_loss),
                  Cell(m.q_worker),
@@ -420,19 +444,16 @@ void LearnerProcess::WriteProgress() {
   metrics.replay_size = core_.replay().size_transitions();
   metrics.lambda = m.lambda;
   metrics.q_worker = m.q_worker;
-  metrics.names = {
-      "critic_loss_worker", "critic_loss_manager", "actor_loss_worker", "actor_loss_manager",
-      "lambda_loss",        "return_mean100",      "eval_success",      "rss_mb",
-      "inbox_pending"};
-  metrics.values = {m.critic_loss_worker,
-                    m.critic_loss_manager,
-                    m.actor_loss_worker,
-                    m.actor_loss_manager,
-                    m.lambda_loss,
-                    return_mean,
-                    last_eval_success_,
-                    rss,
-                    double(inbox_->pending())};
+  metrics.names = {"critic_loss_worker", "critic_loss_manager", "actor_loss_worker",
+                   "actor_loss_manager", "lambda_loss",         "return_mean100"};
+  metrics.values = {m.critic_loss_worker, m.critic_loss_manager, m.actor_loss_worker,
+                    m.actor_loss_manager, m.lambda_loss,         return_mean};
+  if (config_.task.has_success) {  // a task without success has no eval_success to report
+    metrics.names.push_back("eval_success");
+    metrics.values.push_back(last_eval_success_);
+  }
+  metrics.names.insert(metrics.names.end(), {"rss_mb", "inbox_pending"});
+  metrics.values.insert(metrics.values.end(), {rss, double(inbox_->pending())});
   Publish(t::Stream::kMetrics, metrics);
 }
 

@@ -93,6 +93,7 @@ class LearnerProcess {
     double success = 0.0, ret = 0.0;
     std::vector<double> target_success;
     std::vector<int> target_episodes;
+    std::vector<double> extras;  // sums of the task's eval_extras, in its order
   };
   std::map<int64_t, EvalSum> evals_;  // by weights version
   Clock::time_point start_, last_control_, last_heartbeat_, last_config_, last_log_,

@@ -345,6 +345,9 @@ RunConfig ParseRunConfig(const std::string& text, const std::string& source) {
   task.Get("horizon", &c.task.horizon);
   task.Get("reward_scale", &c.task.reward_scale);
   task.Get("default_lambda", &c.task.default_lambda);
+  task.Get("default_coop_ratio", &c.task.default_coop_ratio);
+  task.Get("has_success", &c.task.has_success);
+  task.Get("eval_extras", &c.task.eval_extras);
   task.Get("info_names", &c.task.info_names);
   task.Get("eval_targets", &c.task.eval_targets);
   task.Finish();
@@ -492,6 +495,9 @@ std::string ToToml(const RunConfig& c) {
         << "horizon = " << t.horizon << "\n"
         << "reward_scale = " << Number(t.reward_scale) << "\n"
         << "default_lambda = " << Number(t.default_lambda) << "\n"
+        << "default_coop_ratio = " << Number(t.default_coop_ratio) << "\n"
+        << "has_success = " << (t.has_success ? "true" : "false") << "\n"
+        << "eval_extras = " << List(t.eval_extras) << "\n"
         << "info_names = " << List(t.info_names) << "\n"
         << "eval_targets = [";
     for (size_t i = 0; i < t.eval_targets.size(); ++i) {
@@ -512,6 +518,27 @@ rl::TaskSpec TaskOf(const RunConfig& config) {
   CHER_THROW_UNLESS(!config.task.name.empty(),
                     "the config has no [task] section: resolve it against its environment first");
   return rl::TaskFromSpec(config.task, config.algo.algo);
+}
+
+std::vector<std::string> PaperRangeNotes(const RunConfig& c) {
+  std::vector<std::string> notes;
+  if (c.algo.algo != rl::Algo::kCher) return notes;
+  std::ostringstream note;
+  if (!c.algo.delta && (c.algo.lambda < kPaperLambdaLow || c.algo.lambda > kPaperLambdaHigh)) {
+    note << "fixed λ = " << c.algo.lambda << " is outside the paper's grid [" << kPaperLambdaLow
+         << ", " << kPaperLambdaHigh << "] (paper default for " << c.run.env << ": "
+         << c.task.default_lambda << ")";
+    notes.push_back(note.str());
+  }
+  const std::optional<double>& rho = c.cooperation.coop_ratio;
+  if (rho && (*rho < kPaperCoopRatioLow || *rho > kPaperCoopRatioHigh)) {
+    note.str("");
+    note << "cooperation ratio ρ = " << *rho << " is outside the paper's grid ["
+         << kPaperCoopRatioLow << ", " << kPaperCoopRatioHigh << "] (paper choice for " << c.run.env
+         << ": " << c.task.default_coop_ratio << ")";
+    notes.push_back(note.str());
+  }
+  return notes;
 }
 
 std::string MakeRunId(const RunConfig& config, uint64_t random) {

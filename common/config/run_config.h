@@ -109,4 +109,16 @@ rl::TaskSpec TaskOf(const RunConfig& config);
 /// A fresh run id: <env>-<algo>-s<seed>-<6 random hex>.
 std::string MakeRunId(const RunConfig& config, uint64_t random);
 
+/// The paper's grids (appendix D): fixed λ searched in [0.005, 0.01]; δ set at 25 %, 50 % or 75 %
+/// of the HRL worker return, i.e. ρ in [0.25, 0.75].
+inline constexpr double kPaperLambdaLow = 0.005;
+inline constexpr double kPaperLambdaHigh = 0.01;
+inline constexpr double kPaperCoopRatioLow = 0.25;
+inline constexpr double kPaperCoopRatioHigh = 0.75;
+
+/// One sentence for each cooperation setting of `config` outside the paper's grids (a fixed
+/// CHER λ outside [0.005, 0.01], a ρ outside [0.25, 0.75]); empty when all are inside. Such a run
+/// still runs — this is a research tool — but its log and report say so.
+std::vector<std::string> PaperRangeNotes(const RunConfig& config);
+
 }  // namespace cher::config

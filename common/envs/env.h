@@ -29,10 +29,17 @@ struct EnvSpec {
   std::vector<double> goal_low;     ///< manager goal bounds (size = goal dim)
   std::vector<double> goal_high;    ///< manager goal bounds
   GoalMode goal_mode = GoalMode::kRelative;
-  int horizon = 0;                      ///< steps before an episode is truncated
-  double reward_scale = 1.0;            ///< applied once, by the learner, to the manager's reward
-  double default_lambda = 0.01;         ///< the paper's fixed-λ default for this task
-  std::vector<std::string> info_names;  ///< named per-step values; includes "success"
+  int horizon = 0;               ///< steps before an episode is truncated
+  double reward_scale = 1.0;     ///< applied once, by the learner, to the manager's reward
+  double default_lambda = 0.01;  ///< the paper's fixed-λ default for this task
+  /// The paper's cooperation ratio ρ for dynamic λ (δ = (1 − ρ)·J): "δ at 25 % of the HRL worker
+  /// return" on Ant Gather is ρ = 0.75, "75 %" everywhere else ρ = 0.25 (paper appendix).
+  double default_coop_ratio = 0.25;
+  /// Whether the task defines success (the mazes); traffic and Gather are scored by return.
+  bool has_success = true;
+  /// Info values whose end-of-episode value evaluation averages into eval.csv.
+  std::vector<std::string> eval_extras;
+  std::vector<std::string> info_names;            ///< named per-step values; includes "success"
   std::vector<std::vector<double>> eval_targets;  ///< evaluation targets (may be empty)
 
   int action_dim() const { return static_cast<int>(action_low.size()); }

@@ -129,7 +129,7 @@ EvalPoint InProcessDriver::Evaluate(int64_t steps) {
   EvalPoint point;
   point.steps = steps;
   int episodes = 0;
-  Rng eval_rng(config_.seed, 0xe7a1);
+  Rng eval_rng(config_.seed, kEvalStream);
   for (int target = 0; target < targets; ++target) {
     eval_env_->SetEvalTarget(spec.eval_targets.empty() ? -1 : target);
     for (int e = 0; e < config_.eval_episodes; ++e) {

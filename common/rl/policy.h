@@ -4,6 +4,7 @@
 /// (uniform random for the first steps of the run, then Gaussian noise) and the goal transition
 /// between the manager's decisions. Shared by cher-actor and the in-process driver.
 
+#include <cstdint>
 #include <optional>
 #include <vector>
 
@@ -16,6 +17,11 @@
 namespace cher::rl {
 
 /// How actions are explored.
+/// The random stream of evaluation: an eval actor of run seed s draws each episode's reset seed
+/// from Rng(s, kEvalStream), in order, so two runs of one seed evaluate on the same episodes and a
+/// baseline can be evaluated on them too (cher-ring-baselines).
+inline constexpr uint64_t kEvalStream = 0xe7a1;
+
 struct ExplorationConfig {
   int64_t random_steps = 10000;  ///< run steps acted uniformly at random (shared across actors)
   double noise = 0.1;            ///< Gaussian σ as a fraction of each dimension's half-range

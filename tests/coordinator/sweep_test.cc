@@ -36,8 +36,11 @@ TEST(SweepTest, ExpandsTheProductWithValuesForCherOnly) {
   const std::vector<SweepPoint> dut = ExpandSweep(spec);
   // per env: hrl × 2 seeds + cher × 3 λ × 2 seeds
   ASSERT_EQ(dut.size(), 2u * (2 + 6));
+  // seed-major: every configuration of seed 0, then of seed 1
   EXPECT_EQ(dut[0].key, "point-maze/hrl/s0");
-  EXPECT_EQ(dut[2].key, "point-maze/cher/s0/lambda=0.001");
+  EXPECT_EQ(dut[1].key, "point-maze/cher/s0/lambda=0.001");
+  EXPECT_EQ(*dut[3].lambda, 0.1);
+  EXPECT_EQ(dut[4].key, "point-maze/hrl/s1");
   EXPECT_EQ(*dut[7].lambda, 0.1);
   EXPECT_EQ(dut[8].env, "ant-maze");
   for (const SweepPoint& p : dut) {
@@ -207,7 +210,8 @@ TEST_F(SweepRunTest, RunsEveryPointWritesResultsAndSkipsThemNextTime) {
   EXPECT_EQ(results.Numbers("eval_success"), (std::vector<double>(4, 1.0)));
   EXPECT_EQ(results.rows()[0][2], "hrl");
   EXPECT_EQ(results.Numbers("lambda")[0], 0.0);
-  EXPECT_EQ(results.rows()[2][2], "cher");
+  EXPECT_EQ(results.rows()[1][2], "cher");  // seed-major: both algorithms of seed 0 first
+  EXPECT_EQ(results.rows()[2][2], "hrl");
   EXPECT_TRUE(fs::exists(sweep / "report" / "README.md"));
   EXPECT_TRUE(fs::exists(sweep / "report" / "point-maze_eval_success.png"));
   // each run had its own port

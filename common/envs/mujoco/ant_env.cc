@@ -80,18 +80,23 @@ EnvSpec AntSpec(AntTask task, bool contact_forces) {
       spec.reward_scale = 0.1;
       spec.default_lambda = 0.005;
       spec.info_names = {"success", "distance"};
+      spec.eval_extras = {"distance"};
       spec.eval_targets = {{16, 0}, {16, 16}, {0, 16}};
       break;
     case AntTask::kFourRooms:
       spec.reward_scale = 0.1;
       spec.default_lambda = 0.005;
       spec.info_names = {"success", "distance"};
+      spec.eval_extras = {"distance"};
       spec.eval_targets = {{0, 20}, {20, 0}, {20, 20}};
       break;
     case AntTask::kGather:
       spec.reward_scale = 10.0;
       spec.default_lambda = 0.01;
+      spec.default_coop_ratio = 0.75;
+      spec.has_success = false;  // scored by its return
       spec.info_names = {"success", "apples", "bombs"};
+      spec.eval_extras = {"apples", "bombs"};
       break;
   }
   return spec;

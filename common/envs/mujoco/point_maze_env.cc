@@ -31,6 +31,7 @@ EnvSpec PointSpec() {
   spec.reward_scale = 1.0;
   spec.default_lambda = 0.005;
   spec.info_names = {"success", "distance"};
+  spec.eval_extras = {"distance"};
   spec.eval_targets = {{4, 0}, {4, 4}, {0, 4}};
   return spec;
 }

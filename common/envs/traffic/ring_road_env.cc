@@ -14,6 +14,9 @@ namespace {
 
 constexpr double kVehicleLengthM = 5.0;
 constexpr double kRoadSpeedLimitMps = 30.0;
+// h-baselines' stopping penalty: 5 for a controlled vehicle at 1 m/s or less
+constexpr double kStoppedSpeedMps = 1.0;
+constexpr double kStoppingPenalty = 5.0;
 
 // Info layout; the order is the one of kInfoNames.
 enum InfoIndex {
@@ -58,6 +61,8 @@ RingRoadConfig RingRoadConfig::FromOptions(const EnvOptions& options) {
   c.warmup_steps = params.GetInt("warmup_steps", c.warmup_steps, 0, 1000000);
   c.noise_std = params.Get("noise_std", c.noise_std, 0.0, 10.0);
   c.controlled_as_human = params.GetFlag("controlled_as_human", c.controlled_as_human);
+  c.acceleration_penalty = params.GetFlag("acceleration_penalty", c.acceleration_penalty);
+  c.stopping_penalty = params.GetFlag("stopping_penalty", c.stopping_penalty);
   c.record_space_time = params.GetFlag("record_space_time", c.record_space_time);
   c.record_warmup = params.GetFlag("record_warmup", c.record_warmup);
   c.sumo_verbose = params.GetFlag("sumo_verbose", c.sumo_verbose);
@@ -86,6 +91,9 @@ RingRoadEnv::RingRoadEnv(const EnvOptions& options)
   spec_.reward_scale = options.reward_scale.value_or(1.0);
   spec_.default_lambda = 0.01;
   spec_.info_names = kInfoNames;
+  // scored by return and speeds; "success" only marks an episode without a simulator fault
+  spec_.has_success = false;
+  spec_.eval_extras = {"episode_speed_mean_mps", "episode_speed_std_mps", "safety_interventions"};
   CHER_DEMAND(static_cast<int>(kInfoNames.size()) == kInfoCount);
   info_.assign(kInfoCount, 0.0);
 
@@ -288,6 +296,7 @@ StepOutcome RingRoadEnv::Step(std::span<const double> action, Observation* obs) 
 
   StepOutcome out;
   const char* fault = pending_fault_;
+  const double speed_before = speed_[0];
   if (fault == nullptr) fault = Advance(accel, config_.controlled_as_human, true);
   ++episode_step_;
   if (fault != nullptr) {
@@ -302,8 +311,14 @@ StepOutcome RingRoadEnv::Step(std::span<const double> action, Observation* obs) 
     out.truncated = true;
     out.truncation_reason = "horizon";
   }
-  const double mean_speed = step_speeds_.mean();
-  out.reward = 0.1 * mean_speed * mean_speed;
+  if (fault == nullptr) {
+    const double mean_speed = step_speeds_.mean();
+    out.reward = 0.1 * mean_speed * mean_speed;
+    // the controlled vehicle's commanded acceleration (its IDM's when driven as a human)
+    const double commanded = (command_[0] - speed_before) / config_.step_length_s;
+    if (config_.acceleration_penalty) out.reward -= commanded * commanded;
+    if (config_.stopping_penalty && speed_[0] <= kStoppedSpeedMps) out.reward -= kStoppingPenalty;
+  }
   FillInfo();
   FillObservation(obs);
   if (out.truncated || out.done) {

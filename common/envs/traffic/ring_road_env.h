@@ -21,19 +21,26 @@ namespace cher::envs::traffic {
 
 /// The Ring Road's settings; every field but the IDM can be set through EnvOptions.
 struct RingRoadConfig {
-  int human_vehicles = 21;           ///< IDM drivers (option "human_vehicles")
-  double length_min_m = 220.0;       ///< ring length drawn uniformly at each reset ("length_min_m")
-  double length_max_m = 270.0;       ///< ("length_max_m")
-  double step_length_s = 0.2;        ///< simulation step
-  int warmup_steps = 1500;           ///< steps before the episode starts ("warmup_steps")
+  int human_vehicles = 21;      ///< IDM drivers (option "human_vehicles")
+  double length_min_m = 220.0;  ///< ring length drawn uniformly at each reset ("length_min_m")
+  double length_max_m = 270.0;  ///< ("length_max_m")
+  double step_length_s = 0.2;   ///< simulation step
+  /// Steps before the episode starts ("warmup_steps"): 500 as in h-baselines' ring of the
+  /// paper's time; the paper says 1500 (docs/FIDELITY.md).
+  int warmup_steps = 500;
   int horizon = 1500;                ///< EnvOptions::horizon
   double max_accel_mps2 = 0.5;       ///< action bound
   double noise_std = 0.2;            ///< IDM acceleration noise σ, times √dt ("noise_std")
   bool controlled_as_human = false;  ///< drive the controlled vehicle by IDM and ignore actions
-  bool record_space_time = false;    ///< record every vehicle each step ("record_space_time")
-  bool record_warmup = false;        ///< include the warm-up in the record ("record_warmup")
-  bool sumo_verbose = false;         ///< let SUMO print instead of logging to a file
-  IdmParams idm;                     ///< human drivers
+  /// h-baselines' ring-v0 of the paper's time (25 observations) subtracts the controlled
+  /// vehicle's squared acceleration ("acceleration_penalty") and 5 while it moves at 1 m/s or
+  /// less ("stopping_penalty") from the reward.
+  bool acceleration_penalty = true;
+  bool stopping_penalty = true;
+  bool record_space_time = false;  ///< record every vehicle each step ("record_space_time")
+  bool record_warmup = false;      ///< include the warm-up in the record ("record_warmup")
+  bool sumo_verbose = false;       ///< let SUMO print instead of logging to a file
+  IdmParams idm;                   ///< human drivers
 
   /// The defaults overridden by `options`. @throws cher::Error for an unknown or bad option.
   static RingRoadConfig FromOptions(const EnvOptions& options);
@@ -43,8 +50,10 @@ struct RingRoadConfig {
 ///
 /// Observation: the 5 most recent frames, newest first, of [own speed, leader speed, leader gap,
 /// follower speed, follower gap] of the controlled vehicle (m/s and m, not normalised). Action:
-/// its acceleration in ±0.5 m/s². Reward 0.1·mean(v)² over all vehicles. The goal is the
-/// controlled vehicle's desired speed (index 0) in [0, 10] m/s, absolute.
+/// its acceleration a in ±0.5 m/s². Reward 0.1·mean(v)² over all vehicles, less a² and less 5
+/// while the controlled vehicle's speed is at most 1 m/s (h-baselines' penalties), and 0 in a
+/// step the simulator faulted. The goal is the controlled vehicle's desired speed (index 0) in
+/// [0, 10] m/s, absolute.
 class RingRoadEnv final : public Environment {
  public:
   /// Number of values in one observation frame.

@@ -71,7 +71,7 @@ TEST(RegistryTest, OptionsOverrideDefaults) {
   const auto dut = MakeEnvironment("ant-maze", options);
   EXPECT_EQ(dut->spec().horizon, 123);
   EXPECT_DOUBLE_EQ(dut->spec().reward_scale, 0.5);
-  EXPECT_EQ(dut->spec().obs_dim, 30 + 54);
+  EXPECT_EQ(dut->spec().obs_dim, 30 + 6 * 13);  // the 13 bodies of the ant, not the world
 }
 
 TEST(RegistryTest, UnknownOptionNamesTheKeyAndTheKnownOnes) {

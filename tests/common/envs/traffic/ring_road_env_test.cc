@@ -85,7 +85,7 @@ TEST(RingRoadEnvTest, ConformanceShortWarmup) {
 
 TEST(RingRoadEnvTest, ConformanceRealDefaults) {
   RingRoadEnv defaults;
-  EXPECT_EQ(defaults.config().warmup_steps, 1500);
+  EXPECT_EQ(defaults.config().warmup_steps, 500);  // h-baselines' ring of the paper's time
   EXPECT_EQ(defaults.spec().horizon, 1500);
   testing::RunConformance([] { return std::make_unique<RingRoadEnv>(); },
                           {.determinism_steps = 200, .random_steps = 3000});
@@ -102,6 +102,35 @@ TEST(RingRoadEnvTest, SpecMatchesThePaper) {
   EXPECT_EQ(spec.goal_high, std::vector<double>{10.0});
   EXPECT_EQ(spec.goal_mode, GoalMode::kAbsolute);
   EXPECT_DOUBLE_EQ(dut.config().step_length_s, 0.2);
+}
+
+TEST(RingRoadEnvTest, RewardIsMeanSpeedSquaredLessTheAccelerationAndStoppingPenalties) {
+  // from rest (no warm-up): one step at +0.5 m/s² leaves the controlled vehicle at 0.1 m/s
+  for (const bool penalties : {true, false}) {
+    EnvOptions options = Short(0, 10);
+    options.params["acceleration_penalty"] = penalties;
+    options.params["stopping_penalty"] = penalties;
+    RingRoadEnv dut(options);
+    Observation obs = Observation::For(dut.spec());
+    dut.Reset(2, &obs);
+    const double action = 0.5;
+    const StepOutcome out = dut.Step({&action, 1}, &obs);
+    double mean = 0.0;
+    for (double v : dut.speeds_mps()) mean += v / static_cast<double>(dut.speeds_mps().size());
+    ASSERT_LE(dut.speeds_mps()[0], 1.0);
+    const double expected = 0.1 * mean * mean - (penalties ? 0.5 * 0.5 + 5.0 : 0.0);
+    EXPECT_NEAR(out.reward, expected, 1e-9) << "penalties " << penalties;
+  }
+  // moving at the horizon's end, above 1 m/s with zero action: no stopping penalty
+  RingRoadEnv moving(Short(200, 10));
+  Observation obs = Observation::For(moving.spec());
+  moving.Reset(3, &obs);
+  const double hold = 0.0;
+  ASSERT_GT(obs.worker[0], 1.0);
+  const StepOutcome out = moving.Step({&hold, 1}, &obs);
+  double mean = 0.0;
+  for (double v : moving.speeds_mps()) mean += v / static_cast<double>(moving.speeds_mps().size());
+  EXPECT_NEAR(out.reward, 0.1 * mean * mean, 1e-9);
 }
 
 TEST(RingRoadEnvTest, LengthDrawIsSeededAndInRange) {
@@ -175,6 +204,7 @@ TEST(RingRoadEnvTest, AllHumanRingFormsStopAndGoWaves) {
   // with the paper's noise and 1500 warm-up steps, waves: stops and a wide spread
   EnvOptions human;
   human.params["controlled_as_human"] = 1;
+  human.params["warmup_steps"] = 1500;
   RingRoadEnv dut(human);
   const EpisodeFigures waves = RunEpisode(dut, 11, [](const Observation&) { return 0.0; });
   std::cout << "noise-free first 150 s: max step std " << flat.max_step_std
@@ -192,14 +222,18 @@ TEST(RingRoadEnvTest, AllHumanRingFormsStopAndGoWaves) {
 }
 
 TEST(RingRoadEnvTest, ConstantSpeedControllerLowersTheSpread) {
+  // after 1500 warm-up steps, when the waves are grown
   EnvOptions human;
   human.params["controlled_as_human"] = 1;
+  human.params["warmup_steps"] = 1500;
   RingRoadEnv baseline_env(human);
   const EpisodeFigures baseline =
       RunEpisode(baseline_env, 21, [](const Observation&) { return 0.0; });
 
   // hold 4 m/s with a proportional acceleration, within the ±0.5 m/s² bound
-  RingRoadEnv dut;
+  EnvOptions controlled;
+  controlled.params["warmup_steps"] = 1500;
+  RingRoadEnv dut(controlled);
   const EpisodeFigures held = RunEpisode(dut, 21, [](const Observation& obs) {
     return std::clamp(0.5 * (4.0 - obs.worker[0]), -0.5, 0.5);
   });
