@@ -107,7 +107,9 @@ if ! command -v debootstrap >/dev/null; then
   DEBIAN_FRONTEND=noninteractive apt-get install -y -qq debootstrap >/dev/null
 fi
 
-echo "== repository: $repo at $(git -C "$repo" log -1 --format='%h %s')"
+# The commit is fixed now: others may commit to REPO while debootstrap runs.
+commit=$(git -C "$repo" rev-parse HEAD)
+echo "== repository: $repo at $(git -C "$repo" log -1 --format='%h %s' "$commit")"
 echo "== debootstrap --variant=minbase bookworm $root (git, ca-certificates)"
 created=1
 t0=$SECONDS
@@ -123,6 +125,7 @@ for m in proc sys dev; do
 done
 
 git clone -q --no-hardlinks "$repo" "$root/root/cher"
+git -C "$root/root/cher" checkout -q --detach "$commit"
 
 # in_root CMD: runs CMD with bash in the clone, in a clean login-like environment.
 in_root() {
@@ -162,8 +165,8 @@ echo "== fresh machine summary (bookworm minbase + git, ca-certificates; $(nproc
 echo "commit:                   $(git -C "$root/root/cher" log -1 --format='%h %s')"
 echo "debootstrap:              $(fmt "$t_debootstrap")"
 echo "package install + build:  $(fmt "$t_build") (exit $rc_build)"
-echo "test (bash .ci/run):      $(fmt "$t_test") (exit $rc_test) ${tests_line:+: $tests_line}"
-echo "quickstart:               $(fmt "$t_quickstart") (exit $rc_quickstart) ${quickstart_line:+: $quickstart_line}"
+echo "test (bash .ci/run):      $(fmt "$t_test") (exit $rc_test)${tests_line:+: $tests_line}"
+echo "quickstart:               $(fmt "$t_quickstart") (exit $rc_quickstart)${quickstart_line:+: $quickstart_line}"
 echo "deploy/cher asked for:    ${asked:-nothing}"
 echo "packages added:           $(wc -l <"$logs/added") (with dependencies):"
 fold -s -w 100 <<<"$(tr '\n' ' ' <"$logs/added")" | sed 's/^/  /'
