@@ -14,6 +14,11 @@ namespace {
 constexpr double kVehicleLengthM = 5.0;
 // a leader this far ahead stands for "no leader" in the IDM (free road)
 constexpr double kFreeRoadGapM = 1.0e4;
+// h-baselines' stopping penalty: 5 for a slotted vehicle at 1 m/s or less
+constexpr double kStoppedSpeedMps = 1.0;
+constexpr double kStoppingPenalty = 5.0;
+// h-baselines' reward weight: 0.1·mean(v)²
+constexpr double kSpeedRewardScale = 0.1;
 
 enum InfoIndex {
   kSuccess,
@@ -58,6 +63,8 @@ HighwayConfig HighwayConfig::FromOptions(const EnvOptions& options) {
   c.inflow_veh_per_h = params.Get("inflow_veh_per_h", c.inflow_veh_per_h, 1.0, 5000.0);
   c.warmup_steps = params.GetInt("warmup_steps", c.warmup_steps, 0, 1000000);
   c.noise_std = params.Get("noise_std", c.noise_std, 0.0, 10.0);
+  c.acceleration_penalty = params.GetFlag("acceleration_penalty", c.acceleration_penalty);
+  c.stopping_penalty = params.GetFlag("stopping_penalty", c.stopping_penalty);
   c.controlled_as_human = params.GetFlag("controlled_as_human", c.controlled_as_human);
   c.record_space_time = params.GetFlag("record_space_time", c.record_space_time);
   c.record_warmup = params.GetFlag("record_warmup", c.record_warmup);
@@ -84,6 +91,9 @@ HighwayEnv::HighwayEnv(const EnvOptions& options)
   spec_.reward_scale = options.reward_scale.value_or(1.0);
   spec_.default_lambda = 0.01;
   spec_.info_names = kInfoNames;
+  // scored by return and speeds; "success" only marks an episode without a simulator fault
+  spec_.has_success = false;
+  spec_.eval_extras = {"episode_speed_mean_mps", "episode_speed_std_mps", "safety_interventions"};
   CHER_DEMAND(static_cast<int>(kInfoNames.size()) == kInfoCount);
   info_.assign(kInfoCount, 0.0);
 
@@ -95,7 +105,8 @@ HighwayEnv::HighwayEnv(const EnvOptions& options)
 
   // every vehicle an episode can insert, named once so that stepping builds no strings
   headway_s_ = 3600.0 / config_.inflow_veh_per_h;
-  const double episode_s = (config_.warmup_steps + config_.horizon + 2) * config_.step_length_s;
+  const double episode_s =
+      (config_.warmup_steps + config_.horizon * config_.sims_per_step + 2) * config_.step_length_s;
   capacity_ = static_cast<int>(std::ceil(episode_s / headway_s_)) + 2;
   for (int k = 0; k < capacity_; ++k) {
     ids_.emplace_back("v");
@@ -112,6 +123,7 @@ HighwayEnv::HighwayEnv(const EnvOptions& options)
   slot_of_.assign(capacity_, -1);
   slot_vehicle_.assign(slots, -1);
   slot_accel_.assign(slots, 0.0);
+  frames_.assign(static_cast<size_t>(capacity_) * kSlotSize, 0.0);
 }
 
 HighwayEnv::~HighwayEnv() {
@@ -130,7 +142,9 @@ void HighwayEnv::Reset(uint64_t seed, Observation* obs) {
 
   std::vector<std::string> args =
       internal::CommonSumoArgs(config_.step_length_s, seed, log_path_, config_.sumo_verbose);
-  args.insert(args.end(), {"--net-file", net_path_, "--additional-files", additional_path_});
+  // Flow's SumoParams(use_ballistic=True): positions advance by the mean of old and new speed
+  args.insert(args.end(), {"--net-file", net_path_, "--additional-files", additional_path_,
+                           "--step-method.ballistic", "true"});
   session_.Load(args);
 
   // an empty road; vehicles arrive with the inflow during the warm-up
@@ -138,6 +152,10 @@ void HighwayEnv::Reset(uint64_t seed, Observation* obs) {
   std::fill(slot_of_.begin(), slot_of_.end(), -1);
   std::fill(slot_vehicle_.begin(), slot_vehicle_.end(), -1);
   std::fill(slot_accel_.begin(), slot_accel_.end(), 0.0);
+  std::fill(frames_.begin(), frames_.end(), 0.0);
+  slotted_ = 0;
+  next_queued_ = 0;
+  last_penalty_ = 0.0;
   next_insert_s_ = 0.0;
   time_s_ = libsumo::Simulation::getTime();
   events_ = {};
@@ -151,11 +169,16 @@ void HighwayEnv::Reset(uint64_t seed, Observation* obs) {
     const double road_m = config_.layout.highway_length_m + config_.layout.slow_length_m;
     const int most = static_cast<int>(road_m / (kVehicleLengthM + config_.idm.min_gap_m)) + 1;
     recorder_.Start(static_cast<size_t>(most) *
-                    (config_.horizon + (config_.record_warmup ? config_.warmup_steps : 0) + 1));
+                    (static_cast<size_t>(config_.horizon) * config_.sims_per_step +
+                     (config_.record_warmup ? config_.warmup_steps : 0) + 1));
   }
+  // everyone drives as a human; the controlled vehicles' frames are taken every sims_per_step
+  // SUMO steps, counted back from the warm-up's end, so the first observation has its history
   for (int w = 0; w < config_.warmup_steps && pending_fault_ == nullptr; ++w) {
     pending_fault_ = Advance({}, true, false);
+    if ((config_.warmup_steps - 1 - w) % config_.sims_per_step == 0) PushFrames();
   }
+  if (pending_fault_ == nullptr) UpdateSlots();
   record_now_ = config_.record_space_time;
   episode_step_ = 0;
   episode_live_ = true;
@@ -180,18 +203,30 @@ void HighwayEnv::InsertDue() {
 const char* HighwayEnv::Advance(std::span<const double> accel, bool as_human, bool count_events) {
   const double dt = config_.step_length_s;
   const double noise_scale = config_.noise_std * std::sqrt(dt);
+  const double max_accel = config_.max_accel_mps2;
+  double penalty = 0.0;
   try {
     // commands: the slot's action for slotted controlled vehicles, IDM plus noise otherwise
     for (int k = first_; k < departed_; ++k) {
-      const bool has_leader = k > first_;
-      const double gap_m = has_leader ? pos_m_[k - 1] - pos_m_[k] - kVehicleLengthM : kFreeRoadGapM;
-      const double leader_speed = has_leader ? speed_[k - 1] : speed_[k];
       double a = 0.0;
       if (!as_human && slot_of_[k] >= 0) {
         a = accel[slot_of_[k]];
+        // h-baselines' get_rl_accel: below max_accel·dt the action is shifted up so that every
+        // action asks for a speed of at least 0 (the shifted value is the one penalised)
+        if (speed_[k] < max_accel * dt) a += max_accel - speed_[k] / dt;
+        penalty += a * a;
       } else {
-        a = IdmAcceleration(config_.idm, speed_[k], leader_speed, gap_m, SpeedLimit(pos_m_[k])) +
+        const bool has_leader = k > first_;
+        const double gap_m =
+            has_leader ? pos_m_[k - 1] - pos_m_[k] - kVehicleLengthM : kFreeRoadGapM;
+        const double leader_speed = has_leader ? speed_[k - 1] : speed_[k];
+        // Flow's IDMController: v0 30 on every edge, noise σ·√dt, then the failsafe
+        // obey_speed_limit caps the next speed at the limit of the vehicle's edge
+        const double limit = SpeedLimit(pos_m_[k]);
+        a = IdmAcceleration(config_.idm, speed_[k], leader_speed, gap_m,
+                            config_.layout.highway_speed_mps) +
             noise_scale * noise_rng_.Normal();
+        a = std::min(a, (limit - speed_[k]) / dt);
       }
       command_[k] = std::max(0.0, speed_[k] + a * dt);
       libsumo::Vehicle::setSpeed(ids_[k], command_[k]);
@@ -209,10 +244,8 @@ const char* HighwayEnv::Advance(std::span<const double> accel, bool as_human, bo
     // arrivals leave from the front, departures join at the back (single lane, FIFO)
     const int arrived = libsumo::Simulation::getArrivedNumber();
     const int departed = libsumo::Simulation::getDepartedNumber();
-    for (int k = first_; k < first_ + arrived; ++k) {
-      if (slot_of_[k] >= 0) slot_vehicle_[slot_of_[k]] = -1;
-      slot_of_[k] = -1;
-    }
+    // (a slotted vehicle cannot arrive before UpdateSlots frees its slot: the zone ends 500 m
+    // before the road does)
     first_ += arrived;
     if (count_events) episode_arrived_ += arrived;
     const int new_from = departed_;
@@ -247,31 +280,63 @@ const char* HighwayEnv::Advance(std::span<const double> accel, bool as_human, bo
         libsumo::Simulation::isLoaded() && libsumo::Vehicle::getIDCount() != departed_ - first_;
     return lost ? "vehicle_lost" : "simulator_error";
   }
-  UpdateSlots();
+  last_penalty_ = penalty;
   return nullptr;
 }
 
 void HighwayEnv::UpdateSlots() {
-  // free the slots of vehicles that left the zone, then fill free slots front-most first
-  for (int s = 0; s < config_.slots; ++s) {
+  // h-baselines' update_rl_veh: drop slotted vehicles past the zone (or gone), keeping the order
+  int kept = 0;
+  for (int s = 0; s < slotted_; ++s) {
     const int k = slot_vehicle_[s];
-    if (k >= 0 && pos_m_[k] >= config_.zone_end_m) {
-      slot_vehicle_[s] = -1;
+    if (k < first_ || pos_m_[k] > config_.zone_end_m) {
       slot_of_[k] = -1;
-    }
-  }
-  controlled_in_zone_ = 0;
-  int next_free = 0;
-  for (int k = first_; k < departed_; ++k) {
-    if (!controlled_[k] || pos_m_[k] < config_.zone_start_m || pos_m_[k] >= config_.zone_end_m) {
       continue;
     }
-    ++controlled_in_zone_;
-    if (slot_of_[k] >= 0) continue;
-    while (next_free < config_.slots && slot_vehicle_[next_free] >= 0) ++next_free;
-    if (next_free == config_.slots) continue;
-    slot_vehicle_[next_free] = k;
-    slot_of_[k] = next_free;
+    slot_vehicle_[kept] = k;
+    slot_of_[k] = kept;
+    ++kept;
+  }
+  for (int s = kept; s < slotted_; ++s) slot_vehicle_[s] = -1;
+  slotted_ = kept;
+  // then take controlled vehicles in entry order (the road's order: front-most first) while a
+  // slot is free; the queue waits while its head has not reached the zone, and a vehicle that
+  // reaches the head past the zone is never controlled
+  while (slotted_ < config_.slots) {
+    while (next_queued_ < departed_ && !controlled_[next_queued_]) ++next_queued_;
+    if (next_queued_ >= departed_) break;
+    const int k = next_queued_;
+    if (k >= first_ && pos_m_[k] < config_.zone_start_m) break;
+    ++next_queued_;
+    if (k < first_ || pos_m_[k] >= config_.zone_end_m) continue;
+    slot_vehicle_[slotted_] = k;
+    slot_of_[k] = slotted_;
+    ++slotted_;
+  }
+  controlled_in_zone_ = 0;
+  for (int k = first_; k < departed_; ++k) {
+    if (controlled_[k] && pos_m_[k] >= config_.zone_start_m && pos_m_[k] <= config_.zone_end_m) {
+      ++controlled_in_zone_;
+    }
+  }
+}
+
+void HighwayEnv::PushFrames() {
+  // h-baselines' get_relative_obs: a missing neighbour reads the network's top speed and length
+  const double none_speed =
+      std::max(config_.layout.highway_speed_mps, config_.layout.slow_speed_mps);
+  const double none_gap = road_length_m();
+  for (int k = first_; k < departed_; ++k) {
+    if (!controlled_[k]) continue;
+    double* f = frames_.data() + static_cast<size_t>(k) * kSlotSize;
+    std::copy_backward(f, f + kSlotSize - kFrameSize, f + kSlotSize);
+    f[0] = speed_[k];
+    const bool has_leader = k > first_;
+    f[1] = has_leader ? speed_[k - 1] : none_speed;
+    f[2] = has_leader ? pos_m_[k - 1] - pos_m_[k] - kVehicleLengthM : none_gap;
+    const bool has_follower = k + 1 < departed_;
+    f[3] = has_follower ? speed_[k + 1] : none_speed;
+    f[4] = has_follower ? pos_m_[k] - pos_m_[k + 1] - kVehicleLengthM : none_gap;
   }
 }
 
@@ -280,19 +345,9 @@ void HighwayEnv::FillObservation(Observation* obs) const {
                     "highway observation must hold ", spec_.obs_dim, " worker values, got ",
                     obs == nullptr ? 0 : obs->worker.size());
   std::fill(obs->worker.begin(), obs->worker.end(), 0.0);
-  for (int s = 0; s < config_.slots; ++s) {
-    const int k = slot_vehicle_[s];
-    if (k < 0) continue;
-    double* out = obs->worker.data() + s * kSlotSize;
-    out[0] = speed_[k];
-    if (k > first_) {
-      out[1] = speed_[k - 1];
-      out[2] = pos_m_[k - 1] - pos_m_[k] - kVehicleLengthM;
-    }
-    if (k + 1 < departed_) {
-      out[3] = speed_[k + 1];
-      out[4] = pos_m_[k] - pos_m_[k + 1] - kVehicleLengthM;
-    }
+  for (int s = 0; s < slotted_; ++s) {
+    const double* f = frames_.data() + static_cast<size_t>(slot_vehicle_[s]) * kSlotSize;
+    std::copy(f, f + kSlotSize, obs->worker.begin() + s * kSlotSize);
   }
 }
 
@@ -327,21 +382,24 @@ StepOutcome HighwayEnv::Step(std::span<const double> action, Observation* obs) {
   CHER_THROW_UNLESS(session_.owns(),
                     "another traffic environment in this process took over libsumo (one "
                     "simulation per process); call Reset before stepping this one");
-  // clip, and keep only the occupied slots' actions (an empty slot's action is ignored)
-  double penalty = 0.0;
+  // clip, and keep only the occupied slots' actions (an empty slot's action is ignored: slots
+  // change only between actions, so it reaches no vehicle)
   for (int s = 0; s < config_.slots; ++s) {
     double a = action[s];
     if (a < spec_.action_low[s] || a > spec_.action_high[s]) {
       ++clipped_actions_;
       a = std::clamp(a, spec_.action_low[s], spec_.action_high[s]);
     }
-    slot_accel_[s] = slot_vehicle_[s] >= 0 && !config_.controlled_as_human ? a : 0.0;
-    penalty += slot_accel_[s] * slot_accel_[s];
+    slot_accel_[s] = s < slotted_ && !config_.controlled_as_human ? a : 0.0;
   }
 
+  // Flow's Env.step: the same action in each of the sims_per_step SUMO steps
   StepOutcome out;
   const char* fault = pending_fault_;
-  if (fault == nullptr) fault = Advance(slot_accel_, config_.controlled_as_human, true);
+  last_penalty_ = 0.0;
+  for (int sim = 0; sim < config_.sims_per_step && fault == nullptr; ++sim) {
+    fault = Advance(slot_accel_, config_.controlled_as_human, true);
+  }
   ++episode_step_;
   if (fault != nullptr) {
     pending_fault_ = fault;
@@ -355,20 +413,32 @@ StepOutcome HighwayEnv::Step(std::span<const double> action, Observation* obs) {
     out.truncation_reason = "horizon";
   }
 
-  // reward over the vehicles in the control zone
-  double sq = 0.0;
+  // h-baselines' AVOpenEnv.compute_reward over the vehicles with 500 <= x <= 2300 (0 after a
+  // fault or with nobody there): 0.1·mean(v)², minus Σa² of the slots' applied accelerations in
+  // the last SUMO step (highway-v1), minus 5 per slot at <= 1 m/s if asked (highway-v0)
+  double sum_v = 0.0;
   int in_zone = 0;
   for (int k = first_; k < departed_; ++k) {
-    if (pos_m_[k] < config_.zone_start_m || pos_m_[k] >= config_.zone_end_m) continue;
-    const double d = speed_[k] - config_.target_speed_mps;
-    sq += d * d;
+    if (pos_m_[k] < config_.zone_start_m || pos_m_[k] > config_.zone_end_m) continue;
+    sum_v += speed_[k];
     ++in_zone;
   }
-  const double best = config_.target_speed_mps * std::sqrt(static_cast<double>(in_zone));
-  out.reward = 0.1 * std::max(best - std::sqrt(sq), 0.0) - penalty;
-  int slotted = 0;
-  for (int s = 0; s < config_.slots; ++s) slotted += slot_vehicle_[s] >= 0 ? 1 : 0;
-  unslotted_steps_ += controlled_in_zone_ - slotted;
+  if (fault == nullptr && in_zone > 0) {
+    const double mean_v = sum_v / in_zone;
+    out.reward = kSpeedRewardScale * mean_v * mean_v;
+    if (config_.acceleration_penalty) out.reward -= last_penalty_;
+    if (config_.stopping_penalty) {
+      for (int s = 0; s < slotted_; ++s) {
+        if (speed_[slot_vehicle_[s]] <= kStoppedSpeedMps) out.reward -= kStoppingPenalty;
+      }
+    }
+  }
+
+  if (fault == nullptr) {
+    UpdateSlots();
+    PushFrames();
+  }
+  unslotted_steps_ += controlled_in_zone_ - slotted_;
 
   FillInfo();
   FillObservation(obs);

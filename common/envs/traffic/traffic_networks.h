@@ -29,11 +29,12 @@ std::string RingNetwork(const std::string& dir, double length_m, const std::stri
 /// vehicles circle forever) into `dir` and returns its path.
 std::string RingAdditional(const std::string& dir);
 
-/// Road layout of the highway.
+/// Road layout of the highway (h-baselines' params/highway.py @6d241a2: length 2500, speed_limit
+/// 30, a ghost edge of boundary_cell_length 300 at END_SPEED 6).
 struct HighwayLayout {
   double highway_length_m = 2500.0;  ///< edge "hw" at the speed limit
   double highway_speed_mps = 30.0;
-  double slow_length_m = 500.0;  ///< edge "slow" downstream, at the slow speed
+  double slow_length_m = 300.0;  ///< edge "slow" downstream (Flow's "highway_end"), slow speed
   double slow_speed_mps = 6.0;
 };
 
