@@ -25,9 +25,10 @@ struct RingRoadConfig {
   double length_min_m = 220.0;  ///< ring length drawn uniformly at each reset ("length_min_m")
   double length_max_m = 270.0;  ///< ("length_max_m")
   double step_length_s = 0.2;   ///< simulation step
-  /// Steps before the episode starts ("warmup_steps"): 500 as in h-baselines' ring of the
-  /// paper's time; the paper says 1500 (docs/FIDELITY.md).
-  int warmup_steps = 500;
+  /// Steps before the episode starts ("warmup_steps"): the paper's 1500. h-baselines warmed up
+  /// 500 steps from randomly spaced vehicles; ours start evenly spaced, and need the paper's
+  /// 1500 for its "regular and persistent" waves at the episode's start (docs/FIDELITY.md).
+  int warmup_steps = 1500;
   int horizon = 1500;                ///< EnvOptions::horizon
   double max_accel_mps2 = 0.5;       ///< action bound
   double noise_std = 0.2;            ///< IDM acceleration noise σ, times √dt ("noise_std")

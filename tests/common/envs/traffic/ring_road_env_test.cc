@@ -85,7 +85,7 @@ TEST(RingRoadEnvTest, ConformanceShortWarmup) {
 
 TEST(RingRoadEnvTest, ConformanceRealDefaults) {
   RingRoadEnv defaults;
-  EXPECT_EQ(defaults.config().warmup_steps, 500);  // h-baselines' ring of the paper's time
+  EXPECT_EQ(defaults.config().warmup_steps, 1500);  // the paper's
   EXPECT_EQ(defaults.spec().horizon, 1500);
   testing::RunConformance([] { return std::make_unique<RingRoadEnv>(); },
                           {.determinism_steps = 200, .random_steps = 3000});

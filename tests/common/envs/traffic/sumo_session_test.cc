@@ -51,7 +51,7 @@ TEST(SumoSessionTest, RegistryBuildsBothTasks) {
   EnvOptions options;
   options.params["warmup_steps"] = 0;
   EXPECT_EQ(MakeEnvironment("ring", options)->spec().obs_dim, 25);
-  EXPECT_EQ(MakeEnvironment("highway", options)->spec().obs_dim, 50);
+  EXPECT_EQ(MakeEnvironment("highway", options)->spec().obs_dim, 250);  // 10 slots × 5 frames × 5
 }
 
 }  // namespace
