@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 
 #include "common/config/run_config.h"
+#include "inspect/action_stats.h"
 #include "inspect/csv_export.h"
 #include "inspect/live_view.h"
 #include "inspect/log_summary.h"
@@ -48,6 +49,15 @@ int main(int argc, char** argv) {
   log->add_flag("--csv", log_csv, "with --export: CSV on standard output");
   log->add_flag("--expand", log_expand, "with --export: one column per array element");
 
+  std::string actions_journal;
+  int64_t actions_window = 200;
+  CLI::App* actions = app.add_subcommand(
+      "actions",
+      "the worker's actions and the manager's goals, first and last chunks of a journal");
+  actions->add_option("JOURNAL", actions_journal, "a learner's journal.lcm")->required();
+  actions->add_option("--chunks", actions_window, "chunks in each window (default 200)")
+      ->check(CLI::PositiveNumber);
+
   std::string ckpt_path, ckpt_config;
   CLI::App* params = app.add_subcommand("params", "hash a checkpoint's network parameters");
   params->add_option("CKPT", ckpt_path, "a learner checkpoint (checkpoints/latest.ckpt)")
@@ -74,6 +84,11 @@ int main(int argc, char** argv) {
       options.duration_s = live_seconds;
       options.terminal = !live_plain && ::isatty(STDOUT_FILENO);
       return cher::inspect::RunLive(options);
+    }
+    if (*actions) {
+      std::cout << cher::inspect::FormatActionStats(
+          cher::inspect::SummarizeActions(actions_journal, actions_window));
+      return 0;
     }
     if (*log) {
       if (!export_channel.empty()) {
