@@ -39,5 +39,7 @@ function(cher_add_test name)
   if(ARG_SERIAL)
     list(APPEND props RUN_SERIAL TRUE)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${props})
+  # listing a test binary's cases takes a second alone, but minutes beside a training campaign
+  # on 2 cores: a generous limit keeps a loaded machine's build from failing here
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 600 PROPERTIES ${props})
 endfunction()

@@ -1,5 +1,6 @@
 #include "coordinator/report.h"
 
+#include <algorithm>
 #include <array>
 #include <cctype>
 #include <cmath>
@@ -7,11 +8,13 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <sstream>
 
 #include "common/util/check.h"
 #include "coordinator/csv_table.h"
+#include "coordinator/statistics.h"
 
 namespace cher::coordinator {
 namespace fs = std::filesystem;
@@ -61,13 +64,15 @@ std::string Quote(const std::string& s) {
   return out + "'";
 }
 
-void WriteData(const fs::path& path, const std::vector<std::array<double, 4>>& rows) {
+void WriteData(const fs::path& path, const std::vector<std::array<double, 6>>& rows) {
   std::ofstream out(path);
-  out << "# steps mean std runs\n";
-  for (const auto& r : rows) out << r[0] << " " << r[1] << " " << r[2] << " " << r[3] << "\n";
+  out << "# steps mean std runs min max\n";
+  for (const auto& r : rows) {
+    out << r[0] << " " << r[1] << " " << r[2] << " " << r[3] << " " << r[4] << " " << r[5] << "\n";
+  }
 }
 
-// one curve of a plot: a data file with (steps, mean, std, runs) rows
+// one curve of a plot: a data file with (steps, mean, std, runs, min, max) rows
 struct Curve {
   fs::path data;
   std::string title;
@@ -96,8 +101,7 @@ void Plot(const fs::path& png, const std::string& title, const std::string& ylab
       const std::string file = Quote(curves[i].data.string());
       const int color = static_cast<int>(i % 8) + 1;
       if (bands) {
-        plot += file + " using 1:($2-$3):($2+$3) with filledcurves lc " + std::to_string(color) +
-                " notitle, ";
+        plot += file + " using 1:5:6 with filledcurves lc " + std::to_string(color) + " notitle, ";
       }
       plot += file + " using 1:2 with linespoints lw 2 pt 7 ps 0.5 lc " + std::to_string(color) +
               " title " + Quote(curves[i].title) + ", ";
@@ -177,7 +181,7 @@ std::string ConfigurationLabel(const RunSnapshot& run) {
   return label;
 }
 
-std::vector<std::array<double, 4>> MeanStdOverRuns(const std::vector<Series>& series, double bin) {
+std::vector<std::array<double, 6>> MeanStdOverRuns(const std::vector<Series>& series, double bin) {
   CHER_THROW_UNLESS(bin > 0, "bin width must be positive, got ", bin);
   // per bin, one value per run (a run's last value in that bin)
   std::map<double, std::vector<double>> bins;
@@ -188,7 +192,7 @@ std::vector<std::array<double, 4>> MeanStdOverRuns(const std::vector<Series>& se
     }
     for (const auto& [x, y] : per_run) bins[x].push_back(y);
   }
-  std::vector<std::array<double, 4>> rows;
+  std::vector<std::array<double, 6>> rows;
   for (const auto& [x, values] : bins) {
     double mean = 0;
     for (double v : values) mean += v;
@@ -196,10 +200,76 @@ std::vector<std::array<double, 4>> MeanStdOverRuns(const std::vector<Series>& se
     double var = 0;
     for (double v : values) var += (v - mean) * (v - mean);
     const double std = values.size() > 1 ? std::sqrt(var / (values.size() - 1)) : 0.0;
-    rows.push_back({x, mean, std, static_cast<double>(values.size())});
+    const auto [lo, hi] = std::minmax_element(values.begin(), values.end());
+    rows.push_back({x, mean, std, static_cast<double>(values.size()), *lo, *hi});
   }
   return rows;
 }
+
+namespace {
+
+// Per configuration: the final performance over seeds (mean, IQM, 95 % bootstrap interval of
+// the IQM) of each measure; diverged runs are listed, never averaged in.
+void WriteFinalPerformance(const std::map<std::string, std::map<std::string, Group>>& by_env,
+                           std::ostringstream& md) {
+  md << "\n## Final performance over seeds\n\n"
+        "Per configuration: the mean, the interquartile mean (IQM) and its 95 % bootstrap "
+        "interval over seeds (2000 resamples). `return_mean100` is the mean return of the last "
+        "100 training episodes (the paper's measure); `eval …` are the last evaluation's. "
+        "Diverged runs are listed below the table and left out of it.\n\n"
+        "| configuration | measure | n | mean | IQM | 95 % interval | steps | wall |\n"
+        "|---|---|---|---|---|---|---|---|\n";
+  std::vector<std::string> diverged;
+  for (const auto& [env, groups] : by_env) {
+    for (const auto& [label, group] : groups) {
+      std::vector<const RunSnapshot*> kept;
+      for (const RunSnapshot& r : group.runs) {
+        if (r.diverged.empty()) {
+          kept.push_back(&r);
+        } else {
+          diverged.push_back(r.run_id + " (" + label + "): " + r.diverged);
+        }
+      }
+      if (kept.empty()) continue;
+      double steps = 0, wall = 0;
+      for (const RunSnapshot* r : kept) {
+        steps += r->steps.value_or(0) / static_cast<double>(kept.size());
+        wall += r->wall_s.value_or(0) / static_cast<double>(kept.size());
+      }
+      std::vector<std::pair<std::string, std::function<std::optional<double>(const RunSnapshot&)>>>
+          measures = {{"return_mean100", [](const RunSnapshot& r) { return r.return_mean100; }}};
+      if (kept.front()->has_success) {
+        measures.emplace_back("eval success", [](const RunSnapshot& r) { return r.eval_success; });
+      }
+      measures.emplace_back("eval return", [](const RunSnapshot& r) { return r.eval_return; });
+      for (size_t k = 0; k < kept.front()->eval_extras.size(); ++k) {
+        measures.emplace_back(
+            "eval " + kept.front()->eval_extras[k].first, [k](const RunSnapshot& r) {
+              return k < r.eval_extras.size() ? r.eval_extras[k].second : std::nullopt;
+            });
+      }
+      for (const auto& [name, field] : measures) {
+        std::vector<double> values;
+        for (const RunSnapshot* r : kept) {
+          if (const std::optional<double> v = field(*r); v && std::isfinite(*v)) {
+            values.push_back(*v);
+          }
+        }
+        if (values.empty()) continue;
+        const SeedSummary sum = SummarizeSeeds(values);
+        md << "| " << label << " | " << name << " | " << sum.n << " | " << Num(sum.mean) << " | "
+           << Num(sum.iqm) << " | [" << Num(sum.ci_low) << ", " << Num(sum.ci_high) << "] | "
+           << Num(steps, 0) << " | " << FormatDuration(wall) << " |\n";
+      }
+    }
+  }
+  if (!diverged.empty()) {
+    md << "\nDiverged, not averaged:\n\n";
+    for (const std::string& line : diverged) md << "* " << line << "\n";
+  }
+}
+
+}  // namespace
 
 std::string WriteReport(const std::string& dir) {
   const std::vector<std::string> run_dirs = FindRunDirs(dir);
@@ -213,8 +283,15 @@ std::string WriteReport(const std::string& dir) {
   // runs grouped by configuration, groups by environment
   std::map<std::string, std::map<std::string, Group>> by_env;
   std::vector<RunSnapshot> runs;
+  std::vector<std::string> unreadable;  // runs whose files could not be read: named, not drawn
   for (const std::string& run_dir : run_dirs) {
-    RunSnapshot run = ReadRunSnapshot(run_dir);
+    RunSnapshot run;
+    try {
+      run = ReadRunSnapshot(run_dir);
+    } catch (const std::exception& e) {
+      unreadable.push_back(run_dir + ": " + e.what());
+      continue;
+    }
     Group& group = by_env[run.env][ConfigurationLabel(run)];
     group.label = single ? run.run_id : ConfigurationLabel(run);
     group.runs.push_back(run);
@@ -225,8 +302,8 @@ std::string WriteReport(const std::string& dir) {
   md << "# cher report: " << fs::path(dir).lexically_normal().filename().string() << "\n\n";
   md << (single ? "One run.\n\n"
                 : std::to_string(runs.size()) +
-                      " runs; curves are the mean over seeds, bands ± "
-                      "one standard deviation.\n\n");
+                      " runs; curves are the mean over seeds, bands the minimum to the "
+                      "maximum over seeds.\n\n");
   std::vector<std::string> images;
   for (const auto& [env, groups_by_label] : by_env) {
     std::vector<Group> groups;
@@ -252,6 +329,12 @@ std::string WriteReport(const std::string& dir) {
         GroupCurves(groups, data_dir, "eval.csv", "success_rate", true), {});
     add("eval_return", "evaluation return", "average return",
         GroupCurves(groups, data_dir, "eval.csv", "average_return", true), {});
+    // the task's own measures (mean speed and its spread on the traffic tasks, apples and bombs
+    // on Gather), from the first run's config; other runs of the env share its task
+    for (const auto& [name, value] : groups.front().runs.front().eval_extras) {
+      add("eval_" + name, "evaluation " + name, name,
+          GroupCurves(groups, data_dir, "eval.csv", name.c_str(), true), {});
+    }
     add("train_return", "training return (mean of last 100 episodes)", "return_mean100",
         GroupCurves(groups, data_dir, "progress.csv", "return_mean100", false), {});
     add("lambda", "λ over time", "λ",
@@ -270,32 +353,10 @@ std::string WriteReport(const std::string& dir) {
        << Opt(r.return_mean100) << " | " << (r.wall_s ? FormatDuration(*r.wall_s) : "-") << " | "
        << (r.finished ? "finished" : "unfinished") << " |\n";
   }
-  if (!single) {
-    md << "\n## Per configuration (final evaluation, mean ± std over seeds)\n\n"
-          "| configuration | runs | eval success | eval return | return_mean100 |\n"
-          "|---|---|---|---|---|\n";
-    for (const auto& [env, groups] : by_env) {
-      for (const auto& [label, group] : groups) {
-        auto stat = [&](auto field) {
-          std::vector<double> v;
-          for (const RunSnapshot& r : group.runs) {
-            if (const std::optional<double> x = field(r)) v.push_back(*x);
-          }
-          if (v.empty()) return std::string("-");
-          double mean = 0;
-          for (double x : v) mean += x;
-          mean /= static_cast<double>(v.size());
-          double var = 0;
-          for (double x : v) var += (x - mean) * (x - mean);
-          const double sd = v.size() > 1 ? std::sqrt(var / (v.size() - 1)) : 0.0;
-          return Num(mean) + " ± " + Num(sd);
-        };
-        md << "| " << label << " | " << group.runs.size() << " | "
-           << stat([](const RunSnapshot& r) { return r.eval_success; }) << " | "
-           << stat([](const RunSnapshot& r) { return r.eval_return; }) << " | "
-           << stat([](const RunSnapshot& r) { return r.return_mean100; }) << " |\n";
-      }
-    }
+  if (!single) WriteFinalPerformance(by_env, md);
+  if (!unreadable.empty()) {
+    md << "\n## Runs that could not be read (left out above)\n\n";
+    for (const std::string& line : unreadable) md << "* " << line << "\n";
   }
   // settings outside the paper's grids run, but the report says so
   bool any_note = false;

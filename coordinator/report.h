@@ -1,8 +1,9 @@
 #pragma once
 /// @file
 /// `cher-coordinator report DIR`: PNG plots drawn by gnuplot and a Markdown table in DIR/report/,
-/// for one run (its curves) or a directory of runs such as a sweep (mean ± std over seeds per
-/// configuration).
+/// for one run (its curves) or a directory of runs such as a sweep (per configuration: curves of
+/// the mean over seeds with a min–max band, and the final performance's mean, IQM and 95 %
+/// bootstrap interval over seeds).
 
 #include <array>
 #include <string>
@@ -21,8 +22,8 @@ std::string ConfigurationLabel(const RunSnapshot& run);
 
 /// Mean and standard deviation of `values` at common step bins: values[i] is one run's series of
 /// (steps, value) pairs; steps are rounded to the nearest multiple of `bin`. Bins with no finite
-/// value are left out. Each row is (step, mean, std, count).
-std::vector<std::array<double, 4>> MeanStdOverRuns(
+/// value are left out. Each row is (step, mean, std, count, min, max).
+std::vector<std::array<double, 6>> MeanStdOverRuns(
     const std::vector<std::vector<std::pair<double, double>>>& series, double bin);
 
 /// The gnuplot terminal to use: "pngcairo" when this gnuplot has it, else "png".

@@ -102,6 +102,17 @@ RunSnapshot ReadRunSnapshot(const std::string& dir) {
   const CsvTable eval = CsvTable::Read((root / "eval.csv").string());
   s.eval_success = eval.Last("success_rate");
   s.eval_return = eval.Last("average_return");
+  s.has_success = c.task.has_success;
+  for (const std::string& name : c.task.eval_extras)
+    s.eval_extras.emplace_back(name, eval.Last(name));
+  for (const char* column : {"critic_loss_worker", "critic_loss_manager", "actor_loss_worker",
+                             "actor_loss_manager", "q_worker"}) {
+    const std::optional<double> last = progress.Last(column);
+    if (last && !std::isfinite(*last)) {
+      s.diverged = std::string(column) + " is " + std::to_string(*last) + " in progress.csv";
+      break;
+    }
+  }
 
   if (std::optional<json> pids = ReadJson(root / "pids.json")) {
     s.host = pids->value("host", "");
@@ -120,6 +131,9 @@ RunSnapshot ReadRunSnapshot(const std::string& dir) {
   }
   if (std::optional<json> summary = ReadJson(root / "summary.json")) {
     s.finished = true;
+    if (s.diverged.empty() && c.eval.enabled && eval.rows().empty()) {
+      s.diverged = "finished without an evaluation (eval.csv has no row)";
+    }
     if (summary->contains("wall_s") && (*summary)["wall_s"].is_number()) {
       s.wall_s = (*summary)["wall_s"].get<double>();
     }

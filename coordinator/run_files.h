@@ -48,6 +48,12 @@ struct RunSnapshot {
   std::vector<ProcessEntry> processes;
   /// Cooperation settings outside the paper's grids (config::PaperRangeNotes).
   std::vector<std::string> notes;
+  bool has_success = true;  ///< the task defines success (EnvSpec::has_success)
+  /// The newest eval.csv row's eval extras (EnvSpec::eval_extras), in the task's order.
+  std::vector<std::pair<std::string, std::optional<double>>> eval_extras;
+  /// Why the run counts as diverged (a non-finite loss or value in progress.csv, or a finished
+  /// run without an evaluation though evaluation was on); empty when it did not.
+  std::string diverged;
 
   /// Seconds left at the current rate, when known.
   std::optional<double> eta_s() const;

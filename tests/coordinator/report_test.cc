@@ -1,4 +1,5 @@
-// Tests coordinator/report.cc: plots from CSV files written here, and the mean ± std over seeds.
+// Tests coordinator/report.cc: plots from CSV files written here, statistics over seeds, and
+// runs that diverged or cannot be read.
 #include "coordinator/report.h"
 
 #include <gtest/gtest.h>
@@ -84,8 +85,38 @@ TEST(ReportTest, SweepReportAveragesSeedsPerConfiguration) {
       ReadFile(dir.path() / "report" / "data" / "point-maze_hrl.success_rate.dat");
   EXPECT_NE(data.find("250 0.25 0.0707107 2"), std::string::npos) << data;
   const std::string md = ReadFile(readme);
-  EXPECT_NE(md.find("| point-maze hrl | 2 | 0.850 ± 0.071 |"), std::string::npos) << md;
+  // final performance: last evaluations 0.8 and 0.9; the bootstrap's IQMs lie in {0.8, 0.85, 0.9}
+  EXPECT_NE(md.find("| point-maze hrl | eval success | 2 | 0.850 | 0.850 | [0.800, 0.900] |"),
+            std::string::npos)
+      << md;
+  // the band is the minimum to the maximum over seeds
+  EXPECT_NE(data.find("250 0.25 0.0707107 2 0.2 0.3"), std::string::npos) << data;
   EXPECT_NE(md.find("point-maze cher δ=-3.000"), std::string::npos) << md;
+}
+
+TEST(ReportTest, DivergedAndUnreadableRunsAreNamedNotAveraged) {
+  TempDir dir;
+  WriteRun(dir.path() / "point-maze-hrl-s0-aaaaaa", "hrl", 0, 0);
+  WriteRun(dir.path() / "point-maze-hrl-s1-bbbbbb", "hrl", 1, 0);
+  // seed 2 diverged: its critic loss became NaN
+  const fs::path bad = dir.path() / "point-maze-hrl-s2-cccccc";
+  WriteRun(bad, "hrl", 2, 0);
+  WriteFile(bad / "progress.csv",
+            "steps,return_mean100,critic_loss_worker\n250,-9,0.5\n500,-8,nan\n");
+  // seed 3's config was cut mid-write
+  const fs::path torn = dir.path() / "point-maze-hrl-s3-dddddd";
+  WriteRun(torn, "hrl", 3, 0);
+  WriteFile(torn / "config.toml", "[run]\nenv = \"point-ma");
+  const std::string md = ReadFile(WriteReport(dir.str()));
+  // only seeds 0 and 1 are averaged: the same row as without the bad runs
+  EXPECT_NE(md.find("| point-maze hrl | eval success | 2 | 0.850 | 0.850 | [0.800, 0.900] |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("point-maze-hrl-s2-cccccc (point-maze hrl): critic_loss_worker is nan"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("Runs that could not be read"), std::string::npos) << md;
+  EXPECT_NE(md.find("point-maze-hrl-s3-dddddd"), std::string::npos) << md;
 }
 
 TEST(ReportTest, EmptyDirectoryIsAnError) {
