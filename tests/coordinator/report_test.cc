@@ -119,6 +119,19 @@ TEST(ReportTest, DivergedAndUnreadableRunsAreNamedNotAveraged) {
   EXPECT_NE(md.find("point-maze-hrl-s3-dddddd"), std::string::npos) << md;
 }
 
+TEST(ReportTest, SettingsOutsideThePapersGridsAreSaidInTheReport) {
+  TempDir dir;
+  const fs::path run = dir.path() / "point-maze-cher-s0-eeeeee";
+  WriteRun(run, "cher", 0, 0);
+  WriteFile(run / "config.toml",
+            "[run]\nenv = \"point-maze\"\nalgo = \"cher\"\nsteps = 1000\nrun_id = \"" +
+                run.filename().string() + "\"\n[algo]\nlambda = 0.1\n");
+  const std::string md = ReadFile(WriteReport(run.string()));
+  EXPECT_NE(md.find("Outside the paper's settings"), std::string::npos) << md;
+  EXPECT_NE(md.find("fixed λ = 0.1 is outside the paper's grid [0.005, 0.01]"), std::string::npos)
+      << md;
+}
+
 TEST(ReportTest, EmptyDirectoryIsAnError) {
   TempDir dir;
   EXPECT_THROW(WriteReport(dir.str()), Error);
