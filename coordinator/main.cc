@@ -1,12 +1,16 @@
 // cher-coordinator: runs, sweeps, supervision, results and reports (DESIGN.md §4).
 #include <unistd.h>
 
+#include <charconv>
+#include <cmath>
 #include <iostream>
+#include <limits>
 #include <set>
 #include <string>
 
 #include <CLI/CLI.hpp>
 
+#include "common/rl/config.h"
 #include "common/util/check.h"
 #include "coordinator/report.h"
 #include "coordinator/run_setup.h"
@@ -19,6 +23,45 @@ namespace {
 using namespace cher::coordinator;
 
 const char* const kSubcommands = "train, sweep, report, status, quickstart";
+
+// A CLI11 check that the text is a whole number that fits T in [lo, hi]: out-of-range numbers
+// are errors, never clamped or wrapped (CLI11 alone turns 99999999999999999999 into INT64_MAX).
+template <typename T>
+CLI::Validator WholeNumberIn(T lo, T hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& text) -> std::string {
+        T value{};
+        const char* end = text.data() + text.size();
+        const auto [ptr, ec] = std::from_chars(text.data(), end, value);
+        if (ec == std::errc::result_out_of_range ||
+            (ec == std::errc{} && ptr == end && (value < lo || value > hi))) {
+          return "'" + text + "' is out of range [" + std::to_string(lo) + ", " +
+                 std::to_string(hi) + "]";
+        }
+        if (ec != std::errc{} || ptr != end) return "'" + text + "' is not a whole number";
+        return {};
+      },
+      "INT in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+}
+
+// A CLI11 check that a number is finite and within [lo, hi].
+CLI::Validator FiniteIn(double lo, double hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& text) -> std::string {
+        double value = 0;
+        const char* end = text.data() + text.size();
+        const auto [ptr, ec] = std::from_chars(text.data(), end, value);
+        if (ec != std::errc{} || ptr != end || !std::isfinite(value)) {
+          return "'" + text + "' is not a finite number";
+        }
+        if (value < lo || value > hi) {
+          return "'" + text + "' is outside [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                 "]";
+        }
+        return {};
+      },
+      "NUMBER");
+}
 
 // the train flags shared by train and quickstart
 struct TrainFlags {
@@ -74,19 +117,25 @@ void AddTrainFlags(CLI::App* app, TrainFlags* f) {
   f->env_opt = app->add_option("--env", f->env,
                                "point-maze, ant-maze, ant-four-rooms, ant-gather, ring, highway");
   f->algo_opt = app->add_option("--algo", f->algo, "td3, hrl, cher, hiro, hac");
-  f->seed_opt = app->add_option("--seed", f->seed, "random seed");
-  f->lambda_opt = app->add_option("--lambda", f->lambda, "fixed λ (cher)");
-  f->delta_opt = app->add_option("--delta", f->delta, "target δ of the dynamic λ (cher)");
+  f->seed_opt = app->add_option("--seed", f->seed, "random seed")
+                    ->check(WholeNumberIn<uint64_t>(0, std::numeric_limits<uint64_t>::max()));
+  f->lambda_opt = app->add_option("--lambda", f->lambda, "fixed λ (cher)")
+                      ->check(FiniteIn(0.0, cher::rl::kMaxLambda));
+  f->delta_opt = app->add_option("--delta", f->delta, "target δ of the dynamic λ (cher)")
+                     ->check(FiniteIn(-1e12, 1e12));
   f->coop_opt = app->add_option("--coop-ratio", f->coop_ratio,
-                                "cooperation ratio ρ: δ = (1 − ρ)·J of the --reference runs");
+                                "cooperation ratio ρ: δ = (1 − ρ)·J of the --reference runs")
+                    ->check(FiniteIn(0.0, 0.999999));
   auto* reference = app->add_option("--reference", f->reference,
                                     "HRL run directory (or a directory of them) giving J");
   f->lambda_opt->excludes(f->delta_opt)->excludes(f->coop_opt);
   f->delta_opt->excludes(f->coop_opt);
   f->coop_opt->needs(reference);
   reference->needs(f->coop_opt);
-  f->actors_opt = app->add_option("--actors", f->actors, "training actors (eval actor is extra)");
-  f->steps_opt = app->add_option("--steps", f->steps, "environment steps to train");
+  f->actors_opt = app->add_option("--actors", f->actors, "training actors (eval actor is extra)")
+                      ->check(WholeNumberIn<int>(1, 64));
+  f->steps_opt = app->add_option("--steps", f->steps, "environment steps to train")
+                     ->check(WholeNumberIn<int64_t>(1, cher::rl::kMaxSteps));
   f->set_opt = app->add_option("--set", f->sets, "override any key: section.key=value")
                    ->allow_extra_args(false);
 }

@@ -1,6 +1,7 @@
 #include "common/config/run_config.h"
 
 #include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -370,7 +371,16 @@ void Validate(const RunConfig& c, const std::string& source) {
   auto fail_unless = [&source](bool ok, const std::string& key, const std::string& why) {
     CHER_THROW_UNLESS(ok, source, ": '", key, "' ", why);
   };
-  fail_unless(c.run.steps > 0, "run.steps", "must be positive, got " + std::to_string(c.run.steps));
+  fail_unless(c.run.steps > 0 && c.run.steps <= rl::kMaxSteps, "run.steps",
+              "must be positive and at most " + std::to_string(rl::kMaxSteps) + ", got " +
+                  std::to_string(c.run.steps));
+  const std::optional<double>& rho = c.cooperation.coop_ratio;
+  fail_unless(!rho || (std::isfinite(*rho) && *rho >= 0 && *rho < 1), "cooperation.coop_ratio",
+              "must be in [0, 1), got " + (rho ? std::to_string(*rho) : std::string()));
+  const std::optional<double>& j = c.cooperation.reference_j;
+  fail_unless(!j || std::isfinite(*j), "cooperation.reference_j",
+              "must be finite, got " + (j ? std::to_string(*j) : std::string()));
+  fail_unless(std::isfinite(c.exploration.noise), "exploration.noise", "must be finite");
   fail_unless(c.run.actors >= 1 && c.run.actors <= 64, "run.actors",
               "must be in [1, 64], got " + std::to_string(c.run.actors));
   fail_unless(!(c.lambda_set && c.algo.delta), "algo.lambda",

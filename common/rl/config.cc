@@ -1,5 +1,7 @@
 #include "common/rl/config.h"
 
+#include <cmath>
+
 #include "common/util/check.h"
 
 namespace cher::rl {
@@ -53,7 +55,14 @@ void RlConfig::Validate() const {
       worker_actor_every >= 1 && manager_critic_every >= 1 && manager_actor_every >= 1,
       "update periods must be at least 1");
   CHER_THROW_UNLESS(reward_scale > 0, "reward_scale must be positive, got ", reward_scale);
-  CHER_THROW_UNLESS(lambda >= 0, "lambda must be >= 0, got ", lambda);
+  CHER_THROW_UNLESS(std::isfinite(lambda) && lambda >= 0 && lambda <= kMaxLambda,
+                    "lambda must be finite in [0, ", kMaxLambda, "], got ", lambda);
+  CHER_THROW_UNLESS(!delta || std::isfinite(*delta), "delta must be finite, got ", *delta);
+  CHER_THROW_UNLESS(std::isfinite(lambda_log_init) && std::abs(lambda_log_init) <= 50,
+                    "lambda_log_init must be finite in [-50, 50], got ", lambda_log_init);
+  CHER_THROW_UNLESS(std::isfinite(lambda_lr) && lambda_lr > 0 && lambda_lr <= 1,
+                    "lambda_lr must be in (0, 1], got ", lambda_lr);
+  CHER_THROW_UNLESS(std::isfinite(reward_scale), "reward_scale must be finite, got ", reward_scale);
   CHER_THROW_UNLESS(hiro_candidates >= 2,
                     "hiro_candidates must be at least 2 (the original goal "
                     "and s_{t+k} - s_t), got ",
@@ -70,7 +79,10 @@ void RlConfig::Validate() const {
     CHER_THROW_UNLESS(level->gamma > 0 && level->gamma <= 1, "gamma must be in (0, 1], got ",
                       level->gamma);
     CHER_THROW_UNLESS(level->tau > 0 && level->tau <= 1, "tau must be in (0, 1], got ", level->tau);
-    CHER_THROW_UNLESS(level->actor_lr > 0 && level->critic_lr > 0, "learning rates must be > 0");
+    CHER_THROW_UNLESS(level->actor_lr > 0 && level->actor_lr <= 1 && level->critic_lr > 0 &&
+                          level->critic_lr <= 1,
+                      "learning rates must be in (0, 1], got actor_lr ", level->actor_lr,
+                      " and critic_lr ", level->critic_lr);
     CHER_THROW_UNLESS(!level->hidden.empty(), "a network needs at least one hidden layer");
   }
 }

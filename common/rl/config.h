@@ -10,6 +10,12 @@
 
 namespace cher::rl {
 
+/// The largest fixed λ accepted: far past any the paper tried ([0.005, 0.01]), but a bound, so a
+/// typo like 1e999 (inf) is refused before anything starts.
+inline constexpr double kMaxLambda = 1e3;
+/// The largest step budget accepted (10¹² steps: centuries of this machine).
+inline constexpr int64_t kMaxSteps = 1'000'000'000'000;
+
 /// Which learning algorithm: flat TD3, or the hierarchy without (hrl) or with (cher) the
 /// cooperative gradient, or the paper's hierarchical baselines HIRO (off-policy goal relabelling)
 /// and HAC (hindsight transitions and subgoal testing).

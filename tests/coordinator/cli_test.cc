@@ -65,6 +65,30 @@ TEST(CliTest, LambdaAndDeltaTogetherExitTwo) {
   EXPECT_NE(coop.output.find("--reference"), std::string::npos) << coop.output;
 }
 
+TEST(CliTest, NumbersOutOfRangeAreRefusedNotClampedOrWrapped) {
+  // each exits 2 before anything starts, naming the flag and the accepted range
+  const struct {
+    const char* args;
+    const char* says;
+  } cases[] = {
+      {"train --steps 99999999999999999999", "out of range [1, 1000000000000]"},
+      {"train --steps 0", "out of range"},
+      {"train --seed 99999999999999999999999", "out of range [0, 18446744073709551615]"},
+      {"train --seed -1", "not a whole number"},
+      {"train --lambda inf", "not a finite number"},
+      {"train --lambda 1e999", "not a finite number"},
+      {"train --delta nan", "not a finite number"},
+      {"train --delta -inf", "not a finite number"},
+      {"train --coop-ratio nan --reference x", "not a finite number"},
+      {"train --actors 1000", "out of range [1, 64]"},
+  };
+  for (const auto& c : cases) {
+    const Outcome dut = RunCoordinator(c.args);
+    EXPECT_EQ(dut.code, 2) << c.args << ": " << dut.output;
+    EXPECT_NE(dut.output.find(c.says), std::string::npos) << c.args << ": " << dut.output;
+  }
+}
+
 TEST(CliTest, ResumeTakesNoConfigFlags) {
   TempDir dir;
   const Outcome dut = RunCoordinator("train --resume " + dir.str() + " --steps 5");

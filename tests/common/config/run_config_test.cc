@@ -90,6 +90,22 @@ TEST(RunConfigTest, WrongTypeAndImpossibleValues) {
   ExpectRejected("[run\nsteps = 1\n", {"my.toml"});  // TOML syntax error
 }
 
+TEST(RunConfigTest, NonFiniteAndAbsurdValuesAreRefusedNamingTheKey) {
+  ExpectRejected("[algo]\nlambda = inf\n", {"my.toml", "lambda must be finite", "inf"});
+  ExpectRejected("[algo]\nlambda = nan\n", {"lambda must be finite"});
+  ExpectRejected("[algo]\nlambda = 1e999\n", {"my.toml"});  // TOML itself: out of range
+  ExpectRejected("[algo]\ndelta = -inf\n", {"delta must be finite", "-inf"});
+  ExpectRejected("[algo]\ndelta = nan\n", {"delta must be finite"});
+  ExpectRejected("[algo]\nlambda = 1e6\n", {"lambda must be finite in [0, 1000]"});
+  ExpectRejected("[algo.worker]\nactor_lr = 5.0\n", {"learning rates must be in (0, 1]"});
+  ExpectRejected("[algo]\nlambda_lr = nan\n", {"lambda_lr"});
+  ExpectRejected("[run]\nsteps = 9000000000000000000\n", {"run.steps", "at most"});
+  ExpectRejected("[cooperation]\ncoop_ratio = nan\n", {"cooperation.coop_ratio"});
+  ExpectRejected("[cooperation]\ncoop_ratio = 1.5\n", {"cooperation.coop_ratio", "[0, 1)"});
+  ExpectRejected("[cooperation]\nreference_j = inf\n", {"cooperation.reference_j"});
+  ExpectRejected("[exploration]\nnoise = inf\n", {"exploration.noise"});
+}
+
 TEST(RunConfigTest, ResolveAppliesEnvironmentDefaultsAndTask) {
   RunConfig dut = ParseRunConfig("[run]\nenv = \"point-task\"\n", "x.toml");
   rl::PointTask env;
