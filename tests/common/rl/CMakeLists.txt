@@ -8,4 +8,4 @@ cher_add_test(rl_transfer_test SOURCES transfer_test.cc test_chunks.cc LIBS cher
 cher_add_test(rl_baselines_learning_test SOURCES baselines_learning_test.cc test_chunks.cc LIBS cher::rl
   TIMEOUT 300)
 cher_add_test(rl_baselines_config_test SOURCES baselines_config_test.cc LIBS cher::config)
-cher_add_test(rl_terminal_test SOURCES terminal_test.cc LIBS cher::rl cher::envs)
+cher_add_test(rl_terminal_test SOURCES terminal_test.cc test_chunks.cc LIBS cher::rl cher::envs)

@@ -7,11 +7,10 @@
 #include <gtest/gtest.h>
 
 #include "common/envs/mujoco/ant_env.h"
-#include "common/rl/chunk_builder.h"
 #include "common/rl/learner_core.h"
-#include "common/rl/policy.h"
 #include "common/rl/replay.h"
 #include "common/util/rng.h"
+#include "tests/common/rl/test_chunks.h"
 
 namespace cher::rl {
 namespace {
@@ -20,61 +19,21 @@ namespace {
 // that the environment ends it at step 25; returned as one chunk.
 TransitionChunk GatherEpisodeEndingInAFall(Algo algo) {
   envs::AntEnv env(envs::AntTask::kGather, {});
-  RlConfig config;
-  config.algo = algo;
-  const TaskSpec task = TaskFromSpec(env.spec(), algo);
-  ActingPolicy policy(config, task, ExplorationConfig{});
-  TransitionChunk header;
-  header.run_id = "test";
-  header.env_name = env.spec().name;
-  header.obs_dim = task.shape.obs_dim;
-  header.context_dim = task.shape.context_dim;
-  header.goal_dim = task.shape.goal_dim;
-  header.action_dim = task.shape.action_dim;
-  ChunkBuilder builder(header, env.spec().info_names, 1000);
-  Rng rng(3);
-  envs::Observation obs = envs::Observation::For(env.spec());
-  envs::Observation next = envs::Observation::For(env.spec());
-  env.Reset(7, &obs);
-  policy.BeginEpisode();
-  for (int t = 0;; ++t) {
-    if (t == 24) {
-      std::vector<double> qpos(env.qpos().begin(), env.qpos().end());
-      qpos[2] = 1.6;  // above the Gather's fall range [0.3, 1.0]
-      env.SetStateForTest(qpos, std::vector<double>(env.qvel().size(), 0.0), &obs);
-    }
-    const std::vector<float> o(obs.worker.begin(), obs.worker.end());
-    const std::vector<float> c(obs.context.begin(), obs.context.end());
-    std::vector<float> a(task.shape.action_dim);
-    const bool start = policy.Act(o.data(), c.data(), ActMode::kRandom, rng, a.data());
-    const envs::StepOutcome out = env.Step(std::vector<double>(a.begin(), a.end()), &next);
-    const std::vector<float> n(next.worker.begin(), next.worker.end());
-    const std::vector<float> nc(next.context.begin(), next.context.end());
-    StepRecord r;
-    r.obs = o.data();
-    r.next_obs = n.data();
-    r.context = c.data();
-    r.next_context = nc.data();
-    r.goal = policy.goal().data();
-    r.action = a.data();
-    r.reward = static_cast<float>(out.reward);
-    r.episode_step = t;
-    r.period_start = start;
-    r.done = out.done;
-    r.truncated = out.truncated;
-    r.info = env.info().data();
-    builder.Add(r);
-    policy.Advance(o.data(), n.data());
-    EXPECT_FALSE(out.truncated);
-    if (out.done) {
-      EXPECT_EQ(t, 24) << "the ant fell at another step";
-      return builder.chunk();
-    }
-    std::swap(obs, next);
-    if (t > 40) break;
-  }
-  ADD_FAILURE() << "the lifted ant did not end the episode";
-  return builder.chunk();
+  testing::ChunkOptions options;
+  options.seed = 3;
+  options.chunk_ends_with_episode = true;
+  options.before_step = [&env](int step, envs::Observation* obs) {
+    if (step != 24) return;
+    std::vector<double> qpos(env.qpos().begin(), env.qpos().end());
+    qpos[2] = 1.6;  // above the Gather's fall range [0.3, 1.0]
+    env.SetStateForTest(qpos, std::vector<double>(env.qvel().size(), 0.0), obs);
+  };
+  const std::vector<TransitionChunk> chunks = testing::RandomChunks(env, algo, 1, 1000, options);
+  const TransitionChunk& chunk = chunks.front();
+  EXPECT_EQ(chunk.num_steps, 25) << "the lifted ant did not end the episode at step 25";
+  EXPECT_TRUE(chunk.done.back());
+  EXPECT_FALSE(chunk.truncated.back());
+  return chunk;
 }
 
 // not_done of every sampled worker step whose next state is the fall (torso above 1.0), and

@@ -55,24 +55,23 @@ RlConfig SmallConfig(Algo algo) {
   return config;
 }
 
-std::vector<TransitionChunk> PointChunks(int count, int steps, int actor_id, int64_t incarnation,
-                                         bool hierarchical, uint64_t seed, int meta_period) {
-  PointTask env;
-  RlConfig config = SmallConfig(hierarchical ? Algo::kCher : Algo::kTd3);
-  config.meta_period = meta_period;
+std::vector<TransitionChunk> RandomChunks(envs::Environment& env, Algo algo, int count, int steps,
+                                          const ChunkOptions& options) {
+  RlConfig config = SmallConfig(algo);
+  config.meta_period = options.meta_period;
   const TaskSpec task = TaskFromSpec(env.spec(), config.algo);
   ActingPolicy policy(config, task, ExplorationConfig{});
   TransitionChunk header;
   header.run_id = "test";
-  header.actor_id = actor_id;
-  header.actor_incarnation = incarnation;
+  header.actor_id = options.actor_id;
+  header.actor_incarnation = options.incarnation;
   header.env_name = env.spec().name;
   header.obs_dim = task.shape.obs_dim;
   header.context_dim = task.shape.context_dim;
   header.goal_dim = task.shape.goal_dim;
   header.action_dim = task.shape.action_dim;
   ChunkBuilder builder(header, env.spec().info_names, steps);
-  Rng rng(seed);
+  Rng rng(options.seed);
   envs::Observation obs = envs::Observation::For(env.spec());
   envs::Observation next = envs::Observation::For(env.spec());
   env.Reset(rng.NextU64(), &obs);
@@ -81,9 +80,10 @@ std::vector<TransitionChunk> PointChunks(int count, int steps, int actor_id, int
   int64_t episode = 0;
   int step_in_episode = 0;
   while (static_cast<int>(chunks.size()) < count) {
+    if (options.before_step) options.before_step(step_in_episode, &obs);
     const std::vector<float> o(obs.worker.begin(), obs.worker.end());
     const std::vector<float> c(obs.context.begin(), obs.context.end());
-    std::vector<float> a(2);
+    std::vector<float> a(task.shape.action_dim);
     const bool start = policy.Act(o.data(), c.data(), ActMode::kRandom, rng, a.data());
     const envs::StepOutcome out = env.Step(std::vector<double>(a.begin(), a.end()), &next);
     const std::vector<float> n(next.worker.begin(), next.worker.end());
@@ -102,12 +102,13 @@ std::vector<TransitionChunk> PointChunks(int count, int steps, int actor_id, int
     r.done = out.done;
     r.truncated = out.truncated;
     r.info = env.info().data();
-    if (builder.Add(r)) {
+    const bool episode_ends = out.done || out.truncated;
+    if (builder.Add(r) || (episode_ends && options.chunk_ends_with_episode)) {
       chunks.push_back(builder.chunk());
       builder.Clear();
     }
     policy.Advance(o.data(), n.data());
-    if (out.done || out.truncated) {
+    if (episode_ends) {
       env.Reset(rng.NextU64(), &obs);
       policy.BeginEpisode();
       ++episode;
@@ -117,6 +118,17 @@ std::vector<TransitionChunk> PointChunks(int count, int steps, int actor_id, int
     }
   }
   return chunks;
+}
+
+std::vector<TransitionChunk> PointChunks(int count, int steps, int actor_id, int64_t incarnation,
+                                         bool hierarchical, uint64_t seed, int meta_period) {
+  PointTask env;
+  ChunkOptions options;
+  options.actor_id = actor_id;
+  options.incarnation = incarnation;
+  options.seed = seed;
+  options.meta_period = meta_period;
+  return RandomChunks(env, hierarchical ? Algo::kCher : Algo::kTd3, count, steps, options);
 }
 
 }  // namespace cher::rl::testing
