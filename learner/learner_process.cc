@@ -23,29 +23,6 @@ std::atomic<bool> LearnerProcess::stop_requested_{false};
 
 namespace {
 
-std::vector<std::string> EpisodeColumns(const envs::EnvSpec& task) {
-  std::vector<std::string> columns = {"actor",  "incarnation", "steps",
-                                      "return", "length",      "success"};
-  for (const auto& name : task.info_names) {
-    if (name != "success") columns.push_back(name);
-  }
-  return columns;
-}
-
-// eval.csv: a success rate only where the task defines success; then the means of its extras
-std::vector<std::string> EvalColumns(const envs::EnvSpec& task) {
-  std::vector<std::string> columns = {"steps", "weights_version", "episodes"};
-  if (task.has_success) columns.push_back("success_rate");
-  columns.push_back("average_return");
-  if (task.has_success) {
-    for (size_t i = 0; i < task.eval_targets.size(); ++i) {
-      columns.push_back("success_t" + std::to_string(i));
-    }
-  }
-  for (const std::string& name : task.eval_extras) columns.push_back(name);
-  return columns;
-}
-
 const std::vector<std::string> kProgressColumns = {"steps",
                                                    "episodes",
                                                    "steps_per_s",

@@ -59,6 +59,28 @@ void CsvTable::Row(const std::vector<std::string>& values) {
 
 void CsvTable::Flush() { std::fflush(file_); }
 
+std::vector<std::string> EpisodeColumns(const envs::EnvSpec& task) {
+  std::vector<std::string> columns = {"actor",  "incarnation", "steps",
+                                      "return", "length",      "success"};
+  for (const auto& name : task.info_names) {
+    if (name != "success") columns.push_back(name);
+  }
+  return columns;
+}
+
+std::vector<std::string> EvalColumns(const envs::EnvSpec& task) {
+  std::vector<std::string> columns = {"steps", "weights_version", "episodes"};
+  if (task.has_success) columns.push_back("success_rate");
+  columns.push_back("average_return");
+  if (task.has_success) {
+    for (size_t i = 0; i < task.eval_targets.size(); ++i) {
+      columns.push_back("success_t" + std::to_string(i));
+    }
+  }
+  for (const std::string& name : task.eval_extras) columns.push_back(name);
+  return columns;
+}
+
 std::string Cell(double value) {
   if (!std::isfinite(value)) return std::isnan(value) ? "nan" : (value > 0 ? "inf" : "-inf");
   char buffer[64];

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "common/envs/env.h"
 #include "common/util/process.h"
 
 struct _lcm_eventlog_t;
@@ -38,6 +39,16 @@ class CsvTable {
   std::vector<std::string> columns_;
   std::FILE* file_ = nullptr;
 };
+
+/// episodes.csv's columns: the episode's actor, incarnation, step, return, length and success,
+/// then the task's other info values.
+std::vector<std::string> EpisodeColumns(const envs::EnvSpec& task);
+
+/// eval.csv's columns: steps, weights_version, episodes, then a success rate (and one per
+/// evaluation target) only where the task defines success, the average return, and the mean of
+/// each of the task's eval_extras (mean speed, its spread and safety interventions on the
+/// traffic tasks; apples and bombs on Ant Gather).
+std::vector<std::string> EvalColumns(const envs::EnvSpec& task);
 
 /// A number as CSV text: integers plainly, others with up to 8 significant digits.
 std::string Cell(double value);
