@@ -116,19 +116,27 @@ double BareRingRate(double min_time_s) {
   return rate;
 }
 
-// The highway through bare libsumo: the same network and inflow, IDM + noise for every vehicle
-// (controlled ones with a zero action), FIFO bookkeeping of departures and arrivals.
+// The highway through bare libsumo, doing the environment's physics per environment step: the
+// same network, SUMO options (ballistic updates) and inflow; sims_per_step (3) SUMO steps each
+// with IDM (v0 30) + noise for humans, the next speed capped at the edge's limit, and the zero
+// action (with get_rl_accel's low-speed shift) for slotted controlled vehicles; the same reads
+// after each SUMO step; the slots updated after each environment step. Warm-up as the
+// environment's: warmup_steps SUMO steps with everyone driving as a human. No observation,
+// reward or statistics.
 double BareHighwayRate(double min_time_s) {
+  const envs::traffic::HighwayConfig config;
+  const internal::HighwayLayout& layout = config.layout;
   const internal::TempDir dir("cher-bench-highway-");
-  const internal::HighwayLayout layout;
   const std::string net = internal::HighwayNetwork(
       dir.path(), layout, internal::FindSumoTool("netconvert"), dir.path() + "/netconvert.log");
-  std::vector<std::string> args = internal::CommonSumoArgs(0.4, 1, dir.path() + "/sumo.log", false);
+  const double dt = config.step_length_s;
+  std::vector<std::string> args = internal::CommonSumoArgs(dt, 1, dir.path() + "/sumo.log", false);
   args.insert(args.end(),
-              {"--net-file", net, "--additional-files", internal::HighwayAdditional(dir.path())});
+              {"--net-file", net, "--additional-files", internal::HighwayAdditional(dir.path()),
+               "--step-method.ballistic", "true"});
   libsumo::Simulation::load(args);
-  const double dt = 0.4;
-  const double headway = 3600.0 / 2215.0;
+  const double headway = 3600.0 / config.inflow_veh_per_h;
+  const int every = config.controlled_every;
   const int capacity = 100000;
   std::vector<std::string> ids;
   for (int k = 0; k < capacity; ++k) {
@@ -138,44 +146,75 @@ double BareHighwayRate(double min_time_s) {
   std::vector<double> start(capacity), pos(capacity), speed(capacity);
   int first = 0, departed = 0, added = 0;
   double next_insert = 0.0, time = 0.0;
-  const IdmParams idm;
-  Rng rng(1);
-  const double noise = 0.3 * std::sqrt(dt);
-  const auto step = [&] {
+  int64_t checks = 0;  // the environment's fault checks, read and kept
+  // the slots: controlled vehicles (k % every == every - 1) take them in road order on reaching
+  // the zone and keep them until past its end, so the slotted ones are those in [lo, hi)
+  int lo = every - 1, hi = every - 1;
+  Rng rng(1, 1);  // the environment's noise stream for seed 1
+  const double noise = config.noise_std * std::sqrt(dt);
+  const double max_accel = config.max_accel_mps2;
+  bool warming_up = true;  // everyone drives as a human during the warm-up
+  const auto sim_step = [&] {
     for (int k = first; k < departed; ++k) {
-      const bool lead = k > first;
-      const double gap = lead ? pos[k - 1] - pos[k] - kVehicleLengthM : 1e4;
-      const double limit = pos[k] < layout.highway_length_m ? 30.0 : 6.0;
-      const double a =
-          (k % 12 == 11 && pos[k] >= 500.0 && pos[k] < 2300.0)
-              ? 0.0
-              : IdmAcceleration(idm, speed[k], lead ? speed[k - 1] : speed[k], gap, limit) +
-                    noise * rng.Normal();
+      double a = 0.0;
+      if (!warming_up && k % every == every - 1 && k >= lo && k < hi) {
+        if (speed[k] < max_accel * dt) a += max_accel - speed[k] / dt;
+      } else {
+        const bool lead = k > first;
+        const double gap = lead ? pos[k - 1] - pos[k] - kVehicleLengthM : 1e4;
+        const double limit =
+            pos[k] < layout.highway_length_m ? layout.highway_speed_mps : layout.slow_speed_mps;
+        a = IdmAcceleration(config.idm, speed[k], lead ? speed[k - 1] : speed[k], gap,
+                            layout.highway_speed_mps) +
+            noise * rng.Normal();
+        a = std::min(a, (limit - speed[k]) / dt);
+      }
       libsumo::Vehicle::setSpeed(ids[k], std::max(0.0, speed[k] + a * dt));
     }
     while (next_insert <= time + 1e-9 && added < capacity) {
-      libsumo::Vehicle::add(ids[added], "r", added % 12 == 11 ? "controlled" : "human", "now", "0",
-                            "base", "24.1");
+      libsumo::Vehicle::add(ids[added], "r", added % every == every - 1 ? "controlled" : "human",
+                            "now", "0", "base", "24.1");
       ++added;
       next_insert += headway;
     }
     libsumo::Simulation::step();
+    checks += libsumo::Simulation::getStartingTeleportNumber();
+    checks += libsumo::Simulation::getCollidingVehiclesNumber();
     first += libsumo::Simulation::getArrivedNumber();
     const int fresh = departed;
     departed += libsumo::Simulation::getDepartedNumber();
+    checks += libsumo::Vehicle::getIDCount() != departed - first ? 1 : 0;
     time = libsumo::Simulation::getTime();
     for (int k = first; k < departed; ++k) {
+      const double v = libsumo::Vehicle::getSpeed(ids[k]);
       if (k >= fresh) {
         start[k] = libsumo::Vehicle::getLanePosition(ids[k]);
         libsumo::Vehicle::setSpeedMode(ids[k], internal::kSpeedModeAllChecks);
       }
-      speed[k] = libsumo::Vehicle::getSpeed(ids[k]);
+      speed[k] = v;
       pos[k] = start[k] + libsumo::Vehicle::getDistance(ids[k]);
     }
   };
-  for (int w = 0; w < kWarmupSteps; ++w) step();
-  const double rate = TimeSteps(min_time_s, step);
+  const auto update_slots = [&] {
+    // single lane, FIFO: the front-most slotted vehicle leaves first
+    while (lo < hi && (lo < first || pos[lo] > config.zone_end_m)) lo += every;
+    while ((hi - lo) / every < config.slots && hi < departed) {
+      if (hi >= first && pos[hi] < config.zone_start_m) break;
+      const int k = hi;
+      hi += every;
+      // one past the zone before its turn is never controlled (the slots are empty then)
+      if (k < first || pos[k] >= config.zone_end_m) lo = hi;
+    }
+  };
+  for (int w = 0; w < config.warmup_steps; ++w) sim_step();
+  warming_up = false;
+  update_slots();
+  const double rate = TimeSteps(min_time_s, [&] {
+    for (int sim = 0; sim < config.sims_per_step; ++sim) sim_step();
+    update_slots();
+  });
   libsumo::Simulation::close();
+  if (checks > 0) std::cerr << "bare highway: " << checks << " SUMO faults while timing\n";
   return rate;
 }
 
