@@ -217,7 +217,8 @@ void WriteFinalPerformance(const std::map<std::string, std::map<std::string, Gro
         "interval over seeds (2000 resamples). `return_mean100` is the mean return of the last "
         "100 training episodes (the paper's measure); `eval …` are the last evaluation's. "
         "Diverged runs are listed below the table and left out of it.\n\n"
-        "| configuration | measure | n | mean | IQM | 95 % interval | steps | wall |\n"
+        "| configuration | measure | n | mean | IQM | 95 % interval | steps | wall (finished runs) "
+        "|\n"
         "|---|---|---|---|---|---|---|---|\n";
   std::vector<std::string> diverged;
   for (const auto& [env, groups] : by_env) {
@@ -231,11 +232,25 @@ void WriteFinalPerformance(const std::map<std::string, std::map<std::string, Gro
         }
       }
       if (kept.empty()) continue;
-      double steps = 0, wall = 0;
+      // steps as a range when the runs got to different points; wall time of finished runs only
+      double steps_lo = 1e300, steps_hi = 0, wall = 0;
+      int finished = 0;
       for (const RunSnapshot* r : kept) {
-        steps += r->steps.value_or(0) / static_cast<double>(kept.size());
-        wall += r->wall_s.value_or(0) / static_cast<double>(kept.size());
+        steps_lo = std::min(steps_lo, r->steps.value_or(0));
+        steps_hi = std::max(steps_hi, r->steps.value_or(0));
+        if (r->finished && r->wall_s) {
+          wall += *r->wall_s;
+          ++finished;
+        }
       }
+      const std::string steps =
+          steps_lo == steps_hi ? Num(steps_hi, 0) : Num(steps_lo, 0) + "–" + Num(steps_hi, 0);
+      const std::string wall_text = finished ? FormatDuration(wall / finished) : "-";
+      const int unfinished = static_cast<int>(kept.size()) - finished;
+      const std::string shown = unfinished == 0
+                                    ? label
+                                    : label + " (partial: " + std::to_string(unfinished) + " of " +
+                                          std::to_string(kept.size()) + " runs unfinished)";
       std::vector<std::pair<std::string, std::function<std::optional<double>(const RunSnapshot&)>>>
           measures = {{"return_mean100", [](const RunSnapshot& r) { return r.return_mean100; }}};
       if (kept.front()->has_success) {
@@ -257,9 +272,9 @@ void WriteFinalPerformance(const std::map<std::string, std::map<std::string, Gro
         }
         if (values.empty()) continue;
         const SeedSummary sum = SummarizeSeeds(values);
-        md << "| " << label << " | " << name << " | " << sum.n << " | " << Num(sum.mean) << " | "
+        md << "| " << shown << " | " << name << " | " << sum.n << " | " << Num(sum.mean) << " | "
            << Num(sum.iqm) << " | [" << Num(sum.ci_low) << ", " << Num(sum.ci_high) << "] | "
-           << Num(steps, 0) << " | " << FormatDuration(wall) << " |\n";
+           << steps << " | " << wall_text << " |\n";
       }
     }
   }

@@ -77,6 +77,10 @@ TEST(ReportTest, SweepReportAveragesSeedsPerConfiguration) {
   WriteRun(dir.path() / "point-maze-hrl-s1-bbbbbb", "hrl", 1, 0);
   WriteRun(dir.path() / "point-maze-cher-s0-cccccc", "cher", 0, -3.0);
   WriteRun(dir.path() / "point-maze-cher-s1-dddddd", "cher", 1, -3.0);
+  // the hrl runs finished (a summary.json marks it), the cher runs did not
+  for (const char* run : {"point-maze-hrl-s0-aaaaaa", "point-maze-hrl-s1-bbbbbb"}) {
+    WriteFile(dir.path() / run / "summary.json", "{\"wall_s\": 60}");
+  }
   const std::string readme = WriteReport(dir.str());
   EXPECT_TRUE(IsPng(dir.path() / "report" / "point-maze_eval_success.png"));
   EXPECT_TRUE(IsPng(dir.path() / "report" / "point-maze_q_worker.png"));
@@ -86,7 +90,12 @@ TEST(ReportTest, SweepReportAveragesSeedsPerConfiguration) {
   EXPECT_NE(data.find("250 0.25 0.0707107 2"), std::string::npos) << data;
   const std::string md = ReadFile(readme);
   // final performance: last evaluations 0.8 and 0.9; the bootstrap's IQMs lie in {0.8, 0.85, 0.9}
-  EXPECT_NE(md.find("| point-maze hrl | eval success | 2 | 0.850 | 0.850 | [0.800, 0.900] |"),
+  EXPECT_NE(md.find("| point-maze hrl | eval success | 2 | 0.850 | 0.850 | [0.800, 0.900] | "
+                    "1000–1001 | 1m00s |"),
+            std::string::npos)
+      << md;
+  // unfinished runs are labelled partial, never passed off as final
+  EXPECT_NE(md.find("| point-maze cher δ=-3.000 (partial: 2 of 2 runs unfinished) | eval success"),
             std::string::npos)
       << md;
   // the band is the minimum to the maximum over seeds
@@ -109,7 +118,8 @@ TEST(ReportTest, DivergedAndUnreadableRunsAreNamedNotAveraged) {
   WriteFile(torn / "config.toml", "[run]\nenv = \"point-ma");
   const std::string md = ReadFile(WriteReport(dir.str()));
   // only seeds 0 and 1 are averaged: the same row as without the bad runs
-  EXPECT_NE(md.find("| point-maze hrl | eval success | 2 | 0.850 | 0.850 | [0.800, 0.900] |"),
+  EXPECT_NE(md.find("| point-maze hrl (partial: 2 of 2 runs unfinished) | eval success | 2 | "
+                    "0.850 | 0.850 | [0.800, 0.900] |"),
             std::string::npos)
       << md;
   EXPECT_NE(md.find("point-maze-hrl-s2-cccccc (point-maze hrl): critic_loss_worker is nan"),
@@ -130,6 +140,23 @@ TEST(ReportTest, SettingsOutsideThePapersGridsAreSaidInTheReport) {
   EXPECT_NE(md.find("Outside the paper's settings"), std::string::npos) << md;
   EXPECT_NE(md.find("fixed λ = 0.1 is outside the paper's grid [0.005, 0.01]"), std::string::npos)
       << md;
+}
+
+TEST(ReportTest, TheCommittedCampaignResultsAreRedrawn) {
+  // results/ holds each campaign sweep's small files; `report` must redraw them as committed
+  TempDir dir;
+  const fs::path copy = dir.path() / "paper-ring";
+  fs::copy(CHER_SOURCE_DIR "/results/paper-ring", copy, fs::copy_options::recursive);
+  fs::remove_all(copy / "report");
+  const std::string md = ReadFile(WriteReport(copy.string()));
+  for (const char* png : {"ring_eval_return", "ring_eval_episode_speed_mean_mps",
+                          "ring_eval_episode_speed_std_mps", "ring_train_return"}) {
+    EXPECT_TRUE(IsPng(copy / "report" / (std::string(png) + ".png"))) << png;
+  }
+  EXPECT_EQ(md.find("evaluation success"), std::string::npos) << "the ring defines no success";
+  EXPECT_NE(md.find("## Final performance over seeds"), std::string::npos) << md;
+  EXPECT_NE(md.find("| ring hrl | eval return | 1 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| ring td3"), std::string::npos) << md;
 }
 
 TEST(ReportTest, EmptyDirectoryIsAnError) {
