@@ -25,7 +25,8 @@ TEST(RunFilesTest, MazeEvaluationsHaveSuccessPerTargetAndGatherItsCatches) {
             (Columns{"steps", "weights_version", "episodes", "success_rate", "average_return",
                      "success_t0", "success_t1", "success_t2", "distance"}));
   EXPECT_EQ(EvalColumns(envs::MakeEnvironment("ant-gather")->spec()),
-            (Columns{"steps", "weights_version", "episodes", "average_return", "apples", "bombs"}));
+            (Columns{"steps", "weights_version", "episodes", "average_return", "apples", "bombs",
+                     "fell"}));
 }
 
 TEST(RunFilesTest, AnOldRunsTaskKeepsItsEvalColumns) {
@@ -41,7 +42,7 @@ TEST(RunFilesTest, AnOldRunsTaskKeepsItsEvalColumns) {
 TEST(RunFilesTest, EpisodeColumnsPutSuccessFirstAndTheRestAfter) {
   const Columns dut = EpisodeColumns(envs::MakeEnvironment("ant-gather")->spec());
   EXPECT_EQ(dut, (Columns{"actor", "incarnation", "steps", "return", "length", "success", "apples",
-                          "bombs"}));
+                          "bombs", "fell"}));
 }
 
 }  // namespace

@@ -40,7 +40,7 @@ constexpr double kGatherResetPositionNoise = 0.01;
 
 // info layout: "success" first, then per-task values
 enum MazeInfo { kMazeSuccess, kMazeDistance };
-enum GatherInfo { kGatherSuccess, kGatherApples, kGatherBombs };
+enum GatherInfo { kGatherSuccess, kGatherApples, kGatherBombs, kGatherFell };
 
 std::vector<WallBox> GatherWalls() {
   const double w = kGatherArenaWall;
@@ -95,8 +95,8 @@ EnvSpec AntSpec(AntTask task, bool contact_forces) {
       spec.default_lambda = 0.01;
       spec.default_coop_ratio = 0.75;
       spec.has_success = false;  // scored by its return
-      spec.info_names = {"success", "apples", "bombs"};
-      spec.eval_extras = {"apples", "bombs"};
+      spec.info_names = {"success", "apples", "bombs", "fell"};
+      spec.eval_extras = {"apples", "bombs", "fell"};
       break;
   }
   return spec;
@@ -186,6 +186,7 @@ void AntEnv::ResetTask(Rng& rng) {
         ++placed;
       }
       apples_ = 0;
+      fell_ = false;
       bombs_ = 0;
       break;
     }
@@ -209,6 +210,7 @@ void AntEnv::EvaluateStep(StepOutcome* out) {
   const double z = qpos[2];
   if (z < kFallLow || z > kFallHigh) {
     out->done = true;
+    fell_ = true;
     UpdateInfo();
     return;
   }
@@ -222,6 +224,8 @@ void AntEnv::EvaluateStep(StepOutcome* out) {
     }
   }
   out->reward = reward;
+  // rllab's GatherEnv also ends the episode once every object is caught
+  out->done = apples_ + bombs_ == static_cast<int>(objects_.size());
   UpdateInfo();
 }
 
@@ -236,6 +240,7 @@ void AntEnv::UpdateInfo() {
     info_[kGatherApples] = apples_;
     info_[kGatherBombs] = bombs_;
     info_[kGatherSuccess] = apples_ > bombs_ ? 1.0 : 0.0;
+    info_[kGatherFell] = fell_ ? 1.0 : 0.0;
   }
 }
 

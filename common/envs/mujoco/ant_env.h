@@ -62,6 +62,7 @@ class AntEnv final : public MujocoEnvironment {
   std::vector<GatherObject> objects_;
   int apples_ = 0;
   int bombs_ = 0;
+  bool fell_ = false;  // this episode ended in a fall
 };
 
 }  // namespace cher::envs

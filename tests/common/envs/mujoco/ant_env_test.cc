@@ -253,6 +253,28 @@ TEST(AntEnvTest, GatherCatchRangeIsOne) {
   EXPECT_EQ(dut.Step(std::vector<double>(8, 0.0), &obs).reward, 1.0);
 }
 
+TEST(AntEnvTest, GatherEndsWhenEveryObjectIsCaught) {
+  // rllab's GatherEnv: no object left ends the episode (done, the catch's reward kept)
+  AntEnv dut(AntTask::kGather, {});
+  Observation obs = Observation::For(dut.spec());
+  Pose pose = StandingPose(dut, &obs);
+  dut.Reset(5, &obs);
+  dut.SetObjectsForTest({{2, 0, true, false}, {4, 0, false, false}});
+  pose.qpos[1] = 0.0;
+  pose.qpos[0] = 2.0;
+  dut.SetStateForTest(pose.qpos, pose.qvel, &obs);
+  const StepOutcome first = dut.Step(std::vector<double>(8, 0.0), &obs);
+  EXPECT_EQ(first.reward, 1.0);
+  EXPECT_FALSE(first.done) << "a bomb is left";
+  pose.qpos[0] = 4.0;
+  dut.SetStateForTest(pose.qpos, pose.qvel, &obs);
+  const StepOutcome last = dut.Step(std::vector<double>(8, 0.0), &obs);
+  EXPECT_EQ(last.reward, -1.0);
+  EXPECT_TRUE(last.done);
+  EXPECT_FALSE(last.truncated);
+  EXPECT_EQ(dut.info()[3], 0.0);  // ended by the catch, not a fall
+}
+
 TEST(AntEnvTest, GatherObjectsAreFreshEvenCoordinatesAtEachReset) {
   AntEnv dut(AntTask::kGather, {});
   Observation obs = Observation::For(dut.spec());
@@ -315,10 +337,12 @@ TEST(AntEnvTest, GatherFallEndsTheEpisodeWithoutReward) {
   pose.qpos[2] = 1.6;  // above the range [0.3, 1.0], over an apple
   dut.SetObjectsForTest({{0, 0, true, false}});
   dut.SetStateForTest(pose.qpos, pose.qvel, &obs);
+  EXPECT_EQ(dut.info()[3], 0.0);  // "fell"
   const StepOutcome out = dut.Step(std::vector<double>(8, 0.0), &obs);
   EXPECT_TRUE(out.done);
   EXPECT_FALSE(out.truncated);
   EXPECT_EQ(out.reward, 0.0);
+  EXPECT_EQ(dut.info()[3], 1.0);  // the episode's falls, for evaluation (eval_extras)
   // upside down on the floor the torso sits below 0.3
   pose.qpos[2] = 0.3;
   pose.qpos[3] = 0.0;
