@@ -22,7 +22,6 @@
 #include <toml++/toml.h>
 #include <nlohmann/json.hpp>
 
-#include "common/envs/registry.h"
 #include "common/util/check.h"
 #include "coordinator/report.h"
 #include "coordinator/run_files.h"
@@ -111,16 +110,12 @@ class DirLock {
   int fd_ = -1;
 };
 
-}  // namespace
-
-namespace {
-
 // The paper's ρ for the sweep's environments (EnvSpec::default_coop_ratio), which must agree.
 double PaperCoopRatio(const std::vector<std::string>& envs, const std::string& source) {
   CHER_THROW_UNLESS(!envs.empty(), source, ": 'sweep.envs' must list at least one env");
   std::optional<double> rho;
   for (const std::string& env : envs) {
-    const double r = envs::MakeEnvironment(env)->spec().default_coop_ratio;
+    const double r = RegistrySpec(env, {}).default_coop_ratio;
     CHER_THROW_UNLESS(!rho || *rho == r, source, ": coop_ratios = \"paper\" means ρ ", *rho,
                       " for ", envs.front(), " but ", r, " for ", env,
                       ": give each its own sweep, or list the ratios");
