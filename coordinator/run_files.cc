@@ -253,21 +253,31 @@ void WriteSummaryJson(const std::string& run_dir, const config::RunConfig& confi
   out["peak_rss_mb"] = rss;
   out["restarts"] = restarts;
 
-  // transport totals: counts summed over (actor, incarnation) rows, staleness as its maximum
+  // transport totals: counts summed over (actor, incarnation) rows, staleness as its maximum,
+  // weights versions as the first and last heard (a row's −1 says it heard none: the
+  // unattributed row)
   json totals;
   totals["rows"] = transport.rows().size();
   for (const std::string& column : transport.header()) {
     if (column == "actor" || column == "incarnation") continue;
     const std::vector<double> values = transport.Numbers(column);
-    const bool is_max = column.find("staleness") != std::string::npos;
-    double total = is_max ? -INFINITY : 0.0;
+    enum class Fold { kSum, kMax, kMin } fold = Fold::kSum;
+    if (column.find("staleness") != std::string::npos || column == "last_version") {
+      fold = Fold::kMax;
+    }
+    if (column == "first_version") fold = Fold::kMin;
+    const bool is_version = column == "first_version" || column == "last_version";
+    double total = fold == Fold::kMax ? -INFINITY : fold == Fold::kMin ? INFINITY : 0.0;
     bool any = false;
     for (double v : values) {
-      if (!std::isfinite(v)) continue;
-      total = is_max ? std::max(total, v) : total + v;
+      if (!std::isfinite(v) || (is_version && v < 0)) continue;
+      total = fold == Fold::kMax   ? std::max(total, v)
+              : fold == Fold::kMin ? std::min(total, v)
+                                   : total + v;
       any = true;
     }
-    if (any) totals[is_max ? column + "_max" : column] = total;
+    const bool staleness = column.find("staleness") != std::string::npos;
+    if (any) totals[staleness ? column + "_max" : column] = total;
   }
   out["transport"] = totals;
   WriteFileAtomically((root / "summary.json").string(), out.dump(2) + "\n");

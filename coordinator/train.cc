@@ -14,7 +14,10 @@
 #include <random>
 #include <thread>
 
+#include "common/rl/checkpoint_file.h"
 #include "common/util/check.h"
+#include "common/util/dir_lock.h"
+#include "common/util/process.h"
 #include "coordinator/csv_table.h"
 #include "coordinator/report.h"
 #include "coordinator/run_files.h"
@@ -93,7 +96,23 @@ class EventLog {
 };
 
 bool HasCheckpoint(const fs::path& run_dir) {
-  return fs::exists(run_dir / "checkpoints" / "latest.ckpt");
+  // previous.ckpt alone: a learner killed while rotating its checkpoints
+  return fs::exists(run_dir / "checkpoints" / "latest.ckpt") ||
+         fs::exists(run_dir / "checkpoints" / "previous.ckpt");
+}
+
+// the last line a cher program wrote about its failure ("cher-learner: ..."), so the terminal
+// says why and not only where to look
+std::optional<std::string> LastErrorLine(const std::string& log_path) {
+  std::ifstream in(log_path);
+  std::string line;
+  std::optional<std::string> last;
+  while (std::getline(in, line)) {
+    if (line.rfind("cher-", 0) == 0 && line.find(": ") != std::string::npos) {
+      last = line.substr(line.find(": ") + 2);
+    }
+  }
+  return last;
 }
 
 }  // namespace
@@ -128,11 +147,17 @@ TrainResult Train(const TrainRequest& request, const TrainOptions& options,
   fs::path run_dir;
   bool resuming = false;
   std::optional<PortLock> port;
+  std::optional<DirectoryLock> run_lock;  // one writer per run directory, held until we return
+  const std::string lock_role =
+      options.resume_dir.empty() ? "cher-coordinator train" : "cher-coordinator train --resume";
   try {
     if (!options.resume_dir.empty()) {
+      CHER_THROW_UNLESS(options.transfer_worker.empty(),
+                        "--transfer-worker starts a run; a resumed run keeps its own");
       run_dir = options.resume_dir;
       CHER_THROW_UNLESS(IsRunDir(run_dir.string()), "--resume '", run_dir.string(),
                         "' is not a run directory (no config.toml)");
+      run_lock = DirectoryLock::Acquire((run_dir / "run.lock").string(), lock_role);
       config = config::LoadRunConfig((run_dir / "config.toml").string());
       if (fs::exists(run_dir / "summary.json")) {
         out << run_dir.string() << "\n";
@@ -157,6 +182,14 @@ TrainResult Train(const TrainRequest& request, const TrainOptions& options,
                  "': build the cher-learner and cher-actor targets");
         return result;
       }
+      if (!options.transfer_worker.empty()) {
+        // checked before the run directory exists, so a bad file leaves nothing behind
+        CHER_THROW_UNLESS(fs::is_regular_file(options.transfer_worker), "--transfer-worker '",
+                          options.transfer_worker, "' is not a file");
+        rl::CheckpointFile::Read(options.transfer_worker);
+        // the run's config names the checkpoint, so learner and actors share one config hash
+        config.algo.transfer_worker = fs::absolute(options.transfer_worker).string();
+      }
       fs::create_directories(options.out);
       run_dir = fs::path(options.out) / config.run.run_id;
       // mkdir is the claim: an existing directory is never overwritten
@@ -167,13 +200,7 @@ TrainResult Train(const TrainRequest& request, const TrainOptions& options,
         CHER_THROW_UNLESS(false, "cannot create run directory '", run_dir.string(),
                           "': ", std::strerror(errno));
       }
-    }
-    if (!options.transfer_worker.empty()) {
-      CHER_THROW_UNLESS(!resuming, "--transfer-worker starts a run; a resumed run keeps its own");
-      CHER_THROW_UNLESS(fs::is_regular_file(options.transfer_worker), "--transfer-worker '",
-                        options.transfer_worker, "' is not a file");
-      // the run's config names the checkpoint, so learner and actors share one config hash
-      config.algo.transfer_worker = fs::absolute(options.transfer_worker).string();
+      run_lock = DirectoryLock::Acquire((run_dir / "run.lock").string(), lock_role);
     }
   } catch (const std::exception& e) {
     log.Line(std::string("error: ") + e.what());
@@ -202,8 +229,9 @@ TrainResult Train(const TrainRequest& request, const TrainOptions& options,
 
     // 3. the processes
     const std::string config_path = (run_dir / "config.toml").string();
-    std::vector<std::string> learner_argv = {learner, "--config", config_path, "--run-dir",
-                                             run_dir.string()};
+    std::vector<std::string> learner_argv = {learner,          "--config",
+                                             config_path,      "--run-dir",
+                                             run_dir.string(), "--run-lock-held-by-parent"};
     Supervisor supervisor;
     ChildSpec learner_spec;
     learner_spec.name = "learner";
@@ -217,6 +245,8 @@ TrainResult Train(const TrainRequest& request, const TrainOptions& options,
     };
     learner_spec.log_path = (run_dir / "logs" / "learner.log").string();
     learner_spec.max_restarts = options.max_restarts;
+    // a learner that cannot start will not start on a retry either (util/process.h)
+    learner_spec.final_exit_codes = {kExitUsage, kExitWillRecur};
     supervisor.Start(learner_spec);
 
     std::vector<std::string> actor_names;
@@ -284,6 +314,7 @@ TrainResult Train(const TrainRequest& request, const TrainOptions& options,
       }
       if (l.state == ChildState::kFailed) {
         log.Line("learner failed: " + l.last_exit_text + "; see " + learner_spec.log_path);
+        if (const auto why = LastErrorLine(learner_spec.log_path)) log.Line("learner: " + *why);
         end = End::kFailed;
         break;
       }

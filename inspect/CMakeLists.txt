@@ -1,6 +1,6 @@
 # cher-inspect: live view, LCM log summaries and exports, parameter hashes. Links neither MuJoCo
-# nor SUMO. The library also gives cher-learner --replay its safe log reader and parameter hash.
-cher_add_library(inspect SOURCES log_reader.cc wire_types.cc log_summary.cc csv_export.cc
+# nor SUMO. The library also gives cher-learner --replay its parameter hash and wire-type table.
+cher_add_library(inspect SOURCES wire_types.cc log_summary.cc csv_export.cc
                  params.cc live_view.cc action_stats.cc
   PUBLIC_DEPS cher::config cher::transport cher::rl nlohmann_json::nlohmann_json)
 add_executable(cher-inspect main.cc)

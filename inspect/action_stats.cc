@@ -7,8 +7,8 @@
 #include "common/config/run_config.h"
 #include "common/transport/channels.h"
 #include "common/transport/codec.h"
+#include "common/transport/event_log.h"
 #include "common/util/check.h"
-#include "inspect/log_reader.h"
 #include "inspect/wire_types.h"
 
 namespace cher::inspect {
@@ -84,7 +84,7 @@ WindowStats FinishWindow(const WindowSums& w, const envs::EnvSpec& task) {
 }
 
 // The run's resolved config from the journal's first event.
-config::RunConfig JournalConfig(LogReader& reader, const std::string& journal) {
+config::RunConfig JournalConfig(transport::LogReader& reader, const std::string& journal) {
   auto first = reader.Next();
   CHER_THROW_UNLESS(first.has_value(), journal, " holds no events",
                     reader.damage() ? " (" + reader.damage()->reason + ")" : "");
@@ -105,7 +105,7 @@ ActionStats SummarizeActions(const std::string& journal, int64_t window) {
   int64_t total = 0;
   config::RunConfig config;
   {
-    LogReader reader(journal);
+    transport::LogReader reader(journal);
     config = JournalConfig(reader, journal);
     const std::string channel = t::ChannelName(config.run.run_id, t::Stream::kTransitions);
     while (auto event = reader.Next()) total += event->channel == channel;
@@ -120,7 +120,7 @@ ActionStats SummarizeActions(const std::string& journal, int64_t window) {
   expect.dims = t::ExpectedDims{shape.obs_dim, shape.context_dim, shape.goal_dim, shape.action_dim};
   WindowSums first, last;
   last.first_chunk = std::max<int64_t>(0, total - window);
-  LogReader reader(journal);
+  transport::LogReader reader(journal);
   JournalConfig(reader, journal);
   const std::string channel = t::ChannelName(config.run.run_id, t::Stream::kTransitions);
   int64_t index = 0;

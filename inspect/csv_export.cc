@@ -6,8 +6,8 @@
 #include <set>
 #include <vector>
 
+#include "common/transport/event_log.h"
 #include "common/util/check.h"
-#include "inspect/log_reader.h"
 #include "inspect/wire_types.h"
 
 namespace cher::inspect {
@@ -134,7 +134,7 @@ void MergeColumns(const Row& row, std::vector<std::string>* header) {
 
 ExportCounts ExportChannelCsv(const std::string& path, const std::string& channel, bool expand,
                               std::ostream& out) {
-  LogReader reader(path);
+  transport::LogReader reader(path);
   const WireType* type = TypeByChannel(channel);
   ExportCounts counts;
   std::vector<std::pair<int64_t, Row>> rows;

@@ -45,7 +45,7 @@ class Summarizer {
  public:
   explicit Summarizer(LogSummary* out) : out_(out) {}
 
-  void Add(const LogEvent& event) {
+  void Add(const transport::LogEvent& event) {
     ChannelSummary& channel = out_->channels[event.channel];
     if (channel.messages == 0) channel.first_utime = event.timestamp;
     ++channel.messages;
@@ -89,7 +89,7 @@ class Summarizer {
 
  private:
   template <typename Plain, typename Use>
-  void Decode(const LogEvent& event, ChannelSummary* channel, Use use) {
+  void Decode(const transport::LogEvent& event, ChannelSummary* channel, Use use) {
     // an observer accepts every run and any dimensions, but nothing unsafe
     t::Decoded<Plain> decoded = t::Decode<Plain>(event.data, t::Expectations{});
     if (!decoded.ok()) {
@@ -155,12 +155,14 @@ double RatePerS(int64_t messages, int64_t first_utime, int64_t last_utime) {
 LogSummary SummarizeLog(const std::string& path) {
   LogSummary summary;
   summary.path = path;
-  LogReader reader(path);
+  transport::LogReader reader(path);
   summary.file_bytes = reader.file_bytes();
   Summarizer summarizer(&summary);
   while (const auto event = reader.Next()) summarizer.Add(*event);
   summarizer.Finish();
   summary.damage = reader.damage();
+  summary.sealed_events = reader.sealed_events();
+  summary.unsealed_events = reader.unsealed_events();
   return summary;
 }
 
@@ -173,6 +175,8 @@ nlohmann::json ToJson(const LogSummary& s) {
   out["last_utime"] = s.last_utime;
   out["duration_s"] = static_cast<double>(s.last_utime - s.first_utime) * 1e-6;
   out["complete"] = !s.damage.has_value();
+  out["sealed_events"] = s.sealed_events;
+  out["unsealed_events"] = s.unsealed_events;
   if (s.damage) {
     out["stopped"] = {{"offset", s.damage->offset},
                       {"events_read", s.damage->events_read},
@@ -219,6 +223,11 @@ std::string ToText(const LogSummary& s) {
                 static_cast<long long>(s.events), static_cast<long long>(s.file_bytes),
                 static_cast<double>(s.last_utime - s.first_utime) * 1e-6);
   out << line;
+  if (s.sealed_events > 0) {
+    out << "seals: " << s.sealed_events << " events verified";
+    if (s.unsealed_events > 0) out << ", " << s.unsealed_events << " written before seals";
+    out << "\n";
+  }
   if (s.damage) {
     out << "STOPPED at byte " << s.damage->offset << " after " << s.damage->events_read
         << " events: " << s.damage->reason << "\n";

@@ -12,7 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "inspect/log_reader.h"
+#include "common/transport/event_log.h"
 
 namespace cher::inspect {
 
@@ -49,7 +49,10 @@ struct LogSummary {
   int64_t file_bytes = 0;
   int64_t events = 0;
   int64_t first_utime = 0, last_utime = 0;
-  std::optional<LogDamage> damage;  ///< set when the log could not be read to its end
+  std::optional<transport::LogDamage> damage;  ///< set when the log could not be read to its end
+  /// Events whose journal seal was verified, and events read without one (a bus log, a journal
+  /// written before seals).
+  int64_t sealed_events = 0, unsealed_events = 0;
   std::map<std::string, ChannelSummary> channels;
   std::vector<ChunkStream> streams;  ///< in order of first appearance
   /// Per actor: incarnations after the first one (restarts), in order of appearance.

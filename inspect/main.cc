@@ -107,6 +107,13 @@ int main(int argc, char** argv) {
       } else {
         std::cout << cher::inspect::ToText(summary);
       }
+      // a damaged log is a failure for scripts, after everything readable is shown
+      if (summary.damage) {
+        std::fprintf(stderr, "cher-inspect: %s is damaged at byte %lld: %s\n", log_path.c_str(),
+                     static_cast<long long>(summary.damage->offset),
+                     summary.damage->reason.c_str());
+        return 1;
+      }
       return 0;
     }
     // params

@@ -4,7 +4,9 @@
 #include <cstring>
 #include <fstream>
 
+#include "common/rl/checkpoint_file.h"
 #include "common/util/check.h"
+#include "common/util/checked_file.h"
 
 namespace cher::inspect {
 namespace {
@@ -61,8 +63,8 @@ std::string ToText(const ParamsHash& hash) {
 }
 
 ParamsHash HashCheckpoint(const std::string& path, const config::RunConfig& config) {
-  std::ifstream in(path, std::ios::binary);
-  CHER_THROW_UNLESS(in.good(), "cannot open checkpoint ", path, ": ", std::strerror(errno));
+  const rl::CheckpointFile file = rl::CheckpointFile::Read(path);
+  ViewStream in(file.core());
   rl::LearnerCore core(config.algo, config::TaskOf(config));
   core.Load(in);
   return HashParams(core);

@@ -93,6 +93,8 @@ ChunkVerdict ActorTable::OnChunk(const TransitionChunk& c, int64_t newest_versio
     return ChunkVerdict::kRejected;
   }
   ActorStats& s = stream.stats;
+  if (join_midway_ && !stream.heard_chunk) stream.next_seq = c.seq;
+  stream.heard_chunk = true;
   if (c.seq < stream.next_seq) {
     if (stream.missing.erase(c.seq) > 0) {
       ++s.late;  // fills a gap, but its period was already cut: not ingested

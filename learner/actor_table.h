@@ -44,6 +44,12 @@ class ActorTable {
   /// `config` is the learner's resolved config; `config_hash` its hash.
   ActorTable(const config::RunConfig& config, int64_t config_hash);
 
+  /// For a resumed learner: each stream's loss accounting begins at the first chunk this learner
+  /// hears from it, since the chunks an actor sent before were the previous incarnation's to
+  /// receive (counted here they would be lost twice). The cost: a loss of that very first chunk
+  /// goes uncounted.
+  void JoinStreamsMidway() { join_midway_ = true; }
+
   /// Checks a heartbeat's environment, dimensions and config hash; registers the actor.
   /// Returns the one log line for a newly rejected actor.
   std::optional<std::string> OnHeartbeat(const Heartbeat& heartbeat);
@@ -75,6 +81,7 @@ class ActorTable {
     // learner resume
     int64_t acked_actor_steps = 0;
     bool acked_from_chunk = false;
+    bool heard_chunk = false;
   };
   std::optional<std::string> CheckConfig(const std::string& env, int64_t hash, int obs, int context,
                                          int goal, int action) const;
@@ -85,6 +92,7 @@ class ActorTable {
   std::map<ActorKey, Stream> streams_;
   std::map<int32_t, int64_t> current_;  // actor id → its current incarnation
   int64_t restarts_ = 0;
+  bool join_midway_ = false;
 };
 
 }  // namespace cher::learner

@@ -5,14 +5,17 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <thread>
 
+#include "common/rl/checkpoint_file.h"
 #include "common/transport/channels.h"
 #include "common/transport/codec.h"
 #include "common/transport/weights.h"
 #include "common/util/binary_io.h"
 #include "common/util/check.h"
+#include "common/util/checked_file.h"
 
 namespace cher::learner {
 
@@ -68,7 +71,16 @@ LearnerProcess::LearnerProcess(const config::RunConfig& config, const std::strin
       journal_(run_dir + "/journal.lcm") {
   fs::create_directories(run_dir + "/checkpoints");
   next_checkpoint_at_ = config.learner.checkpoint_every_steps;
+  if (journal_.cut_bytes() > 0) {
+    Log("journal: cut a torn tail of " + std::to_string(journal_.cut_bytes()) + " bytes after " +
+        std::to_string(journal_.events_found()) + " complete events");
+  }
   if (resume) Restore();
+  if (resume || journal_.events_found() > 0) {
+    // a run this learner continues, from a checkpoint or (killed before its first) afresh
+    SupersedeRowsAfterCheckpoint();
+    actors_.JoinStreamsMidway();
+  }
   start_ = last_control_ = last_heartbeat_ = last_config_ = last_log_ = last_weights_send_ =
       time_at_last_log_ = Clock::now();
   steps_at_last_log_ = core_.metrics().steps;
@@ -96,6 +108,7 @@ void LearnerProcess::Publish(t::Stream stream, const Plain& message) {
 int LearnerProcess::Run() {
   inbox_->Start();
   PublishConfig();
+  JournalStartRecord();
   PublishWeights();
   PublishControl(ControlCommand::kRun, "");
   PublishHeartbeat("running");
@@ -155,14 +168,8 @@ void LearnerProcess::HandleChunk(ReceivedChunk& received) {
   chunks_since_control_ = true;
   core_.RunDueUpdates();
 
-  IngestRecord record;
-  record.utime = NowUtime();
-  record.run_id = config_.run.run_id;
-  record.learner_incarnation = incarnation_;
-  record.record_index = ingest_record_index_++;
-  record.learner_steps = core_.metrics().steps;
+  IngestRecord record = NextIngestRecord();
   record.updates_before = updates_before;
-  record.updates_after = core_.metrics().updates_worker;
   record.actor_ids = {chunk.actor_id};
   record.actor_incarnations = {chunk.actor_incarnation};
   record.seqs = {chunk.seq};
@@ -176,11 +183,33 @@ void LearnerProcess::HandleChunk(ReceivedChunk& received) {
     PublishWeights();
   }
   if (core_.metrics().steps >= next_checkpoint_at_) {
-    Checkpoint();
+    // advanced first, so the checkpoint holds the next one's step: a learner resumed from it
+    // does not checkpoint again at once
     while (next_checkpoint_at_ <= core_.metrics().steps) {
       next_checkpoint_at_ += config_.learner.checkpoint_every_steps;
     }
+    Checkpoint();
   }
+}
+
+IngestRecord LearnerProcess::NextIngestRecord() {
+  IngestRecord record;
+  record.utime = NowUtime();
+  record.run_id = config_.run.run_id;
+  record.learner_incarnation = incarnation_;
+  record.record_index = ingest_record_index_++;
+  record.learner_steps = core_.metrics().steps;
+  record.updates_before = record.updates_after = core_.metrics().updates_worker;
+  return record;
+}
+
+void LearnerProcess::JournalStartRecord() {
+  // a record of no chunks right after the CONFIG: the counters this incarnation starts from (0
+  // for a fresh run, the checkpoint's for a resumed one), so a replay knows the state to go on
+  // from even when the incarnation ingests nothing before it dies
+  const IngestRecord record = NextIngestRecord();
+  journal_.Write(t::ChannelName(config_.run.run_id, t::Stream::kIngest), record.utime,
+                 t::Encode(record));
 }
 
 void LearnerProcess::TrackEpisodes(const TransitionChunk& c) {
@@ -446,9 +475,10 @@ void LearnerProcess::WriteTransport() {
 }
 
 void LearnerProcess::Checkpoint() {
-  std::ostringstream out;
-  core_.Save(out, config_.learner.checkpoint_replay);
-  BinaryWriter writer(&out);
+  std::ostringstream core;
+  core_.Save(core, config_.learner.checkpoint_replay);
+  std::ostringstream process;
+  BinaryWriter writer(&process);
   writer.WriteTag("learner-process");
   writer.Write(episodes_count_);
   writer.WriteVector(std::vector<double>(recent_returns_.begin(), recent_returns_.end()));
@@ -463,17 +493,43 @@ void LearnerProcess::Checkpoint() {
     writer.Write(sum.length);
   }
   writer.WriteTag("end");
-  const std::string bytes = out.str();
-  WriteFileAtomically(run_dir_ + "/checkpoints/latest.ckpt", bytes);
+  writer.Check();
+  const std::string bytes = rl::EncodeCheckpoint(core.str(), process.str());
+  WriteCheckpointKeepingPrevious(CheckpointPaths(run_dir_), bytes);
   Log("checkpoint at step " + std::to_string(core_.metrics().steps) + " (" +
       Cell(static_cast<double>(bytes.size()) / (1 << 20)) + " MiB)");
 }
 
 void LearnerProcess::Restore() {
-  const std::string path = run_dir_ + "/checkpoints/latest.ckpt";
-  std::ifstream in(path, std::ios::binary);
-  CHER_THROW_UNLESS(in.good(), "--resume: no checkpoint at ", path);
-  core_.Load(in);
+  const CheckpointPaths paths(run_dir_);
+  std::string refusals;
+  for (const std::string& path : {paths.latest, paths.previous}) {
+    if (!fs::exists(path)) continue;
+    std::optional<rl::CheckpointFile> file;
+    try {
+      file = rl::CheckpointFile::Read(path);
+    } catch (const Error& e) {
+      // kept for a look, out of the way of the next checkpoint's rotation
+      const std::string aside = path + ".damaged";
+      std::error_code ignored;
+      fs::rename(path, aside, ignored);
+      Log(std::string("checkpoint refused: ") + e.what() + "; moved to " + aside);
+      refusals += std::string("\n  ") + e.what();
+      continue;
+    }
+    if (path != paths.latest) Log("resuming from the previous checkpoint, " + path);
+    ViewStream in(file->core());
+    core_.Load(in);
+    // a checkpoint written before sections holds the process part right after the core's
+    ViewStream process_part(file->process());
+    RestoreProcessPart(file->checked() ? process_part : in);
+    return;
+  }
+  CHER_THROW_UNLESS(false, "--resume: no usable checkpoint in ", run_dir_, "/checkpoints",
+                    refusals.empty() ? " (none written)" : refusals);
+}
+
+void LearnerProcess::RestoreProcessPart(std::istream& in) {
   BinaryReader reader(&in);
   reader.ExpectTag("learner-process");
   episodes_count_ = reader.Read<int64_t>();
@@ -494,6 +550,20 @@ void LearnerProcess::Restore() {
     open_episodes_[key] = sum;
   }
   reader.ExpectTag("end");
+}
+
+void LearnerProcess::SupersedeRowsAfterCheckpoint() {
+  // what the killed incarnation wrote after its last checkpoint is not part of the run this
+  // one continues: moved aside, so no step is counted twice and no file's steps go back
+  const int64_t steps = core_.metrics().steps;
+  int64_t moved = 0;
+  moved += progress_.Supersede("steps", steps, run_dir_ + "/progress.superseded.csv");
+  moved += episodes_.Supersede("steps", steps, run_dir_ + "/episodes.superseded.csv");
+  moved += eval_.Supersede("steps", steps, run_dir_ + "/eval.superseded.csv");
+  if (moved > 0) {
+    Log(std::to_string(moved) + " rows written after step " + std::to_string(steps) +
+        " by the previous incarnation moved to the *.superseded.csv files");
+  }
 }
 
 void LearnerProcess::FinishRun(const std::string& why) {

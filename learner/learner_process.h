@@ -23,8 +23,11 @@ namespace cher::learner {
 /// One run's learner.
 class LearnerProcess {
  public:
-  /// Opens LCM and the run files in `run_dir`; with `resume`, restores checkpoints/latest.ckpt.
-  /// @throws cher::Error when LCM cannot start or the run directory is unusable.
+  /// Opens LCM and the run files in `run_dir`; with `resume`, restores checkpoints/latest.ckpt
+  /// (or, when it fails its checksums, previous.ckpt) and moves the rows written after it to
+  /// the *.superseded.csv files.
+  /// @throws cher::Error when LCM cannot start, the run directory is unusable, or no checkpoint
+  /// is good.
   LearnerProcess(const config::RunConfig& config, const std::string& run_dir, bool resume);
   ~LearnerProcess();
 
@@ -42,6 +45,9 @@ class LearnerProcess {
   void HandleEpisode(const EpisodeSummary& episode);
   void HandleHeartbeat(const Heartbeat& heartbeat);
   void TrackEpisodes(const TransitionChunk& chunk);
+  void JournalStartRecord();
+  /// An ingest record of this incarnation, numbered next, with the core's counters now.
+  IngestRecord NextIngestRecord();
   void Periodic(bool force);
   void PublishWeights();
   void PublishControl(ControlCommand command, const std::string& reason);
@@ -51,6 +57,8 @@ class LearnerProcess {
   void WriteTransport();
   void Checkpoint();
   void Restore();
+  void RestoreProcessPart(std::istream& in);
+  void SupersedeRowsAfterCheckpoint();
   void FinishRun(const std::string& why);
   void Log(const std::string& line) const;
   template <typename Plain>

@@ -1,11 +1,15 @@
 // cher-learner: the learner process of one run (see learner/learner_process.h).
 #include <cstdio>
 #include <exception>
+#include <optional>
+
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 
 #include "common/config/run_config.h"
 #include "common/util/check.h"
+#include "common/util/dir_lock.h"
 #include "common/util/process.h"
 #include "learner/learner_process.h"
 #include "learner/replay.h"
@@ -18,6 +22,10 @@ int main(int argc, char** argv) {
   app.add_option("--config", config_path, "the run's resolved config.toml");
   app.add_option("--run-dir", run_dir, "the run directory to write");
   app.add_flag("--resume", resume, "continue from RUN_DIR/checkpoints/latest.ckpt");
+  bool lock_held_by_parent = false;
+  app.add_flag("--run-lock-held-by-parent", lock_held_by_parent,
+               "the coordinator that started this learner holds RUN_DIR/run.lock for it "
+               "(checked); otherwise the learner takes the lock itself");
   app.add_option("--replay", replay_journal,
                  "rebuild the learner from a run's journal.lcm alone (no LCM, no actors)");
   app.add_option("--out", replay_out, "with --replay: the folder to write the checkpoint into");
@@ -37,11 +45,11 @@ int main(int argc, char** argv) {
           replay_journal, replay_out,
           until_step >= 0 ? std::optional<int64_t>(until_step) : std::nullopt);
       std::printf(
-          "replayed %lld chunks (%lld ingest records checked) of run %s: %lld steps, "
-          "%lld worker updates\n%s",
+          "replayed %lld chunks (%lld ingest records checked, %lld resumes) of run %s: %lld "
+          "steps, %lld worker updates\n%s",
           static_cast<long long>(result.chunks), static_cast<long long>(result.records),
-          result.run_id.c_str(), static_cast<long long>(result.steps),
-          static_cast<long long>(result.updates_worker),
+          static_cast<long long>(result.resumes), result.run_id.c_str(),
+          static_cast<long long>(result.steps), static_cast<long long>(result.updates_worker),
           cher::inspect::ToText(result.params).c_str());
       return 0;
     } catch (const std::exception& e) {
@@ -65,11 +73,31 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "cher-learner: %s\n", e.what());
     return 2;
   }
+  // a start that fails fails again on a restart (exit 3: not retried); a failure while running
+  // may not (exit 1)
+  std::optional<cher::DirectoryLock> lock;
+  std::optional<cher::learner::LearnerProcess> learner;
   try {
-    cher::learner::LearnerProcess learner(config, run_dir, resume);
-    return learner.Run();
+    const std::string lock_path = run_dir + "/run.lock";
+    if (lock_held_by_parent) {
+      const auto holder = cher::DirectoryLock::ReadHolder(lock_path);
+      CHER_THROW_UNLESS(
+          holder && holder->pid == ::getppid() && cher::DirectoryLock::IsHeld(lock_path),
+          "--run-lock-held-by-parent, but ", lock_path, " is ",
+          holder ? "held by " + cher::DescribeHolder(*holder) : "not held",
+          ", not by this learner's parent (pid ", ::getppid(), ")");
+    } else {
+      lock = cher::DirectoryLock::Acquire(lock_path, "cher-learner");
+    }
+    learner.emplace(config, run_dir, resume);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "cher-learner: %s\n", e.what());
-    return 1;
+    return cher::kExitWillRecur;
+  }
+  try {
+    return learner->Run();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "cher-learner: %s\n", e.what());
+    return cher::kExitFailure;
   }
 }

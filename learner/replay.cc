@@ -4,14 +4,18 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <memory>
+#include <set>
 #include <sstream>
 
 #include "common/config/run_config.h"
+#include "common/rl/checkpoint_file.h"
 #include "common/rl/learner_core.h"
 #include "common/transport/channels.h"
 #include "common/transport/codec.h"
+#include "common/transport/event_log.h"
 #include "common/util/check.h"
-#include "inspect/log_reader.h"
 #include "inspect/wire_types.h"
 #include "learner/run_files.h"
 
@@ -20,12 +24,59 @@ namespace cher::learner {
 namespace t = cher::transport;
 namespace fs = std::filesystem;
 
+namespace {
+
+// The state a resumed incarnation started from: the steps and worker updates its start record
+// (the ingest record of no chunks it journals after its CONFIG) names. A journal written before
+// start records gives them by its first ingest record instead: the updates before that chunk,
+// and the steps before it (its learner_steps less the chunk's steps when the chunk was
+// accepted, which is the rule; as they are when it was not).
+struct ResumePoint {
+  int64_t steps = 0, updates = 0;
+  int64_t steps_if_rejected = 0;
+  bool Matches(int64_t at_steps, int64_t at_updates) const {
+    return at_updates == updates && (at_steps == steps || at_steps == steps_if_rejected);
+  }
+};
+
+std::map<int64_t, ResumePoint> FindResumePoints(const std::string& journal,
+                                                const std::string& transitions,
+                                                const std::string& ingest,
+                                                const t::Expectations& expect,
+                                                int64_t first_incarnation) {
+  std::map<int64_t, ResumePoint> points;
+  transport::LogReader reader(journal);
+  int64_t last_chunk_steps = 0;
+  while (const auto event = reader.Next()) {
+    if (event->channel == transitions) {
+      auto chunk = t::Decode<TransitionChunk>(event->data, expect);
+      last_chunk_steps = chunk.ok() ? chunk.value().num_steps : 0;
+    } else if (event->channel == ingest) {
+      auto record = t::Decode<IngestRecord>(event->data, expect);
+      if (!record.ok()) continue;  // the replay pass names it
+      const IngestRecord& r = record.value();
+      if (r.learner_incarnation == first_incarnation || points.count(r.learner_incarnation)) {
+        continue;
+      }
+      ResumePoint point;
+      point.updates = r.updates_before;
+      const bool start_record = r.seqs.empty();
+      point.steps = start_record ? r.learner_steps : r.learner_steps - last_chunk_steps;
+      point.steps_if_rejected = r.learner_steps;
+      points[r.learner_incarnation] = point;
+    }
+  }
+  return points;
+}
+
+}  // namespace
+
 ReplayResult ReplayJournal(const std::string& journal, const std::string& out_dir,
                            std::optional<int64_t> until_step) {
   const std::string checkpoint = out_dir + "/checkpoints/latest.ckpt";
   CHER_THROW_UNLESS(!fs::exists(checkpoint), "--out ", out_dir,
                     " already holds a checkpoint; a replay never overwrites one");
-  inspect::LogReader reader(journal);
+  transport::LogReader reader(journal);
 
   // the config: the journal's first event
   auto first = reader.Next();
@@ -55,8 +106,16 @@ ReplayResult ReplayJournal(const std::string& journal, const std::string& out_di
   expect.dims = t::ExpectedDims{task.shape.obs_dim, task.shape.context_dim, task.shape.goal_dim,
                                 task.shape.action_dim};
 
+  // a resumed run: where each later incarnation started (pass 1), so that this pass can keep
+  // the state at that point and go on from it when the incarnation's events begin
+  const std::map<int64_t, ResumePoint> resumes =
+      FindResumePoints(journal, transitions, ingest, expect, cm.learner_incarnation);
+  std::map<int64_t, std::string> snapshots;  // by incarnation: the state it resumed from
+  std::set<int64_t> started = {cm.learner_incarnation};
+  int64_t incarnation = cm.learner_incarnation;
+
   // the live learner's path: Ingest, then RunDueUpdates, chunk by chunk
-  rl::LearnerCore core(config.algo, task);
+  auto core = std::make_unique<rl::LearnerCore>(config.algo, task);
   std::optional<TransitionChunk> last_chunk;
   int64_t updates_before = 0;
   bool done = false;
@@ -67,10 +126,10 @@ ReplayResult ReplayJournal(const std::string& journal, const std::string& out_di
       auto chunk = t::Decode<TransitionChunk>(event->data, expect);
       CHER_THROW_UNLESS(chunk.ok(), journal, ": chunk at byte ", event->offset,
                         " does not decode: ", chunk.error().message);
-      updates_before = core.metrics().updates_worker;
+      updates_before = core->metrics().updates_worker;
       const auto learn_start = std::chrono::steady_clock::now();
-      core.Ingest(chunk.value());
-      core.RunDueUpdates();
+      core->Ingest(chunk.value());
+      core->RunDueUpdates();
       result.learn_s +=
           std::chrono::duration<double>(std::chrono::steady_clock::now() - learn_start).count();
       ++result.chunks;
@@ -80,44 +139,79 @@ ReplayResult ReplayJournal(const std::string& journal, const std::string& out_di
       CHER_THROW_UNLESS(record.ok(), journal, ": ingest record at byte ", event->offset,
                         " does not decode: ", record.error().message);
       const IngestRecord& r = record.value();
-      CHER_THROW_UNLESS(r.learner_incarnation == cm.learner_incarnation, journal,
+      CHER_THROW_UNLESS(r.learner_incarnation == incarnation, journal,
                         ": ingest record of learner incarnation ", r.learner_incarnation,
-                        " after the config of ", cm.learner_incarnation,
-                        ": a resumed run, which replay does not support");
-      CHER_THROW_UNLESS(last_chunk.has_value() && r.seqs.size() == 1 &&
-                            r.actor_ids[0] == last_chunk->actor_id &&
-                            r.actor_incarnations[0] == last_chunk->actor_incarnation &&
-                            r.seqs[0] == last_chunk->seq,
-                        journal, ": ingest record ", r.record_index,
-                        " does not name the chunk journaled before it");
-      CHER_THROW_UNLESS(r.updates_before == updates_before &&
-                            r.updates_after == core.metrics().updates_worker &&
-                            r.learner_steps == core.metrics().steps,
-                        journal, ": ingest record ", r.record_index, " says steps ",
-                        r.learner_steps, ", updates ", r.updates_before, " -> ", r.updates_after,
-                        "; the replay has steps ", core.metrics().steps, ", updates ",
-                        updates_before, " -> ", core.metrics().updates_worker);
+                        " among the events of incarnation ", incarnation, " (byte ", event->offset,
+                        ")");
+      if (r.seqs.empty()) {
+        // an incarnation's start record: the state it starts from, which the replay must hold
+        CHER_THROW_UNLESS(!last_chunk && r.learner_steps == core->metrics().steps &&
+                              r.updates_before == core->metrics().updates_worker,
+                          journal, ": learner incarnation ", incarnation, " starts at steps ",
+                          r.learner_steps, ", updates ", r.updates_before,
+                          "; the replay holds steps ", core->metrics().steps, ", updates ",
+                          core->metrics().updates_worker);
+      } else {
+        CHER_THROW_UNLESS(last_chunk.has_value() && r.seqs.size() == 1 &&
+                              r.actor_ids[0] == last_chunk->actor_id &&
+                              r.actor_incarnations[0] == last_chunk->actor_incarnation &&
+                              r.seqs[0] == last_chunk->seq,
+                          journal, ": ingest record ", r.record_index,
+                          " does not name the chunk journaled before it");
+        CHER_THROW_UNLESS(r.updates_before == updates_before &&
+                              r.updates_after == core->metrics().updates_worker &&
+                              r.learner_steps == core->metrics().steps,
+                          journal, ": ingest record ", r.record_index, " says steps ",
+                          r.learner_steps, ", updates ", r.updates_before, " -> ", r.updates_after,
+                          "; the replay has steps ", core->metrics().steps, ", updates ",
+                          updates_before, " -> ", core->metrics().updates_worker);
+      }
       ++result.records;
       last_chunk.reset();
-      if (until_step && core.metrics().steps >= *until_step) done = true;
+      // the latest match wins: a learner that passed the point again wrote the checkpoint
+      for (const auto& [later, point] : resumes) {
+        if (started.count(later) == 0 &&
+            point.Matches(core->metrics().steps, core->metrics().updates_worker)) {
+          std::ostringstream state;
+          core->Save(state, config.learner.checkpoint_replay);
+          snapshots[later] = state.str();
+        }
+      }
+      if (until_step && core->metrics().steps >= *until_step) done = true;
     } else if (event->channel == config_channel) {
       auto again = t::Decode<ConfigMessage>(event->data, any);
-      CHER_THROW_UNLESS(again.ok() && again.value().learner_incarnation == cm.learner_incarnation,
-                        journal, ": a second learner incarnation's CONFIG at byte ", event->offset,
-                        ": a resumed run, which replay does not support");
+      CHER_THROW_UNLESS(again.ok() && again.value().config_hash == cm.config_hash, journal,
+                        ": the CONFIG at byte ", event->offset,
+                        " is not this run's config (a journal of two runs?)");
+      incarnation = again.value().learner_incarnation;
+      started.insert(incarnation);
+      last_chunk.reset();  // a chunk whose record a kill cut away was the dead learner's
+      const auto resume = resumes.find(incarnation);
+      if (resume == resumes.end()) continue;  // an incarnation that ingested nothing
+      ++result.resumes;
+      if (resume->second.steps == 0 && resume->second.updates == 0) {
+        core = std::make_unique<rl::LearnerCore>(config.algo, task);  // before any checkpoint
+        continue;
+      }
+      const auto snapshot = snapshots.find(incarnation);
+      CHER_THROW_UNLESS(snapshot != snapshots.end(), journal, ": learner incarnation ", incarnation,
+                        " resumed at step ", resume->second.steps, " (", resume->second.updates,
+                        " worker updates), a state no earlier part of the journal reaches");
+      std::istringstream state(snapshot->second);
+      core->Load(state);
     }
   }
   CHER_THROW_UNLESS(done || !reader.damage(), journal, " is damaged at byte ",
                     reader.damage() ? reader.damage()->offset : 0, ": ",
                     reader.damage() ? reader.damage()->reason : "");
 
-  result.steps = core.metrics().steps;
-  result.updates_worker = core.metrics().updates_worker;
-  result.params = inspect::HashParams(core);
+  result.steps = core->metrics().steps;
+  result.updates_worker = core->metrics().updates_worker;
+  result.params = inspect::HashParams(*core);
   fs::create_directories(out_dir + "/checkpoints");
   std::ostringstream out;
-  core.Save(out, config.learner.checkpoint_replay);
-  WriteFileAtomically(checkpoint, out.str());
+  core->Save(out, config.learner.checkpoint_replay);
+  WriteFileAtomically(checkpoint, rl::EncodeCheckpoint(out.str(), ""));
   WriteFileAtomically(out_dir + "/config.toml", cm.config_toml);
   WriteFileAtomically(out_dir + "/params.txt", inspect::ToText(result.params));
   return result;

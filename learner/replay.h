@@ -5,7 +5,11 @@
 /// then applied in journal order exactly as the live learner applied it (LearnerCore::Ingest,
 /// then RunDueUpdates), and every INGEST record that follows a chunk is checked against the
 /// rebuilt learner (same chunk, same step and update counts), so a replay that drifts stops at
-/// the first record it disagrees with.
+/// the first record it disagrees with. A resumed run replays too: each later incarnation's
+/// first ingest record says the steps and updates it resumed from; the replay keeps its state at
+/// the last record that reached them, and continues from that state where the incarnation's
+/// events begin (what the killed learner ingested after its checkpoint is replayed, then set
+/// aside, as the resumed learner set it aside).
 
 #include <cstdint>
 #include <optional>
@@ -20,6 +24,7 @@ struct ReplayResult {
   std::string run_id;
   int64_t chunks = 0;   ///< chunks applied
   int64_t records = 0;  ///< ingest records checked
+  int64_t resumes = 0;  ///< learner incarnations after the first, each continued from its state
   int64_t steps = 0;    ///< environment steps ingested
   int64_t updates_worker = 0;
   /// Seconds spent in the learner's own work (LearnerCore::Ingest and RunDueUpdates), without
@@ -32,8 +37,9 @@ struct ReplayResult {
 /// out_dir/config.toml (the journal's config), out_dir/checkpoints/latest.ckpt (the rebuilt
 /// learner) and out_dir/params.txt (its parameter hash). With `until_step`, stops after the
 /// first chunk that brings the ingested steps to at least that many.
-/// @throws cher::Error when the journal has no CONFIG first, holds a resumed run (a second learner
-/// incarnation), is damaged before its end, or disagrees with the rebuilt learner.
+/// @throws cher::Error when the journal has no CONFIG first, a resumed incarnation starts from a
+/// state the journal never reaches, the journal is damaged before its end, or it disagrees with
+/// the rebuilt learner.
 ReplayResult ReplayJournal(const std::string& journal, const std::string& out_dir,
                            std::optional<int64_t> until_step);
 

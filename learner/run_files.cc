@@ -4,15 +4,18 @@
 #include <lcm/eventlog.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 
+#include "common/transport/event_log.h"
 #include "common/util/check.h"
 
 namespace cher::learner {
+namespace fs = std::filesystem;
 namespace {
 
 std::string JoinCsv(const std::vector<std::string>& values) {
@@ -59,6 +62,52 @@ void CsvTable::Row(const std::vector<std::string>& values) {
 
 void CsvTable::Flush() { std::fflush(file_); }
 
+int64_t CsvTable::Supersede(const std::string& column, int64_t limit,
+                            const std::string& superseded_path) {
+  const auto at = std::find(columns_.begin(), columns_.end(), column);
+  CHER_THROW_UNLESS(at != columns_.end(), path_, " has no column '", column, "'");
+  const size_t index = static_cast<size_t>(at - columns_.begin());
+  CHER_THROW_UNLESS(std::fflush(file_) == 0, "cannot write ", path_, ": ", std::strerror(errno));
+  std::ifstream in(path_);
+  std::string line, kept, moved;
+  std::getline(in, line);  // the header, checked when the table was opened
+  kept = line + "\n";
+  int64_t count = 0;
+  while (std::getline(in, line)) {
+    size_t start = 0;
+    for (size_t i = 0; i < index && start != std::string::npos; ++i) {
+      start = line.find(',', start);
+      if (start != std::string::npos) ++start;
+    }
+    // a row cut short by a kill has no value there: it is superseded too
+    const bool whole = start != std::string::npos && std::count(line.begin(), line.end(), ',') ==
+                                                         static_cast<long>(columns_.size() - 1);
+    long long value = 0;
+    const bool parsed = whole && std::sscanf(line.c_str() + start, "%lld", &value) == 1;
+    if (parsed && value <= limit) {
+      kept += line + "\n";
+    } else {
+      moved += line + "\n";
+      ++count;
+    }
+  }
+  if (count == 0) return 0;
+  {
+    const bool exists = fs::exists(superseded_path);
+    std::ofstream out(superseded_path, std::ios::app);
+    if (!exists) out << JoinCsv(columns_) << "\n";
+    out << moved;
+    out.flush();
+    CHER_THROW_UNLESS(out.good(), "cannot write ", superseded_path, ": ", std::strerror(errno));
+  }
+  std::fclose(file_);
+  file_ = nullptr;
+  WriteFileAtomically(path_, kept);
+  file_ = std::fopen(path_.c_str(), "a");
+  CHER_THROW_UNLESS(file_ != nullptr, "cannot open ", path_, ": ", std::strerror(errno));
+  return count;
+}
+
 std::vector<std::string> EpisodeColumns(const envs::EnvSpec& task) {
   std::vector<std::string> columns = {"actor",  "incarnation", "steps",
                                       "return", "length",      "success"};
@@ -90,9 +139,28 @@ std::string Cell(double value) {
 
 std::string Cell(int64_t value) { return std::to_string(value); }
 
-Journal::Journal(const std::string& path) {
+Journal::Journal(const std::string& path) : path_(path) {
+  std::error_code error;
+  if (fs::exists(path, error) && fs::file_size(path, error) > 0) {
+    transport::LogReader reader(path);
+    while (reader.Next()) {
+    }
+    events_found_ = reader.events_read();
+    if (const auto& damage = reader.damage()) {
+      CHER_THROW_UNLESS(damage->torn_tail(), "journal ", path, " is damaged at byte ",
+                        damage->offset, " of ", reader.file_bytes(), " (", damage->reason,
+                        "), not at its tail; move it aside to continue the run without it");
+      cut_bytes_ = reader.file_bytes() - reader.good_bytes();
+      CHER_THROW_UNLESS(::truncate(path.c_str(), reader.good_bytes()) == 0, "cannot cut ", path,
+                        " back to byte ", reader.good_bytes(), ": ", std::strerror(errno));
+    }
+  }
   log_ = lcm_eventlog_create(path.c_str(), "a");
   CHER_THROW_UNLESS(log_ != nullptr, "cannot open journal ", path, ": ", std::strerror(errno));
+  events_ = events_found_;
+  // LCM numbers the events it writes from its own counter, which starts at 0 for every handle:
+  // a resumed journal numbers on, so each seal's number follows its event's
+  log_->eventcount = eventnum_ = 2 * events_found_;
 }
 
 Journal::~Journal() {
@@ -100,36 +168,70 @@ Journal::~Journal() {
 }
 
 void Journal::Write(const std::string& channel, int64_t utime, std::span<const uint8_t> bytes) {
-  lcm_eventlog_event_t event{};
-  event.eventnum = events_;
-  event.timestamp = utime;
-  event.channellen = static_cast<int32_t>(channel.size());
-  event.datalen = static_cast<int32_t>(bytes.size());
-  event.channel = const_cast<char*>(channel.c_str());
-  event.data = const_cast<uint8_t*>(bytes.data());
-  CHER_THROW_UNLESS(lcm_eventlog_write_event(log_, &event) == 0,
-                    "journal write failed: ", std::strerror(errno));
+  const std::vector<uint8_t> seal = transport::SealFor(eventnum_, channel, utime, bytes);
+  auto write = [&](const char* name, std::span<const uint8_t> data) {
+    lcm_eventlog_event_t event{};
+    CHER_DEMAND(log_->eventcount == eventnum_);  // the number the seal was computed with
+    event.eventnum = eventnum_++;
+    event.timestamp = utime;
+    event.channellen = static_cast<int32_t>(std::strlen(name));
+    event.datalen = static_cast<int32_t>(data.size());
+    event.channel = const_cast<char*>(name);
+    event.data = const_cast<uint8_t*>(data.data());
+    CHER_THROW_UNLESS(lcm_eventlog_write_event(log_, &event) == 0, "cannot write journal ", path_,
+                      ": ", std::strerror(errno));
+  };
+  write(channel.c_str(), bytes);
+  write(transport::kSealChannel, seal);
   ++events_;
 }
 
-void Journal::Flush() { std::fflush(log_->f); }
+void Journal::Flush() {
+  CHER_THROW_UNLESS(std::fflush(log_->f) == 0, "cannot write journal ", path_, ": ",
+                    std::strerror(errno));
+}
 
-void WriteFileAtomically(const std::string& path, const std::string& bytes) {
+void WriteFileAtomically(const std::string& path, std::string_view bytes) {
   const std::string temp = path + ".tmp";
-  const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   CHER_THROW_UNLESS(fd >= 0, "cannot create ", temp, ": ", std::strerror(errno));
+  auto fail = [&](const char* what) {
+    const int error = errno;
+    ::close(fd);
+    ::unlink(temp.c_str());
+    CHER_THROW_UNLESS(false, "cannot ", what, " ", temp, ": ", std::strerror(error));
+  };
   size_t written = 0;
   while (written < bytes.size()) {
     const ssize_t n = ::write(fd, bytes.data() + written, bytes.size() - written);
-    if (n < 0) {
-      ::close(fd);
-      CHER_THROW_UNLESS(false, "cannot write ", temp, ": ", std::strerror(errno));
-    }
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) fail("write");
     written += static_cast<size_t>(n);
   }
-  ::fsync(fd);
-  ::close(fd);
-  std::filesystem::rename(temp, path);
+  if (::fsync(fd) != 0) fail("sync");
+  if (::close(fd) != 0) {
+    const int error = errno;
+    ::unlink(temp.c_str());
+    CHER_THROW_UNLESS(false, "cannot close ", temp, ": ", std::strerror(error));
+  }
+  if (::rename(temp.c_str(), path.c_str()) != 0) {
+    const int error = errno;
+    ::unlink(temp.c_str());
+    CHER_THROW_UNLESS(false, "cannot rename ", temp, " to ", path, ": ", std::strerror(error));
+  }
+}
+
+void WriteCheckpointKeepingPrevious(const CheckpointPaths& paths, std::string_view bytes) {
+  const std::string incoming = paths.latest + ".new";
+  WriteFileAtomically(incoming, bytes);
+  // a kill between the two renames leaves previous (and the new file) but no latest: the
+  // resume then falls back to previous
+  if (fs::exists(paths.latest)) {
+    CHER_THROW_UNLESS(::rename(paths.latest.c_str(), paths.previous.c_str()) == 0, "cannot rename ",
+                      paths.latest, " to ", paths.previous, ": ", std::strerror(errno));
+  }
+  CHER_THROW_UNLESS(::rename(incoming.c_str(), paths.latest.c_str()) == 0, "cannot rename ",
+                    incoming, " to ", paths.latest, ": ", std::strerror(errno));
 }
 
 }  // namespace cher::learner

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "common/envs/env.h"
@@ -28,6 +29,12 @@ class CsvTable {
   ~CsvTable();
   CsvTable(const CsvTable&) = delete;
   CsvTable& operator=(const CsvTable&) = delete;
+
+  /// Moves every row whose `column` exceeds `limit` out of the file (rewritten atomically) and
+  /// appends them to `superseded_path` (same header), so the file holds only what a run resumed
+  /// from a checkpoint at `limit` continues. @returns the rows moved.
+  /// @throws cher::Error when a file cannot be read or written, or `column` is not a column.
+  int64_t Supersede(const std::string& column, int64_t limit, const std::string& superseded_path);
 
   /// Appends one row; @pre values.size() == columns. Numbers are written plainly.
   void Row(const std::vector<std::string>& values);
@@ -56,26 +63,54 @@ std::string Cell(int64_t value);
 inline std::string Cell(int value) { return Cell(static_cast<int64_t>(value)); }
 
 /// The learner's journal: an LCM eventlog (readable by lcm-logplayer and LCM's log API) of the
-/// config, every chunk it ingested, and the ingest records, in order.
+/// config, every chunk it ingested, and the ingest records, in order, each followed by its seal
+/// (transport/event_log.h).
 class Journal {
  public:
-  /// Opens `path` for appending. @throws cher::Error when LCM cannot open it.
+  /// Opens `path` for appending. An existing journal is read through first: a tail cut short by
+  /// a killed learner (a partial event, or an event without its seal) is cut away, so what is
+  /// appended follows the last complete event.
+  /// @throws cher::Error when LCM cannot open it, or when the journal is damaged before its tail
+  /// (appending after damage would bury the rest of the run; the message says where).
   explicit Journal(const std::string& path);
   ~Journal();
   Journal(const Journal&) = delete;
   Journal& operator=(const Journal&) = delete;
 
-  /// Appends one event. @throws cher::Error when writing fails.
+  /// Appends one event and its seal. @throws cher::Error when writing fails.
   void Write(const std::string& channel, int64_t utime, std::span<const uint8_t> bytes);
+  /// Hands what is buffered to the kernel. @throws cher::Error when that fails.
   void Flush();
   int64_t events() const { return events_; }
+  /// Bytes cut from a torn tail when the journal was opened (0 when it was whole), and the
+  /// events found before it.
+  int64_t cut_bytes() const { return cut_bytes_; }
+  int64_t events_found() const { return events_found_; }
 
  private:
+  std::string path_;
   _lcm_eventlog_t* log_ = nullptr;
-  int64_t events_ = 0;
+  int64_t events_ = 0;  // events written, seals not counted
+  int64_t eventnum_ = 0;
+  int64_t cut_bytes_ = 0;
+  int64_t events_found_ = 0;
 };
 
 /// Writes `bytes` to `path` atomically: a temporary file in the same folder, fsync, rename.
-void WriteFileAtomically(const std::string& path, const std::string& bytes);
+/// @throws cher::Error naming the path and errno (the temporary file is removed).
+void WriteFileAtomically(const std::string& path, std::string_view bytes);
+
+/// The checkpoints a run keeps: the newest and the one before it, so a damaged newest one has a
+/// fallback. A write goes to a temporary file first; then latest becomes previous and the new
+/// file latest.
+struct CheckpointPaths {
+  explicit CheckpointPaths(const std::string& run_dir)
+      : latest(run_dir + "/checkpoints/latest.ckpt"),
+        previous(run_dir + "/checkpoints/previous.ckpt") {}
+  std::string latest, previous;
+};
+
+/// Writes a checkpoint's `bytes` as `paths.latest`, keeping the former latest as previous.
+void WriteCheckpointKeepingPrevious(const CheckpointPaths& paths, std::string_view bytes);
 
 }  // namespace cher::learner

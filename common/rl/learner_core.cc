@@ -7,7 +7,9 @@
 
 #include "common/rl/hac.h"
 
+#include "common/rl/checkpoint_file.h"
 #include "common/util/check.h"
+#include "common/util/checked_file.h"
 
 namespace cher::rl {
 namespace {
@@ -72,10 +74,9 @@ LearnerCore::LearnerCore(const RlConfig& config, const TaskSpec& task)
                   ActionSigma(task, config.hiro_action_noise));
   }
   if (!config_.transfer_worker.empty()) {
-    std::ifstream file(config_.transfer_worker, std::ios::binary);
-    CHER_THROW_UNLESS(file.good(), "cannot open transfer_worker checkpoint '",
-                      config_.transfer_worker, "'");
-    LoadTransferWorker(file);
+    const CheckpointFile file = CheckpointFile::Read(config_.transfer_worker);
+    ViewStream in(file.core());
+    LoadTransferWorker(in);
   }
   metrics_.lambda = lambda();
 }

@@ -1,7 +1,8 @@
 # Plain message structs (no LCM), shared with common/rl.
 cher_add_library(messages SOURCES messages.cc)
 
-# LCM codecs, safe decoding, weights fragmentation and the transport seam over real LCM.
+# LCM codecs, safe decoding, weights fragmentation, the transport seam over real LCM, and the
+# eventlog reader with the journal's seals.
 cher_add_library(transport
-  SOURCES codec.cc validation.cc weights.cc channels.cc lcm_transport.cc
+  SOURCES codec.cc validation.cc weights.cc channels.cc lcm_transport.cc event_log.cc
   PUBLIC_DEPS cher::messages cher::lcmtypes cher::util)

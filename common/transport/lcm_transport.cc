@@ -1,5 +1,8 @@
 #include "common/transport/lcm_transport.h"
 
+#include <cerrno>
+#include <cstring>
+
 #include <lcm/lcm-cpp.hpp>
 
 #include <limits>
@@ -101,13 +104,18 @@ void LcmTransport::Unsubscribe(SubscriptionId id) {
 bool LcmTransport::HandleTimeout(int timeout_ms) {
   CHER_THROW_UNLESS(timeout_ms >= 0, "timeout is ", timeout_ms, " ms, expected >= 0");
   dispatching_ = true;
+  errno = 0;
   const int rc = lcm_->handleTimeout(timeout_ms);
+  const int error = errno;
   dispatching_ = false;
   if (handler_error_) {
     std::exception_ptr error = std::exchange(handler_error_, nullptr);
     std::rethrow_exception(error);
   }
-  CHER_THROW_UNLESS(rc >= 0, "LCM handle on ", url_, " failed (", rc, ")");
+  // a signal (the supervisor's SIGTERM) interrupts LCM's select: nothing was handled, and the
+  // caller's loop sees its stop flag
+  if (rc < 0 && error == EINTR) return false;
+  CHER_THROW_UNLESS(rc >= 0, "LCM handle on ", url_, " failed (", rc, "): ", std::strerror(error));
   return rc > 0;
 }
 

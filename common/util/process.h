@@ -8,6 +8,15 @@
 
 namespace cher {
 
+/// Exit codes every cher process shares, so a supervisor can tell a failure a restart may cure
+/// (1: a crash, a lost connection) from one that will recur.
+inline constexpr int kExitFailure = 1;
+/// Bad arguments or config.
+inline constexpr int kExitUsage = 2;
+/// A start that will fail again the same way: no usable checkpoint, a bad transfer file, no
+/// multicast route, a run directory held by another process, a damaged journal.
+inline constexpr int kExitWillRecur = 3;
+
 /// Makes the kernel send SIGTERM to this process when its parent dies (PR_SET_PDEATHSIG), and
 /// exits at once if the parent is already gone.
 void DieWithParent();

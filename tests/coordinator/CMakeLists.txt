@@ -2,7 +2,7 @@
 # and file contract) so supervision and sweeps run real processes; e2e_test uses the real runtime
 # and skips, saying so, while it is not built.
 add_executable(fake_runtime fake_runtime.cc)
-target_link_libraries(fake_runtime PRIVATE cher::config)
+target_link_libraries(fake_runtime PRIVATE cher::config cher::util)
 set_target_properties(fake_runtime PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 
 set(coordinator_test_defs

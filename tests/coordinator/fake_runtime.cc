@@ -2,7 +2,9 @@
 // contract, so supervision, restarts, summaries and sweeps are tested with real processes while
 // the runtime is built on another branch. Behaviour is chosen by the name it is called by.
 //
-// cher-learner --config C --run-dir D [--resume]: writes progress.csv, eval.csv, transport.csv
+// cher-learner --config C --run-dir D [--resume] [--run-lock-held-by-parent]: refuses to start
+//   (exit 3) unless D/run.lock is held, as the real learner does when its coordinator says it
+//   holds it; then writes progress.csv, eval.csv, transport.csv
 //   and checkpoints/latest.ckpt in CHER_FAKE_ROWS rows (default 10) of CHER_FAKE_ROW_MS ms
 //   (default 30) until run.steps, continuing from the checkpoint with --resume; then creates D/stop
 //   (the "stop" the actors obey), waits CHER_FAKE_LINGER_MS (default 0) and exits 0. Every start
@@ -21,6 +23,7 @@
 #include <thread>
 
 #include "common/config/run_config.h"
+#include "common/util/dir_lock.h"
 
 namespace fs = std::filesystem;
 
@@ -108,6 +111,7 @@ int main(int argc, char** argv) {
   std::string run_dir;
   std::string actor_id = "0";
   bool resume = false;
+  bool lock_held_by_parent = false;
   bool eval = false;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
@@ -119,6 +123,8 @@ int main(int argc, char** argv) {
       actor_id = argv[++i];
     } else if (arg == "--resume") {
       resume = true;
+    } else if (arg == "--run-lock-held-by-parent") {
+      lock_held_by_parent = true;
     } else if (arg == "--eval") {
       eval = true;
     } else if (arg == "--help") {
@@ -133,6 +139,10 @@ int main(int argc, char** argv) {
   try {
     if (self == "cher-learner") {
       if (run_dir.empty()) return 2;
+      if (lock_held_by_parent && !cher::DirectoryLock::IsHeld(run_dir + "/run.lock")) {
+        std::cerr << self << ": " << run_dir << "/run.lock is not held\n";
+        return 3;
+      }
       return Learner(config, run_dir, resume);
     }
     if (self == "cher-actor") {

@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
 #include <sstream>
 #include <thread>
@@ -241,6 +242,40 @@ TEST_F(TrainTest, DeadCoordinatorLeavesNoProcessAndTheRunResumes) {
   EXPECT_EQ(ReadFile(run / "starts.learner"), "fresh\nresume\n");
   EXPECT_TRUE(fs::exists(run / "summary.json"));
   EXPECT_EQ(*CsvTable::Read((run / "progress.csv").string()).Last("steps"), 1000.0);
+}
+
+TEST_F(TrainTest, ASecondCoordinatorOnARunningRunIsRefusedAtOnceAndTheFirstFinishes) {
+  ::setenv("CHER_FAKE_ROWS", "20", 1);
+  ::setenv("CHER_FAKE_ROW_MS", "100", 1);
+  options_.run_id = "point-maze-cher-s0-000006";
+  const fs::path run = fs::path(options_.out) / options_.run_id;
+  const pid_t first = ::fork();
+  ASSERT_GE(first, 0);
+  if (first == 0) {
+    std::ostringstream out;
+    std::ostringstream err;
+    ::_exit(Train(request_, options_, PointSpec, out, err).exit_code);
+  }
+  ASSERT_GT(ChildPid(run, "learner"), 0);
+  const std::string config_before = ReadFile(run / "config.toml");
+  TrainOptions second = options_;
+  second.run_id.clear();
+  second.resume_dir = run.string();
+  std::ostringstream out;
+  std::ostringstream err;
+  const auto started = std::chrono::steady_clock::now();
+  const TrainResult refused = Train({}, second, PointSpec, out, err);
+  EXPECT_LT(std::chrono::steady_clock::now() - started, std::chrono::seconds(2));
+  EXPECT_EQ(refused.exit_code, 2);
+  EXPECT_NE(err.str().find("run.lock is held by pid " + std::to_string(first)), std::string::npos)
+      << err.str();
+  EXPECT_NE(err.str().find("cher-coordinator train"), std::string::npos) << err.str();
+  EXPECT_EQ(ReadFile(run / "config.toml"), config_before);  // its port was not rewritten
+  int status = 0;
+  ASSERT_EQ(::waitpid(first, &status, 0), first);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  EXPECT_TRUE(fs::exists(run / "summary.json"));
+  EXPECT_EQ(ReadFile(run / "starts.learner"), "fresh\n");
 }
 
 TEST_F(TrainTest, InterruptStopsTheRunUnfinishedAndResumable) {

@@ -48,11 +48,13 @@ double NowS() {
 
 std::string Bin(const std::string& name) { return std::string(CHER_BIN_DIR) + "/" + name; }
 
+// `cher-inspect log --json`: its exit status says whether the log was read to its end
 nlohmann::json InspectLog(const std::string& path) {
   int code = 0;
   const std::string out = RunCommand(Bin("cher-inspect") + " log " + path + " --json", &code);
-  EXPECT_EQ(code, 0) << out;
-  return nlohmann::json::parse(out);
+  const nlohmann::json summary = nlohmann::json::parse(out);
+  EXPECT_EQ(code, summary["complete"].get<bool>() ? 0 : 1) << out;
+  return summary;
 }
 
 std::string ParamsLine(const std::string& text) {
@@ -142,6 +144,9 @@ TEST(InspectTest, LoggedRunIsSummarisedWatchedAndReplayed) {
   // the journal, summarised, holds exactly what the learner counted per (actor, incarnation)
   const nlohmann::json journal = InspectLog(dir + "/journal.lcm");
   EXPECT_TRUE(journal["complete"].get<bool>()) << journal.dump(2);
+  // every journal event carries its seal, verified by the read
+  EXPECT_EQ(journal["sealed_events"].get<int64_t>(), journal["events"].get<int64_t>());
+  EXPECT_EQ(journal["unsealed_events"].get<int64_t>(), 0);
   std::map<std::pair<std::string, std::string>, nlohmann::json> streams;
   for (const auto& s : journal["actor_streams"]) {
     streams[{std::to_string(s["actor"].get<int>()),
@@ -169,7 +174,8 @@ TEST(InspectTest, LoggedRunIsSummarisedWatchedAndReplayed) {
   const std::string ingest = transport::ChannelName(run_id, transport::Stream::kIngest);
   const std::string transitions = transport::ChannelName(run_id, transport::Stream::kTransitions);
   const int64_t journal_chunks = journal["channels"][transitions]["messages"].get<int64_t>();
-  EXPECT_EQ(journal["channels"][ingest]["messages"].get<int64_t>(), journal_chunks);
+  // a record per chunk, and the learner's start record (of no chunks) after its CONFIG
+  EXPECT_EQ(journal["channels"][ingest]["messages"].get<int64_t>(), journal_chunks + 1);
 
   // the ingest records, exported: one CSV row each, in journal order
   int export_code = 0;
@@ -187,7 +193,7 @@ TEST(InspectTest, LoggedRunIsSummarisedWatchedAndReplayed) {
     EXPECT_NE(line.find("," + std::to_string(rows) + ","), std::string::npos) << line;
     ++rows;
   }
-  EXPECT_EQ(rows, journal_chunks);
+  EXPECT_EQ(rows, journal_chunks + 1);
 
   // the bus log holds every stream of the run, as heard: every chunk the learner took, and more
   const nlohmann::json bus = InspectLog(dir + "/log.lcm");
@@ -202,6 +208,7 @@ TEST(InspectTest, LoggedRunIsSummarisedWatchedAndReplayed) {
               stream == transport::Stream::kEpisodes ? 1 : 0)
         << channel;
   }
+  // the start record is the journal's alone
   EXPECT_EQ(bus["channels"][ingest]["messages"].get<int64_t>(), journal_chunks);
   EXPECT_GE(bus["channels"][transitions]["messages"].get<int64_t>(), journal_chunks);
   EXPECT_EQ(bus["restarts"]["7"], 1);

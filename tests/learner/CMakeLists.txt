@@ -1,2 +1,3 @@
 # The learner's run files, without starting a process.
 cher_add_test(learner_run_files_test SOURCES run_files_test.cc LIBS cher::learner_core_process cher::envs)
+cher_add_test(learner_journal_test SOURCES journal_test.cc LIBS cher::learner_core_process)

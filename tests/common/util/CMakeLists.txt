@@ -1,1 +1,2 @@
-cher_add_test(util_test SOURCES rng_test.cc LIBS cher::util)
+cher_add_test(util_test SOURCES rng_test.cc crc32c_test.cc dir_lock_test.cc checked_file_test.cc
+  LIBS cher::util)

@@ -1,0 +1,37 @@
+#pragma once
+/// @file
+/// A learner checkpoint on disk (DESIGN.md §5): a checked file (util/checked_file.h) whose
+/// section "learner-core" is LearnerCore::Save's bytes and "learner-process" the learner
+/// process's own counters (absent in --replay's checkpoints). A checkpoint written before
+/// sections (the core's bytes, then the process's, unchecked) is still read.
+
+#include <string>
+#include <string_view>
+
+namespace cher::rl {
+
+/// A checkpoint file read whole, its checksums verified.
+class CheckpointFile {
+ public:
+  /// @throws cher::Error naming `path` when it cannot be read, fails a checksum, or is not a
+  /// cher checkpoint at all.
+  static CheckpointFile Read(const std::string& path);
+
+  /// The bytes LearnerCore::Load reads (for an unchecked checkpoint: the whole file, of which
+  /// Load reads its part and the process part follows).
+  std::string_view core() const;
+  /// The learner process's section ("" when there is none).
+  std::string_view process() const;
+  /// Whether the file had checksums (false: written before sections, nothing verified).
+  bool checked() const { return checked_; }
+
+ private:
+  std::string bytes_;
+  size_t core_at_ = 0, core_size_ = 0, process_at_ = 0, process_size_ = 0;
+  bool checked_ = false;
+};
+
+/// A checkpoint file's bytes for the two sections.
+std::string EncodeCheckpoint(std::string_view core, std::string_view process);
+
+}  // namespace cher::rl
