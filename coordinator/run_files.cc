@@ -169,20 +169,6 @@ std::string ProgressLine(const RunSnapshot& s) {
   return line;
 }
 
-void WriteFileAtomically(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp" + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::trunc);
-    CHER_THROW_UNLESS(out.good(), "cannot write '", tmp, "'");
-    out << text;
-    out.flush();
-    CHER_THROW_UNLESS(out.good(), "writing '", tmp, "' failed");
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  CHER_THROW_UNLESS(!ec, "cannot rename '", tmp, "' to '", path, "': ", ec.message());
-}
-
 void WritePidsJson(const std::string& run_dir, int port, double wall_s,
                    const std::vector<ChildStatus>& children) {
   json out;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "common/config/run_config.h"
+#include "common/util/atomic_file.h"
 #include "coordinator/supervisor.h"
 
 namespace cher::coordinator {
@@ -74,8 +75,7 @@ std::string FormatDuration(double seconds);
 /// One line: steps, steps/s, last return, eval success, λ, ETA.
 std::string ProgressLine(const RunSnapshot& snapshot);
 
-/// Writes `text` to `path` through a temporary file and a rename, so readers never see half.
-void WriteFileAtomically(const std::string& path, const std::string& text);
+using cher::WriteFileAtomically;
 
 /// Records the live processes: host, coordinator pid, port, wall seconds so far, children.
 void WritePidsJson(const std::string& run_dir, int port, double wall_s,

@@ -302,8 +302,15 @@ TrainResult Train(const TrainRequest& request, const TrainOptions& options,
       }
       const double now = MonotonicSeconds();
       if (changed || now >= next_pids) {
-        WritePidsJson(run_dir.string(), port->port(), wall_before + now - started,
-                      supervisor.statuses());
+        try {
+          WritePidsJson(run_dir.string(), port->port(), wall_before + now - started,
+                        supervisor.statuses());
+        } catch (const IoError& e) {
+          // a full disk: stop the run the polite way, so the learner can still flush
+          log.Line(std::string("error: ") + e.what() + "; stopping the run");
+          end = End::kFailed;
+          break;
+        }
         next_pids = now + 5.0;
       }
       const ChildStatus& l = supervisor.status("learner");
@@ -372,7 +379,11 @@ TrainResult Train(const TrainRequest& request, const TrainOptions& options,
       supervisor.Stop("logger", options.stop_grace_s, SIGINT);
     }
     const double wall_s = wall_before + MonotonicSeconds() - started;
-    WritePidsJson(run_dir.string(), port->port(), wall_s, supervisor.statuses());
+    try {
+      WritePidsJson(run_dir.string(), port->port(), wall_s, supervisor.statuses());
+    } catch (const IoError& e) {
+      log.Line(std::string("error: ") + e.what() + " (pids.json keeps its last state)");
+    }
 
     if (end == End::kFailed || end == End::kInterrupted) {
       log.Line("run " + config.run.run_id + " not finished; continue it with: cher-coordinator " +

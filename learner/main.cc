@@ -8,6 +8,7 @@
 #include <CLI/CLI.hpp>
 
 #include "common/config/run_config.h"
+#include "common/util/atomic_file.h"
 #include "common/util/check.h"
 #include "common/util/dir_lock.h"
 #include "common/util/process.h"
@@ -96,6 +97,10 @@ int main(int argc, char** argv) {
   }
   try {
     return learner->Run();
+  } catch (const cher::IoError& e) {
+    std::fprintf(stderr, "cher-learner: %s\n", e.what());
+    // a full disk stays full until someone frees it: restarting would fail the same way
+    return e.out_of_space() ? cher::kExitWillRecur : cher::kExitFailure;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "cher-learner: %s\n", e.what());
     return cher::kExitFailure;

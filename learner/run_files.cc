@@ -60,14 +60,16 @@ void CsvTable::Row(const std::vector<std::string>& values) {
   std::fprintf(file_, "%s\n", JoinCsv(values).c_str());
 }
 
-void CsvTable::Flush() { std::fflush(file_); }
+void CsvTable::Flush() {
+  if (std::fflush(file_) != 0) ThrowIoError("cannot write " + path_);
+}
 
 int64_t CsvTable::Supersede(const std::string& column, int64_t limit,
                             const std::string& superseded_path) {
   const auto at = std::find(columns_.begin(), columns_.end(), column);
   CHER_THROW_UNLESS(at != columns_.end(), path_, " has no column '", column, "'");
   const size_t index = static_cast<size_t>(at - columns_.begin());
-  CHER_THROW_UNLESS(std::fflush(file_) == 0, "cannot write ", path_, ": ", std::strerror(errno));
+  Flush();
   std::ifstream in(path_);
   std::string line, kept, moved;
   std::getline(in, line);  // the header, checked when the table was opened
@@ -178,8 +180,7 @@ void Journal::Write(const std::string& channel, int64_t utime, std::span<const u
     event.datalen = static_cast<int32_t>(data.size());
     event.channel = const_cast<char*>(name);
     event.data = const_cast<uint8_t*>(data.data());
-    CHER_THROW_UNLESS(lcm_eventlog_write_event(log_, &event) == 0, "cannot write journal ", path_,
-                      ": ", std::strerror(errno));
+    if (lcm_eventlog_write_event(log_, &event) != 0) ThrowIoError("cannot write journal " + path_);
   };
   write(channel.c_str(), bytes);
   write(transport::kSealChannel, seal);
@@ -187,38 +188,7 @@ void Journal::Write(const std::string& channel, int64_t utime, std::span<const u
 }
 
 void Journal::Flush() {
-  CHER_THROW_UNLESS(std::fflush(log_->f) == 0, "cannot write journal ", path_, ": ",
-                    std::strerror(errno));
-}
-
-void WriteFileAtomically(const std::string& path, std::string_view bytes) {
-  const std::string temp = path + ".tmp";
-  const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  CHER_THROW_UNLESS(fd >= 0, "cannot create ", temp, ": ", std::strerror(errno));
-  auto fail = [&](const char* what) {
-    const int error = errno;
-    ::close(fd);
-    ::unlink(temp.c_str());
-    CHER_THROW_UNLESS(false, "cannot ", what, " ", temp, ": ", std::strerror(error));
-  };
-  size_t written = 0;
-  while (written < bytes.size()) {
-    const ssize_t n = ::write(fd, bytes.data() + written, bytes.size() - written);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) fail("write");
-    written += static_cast<size_t>(n);
-  }
-  if (::fsync(fd) != 0) fail("sync");
-  if (::close(fd) != 0) {
-    const int error = errno;
-    ::unlink(temp.c_str());
-    CHER_THROW_UNLESS(false, "cannot close ", temp, ": ", std::strerror(error));
-  }
-  if (::rename(temp.c_str(), path.c_str()) != 0) {
-    const int error = errno;
-    ::unlink(temp.c_str());
-    CHER_THROW_UNLESS(false, "cannot rename ", temp, " to ", path, ": ", std::strerror(error));
-  }
+  if (std::fflush(log_->f) != 0) ThrowIoError("cannot write journal " + path_);
 }
 
 void WriteCheckpointKeepingPrevious(const CheckpointPaths& paths, std::string_view bytes) {
@@ -227,11 +197,13 @@ void WriteCheckpointKeepingPrevious(const CheckpointPaths& paths, std::string_vi
   // a kill between the two renames leaves previous (and the new file) but no latest: the
   // resume then falls back to previous
   if (fs::exists(paths.latest)) {
-    CHER_THROW_UNLESS(::rename(paths.latest.c_str(), paths.previous.c_str()) == 0, "cannot rename ",
-                      paths.latest, " to ", paths.previous, ": ", std::strerror(errno));
+    if (::rename(paths.latest.c_str(), paths.previous.c_str()) != 0) {
+      ThrowIoError("cannot rename " + paths.latest + " to " + paths.previous);
+    }
   }
-  CHER_THROW_UNLESS(::rename(incoming.c_str(), paths.latest.c_str()) == 0, "cannot rename ",
-                    incoming, " to ", paths.latest, ": ", std::strerror(errno));
+  if (::rename(incoming.c_str(), paths.latest.c_str()) != 0) {
+    ThrowIoError("cannot rename " + incoming + " to " + paths.latest);
+  }
 }
 
 }  // namespace cher::learner

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "common/envs/env.h"
+#include "common/util/atomic_file.h"
 #include "common/util/process.h"
 
 struct _lcm_eventlog_t;
@@ -96,9 +97,7 @@ class Journal {
   int64_t events_found_ = 0;
 };
 
-/// Writes `bytes` to `path` atomically: a temporary file in the same folder, fsync, rename.
-/// @throws cher::Error naming the path and errno (the temporary file is removed).
-void WriteFileAtomically(const std::string& path, std::string_view bytes);
+using cher::WriteFileAtomically;
 
 /// The checkpoints a run keeps: the newest and the one before it, so a damaged newest one has a
 /// fallback. A write goes to a temporary file first; then latest becomes previous and the new

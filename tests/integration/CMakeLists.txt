@@ -18,7 +18,8 @@ add_dependencies(inspect_test cher-learner cher-actor cher-inspect)
 # Fault injection: kills, a second writer, bit flips (docs/RELIABILITY.md).
 cher_add_test(durability_test SOURCES durability_test.cc test_run.cc
   LIBS cher::config cher::envs cher::transport nlohmann_json::nlohmann_json SERIAL TIMEOUT 400)
-target_compile_definitions(durability_test PRIVATE CHER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+target_compile_definitions(durability_test PRIVATE CHER_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
+  CHER_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 set_target_properties(durability_test PROPERTIES
   CROSSCOMPILING_EMULATOR ${CMAKE_SOURCE_DIR}/tests/netns_run.sh)
-add_dependencies(durability_test cher-learner cher-actor cher-inspect)
+add_dependencies(durability_test cher-learner cher-actor cher-inspect cher-coordinator)

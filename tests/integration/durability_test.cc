@@ -2,8 +2,13 @@
 // of one run and resumed each time, a second writer on a held run directory, and bit flips in the
 // journal and the checkpoints. Each case asserts what is kept. CHER_DURABILITY_KILLS (default 3)
 // and CHER_DURABILITY_SEED (default 1) make the long variant, run by hand (docs/RELIABILITY.md).
+#include <sched.h>
 #include <signal.h>
+#include <sys/mount.h>
+#include <unistd.h>
 
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -227,6 +232,58 @@ TEST(DurabilityTest, ADamagedCheckpointFallsBackToThePreviousOneOrIsRefused) {
   EXPECT_NE(log.find("no usable checkpoint"), std::string::npos) << log;
   run.Signal("actor0", SIGTERM);
   EXPECT_EQ(run.Wait("actor0", 30), 0) << run.Log("actor0");
+}
+
+TEST(DurabilityTest, AFullDiskStopsTheRunCleanlyAndItResumesOnceThereIsSpace) {
+  if (::geteuid() != 0) GTEST_SKIP() << "a private mount namespace for the small disk needs root";
+  // this test process's own mounts from here on; its children inherit them
+  ASSERT_EQ(::unshare(CLONE_NEWNS), 0) << std::strerror(errno);
+  ASSERT_EQ(::mount("none", "/", nullptr, MS_REC | MS_PRIVATE, nullptr), 0) << std::strerror(errno);
+  const fs::path root =
+      fs::temp_directory_path() / ("cher-full-disk-" + std::to_string(::getpid()));
+  const fs::path disk = root / "disk";
+  fs::create_directories(disk);
+  // room for the journal and two small checkpoints, not for a third beside them
+  ASSERT_EQ(::mount("tmpfs", disk.c_str(), "tmpfs", 0, "size=6m"), 0) << std::strerror(errno);
+  const std::string config = (root / "small.toml").string();
+  std::ofstream(config) << SmallPointMazeConfig(8000, 4);
+  const std::string train = "CHER_CONFIGS_DIR=" CHER_SOURCE_DIR "/configs " +
+                            Bin("cher-coordinator") +
+                            " train --env point-maze --algo cher --config " + config;
+  int code = 0;
+  const std::string full = RunCommand(train + " --out " + disk.string() + " 2>&1", &code);
+  EXPECT_EQ(code, 1) << full;
+  EXPECT_NE(full.find("No space left on device"), std::string::npos) << full;
+  EXPECT_NE(full.find("exit 3 (not restarted"), std::string::npos) << full;  // one try, no storm
+  const size_t resume_at = full.find("train --resume ");
+  ASSERT_NE(resume_at, std::string::npos) << full;
+  const std::string run = full.substr(resume_at + 15, full.find('\n', resume_at) - resume_at - 15);
+  // nothing half-written is left, and a good checkpoint is
+  for (const auto& entry : fs::recursive_directory_iterator(run)) {
+    const std::string name = entry.path().filename().string();
+    EXPECT_EQ(name.find(".tmp"), std::string::npos) << entry.path();
+    EXPECT_EQ(name.find(".new"), std::string::npos) << entry.path();
+  }
+  const std::string params =
+      RunCommand(Bin("cher-inspect") + " params " + run + "/checkpoints/latest.ckpt --config " +
+                     run + "/config.toml 2>&1",
+                 &code);
+  EXPECT_EQ(code, 0) << params;
+
+  // space again: the run resumes from that checkpoint and finishes
+  ASSERT_EQ(::mount("tmpfs", disk.c_str(), "tmpfs", MS_REMOUNT, "size=256m"), 0)
+      << std::strerror(errno);
+  const std::string resumed =
+      RunCommand("CHER_CONFIGS_DIR=" CHER_SOURCE_DIR "/configs " + Bin("cher-coordinator") +
+                     " train --resume " + run + " 2>&1",
+                 &code);
+  EXPECT_EQ(code, 0) << resumed;
+  EXPECT_TRUE(fs::exists(run + "/summary.json")) << resumed;
+  const std::string journal =
+      RunCommand(Bin("cher-inspect") + " log " + run + "/journal.lcm", &code);
+  EXPECT_EQ(code, 0) << journal;
+  ::umount2(disk.c_str(), MNT_DETACH);
+  fs::remove_all(root);
 }
 
 }  // namespace
