@@ -155,8 +155,11 @@ TEST(ReportTest, TheCommittedCampaignResultsAreRedrawn) {
   }
   EXPECT_EQ(md.find("evaluation success"), std::string::npos) << "the ring defines no success";
   EXPECT_NE(md.find("## Final performance over seeds"), std::string::npos) << md;
-  EXPECT_NE(md.find("| ring hrl | eval return | 1 |"), std::string::npos) << md;
-  EXPECT_NE(md.find("| ring td3"), std::string::npos) << md;
+  // row 1 complete: three seeds of each, the figures of docs/RESULTS.md
+  EXPECT_NE(md.find("| ring hrl | eval return | 3 | 1517.011 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| ring cher λ=0.0100 | eval return | 3 | 1355.188 |"), std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| ring td3 | return_mean100 | 3 | 461.228 |"), std::string::npos) << md;
 }
 
 TEST(ReportTest, EmptyDirectoryIsAnError) {
