@@ -237,14 +237,20 @@ TEST(DurabilityTest, ADamagedCheckpointFallsBackToThePreviousOneOrIsRefused) {
 TEST(DurabilityTest, AFullDiskStopsTheRunCleanlyAndItResumesOnceThereIsSpace) {
   if (::geteuid() != 0) GTEST_SKIP() << "a private mount namespace for the small disk needs root";
   // this test process's own mounts from here on; its children inherit them
-  ASSERT_EQ(::unshare(CLONE_NEWNS), 0) << std::strerror(errno);
+  if (::unshare(CLONE_NEWNS) != 0) {
+    GTEST_SKIP() << "no private mount namespace here: " << std::strerror(errno);
+  }
   ASSERT_EQ(::mount("none", "/", nullptr, MS_REC | MS_PRIVATE, nullptr), 0) << std::strerror(errno);
   const fs::path root =
       fs::temp_directory_path() / ("cher-full-disk-" + std::to_string(::getpid()));
   const fs::path disk = root / "disk";
   fs::create_directories(disk);
   // room for the journal and two small checkpoints, not for a third beside them
-  ASSERT_EQ(::mount("tmpfs", disk.c_str(), "tmpfs", 0, "size=6m"), 0) << std::strerror(errno);
+  if (::mount("tmpfs", disk.c_str(), "tmpfs", 0, "size=6m") != 0) {
+    const int error = errno;
+    fs::remove_all(root);
+    GTEST_SKIP() << "cannot mount a small tmpfs here: " << std::strerror(error);
+  }
   const std::string config = (root / "small.toml").string();
   std::ofstream(config) << SmallPointMazeConfig(8000, 4);
   const std::string train = "CHER_CONFIGS_DIR=" CHER_SOURCE_DIR "/configs " +
