@@ -1,6 +1,6 @@
 // Fault injection on real processes (docs/RELIABILITY.md): a learner SIGKILLed at random points
 // of one run and resumed each time, a second writer on a held run directory, and bit flips in the
-// journal and the checkpoints. Each case asserts what is kept. CHER_DURABILITY_KILLS (default 3)
+// journal and the checkpoints. Each case asserts what is kept. CHER_DURABILITY_KILLS (default 8)
 // and CHER_DURABILITY_SEED (default 1) make the long variant, run by hand (docs/RELIABILITY.md).
 #include <sched.h>
 #include <signal.h>
@@ -81,7 +81,7 @@ std::string ParamsLine(const std::string& text) {
 std::string Config() { return SmallPointMazeConfig(kOpenEndedSteps, 3); }
 
 TEST(DurabilityTest, ALearnerKilledAtRandomPointsLosesNothingItCheckpointed) {
-  const int kills = EnvInt("CHER_DURABILITY_KILLS", 3);
+  const int kills = EnvInt("CHER_DURABILITY_KILLS", 8);
   const int seed = EnvInt("CHER_DURABILITY_SEED", 1);
   std::mt19937 random(static_cast<unsigned>(seed));
   TestRun run(Config());
