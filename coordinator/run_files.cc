@@ -121,6 +121,7 @@ RunSnapshot ReadRunSnapshot(const std::string& dir) {
     s.wall_s = pids->value("wall_s", 0.0);
     const bool here = s.host == HostName();
     s.coordinator_alive = here && PidAlive(s.coordinator_pid);
+    s.stop_reason = pids->value("stop_reason", std::string());
     for (const json& p : pids->value("processes", json::array())) {
       ProcessEntry entry;
       entry.name = p.value("name", "");
@@ -170,7 +171,7 @@ std::string ProgressLine(const RunSnapshot& s) {
 }
 
 void WritePidsJson(const std::string& run_dir, int port, double wall_s,
-                   const std::vector<ChildStatus>& children) {
+                   const std::vector<ChildStatus>& children, const std::string& stop_reason) {
   json out;
   out["host"] = HostName();
   out["coordinator_pid"] = ::getpid();
@@ -186,6 +187,7 @@ void WritePidsJson(const std::string& run_dir, int port, double wall_s,
                          {"last_exit", c.last_exit_text}});
   }
   out["processes"] = processes;
+  if (!stop_reason.empty()) out["stop_reason"] = stop_reason;
   WriteFileAtomically((fs::path(run_dir) / "pids.json").string(), out.dump(2) + "\n");
 }
 

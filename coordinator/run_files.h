@@ -45,6 +45,7 @@ struct RunSnapshot {
   std::string host;              ///< where the coordinator runs (pids.json)
   pid_t coordinator_pid = 0;
   bool coordinator_alive = false;
+  std::string stop_reason;  ///< pids.json's, once a coordinator stopped the run
   int port = 0;
   std::vector<ProcessEntry> processes;
   /// Cooperation settings outside the paper's grids (config::PaperRangeNotes).
@@ -78,8 +79,9 @@ std::string ProgressLine(const RunSnapshot& snapshot);
 using cher::WriteFileAtomically;
 
 /// Records the live processes: host, coordinator pid, port, wall seconds so far, children.
+/// Once the run has ended, `stop_reason` says why (the learner's error, "interrupted", ...).
 void WritePidsJson(const std::string& run_dir, int port, double wall_s,
-                   const std::vector<ChildStatus>& children);
+                   const std::vector<ChildStatus>& children, const std::string& stop_reason = "");
 
 /// Wall seconds recorded by earlier coordinator sessions of this run (0 when none).
 double PreviousWallSeconds(const std::string& run_dir);

@@ -48,6 +48,8 @@ int PrintStatus(const std::string& dir, std::ostream& out) {
     if (s.coordinator_alive) {
       processes = "coordinator=" + std::to_string(s.coordinator_pid) +
                   (processes.empty() ? "" : " " + processes);
+    } else if (!s.finished && !s.stop_reason.empty()) {
+      processes = "(" + s.stop_reason + ")";
     }
     const std::string steps = Cell(s.steps, 0) + "/" + std::to_string(s.target_steps);
     const std::optional<double> eta = s.coordinator_alive ? s.eta_s() : std::nullopt;

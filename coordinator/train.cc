@@ -308,6 +308,7 @@ TrainResult Train(const TrainRequest& request, const TrainOptions& options,
         } catch (const IoError& e) {
           // a full disk: stop the run the polite way, so the learner can still flush
           log.Line(std::string("error: ") + e.what() + "; stopping the run");
+          stop_reason = e.what();
           end = End::kFailed;
           break;
         }
@@ -321,7 +322,11 @@ TrainResult Train(const TrainRequest& request, const TrainOptions& options,
       }
       if (l.state == ChildState::kFailed) {
         log.Line("learner failed: " + l.last_exit_text + "; see " + learner_spec.log_path);
-        if (const auto why = LastErrorLine(learner_spec.log_path)) log.Line("learner: " + *why);
+        stop_reason = "learner failed: " + l.last_exit_text;
+        if (const auto why = LastErrorLine(learner_spec.log_path)) {
+          log.Line("learner: " + *why);
+          stop_reason += ": " + *why;
+        }
         end = End::kFailed;
         break;
       }
@@ -332,10 +337,12 @@ TrainResult Train(const TrainRequest& request, const TrainOptions& options,
       }
       if (!any_actor) {
         log.Line("every training actor has failed; see " + (run_dir / "logs").string());
+        stop_reason = "every training actor has failed";
         end = End::kFailed;
         break;
       }
       if (StopRequested()) {
+        stop_reason = "interrupted";
         end = End::kInterrupted;
         break;
       }
@@ -380,7 +387,7 @@ TrainResult Train(const TrainRequest& request, const TrainOptions& options,
     }
     const double wall_s = wall_before + MonotonicSeconds() - started;
     try {
-      WritePidsJson(run_dir.string(), port->port(), wall_s, supervisor.statuses());
+      WritePidsJson(run_dir.string(), port->port(), wall_s, supervisor.statuses(), stop_reason);
     } catch (const IoError& e) {
       log.Line(std::string("error: ") + e.what() + " (pids.json keeps its last state)");
     }

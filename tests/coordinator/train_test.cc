@@ -295,6 +295,7 @@ TEST_F(TrainTest, InterruptStopsTheRunUnfinishedAndResumable) {
   EXPECT_NE(err_.find("--resume " + run.string()), std::string::npos) << err_;
   EXPECT_FALSE(fs::exists(run / "summary.json"));
   EXPECT_TRUE(ProcessGone(learner));
+  EXPECT_EQ(json::parse(ReadFile(run / "pids.json")).value("stop_reason", ""), "interrupted");
 }
 
 TEST_F(TrainTest, StopsEarlyAtTheEvalTarget) {

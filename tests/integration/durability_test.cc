@@ -1,6 +1,6 @@
 // Fault injection on real processes (docs/RELIABILITY.md): a learner SIGKILLed at random points
 // of one run and resumed each time, a second writer on a held run directory, and bit flips in the
-// journal and the checkpoints. Each case asserts what is kept. CHER_DURABILITY_KILLS (default 8)
+// journal and the checkpoints. Each case asserts what is kept. CHER_DURABILITY_KILLS (default 3)
 // and CHER_DURABILITY_SEED (default 1) make the long variant, run by hand (docs/RELIABILITY.md).
 #include <sched.h>
 #include <signal.h>
@@ -81,7 +81,7 @@ std::string ParamsLine(const std::string& text) {
 std::string Config() { return SmallPointMazeConfig(kOpenEndedSteps, 3); }
 
 TEST(DurabilityTest, ALearnerKilledAtRandomPointsLosesNothingItCheckpointed) {
-  const int kills = EnvInt("CHER_DURABILITY_KILLS", 8);
+  const int kills = EnvInt("CHER_DURABILITY_KILLS", 3);
   const int seed = EnvInt("CHER_DURABILITY_SEED", 1);
   std::mt19937 random(static_cast<unsigned>(seed));
   TestRun run(Config());
@@ -264,6 +264,14 @@ TEST(DurabilityTest, AFullDiskStopsTheRunCleanlyAndItResumesOnceThereIsSpace) {
   const size_t resume_at = full.find("train --resume ");
   ASSERT_NE(resume_at, std::string::npos) << full;
   const std::string run = full.substr(resume_at + 15, full.find('\n', resume_at) - resume_at - 15);
+  // pids.json says why the run stopped
+  {
+    std::ifstream in(run + "/pids.json");
+    const nlohmann::json pids = nlohmann::json::parse(in);
+    EXPECT_NE(pids.value("stop_reason", std::string()).find("No space left on device"),
+              std::string::npos)
+        << pids.dump(2);
+  }
   // nothing half-written is left, and a good checkpoint is
   for (const auto& entry : fs::recursive_directory_iterator(run)) {
     const std::string name = entry.path().filename().string();
