@@ -97,8 +97,8 @@ class EventLog {
 
 bool HasCheckpoint(const fs::path& run_dir) {
   // previous.ckpt alone: a learner killed while rotating its checkpoints
-  return fs::exists(run_dir / "checkpoints" / "latest.ckpt") ||
-         fs::exists(run_dir / "checkpoints" / "previous.ckpt");
+  const rl::CheckpointPaths paths(run_dir.string());
+  return fs::exists(paths.latest) || fs::exists(paths.previous);
 }
 
 // the last line a cher program wrote about its failure ("cher-learner: ..."), so the terminal

@@ -46,11 +46,11 @@ std::map<int64_t, ResumePoint> FindResumePoints(const std::string& journal,
                                                 int64_t first_incarnation) {
   std::map<int64_t, ResumePoint> points;
   transport::LogReader reader(journal);
-  int64_t last_chunk_steps = 0;
-  while (const auto event = reader.Next()) {
+  // kept undecoded: only a journal without start records needs a chunk's size
+  std::vector<uint8_t> last_chunk;
+  while (auto event = reader.Next()) {
     if (event->channel == transitions) {
-      auto chunk = t::Decode<TransitionChunk>(event->data, expect);
-      last_chunk_steps = chunk.ok() ? chunk.value().num_steps : 0;
+      last_chunk = std::move(event->data);
     } else if (event->channel == ingest) {
       auto record = t::Decode<IngestRecord>(event->data, expect);
       if (!record.ok()) continue;  // the replay pass names it
@@ -60,9 +60,11 @@ std::map<int64_t, ResumePoint> FindResumePoints(const std::string& journal,
       }
       ResumePoint point;
       point.updates = r.updates_before;
-      const bool start_record = r.seqs.empty();
-      point.steps = start_record ? r.learner_steps : r.learner_steps - last_chunk_steps;
-      point.steps_if_rejected = r.learner_steps;
+      point.steps = point.steps_if_rejected = r.learner_steps;
+      if (!r.seqs.empty()) {  // no start record: the first chunk's steps come off
+        auto chunk = t::Decode<TransitionChunk>(last_chunk, expect);
+        if (chunk.ok()) point.steps -= chunk.value().num_steps;
+      }
       points[r.learner_incarnation] = point;
     }
   }
@@ -73,7 +75,7 @@ std::map<int64_t, ResumePoint> FindResumePoints(const std::string& journal,
 
 ReplayResult ReplayJournal(const std::string& journal, const std::string& out_dir,
                            std::optional<int64_t> until_step) {
-  const std::string checkpoint = out_dir + "/checkpoints/latest.ckpt";
+  const std::string checkpoint = rl::CheckpointPaths(out_dir).latest;
   CHER_THROW_UNLESS(!fs::exists(checkpoint), "--out ", out_dir,
                     " already holds a checkpoint; a replay never overwrites one");
   transport::LogReader reader(journal);

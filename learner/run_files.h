@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "common/envs/env.h"
+#include "common/rl/checkpoint_file.h"
 #include "common/util/atomic_file.h"
 #include "common/util/process.h"
 
@@ -99,15 +100,7 @@ class Journal {
 
 using cher::WriteFileAtomically;
 
-/// The checkpoints a run keeps: the newest and the one before it, so a damaged newest one has a
-/// fallback. A write goes to a temporary file first; then latest becomes previous and the new
-/// file latest.
-struct CheckpointPaths {
-  explicit CheckpointPaths(const std::string& run_dir)
-      : latest(run_dir + "/checkpoints/latest.ckpt"),
-        previous(run_dir + "/checkpoints/previous.ckpt") {}
-  std::string latest, previous;
-};
+using rl::CheckpointPaths;
 
 /// Writes a checkpoint's `bytes` as `paths.latest`, keeping the former latest as previous.
 void WriteCheckpointKeepingPrevious(const CheckpointPaths& paths, std::string_view bytes);

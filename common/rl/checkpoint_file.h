@@ -10,6 +10,16 @@
 
 namespace cher::rl {
 
+/// The checkpoints a run keeps (RUN_DIR/checkpoints/): the newest and the one before it, so a
+/// damaged newest one has a fallback. A write goes to a temporary file first; then latest
+/// becomes previous and the new file latest.
+struct CheckpointPaths {
+  explicit CheckpointPaths(const std::string& run_dir)
+      : latest(run_dir + "/checkpoints/latest.ckpt"),
+        previous(run_dir + "/checkpoints/previous.ckpt") {}
+  std::string latest, previous;
+};
+
 /// A checkpoint file read whole, its checksums verified.
 class CheckpointFile {
  public:
