@@ -7,12 +7,14 @@
 #include <thread>
 
 #include "common/envs/registry.h"
+#include "common/rl/rollout.h"
 #include "common/transport/channels.h"
 #include "common/transport/codec.h"
 #include "common/util/check.h"
 #include "common/util/process.h"
 
 namespace cher::actor {
+using rl::ToFloat;
 
 namespace t = cher::transport;
 
@@ -30,18 +32,6 @@ void CheckTask(const envs::EnvSpec& env, const envs::EnvSpec& task) {
       env.action_dim(), ", goal ", env.goal_dim(), ") differs from the config's [task] '",
       task.name, "' (obs ", task.obs_dim, ", context ", task.context_dim, ", action ",
       task.action_dim(), ", goal ", task.goal_dim(), "): resolve the config again");
-}
-
-int SuccessIndex(const envs::EnvSpec& spec) {
-  for (size_t i = 0; i < spec.info_names.size(); ++i) {
-    if (spec.info_names[i] == "success") return static_cast<int>(i);
-  }
-  return -1;
-}
-
-void ToFloat(const std::vector<double>& in, std::vector<float>* out) {
-  out->resize(in.size());
-  std::copy(in.begin(), in.end(), out->begin());
 }
 
 }  // namespace
@@ -242,7 +232,7 @@ void ActorProcess::PublishEpisode(int64_t episode_index, int32_t length, double 
   summary.length = length;
   summary.episode_return = ret;
   const auto info = env_->info();
-  const int success = SuccessIndex(spec);
+  const int success = spec.info_index("success");
   summary.success = success >= 0 && info[success] > 0.5;
   summary.truncated = truncated;
   summary.target_index = target_index;
@@ -336,42 +326,19 @@ void ActorProcess::Evaluate(const WeightsVersion& weights) {
   const envs::EnvSpec& spec = env_->spec();
   rl::ActingPolicy policy(config_.algo, task_, config_.exploration);
   policy.SetWeights(weights);
-  envs::Observation obs = envs::Observation::For(spec);
-  envs::Observation next = envs::Observation::For(spec);
-  std::vector<float> obs_f, ctx_f, next_f, action_f(task_.shape.action_dim);
-  std::vector<double> action_d(action_f.size());
+  rl::EvaluationRollout rollout(env_.get(), &policy);
   const int targets = std::max<int>(1, static_cast<int>(spec.eval_targets.size()));
   double success = 0.0;
   for (int target = 0; target < targets; ++target) {
     env_->SetEvalTarget(spec.eval_targets.empty() ? -1 : target);
     for (int e = 0; e < config_.eval.episodes; ++e) {
-      env_->Reset(rng_.NextU64(), &obs);
-      policy.BeginEpisode();
-      double ret = 0.0;
-      int32_t length = 0;
-      bool truncated = false;
-      for (;;) {
-        ToFloat(obs.worker, &obs_f);
-        ToFloat(obs.context, &ctx_f);
-        policy.Act(obs_f.data(), ctx_f.data(), rl::ActMode::kDeterministic, rng_, action_f.data());
-        std::copy(action_f.begin(), action_f.end(), action_d.begin());
-        const envs::StepOutcome out = env_->Step(action_d, &next);
-        ToFloat(next.worker, &next_f);
-        policy.Advance(obs_f.data(), next_f.data());
-        std::swap(obs, next);
-        ret += out.reward;
-        ++length;
-        if (out.done || out.truncated) {
-          truncated = out.truncated;
-          break;
-        }
-      }
+      const rl::RolloutEpisode episode = rollout.Run(rng_.NextU64(), rng_);
       // the summary names the pinned version, whatever arrived meanwhile
       const std::optional<WeightsVersion> newest = weights_;
       weights_ = weights;
-      PublishEpisode(episodes_++, length, ret, truncated, spec.eval_targets.empty() ? -1 : target,
-                     true);
-      success += env_->info()[SuccessIndex(spec)];
+      PublishEpisode(episodes_++, episode.length, episode.ret, episode.truncated,
+                     spec.eval_targets.empty() ? -1 : target, true);
+      success += env_->info()[spec.info_index("success")];
       weights_ = newest;
       Poll(0);  // keep up with LCM between episodes
       MaybeHeartbeat("running");

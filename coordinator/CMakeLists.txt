@@ -2,7 +2,7 @@
 # main(), so the tests drive the same code.
 cher_add_library(coordinator
   SOURCES csv_table.cc port_lock.cc supervisor.cc run_files.cc run_setup.cc report.cc train.cc
-          sweep.cc status.cc statistics.cc
+          sweep.cc status.cc statistics.cc trajectory_figures.cc
   PUBLIC_DEPS cher::config
   PRIVATE_DEPS cher::envs cher::util tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
 

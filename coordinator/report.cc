@@ -15,6 +15,7 @@
 #include "common/util/check.h"
 #include "coordinator/csv_table.h"
 #include "coordinator/statistics.h"
+#include "coordinator/trajectory_figures.h"
 
 namespace cher::coordinator {
 namespace fs = std::filesystem;
@@ -57,13 +58,6 @@ std::string Slug(const std::string& label) {
   return out.empty() ? "run" : out;
 }
 
-// gnuplot single-quoted string
-std::string Quote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("''") : std::string(1, c);
-  return out + "'";
-}
-
 void WriteData(const fs::path& path, const std::vector<std::array<double, 6>>& rows) {
   std::ofstream out(path);
   out << "# steps mean std runs min max\n";
@@ -91,33 +85,29 @@ void Plot(const fs::path& png, const std::string& title, const std::string& ylab
   {
     std::ofstream gp(script);
     gp << "set terminal " << GnuplotTerminal() << " size 900,540\n"
-       << "set output " << Quote(png.string()) << "\n"
-       << "set title " << Quote(title) << " noenhanced\n"
-       << "set xlabel 'environment steps'\nset ylabel " << Quote(ylabel) << " noenhanced\n"
+       << "set output " << GnuplotQuoted(png.string()) << "\n"
+       << "set title " << GnuplotQuoted(title) << " noenhanced\n"
+       << "set xlabel 'environment steps'\nset ylabel " << GnuplotQuoted(ylabel) << " noenhanced\n"
        << "set grid\nset key below noenhanced\nset format x '%.1s%c'\n"
        << "set style fill transparent solid 0.2 noborder\n";
     std::string plot = "plot ";
     for (size_t i = 0; i < curves.size(); ++i) {
-      const std::string file = Quote(curves[i].data.string());
+      const std::string file = GnuplotQuoted(curves[i].data.string());
       const int color = static_cast<int>(i % 8) + 1;
       if (bands) {
         plot += file + " using 1:5:6 with filledcurves lc " + std::to_string(color) + " notitle, ";
       }
       plot += file + " using 1:2 with linespoints lw 2 pt 7 ps 0.5 lc " + std::to_string(color) +
-              " title " + Quote(curves[i].title) + ", ";
+              " title " + GnuplotQuoted(curves[i].title) + ", ";
     }
     for (const Level& level : levels) {
-      plot += Num(level.value, 6) + " with lines dt 2 lw 2 title " + Quote(level.title) + ", ";
+      plot +=
+          Num(level.value, 6) + " with lines dt 2 lw 2 title " + GnuplotQuoted(level.title) + ", ";
     }
     plot.resize(plot.size() - 2);
     gp << plot << "\n";
   }
-  const std::string command =
-      "gnuplot " + Quote(script.string()) + " > " + Quote(script.string() + ".log") + " 2>&1";
-  const int rc = std::system(command.c_str());
-  CHER_THROW_UNLESS(rc == 0 && fs::exists(png), "gnuplot failed drawing ", png.string(), " (see ",
-                    script.string(), ".log)");
-  fs::remove(script.string() + ".log");
+  RunGnuplot(script, png);
 }
 
 // the plots of one group of runs (one configuration, or several side by side)
@@ -167,6 +157,21 @@ std::string GnuplotTerminal() {
     return std::string(rc == 0 ? "pngcairo" : "png");
   }();
   return terminal;
+}
+
+std::string GnuplotQuoted(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("''") : std::string(1, c);
+  return out + "'";
+}
+
+void RunGnuplot(const fs::path& script, const fs::path& png) {
+  const std::string command = "gnuplot " + GnuplotQuoted(script.string()) + " > " +
+                              GnuplotQuoted(script.string() + ".log") + " 2>&1";
+  const int rc = std::system(command.c_str());
+  CHER_THROW_UNLESS(rc == 0 && fs::exists(png), "gnuplot failed drawing ", png.string(), " (see ",
+                    script.string(), ".log)");
+  fs::remove(script.string() + ".log");
 }
 
 std::string ConfigurationLabel(const RunSnapshot& run) {
@@ -356,6 +361,28 @@ std::string WriteReport(const std::string& dir) {
         GroupCurves(groups, data_dir, "progress.csv", "lambda", false), {});
     add("q_worker", "worker value q_worker (Q_w + r_w) and its target δ", "q_worker",
         GroupCurves(groups, data_dir, "progress.csv", "q_worker", false), deltas);
+    // per configuration, its lowest seed's trace (cher-actor --trace), side by side
+    std::vector<TracedRun> traced;
+    for (const Group& g : groups) {
+      const RunSnapshot* lowest = nullptr;
+      for (const RunSnapshot& run : g.runs) {
+        if (HasTrace(run.dir) && (!lowest || run.seed < lowest->seed)) lowest = &run;
+      }
+      if (lowest) {
+        traced.push_back(
+            {single ? lowest->run_id : g.label + " s" + std::to_string(lowest->seed), lowest->dir});
+      }
+    }
+    if (!traced.empty()) {
+      const bool ring = env == "ring";
+      const std::string name = ring ? "space_time" : "goal_trajectories";
+      const std::string title = ring ? "space-time diagram of one evaluation episode"
+                                     : "the manager's goals and the agent's path";
+      const fs::path png = report / (prefix + name + ".png");
+      DrawTrajectoryFigure(traced, png);
+      images.push_back(png.filename().string());
+      md << "![" << env << " " << title << "](" << png.filename().string() << ")\n\n";
+    }
   }
 
   // the table of runs

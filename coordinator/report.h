@@ -6,6 +6,7 @@
 /// bootstrap interval over seeds).
 
 #include <array>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -29,5 +30,12 @@ std::vector<std::array<double, 6>> MeanStdOverRuns(
 /// The gnuplot terminal to use: "pngcairo" when this gnuplot has it, else "png".
 /// @throws cher::Error when gnuplot is not installed.
 std::string GnuplotTerminal();
+
+/// `s` as a gnuplot single-quoted string.
+std::string GnuplotQuoted(const std::string& s);
+
+/// Runs gnuplot on `script`, which draws `png`. @throws cher::Error, naming the script's log,
+/// when gnuplot fails or draws nothing.
+void RunGnuplot(const std::filesystem::path& script, const std::filesystem::path& png);
 
 }  // namespace cher::coordinator

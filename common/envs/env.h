@@ -43,6 +43,13 @@ struct EnvSpec {
   std::vector<std::vector<double>> eval_targets;  ///< evaluation targets (may be empty)
 
   int action_dim() const { return static_cast<int>(action_low.size()); }
+  /// The index of info value `name` in info_names, or -1 when the task has none of that name.
+  int info_index(const std::string& info_name) const {
+    for (size_t i = 0; i < info_names.size(); ++i) {
+      if (info_names[i] == info_name) return static_cast<int>(i);
+    }
+    return -1;
+  }
   int goal_dim() const { return static_cast<int>(goal_indices.size()); }
 };
 

@@ -2,5 +2,5 @@
 # in-process driver. Links no LCM, MuJoCo or SUMO.
 cher_add_library(rl
   SOURCES config.cc goals.cc replay.cc td3.cc learner_core.cc policy.cc chunk_builder.cc
-          point_task.cc inprocess_driver.cc hiro.cc hac.cc checkpoint_file.cc
+          point_task.cc inprocess_driver.cc rollout.cc hiro.cc hac.cc checkpoint_file.cc
   PUBLIC_DEPS cher::nn cher::messages cher::envs_core cher::util)

@@ -3,22 +3,16 @@
 #include <chrono>
 
 #include "common/rl/chunk_builder.h"
+#include "common/rl/rollout.h"
 #include "common/util/check.h"
 
 namespace cher::rl {
 namespace {
 
-void ToFloat(const std::vector<double>& in, std::vector<float>* out) {
-  out->resize(in.size());
-  for (size_t i = 0; i < in.size(); ++i) (*out)[i] = static_cast<float>(in[i]);
-}
-
 int SuccessIndex(const envs::EnvSpec& spec) {
-  for (size_t i = 0; i < spec.info_names.size(); ++i) {
-    if (spec.info_names[i] == "success") return static_cast<int>(i);
-  }
-  CHER_THROW_UNLESS(false, "environment ", spec.name, " reports no \"success\" value");
-  return -1;
+  const int index = spec.info_index("success");
+  CHER_THROW_UNLESS(index >= 0, "environment ", spec.name, " reports no \"success\" value");
+  return index;
 }
 
 }  // namespace
@@ -121,10 +115,7 @@ EvalPoint InProcessDriver::Evaluate(int64_t steps) {
   const int success_index = SuccessIndex(spec);
   ActingPolicy policy(learner_->config(), learner_->task(), config_.exploration);
   policy.SetWeights(learner_->PolicyWeights());
-  envs::Observation obs = envs::Observation::For(spec);
-  envs::Observation next = envs::Observation::For(spec);
-  std::vector<float> obs_f, ctx_f, next_f, action_f(learner_->task().shape.action_dim);
-  std::vector<double> action_d(action_f.size());
+  EvaluationRollout rollout(eval_env_, &policy);
   const int targets = std::max<int>(1, static_cast<int>(spec.eval_targets.size()));
   EvalPoint point;
   point.steps = steps;
@@ -133,23 +124,9 @@ EvalPoint InProcessDriver::Evaluate(int64_t steps) {
   for (int target = 0; target < targets; ++target) {
     eval_env_->SetEvalTarget(spec.eval_targets.empty() ? -1 : target);
     for (int e = 0; e < config_.eval_episodes; ++e) {
-      eval_env_->Reset(eval_rng.NextU64(), &obs);
-      policy.BeginEpisode();
-      double ret = 0.0;
-      for (;;) {
-        ToFloat(obs.worker, &obs_f);
-        ToFloat(obs.context, &ctx_f);
-        policy.Act(obs_f.data(), ctx_f.data(), ActMode::kDeterministic, eval_rng, action_f.data());
-        for (size_t i = 0; i < action_f.size(); ++i) action_d[i] = action_f[i];
-        const envs::StepOutcome out = eval_env_->Step(action_d, &next);
-        ret += out.reward;
-        ToFloat(next.worker, &next_f);
-        policy.Advance(obs_f.data(), next_f.data());
-        std::swap(obs, next);
-        if (out.done || out.truncated) break;
-      }
+      const RolloutEpisode episode = rollout.Run(eval_rng.NextU64(), eval_rng);
       point.success_rate += eval_env_->info()[success_index];
-      point.average_return += ret;
+      point.average_return += episode.ret;
       ++episodes;
     }
   }

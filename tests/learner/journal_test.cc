@@ -100,7 +100,9 @@ TEST_F(JournalTest, EveryByteOfAnEventAndItsSealIsChecked) {
     FlipByte(at);
     const ReadAll all = Read();
     EXPECT_TRUE(all.damage.has_value()) << "a flip at byte " << at << " went unseen";
-    if (all.damage) EXPECT_GE(all.damage->offset, offsets[5]) << at;
+    if (all.damage) {
+      EXPECT_GE(all.damage->offset, offsets[5]) << at;
+    }
     EXPECT_LE(all.events, 5) << at;
     FlipByte(at);  // back
   }

@@ -8,7 +8,6 @@
 #include <string>
 
 #include "common/envs/mujoco/ant_env.h"
-#include "common/envs/mujoco/mujoco_sim.h"
 #include "common/envs/registry.h"
 
 namespace {
@@ -17,23 +16,18 @@ int Plot(const std::string& name, const std::string& out_png) {
   using namespace cher::envs;
   const auto env = MakeEnvironment(name);
   auto& mujoco_env = dynamic_cast<MujocoEnvironment&>(*env);
-  const internal::MujocoSim sim(mujoco_env.model_xml(), name);
-  const mjModel* m = sim.model();
-
   std::printf("set terminal pngcairo size 640,640 font 'sans,11'\n");
   std::printf("set output '%s'\n", out_png.c_str());
   std::printf("set size ratio -1\nset grid\nset key outside bottom center horizontal\n");
   std::printf("set title '%s (walls from the compiled model)'\n", name.c_str());
   double lo = 1e9, hi = -1e9;
   int object = 1;
-  for (int g = 0; g < m->ngeom; ++g) {
-    if (m->geom_bodyid[g] != 0 || m->geom_type[g] != mjGEOM_BOX) continue;
-    const double* p = m->geom_pos + 3 * g;
-    const double* s = m->geom_size + 3 * g;
+  for (const WallBox& w : mujoco_env.WallBoxes()) {
+    const double x0 = w.x - w.half_x, y0 = w.y - w.half_y, x1 = w.x + w.half_x, y1 = w.y + w.half_y;
     std::printf("set object %d rect from %g,%g to %g,%g fc rgb '#555566' fs solid noborder\n",
-                object++, p[0] - s[0], p[1] - s[1], p[0] + s[0], p[1] + s[1]);
-    lo = std::min({lo, p[0] - s[0], p[1] - s[1]});
-    hi = std::max({hi, p[0] + s[0], p[1] + s[1]});
+                object++, x0, y0, x1, y1);
+    lo = std::min({lo, x0, y0});
+    hi = std::max({hi, x1, y1});
   }
   std::printf("set xrange [%g:%g]\nset yrange [%g:%g]\n", lo - 1, hi + 1, lo - 1, hi + 1);
 

@@ -141,4 +141,16 @@ void MujocoEnvironment::SetStateForTest(std::span<const double> qpos, std::span<
   WriteObservation(obs);
 }
 
+std::vector<WallBox> MujocoEnvironment::WallBoxes() const {
+  const mjModel* m = sim_->model();
+  std::vector<WallBox> walls;
+  for (int g = 0; g < m->ngeom; ++g) {
+    if (m->geom_bodyid[g] != 0 || m->geom_type[g] != mjGEOM_BOX) continue;
+    const double* p = m->geom_pos + 3 * g;
+    const double* size = m->geom_size + 3 * g;
+    walls.push_back({p[0], p[1], size[0], size[1]});
+  }
+  return walls;
+}
+
 }  // namespace cher::envs

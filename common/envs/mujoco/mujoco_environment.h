@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "common/envs/env.h"
+#include "common/envs/mujoco/maze_layout.h"
 
 namespace cher {
 class Rng;
@@ -37,6 +38,10 @@ class MujocoEnvironment : public Environment {
 
   /// The MJCF text the model was compiled from (the benchmark's raw reference loads it too).
   const std::string& model_xml() const { return model_xml_; }
+
+  /// The static boxes of the compiled model (geoms of the world body): the walls, as the layout
+  /// figures draw them.
+  std::vector<WallBox> WallBoxes() const;
 
   /// mj_step calls per environment step.
   int frame_skip() const { return frame_skip_; }

@@ -65,6 +65,7 @@ RingRoadConfig RingRoadConfig::FromOptions(const EnvOptions& options) {
   c.stopping_penalty = params.GetFlag("stopping_penalty", c.stopping_penalty);
   c.record_space_time = params.GetFlag("record_space_time", c.record_space_time);
   c.record_warmup = params.GetFlag("record_warmup", c.record_warmup);
+  c.record_every_steps = params.GetInt("record_every_steps", c.record_every_steps, 1, 100000);
   c.sumo_verbose = params.GetFlag("sumo_verbose", c.sumo_verbose);
   params.Finish();
   if (options.horizon) c.horizon = *options.horizon;
@@ -171,6 +172,7 @@ void RingRoadEnv::Reset(uint64_t seed, Observation* obs) {
   // warm-up: the controlled vehicle drives as a human; a fault is reported by the first Step
   record_now_ = config_.record_space_time && config_.record_warmup;
   record_written_ = false;
+  record_tick_ = 0;
   if (config_.record_space_time) {
     recorder_.Start(static_cast<size_t>(n_) *
                     (config_.horizon + (config_.record_warmup ? config_.warmup_steps : 0) + 1));
@@ -231,8 +233,11 @@ const char* RingRoadEnv::Advance(double accel, bool as_human, bool count_events)
       speed_[i] = v;
       pos_m_[i] = std::fmod(start_pos_m_[i] + libsumo::Vehicle::getDistance(ids_[i]), length_m_);
       step_speeds_.Add(v);
-      if (record_now_) recorder_.Add({time_s_, i, pos_m_[i], v, i == 0});
+      if (record_now_ && record_tick_ % config_.record_every_steps == 0) {
+        recorder_.Add({time_s_, i, pos_m_[i], v, i == 0});
+      }
     }
+    if (record_now_) ++record_tick_;
   } catch (const std::exception& e) {
     std::cerr << "cher ring: SUMO error at t=" << time_s_ << " s: " << e.what() << "\n";
     // a vehicle that vanished makes the next call on it fail: name that, not the symptom

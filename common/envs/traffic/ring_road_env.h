@@ -40,6 +40,7 @@ struct RingRoadConfig {
   bool stopping_penalty = true;
   bool record_space_time = false;  ///< record every vehicle each step ("record_space_time")
   bool record_warmup = false;      ///< include the warm-up in the record ("record_warmup")
+  int record_every_steps = 1;      ///< record every this many steps ("record_every_steps")
   bool sumo_verbose = false;       ///< let SUMO print instead of logging to a file
   IdmParams idm;                   ///< human drivers
 
@@ -129,6 +130,7 @@ class RingRoadEnv final : public Environment {
   SpaceTimeRecorder recorder_;
   bool record_now_ = false;
   bool record_written_ = false;
+  int64_t record_tick_ = 0;  // steps since the record started, for record_every_steps
 
   int64_t clipped_actions_ = 0;
   int64_t simulator_faults_ = 0;

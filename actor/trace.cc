@@ -1,0 +1,226 @@
+#include "actor/trace.h"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "common/config/run_config.h"
+#include "common/envs/mujoco/ant_env.h"
+#include "common/envs/mujoco/mujoco_environment.h"
+#include "common/envs/registry.h"
+#include "common/envs/traffic/ring_road_env.h"
+#include "common/rl/checkpoint_file.h"
+#include "common/rl/learner_core.h"
+#include "common/rl/policy.h"
+#include "common/rl/rollout.h"
+#include "common/util/atomic_file.h"
+#include "common/util/check.h"
+#include "common/util/checked_file.h"
+#include "common/util/rng.h"
+
+namespace cher::actor {
+namespace {
+namespace fs = std::filesystem;
+
+struct CheckpointedPolicy {
+  WeightsVersion weights;
+  int64_t steps = 0;
+  std::string path;
+};
+
+// the acting networks of the newest checkpoint that passes its checksums (or of `checkpoint`)
+CheckpointedPolicy LoadPolicy(const config::RunConfig& config, const std::string& run_dir,
+                              const std::string& checkpoint) {
+  const rl::CheckpointPaths paths(run_dir);
+  const std::vector<std::string> candidates =
+      checkpoint.empty() ? std::vector<std::string>{paths.latest, paths.previous}
+                         : std::vector<std::string>{checkpoint};
+  std::string refusals;
+  for (const std::string& path : candidates) {
+    if (!fs::exists(path)) {
+      refusals += "\n  " + path + ": no such file";
+      continue;
+    }
+    std::optional<rl::CheckpointFile> file;
+    try {
+      file = rl::CheckpointFile::Read(path);
+    } catch (const Error& e) {
+      refusals += std::string("\n  ") + e.what();
+      continue;
+    }
+    rl::LearnerCore core(config.algo, config::TaskOf(config));
+    ViewStream in(file->core());
+    core.Load(in);
+    return {core.PolicyWeights(), core.metrics().steps, path};
+  }
+  CHER_THROW_UNLESS(false, "no usable checkpoint for ", run_dir, ":", refusals);
+  return {};
+}
+
+std::string Number(double v) {
+  if (!std::isfinite(v)) return "nan";
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.6g", v);
+  return buffer;
+}
+
+// the walls, evaluation targets and (Gather) objects of the episode that `seed` starts
+std::string LayoutCsv(envs::MujocoEnvironment* env, uint64_t seed) {
+  std::ostringstream csv;
+  csv << "kind,x0,y0,x1,y1\n";
+  for (const envs::WallBox& w : env->WallBoxes()) {
+    csv << "wall," << Number(w.x - w.half_x) << "," << Number(w.y - w.half_y) << ","
+        << Number(w.x + w.half_x) << "," << Number(w.y + w.half_y) << "\n";
+  }
+  for (const auto& t : env->spec().eval_targets) {
+    csv << "target," << Number(t[0]) << "," << Number(t[1]) << "," << Number(t[0]) << ","
+        << Number(t[1]) << "\n";
+  }
+  if (auto* ant = dynamic_cast<envs::AntEnv*>(env)) {
+    envs::Observation obs = envs::Observation::For(env->spec());
+    env->Reset(seed, &obs);
+    for (const auto& o : ant->objects()) {
+      csv << (o.apple ? "apple," : "bomb,") << Number(o.x) << "," << Number(o.y) << ","
+          << Number(o.x) << "," << Number(o.y) << "\n";
+    }
+  }
+  return csv.str();
+}
+
+nlohmann::json EpisodeJson(const std::string& file, int target, uint64_t seed,
+                           const rl::RolloutEpisode& episode, const envs::Environment& env) {
+  nlohmann::json j = {
+      {"file", file},          {"target", target},         {"seed", seed},
+      {"return", episode.ret}, {"length", episode.length}, {"truncated", episode.truncated}};
+  const envs::EnvSpec& spec = env.spec();
+  for (size_t i = 0; i < spec.info_names.size(); ++i) {
+    j["info"][spec.info_names[i]] = env.info()[i];
+  }
+  return j;
+}
+
+// the agent's path and the manager's goals in the plane, one episode per evaluation target
+void TraceMujoco(const config::RunConfig& config, const rl::TaskSpec& task,
+                 const CheckpointedPolicy& loaded, const fs::path& out, nlohmann::json* summary) {
+  auto env = envs::MakeEnvironment(config.run.env, config.env);
+  auto* mujoco = dynamic_cast<envs::MujocoEnvironment*>(env.get());
+  CHER_THROW_UNLESS(mujoco != nullptr, config.run.env, " is not a MuJoCo task");
+  const envs::EnvSpec& spec = env->spec();
+  CHER_THROW_UNLESS(spec.goal_dim() == 0 || spec.goal_dim() >= 2, config.run.env, ": a goal of ",
+                    spec.goal_dim(), " values has no place in the plane");
+  rl::ActingPolicy policy(config.algo, task, config.exploration);
+  policy.SetWeights(loaded.weights);
+  rl::EvaluationRollout rollout(env.get(), &policy);
+  Rng rng(config.run.seed, rl::kEvalStream);
+  const int targets = std::max<int>(1, static_cast<int>(spec.eval_targets.size()));
+  const bool relative = spec.goal_mode == envs::GoalMode::kRelative;
+  for (int target = 0; target < targets; ++target) {
+    env->SetEvalTarget(spec.eval_targets.empty() ? -1 : target);
+    // the seeds the run's evaluation draws, in its order; the first of each target is traced
+    const uint64_t seed = rng.NextU64();
+    for (int e = 1; e < config.eval.episodes; ++e) rng.NextU64();
+    if (target == 0) {
+      WriteFileAtomically((out / "layout.csv").string(), LayoutCsv(mujoco, seed));
+      std::printf("%s\n", (out / "layout.csv").c_str());
+    }
+    std::ostringstream csv;
+    csv << "t,x,y,goal_x,goal_y,period_start,reward\n";
+    const int gx = spec.goal_dim() ? spec.goal_indices[0] : 0;
+    const int gy = spec.goal_dim() ? spec.goal_indices[1] : 1;
+    const rl::RolloutEpisode episode = rollout.Run(seed, rng, [&](const rl::RolloutStep& s) {
+      const double x = s.observation[gx], y = s.observation[gy];
+      double goal_x = NAN, goal_y = NAN;
+      if (s.goal.size() >= 2) {
+        goal_x = s.goal[0] + (relative ? x : 0.0);
+        goal_y = s.goal[1] + (relative ? y : 0.0);
+      }
+      csv << s.t << "," << Number(x) << "," << Number(y) << "," << Number(goal_x) << ","
+          << Number(goal_y) << "," << (s.period_start ? 1 : 0) << "," << Number(s.outcome->reward)
+          << "\n";
+    });
+    const std::string name =
+        spec.eval_targets.empty() ? "final.csv" : "final-target" + std::to_string(target) + ".csv";
+    WriteFileAtomically((out / name).string(), csv.str());
+    std::printf("%s: return %.3f, %d steps%s\n", (out / name).c_str(), episode.ret, episode.length,
+                spec.info_index("success") >= 0 && spec.has_success
+                    ? (env->info()[spec.info_index("success")] > 0 ? ", success" : ", no success")
+                    : "");
+    (*summary)["episodes"].push_back(
+        EpisodeJson(name, spec.eval_targets.empty() ? -1 : target, seed, episode, *env));
+  }
+}
+
+// every vehicle's space-time samples under the policy, and under all-human driving, on the
+// run's first evaluation episode
+void TraceRing(const config::RunConfig& config, const rl::TaskSpec& task,
+               const CheckpointedPolicy& loaded, const fs::path& out, int every,
+               nlohmann::json* summary) {
+  Rng rng(config.run.seed, rl::kEvalStream);
+  const uint64_t seed = rng.NextU64();
+  for (const bool human : {false, true}) {
+    envs::EnvOptions options = config.env;
+    options.params["record_space_time"] = 1;
+    options.params["record_every_steps"] = every;
+    options.params["controlled_as_human"] = human ? 1 : 0;
+    auto env = envs::MakeEnvironment(config.run.env, options);
+    auto* ring = dynamic_cast<envs::traffic::RingRoadEnv*>(env.get());
+    CHER_DEMAND(ring != nullptr);
+    const std::string name = human ? "final-space-time-human.csv" : "final-space-time.csv";
+    // the environment writes the samples when the episode ends; moved into place after
+    const fs::path partial = out / (name + ".partial");
+    ring->SetSpaceTimePath(partial.string());
+    rl::ActingPolicy policy(config.algo, task, config.exploration);
+    policy.SetWeights(loaded.weights);
+    rl::EvaluationRollout rollout(env.get(), &policy);
+    const rl::RolloutEpisode episode = rollout.Run(seed, rng);
+    CHER_THROW_UNLESS(fs::exists(partial), "the ring wrote no space-time samples to ", partial);
+    fs::rename(partial, out / name);
+    std::printf("%s: return %.3f, %d steps%s\n", (out / name).c_str(), episode.ret, episode.length,
+                human ? " (all human)" : "");
+    nlohmann::json j = EpisodeJson(name, -1, seed, episode, *env);
+    j["all_human"] = human;
+    (*summary)["episodes"].push_back(j);
+  }
+}
+
+}  // namespace
+
+void WriteTraces(const TraceOptions& options) {
+  CHER_THROW_UNLESS(options.space_time_every >= 1, "--space-time-every must be >= 1, got ",
+                    options.space_time_every);
+  const fs::path run_dir(options.run_dir);
+  const fs::path config_path = run_dir / "config.toml";
+  CHER_THROW_UNLESS(fs::exists(config_path), options.run_dir,
+                    " is not a run directory (no config.toml)");
+  const config::RunConfig config = config::LoadRunConfig(config_path.string());
+  const rl::TaskSpec task = config::TaskOf(config);
+  const CheckpointedPolicy loaded = LoadPolicy(config, options.run_dir, options.checkpoint);
+  const fs::path out =
+      options.out_dir.empty() ? run_dir / "trajectories" : fs::path(options.out_dir);
+  fs::create_directories(out);
+  nlohmann::json summary = {{"run_dir", fs::absolute(run_dir).lexically_normal().string()},
+                            {"env", config.run.env},
+                            {"algo", config.run.algo},
+                            {"seed", config.run.seed},
+                            {"checkpoint", loaded.path},
+                            {"steps", loaded.steps},
+                            {"episodes", nlohmann::json::array()}};
+  CHER_THROW_UNLESS(config.run.env != "highway",
+                    "--trace draws the MuJoCo tasks and the ring; highway has no trace yet");
+  if (config.run.env == "ring") {
+    TraceRing(config, task, loaded, out, options.space_time_every, &summary);
+  } else {
+    TraceMujoco(config, task, loaded, out, &summary);
+  }
+  WriteFileAtomically((out / "trace.json").string(), summary.dump(2) + "\n");
+  std::printf("%s (policy of step %lld, %s)\n", (out / "trace.json").c_str(),
+              static_cast<long long>(loaded.steps), loaded.path.c_str());
+}
+
+}  // namespace cher::actor

@@ -1,0 +1,168 @@
+#include "coordinator/trajectory_figures.h"
+
+#include <cstdio>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "common/util/check.h"
+#include "coordinator/report.h"
+
+namespace cher::coordinator {
+namespace fs = std::filesystem;
+namespace {
+
+nlohmann::json ReadTrace(const TracedRun& run) {
+  const fs::path path = fs::path(run.dir) / "trajectories" / "trace.json";
+  std::ifstream in(path);
+  CHER_THROW_UNLESS(in.good(), "cannot read ", path.string());
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const std::exception& e) {
+    CHER_THROW_UNLESS(false, path.string(), " is not valid JSON: ", e.what());
+  }
+  return {};
+}
+
+std::string File(const TracedRun& run, const std::string& name) {
+  const fs::path path = fs::path(run.dir) / "trajectories" / name;
+  CHER_THROW_UNLESS(fs::exists(path), "trace file ", path.string(), " is missing");
+  return GnuplotQuoted(path.string());
+}
+
+std::string Fixed(double v, int digits) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.*f", digits, v);
+  return buffer;
+}
+
+double Info(const nlohmann::json& episode, const char* name) {
+  const auto& info = episode.value("info", nlohmann::json::object());
+  return info.contains(name) ? info[name].get<double>() : NAN;
+}
+
+// the kinds of rows layout.csv holds (wall, target, apple, bomb)
+std::set<std::string> LayoutKinds(const TracedRun& run) {
+  std::ifstream in(fs::path(run.dir) / "trajectories" / "layout.csv");
+  std::set<std::string> kinds;
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) kinds.insert(line.substr(0, line.find(',')));
+  return kinds;
+}
+
+// the path (lines) and the manager's goals at period starts (circles), per traced episode,
+// over the walls, targets and Gather's objects
+void MazePanel(const TracedRun& run, const nlohmann::json& trace, std::ostream& gp) {
+  const std::string layout = File(run, "layout.csv");
+  gp << "set title "
+     << GnuplotQuoted(run.label + " (policy of step " + std::to_string(trace.value("steps", 0)) +
+                      ")")
+     << " noenhanced\n";
+  // walls, then whichever of Gather's objects and the evaluation targets the layout has
+  std::string plot = "plot " + layout +
+                     " skip 1 using ((strcol(1) eq 'wall') ? ($2+$4)/2 : 1/0):(($3+$5)/2):"
+                     "(($4-$2)/2):(($5-$3)/2) with boxxyerror fs solid 1.0 fc rgb '#555566' "
+                     "notitle";
+  const std::set<std::string> kinds = LayoutKinds(run);
+  const std::vector<std::pair<std::string, std::string>> marks = {
+      {"apple", "pt 7 ps 1.5 lc rgb '#2ca02c'"},
+      {"bomb", "pt 7 ps 1.5 lc rgb '#d62728'"},
+      {"target", "pt 3 ps 3 lw 2 lc rgb '#d62728'"}};
+  for (const auto& [kind, style] : marks) {
+    if (!kinds.count(kind)) continue;
+    plot += ", " + layout + " skip 1 using ((strcol(1) eq '" + kind +
+            "') ? $2 : 1/0):3 with points " + style + " title '" + kind + "'";
+  }
+  int color = 1;
+  for (const auto& episode : trace["episodes"]) {
+    const std::string file = File(run, episode["file"].get<std::string>());
+    const int target = episode.value("target", -1);
+    const std::string name = target >= 0 ? "target " + std::to_string(target) : "episode";
+    const std::string lc = " lc " + std::to_string(color++);
+    plot += ", " + file + " skip 1 using 2:3 with lines lw 2" + lc + " title " +
+            GnuplotQuoted(name + ": path (return " + Fixed(episode.value("return", 0.0), 1) + ")");
+    if (trace.value("algo", "") != "td3") {
+      plot += ", " + file + " skip 1 using (($6 > 0) ? $4 : 1/0):5 with points pt 6 ps 1" + lc +
+              " title " + GnuplotQuoted(name + ": manager goals");
+    }
+  }
+  gp << plot << "\n";
+}
+
+// positions against time coloured by speed; the policy's vehicle in black
+void RingPanel(const std::string& title, const std::string& file, bool draw_controlled,
+               std::ostream& gp) {
+  gp << "set title " << GnuplotQuoted(title) << " noenhanced\n"
+     << "stats " << file << " skip 1 using 1 nooutput\n"
+     << "t0 = STATS_min\n";
+  std::string plot =
+      "plot " + file + " skip 1 using ($1 - t0):3:4 with points pt 7 ps 0.35 palette notitle";
+  if (draw_controlled) {
+    plot += ", " + file +
+            " skip 1 using (($5 > 0) ? $1 - t0 : 1/0):3 with points pt 7 ps 0.35 lc rgb 'black' "
+            "title 'controlled vehicle'";
+  }
+  gp << plot << "\n";
+}
+
+std::string SpeedsOf(const nlohmann::json& episode) {
+  return "mean speed " + Fixed(Info(episode, "episode_speed_mean_mps"), 2) + " m/s, spread " +
+         Fixed(Info(episode, "episode_speed_std_mps"), 2);
+}
+
+}  // namespace
+
+bool HasTrace(const std::string& run_dir) {
+  return fs::exists(fs::path(run_dir) / "trajectories" / "trace.json");
+}
+
+void DrawTrajectoryFigure(const std::vector<TracedRun>& runs, const fs::path& png) {
+  CHER_DEMAND(!runs.empty());
+  std::vector<nlohmann::json> traces;
+  for (const TracedRun& run : runs) traces.push_back(ReadTrace(run));
+  const bool ring = traces.front().value("env", "") == "ring";
+  const int panels = static_cast<int>(runs.size()) + (ring ? 1 : 0);
+  const fs::path script = fs::path(png).replace_extension(".gp");
+  {
+    std::ofstream gp(script);
+    gp << "set terminal " << GnuplotTerminal() << " size " << 560 * panels << ","
+       << (ring ? 480 : 620) << "\n"
+       << "set output " << GnuplotQuoted(png.string()) << "\n"
+       << "set datafile separator ','\nset grid\nset key below noenhanced\n"
+       << "set multiplot layout 1," << panels << "\n";
+    if (ring) {
+      gp << "set xlabel 'time in the episode (s)'\nset ylabel 'position on the ring (m)'\n"
+         << "set cblabel 'speed (m/s)'\nset cbrange [0:10]\n"
+         << "set palette defined (0 '#b2182b', 3 '#ef8a62', 6 '#fddbc7', 8 '#67a9cf', "
+            "10 '#2166ac')\n";
+      const nlohmann::json* human = nullptr;
+      for (const auto& e : traces.front()["episodes"]) {
+        if (e.value("all_human", false)) human = &e;
+      }
+      CHER_THROW_UNLESS(human != nullptr, runs.front().dir, "/trajectories/trace.json has no ",
+                        "all-human episode");
+      RingPanel("all human, same episode (" + SpeedsOf(*human) + ")",
+                File(runs.front(), "final-space-time-human.csv"), false, gp);
+      for (size_t i = 0; i < runs.size(); ++i) {
+        for (const auto& e : traces[i]["episodes"]) {
+          if (e.value("all_human", false)) continue;
+          RingPanel(runs[i].label + " (step " + std::to_string(traces[i].value("steps", 0)) + "; " +
+                        SpeedsOf(e) + ")",
+                    File(runs[i], e["file"].get<std::string>()), true, gp);
+        }
+      }
+    } else {
+      gp << "set size ratio -1\nset xlabel 'x'\nset ylabel 'y'\n";
+      for (size_t i = 0; i < runs.size(); ++i) MazePanel(runs[i], traces[i], gp);
+    }
+    gp << "unset multiplot\n";
+  }
+  RunGnuplot(script, png);
+}
+
+}  // namespace cher::coordinator

@@ -1,0 +1,154 @@
+// cher-actor --trace (DESIGN.md §5 trajectories/) and the report's figures drawn from it: a
+// checkpoint written by the learning core, the real binary, the real point-maze and ring.
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "common/config/run_config.h"
+#include "common/rl/checkpoint_file.h"
+#include "common/rl/learner_core.h"
+#include "tests/integration/test_run.h"
+
+namespace cher::testing {
+namespace {
+namespace fs = std::filesystem;
+
+const std::string kBin = CHER_BIN_DIR;
+
+// a checkpoint of a freshly initialised learner, as `--trace` finds it in a run
+void WriteCheckpoint(const TestRun& run, const std::string& path) {
+  rl::LearnerCore core(run.config().algo, config::TaskOf(run.config()));
+  std::ostringstream bytes;
+  core.Save(bytes, /*with_replay=*/false);
+  fs::create_directories(fs::path(path).parent_path());
+  std::ofstream(path, std::ios::binary) << rl::EncodeCheckpoint(bytes.str(), "");
+}
+
+std::string Trace(const TestRun& run, int* code, const std::string& extra = "") {
+  return RunCommand(kBin + "/cher-actor --trace " + run.run_dir() + " " + extra + " 2>&1", code);
+}
+
+nlohmann::json ReadJson(const std::string& path) {
+  std::ifstream in(path);
+  return nlohmann::json::parse(in);
+}
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+TEST(TraceTest, PointMazeWritesThePathAndGoalsOfOneEpisodePerTargetDeterministically) {
+  TestRun run(SmallPointMazeConfig(1000));
+  WriteCheckpoint(run, rl::CheckpointPaths(run.run_dir()).latest);
+  int code = -1;
+  const std::string out = Trace(run, &code);
+  ASSERT_EQ(code, 0) << out;
+  const std::string dir = run.run_dir() + "/trajectories";
+  const nlohmann::json trace = ReadJson(dir + "/trace.json");
+  EXPECT_EQ(trace["env"], "point-maze");
+  EXPECT_EQ(trace["algo"], "cher");
+  EXPECT_EQ(trace["steps"], 0);
+  const auto& episodes = trace["episodes"];
+  ASSERT_FALSE(episodes.empty());
+  for (const auto& episode : episodes) {
+    const CsvRows rows = ReadCsv(dir + "/" + episode["file"].get<std::string>());
+    ASSERT_EQ(static_cast<int>(rows.size()), episode["length"].get<int>());
+    // the rows are the episode: their rewards add up to its return, the first starts at (0,0)
+    double ret = 0;
+    int periods = 0;
+    for (const auto& row : rows) {
+      ret += std::stod(row.at("reward"));
+      periods += std::stoi(row.at("period_start"));
+      EXPECT_TRUE(std::isfinite(std::stod(row.at("goal_x"))));
+    }
+    EXPECT_NEAR(ret, episode["return"].get<double>(), 1e-4 * (1 + std::abs(ret)));
+    EXPECT_NEAR(std::stod(rows.front().at("x")), 0.0, 0.2);
+    EXPECT_NEAR(std::stod(rows.front().at("y")), 0.0, 0.2);
+    EXPECT_EQ(std::stoi(rows.front().at("period_start")), 1);
+    EXPECT_EQ(periods, (episode["length"].get<int>() + run.config().algo.meta_period - 1) /
+                           run.config().algo.meta_period);
+  }
+  const CsvRows layout = ReadCsv(dir + "/layout.csv");
+  int walls = 0, targets = 0;
+  for (const auto& row : layout) {
+    walls += row.at("kind") == "wall";
+    targets += row.at("kind") == "target";
+  }
+  EXPECT_GT(walls, 3);
+  EXPECT_EQ(targets, static_cast<int>(episodes.size()));
+
+  // the same checkpoint traces the same episodes, byte for byte
+  const std::string first = ReadText(dir + "/" + episodes[0]["file"].get<std::string>());
+  ASSERT_EQ(Trace(run, &code, "--trace-out " + run.run_dir() + "/again").empty(), false);
+  ASSERT_EQ(code, 0);
+  EXPECT_EQ(ReadText(run.run_dir() + "/again/" + episodes[0]["file"].get<std::string>()), first);
+
+  // the report draws the goal-trajectory figure from them
+  const std::string report =
+      RunCommand(kBin + "/cher-coordinator report " + run.run_dir() + " 2>&1", &code);
+  ASSERT_EQ(code, 0) << report;
+  EXPECT_TRUE(fs::exists(run.run_dir() + "/report/goal_trajectories.png")) << report;
+  EXPECT_NE(ReadText(run.run_dir() + "/report/README.md").find("goal_trajectories.png"),
+            std::string::npos);
+}
+
+TEST(TraceTest, ADamagedNewestCheckpointFallsBackAndNoneGoodIsAnError) {
+  TestRun run(SmallPointMazeConfig(1000));
+  const rl::CheckpointPaths paths(run.run_dir());
+  int code = -1;
+  std::string out = Trace(run, &code);
+  EXPECT_EQ(code, 1);
+  EXPECT_NE(out.find("no usable checkpoint"), std::string::npos) << out;
+
+  WriteCheckpoint(run, paths.previous);
+  WriteCheckpoint(run, paths.latest);
+  {
+    std::fstream f(paths.latest, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(200);
+    f.put('\x5a');
+  }
+  out = Trace(run, &code);
+  EXPECT_EQ(code, 0) << out;
+  EXPECT_NE(out.find("previous.ckpt"), std::string::npos) << out;
+  EXPECT_TRUE(fs::exists(paths.latest)) << "a trace reads checkpoints, never moves them";
+}
+
+TEST(TraceTest, RingWritesTheSpaceTimeOfThePolicyBesideTheAllHumanRing) {
+  TestRun run(
+      "[run]\nenv = \"ring\"\nalgo = \"hrl\"\nseed = 3\nsteps = 1000\n"
+      "[algo.worker]\nhidden = [32, 32]\n[algo.manager]\nhidden = [32, 32]\n");
+  WriteCheckpoint(run, rl::CheckpointPaths(run.run_dir()).latest);
+  int code = -1;
+  const std::string out = Trace(run, &code, "--space-time-every 10");
+  ASSERT_EQ(code, 0) << out;
+  const std::string dir = run.run_dir() + "/trajectories";
+  const nlohmann::json trace = ReadJson(dir + "/trace.json");
+  ASSERT_EQ(trace["episodes"].size(), 2u);
+  for (const auto& episode : trace["episodes"]) {
+    const CsvRows rows = ReadCsv(dir + "/" + episode["file"].get<std::string>());
+    const int vehicles = static_cast<int>(episode["info"]["vehicles"].get<double>());
+    ASSERT_EQ(vehicles, 22);
+    // every 10th of the episode's steps, every vehicle, one of them the controlled one
+    const int samples = (episode["length"].get<int>() + 9) / 10;
+    EXPECT_EQ(static_cast<int>(rows.size()), samples * vehicles);
+    int controlled = 0;
+    for (const auto& row : rows) controlled += std::stoi(row.at("controlled"));
+    EXPECT_EQ(controlled, samples);
+    EXPECT_EQ(episode["seed"], trace["episodes"][0]["seed"]) << "both on the same episode";
+  }
+  EXPECT_EQ(trace["episodes"][1]["all_human"], true);
+  const std::string report =
+      RunCommand(kBin + "/cher-coordinator report " + run.run_dir() + " 2>&1", &code);
+  ASSERT_EQ(code, 0) << report;
+  EXPECT_TRUE(fs::exists(run.run_dir() + "/report/space_time.png")) << report;
+}
+
+}  // namespace
+}  // namespace cher::testing
