@@ -162,6 +162,21 @@ TEST(ReportTest, TheCommittedCampaignResultsAreRedrawn) {
   EXPECT_NE(md.find("| ring td3 | return_mean100 | 3 | 461.228 |"), std::string::npos) << md;
 }
 
+TEST(ReportTest, TheCommittedDynamicLambdaRowIsRedrawnWithItsSpaceTimeDiagram) {
+  // campaign row 4: CHER with dynamic λ on the ring, its traces (cher-actor --trace) committed
+  TempDir dir;
+  const fs::path copy = dir.path() / "paper-ring-dynamic";
+  fs::copy(CHER_SOURCE_DIR "/results/paper-ring-dynamic", copy, fs::copy_options::recursive);
+  fs::remove_all(copy / "report");
+  const std::string md = ReadFile(WriteReport(copy.string()));
+  for (const char* png : {"ring_lambda", "ring_q_worker", "ring_space_time", "ring_eval_return"}) {
+    EXPECT_TRUE(IsPng(copy / "report" / (std::string(png) + ".png"))) << png;
+  }
+  EXPECT_NE(md.find("ring_space_time.png"), std::string::npos) << md;
+  EXPECT_NE(md.find("| ring cher ρ=0.250 | return_mean100 | 3 | 1256.271 |"), std::string::npos)
+      << md;
+}
+
 TEST(ReportTest, EmptyDirectoryIsAnError) {
   TempDir dir;
   EXPECT_THROW(WriteReport(dir.str()), Error);
