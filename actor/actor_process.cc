@@ -328,10 +328,22 @@ void ActorProcess::Evaluate(const WeightsVersion& weights) {
   policy.SetWeights(weights);
   rl::EvaluationRollout rollout(env_.get(), &policy);
   const int targets = std::max<int>(1, static_cast<int>(spec.eval_targets.size()));
+  // Evaluation k (the one at k·every steps) acts on the stream's k-th block of episodes, whatever
+  // this process evaluated before: an eval actor started for a resumed run skips the blocks the
+  // earlier incarnation used, so it does not replay evaluation 1's episodes at a later step.
+  // Only ever forward: in an uninterrupted run block k is simply the next one.
+  const int64_t per_evaluation = static_cast<int64_t>(targets) * config_.eval.episodes;
+  const int64_t block = std::max<int64_t>(0, weights.learner_steps / config_.eval.every_steps - 1);
+  while (eval_seeds_drawn_ < block * per_evaluation) {
+    rng_.NextU64();
+    ++eval_seeds_drawn_;
+  }
+  const int64_t first_draw = eval_seeds_drawn_;
   double success = 0.0;
   for (int target = 0; target < targets; ++target) {
     env_->SetEvalTarget(spec.eval_targets.empty() ? -1 : target);
     for (int e = 0; e < config_.eval.episodes; ++e) {
+      ++eval_seeds_drawn_;
       const rl::RolloutEpisode episode = rollout.Run(rng_.NextU64(), rng_);
       // the summary names the pinned version, whatever arrived meanwhile
       const std::optional<WeightsVersion> newest = weights_;
@@ -347,7 +359,9 @@ void ActorProcess::Evaluate(const WeightsVersion& weights) {
   env_->SetEvalTarget(-1);
   Log("evaluated version " + std::to_string(weights.version) + " (step " +
       std::to_string(weights.learner_steps) + "): success " +
-      std::to_string(success / (targets * config_.eval.episodes)));
+      std::to_string(success / (targets * config_.eval.episodes)) + ", episodes " +
+      std::to_string(first_draw) + ".." + std::to_string(eval_seeds_drawn_ - 1) +
+      " of the evaluation stream");
 }
 
 int ActorProcess::RunEval() {
