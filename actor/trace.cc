@@ -133,12 +133,28 @@ void TraceMujoco(const config::RunConfig& config, const rl::TaskSpec& task,
     csv << "t,x,y,goal_x,goal_y,period_start,reward\n";
     const int gx = spec.goal_dim() ? spec.goal_indices[0] : 0;
     const int gy = spec.goal_dim() ? spec.goal_indices[1] : 1;
+    // how far each period ended from the goal its manager set (in the plane): the paper's "goals
+    // that more closely match the agent's trajectory", as a number
+    double period_goal_x = NAN, period_goal_y = NAN, end_x = NAN, end_y = NAN, miss_sum = 0.0;
+    int periods = 0;
+    auto close_period = [&] {
+      if (std::isnan(period_goal_x)) return;
+      miss_sum += std::hypot(period_goal_x - end_x, period_goal_y - end_y);
+      ++periods;
+    };
     const rl::RolloutEpisode episode = rollout.Run(seed, rng, [&](const rl::RolloutStep& s) {
       const double x = s.observation[gx], y = s.observation[gy];
       double goal_x = NAN, goal_y = NAN;
       if (s.goal.size() >= 2) {
         goal_x = s.goal[0] + (relative ? x : 0.0);
         goal_y = s.goal[1] + (relative ? y : 0.0);
+        if (s.period_start) {
+          close_period();
+          period_goal_x = goal_x;
+          period_goal_y = goal_y;
+        }
+        end_x = s.next_observation[gx];
+        end_y = s.next_observation[gy];
       }
       csv << s.t << "," << Number(x) << "," << Number(y) << "," << Number(goal_x) << ","
           << Number(goal_y) << "," << (s.period_start ? 1 : 0) << "," << Number(s.outcome->reward)
@@ -151,8 +167,15 @@ void TraceMujoco(const config::RunConfig& config, const rl::TaskSpec& task,
                 spec.info_index("success") >= 0 && spec.has_success
                     ? (env->info()[spec.info_index("success")] > 0 ? ", success" : ", no success")
                     : "");
-    (*summary)["episodes"].push_back(
-        EpisodeJson(name, spec.eval_targets.empty() ? -1 : target, seed, episode, *env));
+    close_period();
+    nlohmann::json j =
+        EpisodeJson(name, spec.eval_targets.empty() ? -1 : target, seed, episode, *env);
+    if (periods > 0) {
+      j["end"] = {end_x, end_y};  // where the last step left the agent (the CSV's rows are before)
+      j["periods"] = periods;
+      j["goal_miss_mean"] = miss_sum / periods;  // mean distance, period end to its goal
+    }
+    (*summary)["episodes"].push_back(j);
   }
 }
 

@@ -10,6 +10,7 @@
 
 #include <toml++/toml.h>
 
+#include "common/config/toml_text.h"
 #include "common/envs/registry.h"
 #include "common/util/check.h"
 #include "coordinator/csv_table.h"
@@ -18,23 +19,7 @@ namespace cher::coordinator {
 namespace fs = std::filesystem;
 namespace {
 
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path);
-  CHER_THROW_UNLESS(in.good(), "cannot read config file '", path, "'");
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-toml::table ParseToml(const std::string& text, const std::string& source) {
-  try {
-    return toml::parse(text, source);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream where;
-    where << e.source().begin;
-    throw Error(internal::Concat(source, ": ", e.description(), " at ", where.str()));
-  }
-}
+std::string ReadText(const std::string& path) { return config::ReadTextFile(path, "config file"); }
 
 // one layer: a TOML table and the name errors give for it
 struct Layer {
@@ -162,7 +147,7 @@ config::RunConfig ResolveTrainConfig(const TrainRequest& request, const std::str
   if (!request.config_file.empty()) {
     const std::string text = ReadText(request.config_file);
     CheckLayer(text, request.config_file);
-    upper.push_back({ParseToml(text, request.config_file), request.config_file});
+    upper.push_back({config::ParseToml(text, request.config_file), request.config_file});
   }
 
   Layer flags{{}, "command line"};
@@ -210,7 +195,7 @@ config::RunConfig ResolveTrainConfig(const TrainRequest& request, const std::str
   }
   const std::string base_text = ReadText(base_path.string());
   CheckLayer(base_text, base_path.string());
-  toml::table merged = ParseToml(base_text, base_path.string());
+  toml::table merged = config::ParseToml(base_text, base_path.string());
 
   // layers in order; λ and δ replace each other
   std::string sources = base_path.string();

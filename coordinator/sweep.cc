@@ -22,7 +22,9 @@
 #include <toml++/toml.h>
 #include <nlohmann/json.hpp>
 
+#include "common/config/toml_text.h"
 #include "common/util/check.h"
+#include "common/util/process.h"
 #include "coordinator/report.h"
 #include "coordinator/run_files.h"
 
@@ -36,26 +38,7 @@ const char* const kResultsHeader =
 
 namespace {
 
-volatile sig_atomic_t g_sweep_stop = 0;
-void OnSweepStop(int) { g_sweep_stop = 1; }
-
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path);
-  CHER_THROW_UNLESS(in.good(), "cannot read sweep file '", path, "'");
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-toml::table ParseToml(const std::string& text, const std::string& source) {
-  try {
-    return toml::parse(text, source);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream where;
-    where << e.source().begin;
-    throw Error(internal::Concat(source, ": ", e.description(), " at ", where.str()));
-  }
-}
+std::string ReadText(const std::string& path) { return config::ReadTextFile(path, "sweep file"); }
 
 template <typename T>
 std::vector<T> ReadList(const toml::table& table, const char* key, const std::string& source) {
@@ -131,7 +114,7 @@ int DefaultMaxParallel() {
 }
 
 SweepSpec ParseSweep(const std::string& text, const std::string& source) {
-  const toml::table root = ParseToml(text, source);
+  const toml::table root = config::ParseToml(text, source);
   for (const auto& [key, node] : root) {
     CHER_THROW_UNLESS(key == "sweep" || key == "base", source, ": unknown table '", key.str(),
                       "'; known: sweep, base");
@@ -315,7 +298,7 @@ PointAction ActionFor(const std::string& sweep_dir, const std::string& run_id) {
 
 std::string PointConfigText(const SweepSpec& spec, const SweepPoint& point,
                             std::optional<double> reference_j, const std::string& reference) {
-  toml::table table = ParseToml(spec.base_toml, "[base]");
+  toml::table table = config::ParseToml(spec.base_toml, "[base]");
   auto section = [&table](const char* name) -> toml::table& {
     if (!table.contains(name) || !table[name].is_table()) {
       table.insert_or_assign(name, toml::table{});
@@ -488,24 +471,15 @@ int RunSweep(const std::string& sweep_file, const SweepOptions& options, const S
     err << "cher: sweep " << dir << ": " << points.size() << " points, " << pending.size()
         << " to run, at most " << parallel << " at once\n";
 
-    struct sigaction action {};
-    struct sigaction old_int {};
-    struct sigaction old_term {};
-    action.sa_handler = OnSweepStop;
-    sigemptyset(&action.sa_mask);
-    g_sweep_stop = 0;
-    ::sigaction(SIGINT, &action, &old_int);
-    ::sigaction(SIGTERM, &action, &old_term);
+    const ScopedStopSignals signals;
 
     std::vector<Running> running;
     std::set<std::string> failed_envs;  // envs whose references failed
     while ((!pending.empty() || !running.empty())) {
-      if (g_sweep_stop) {
+      if (ScopedStopSignals::requested()) {
         for (const Running& r : running) ::kill(r.pid, SIGTERM);
         for (const Running& r : running) ::waitpid(r.pid, nullptr, 0);
         err << "cher: sweep interrupted; run it again to resume\n";
-        ::sigaction(SIGINT, &old_int, nullptr);
-        ::sigaction(SIGTERM, &old_term, nullptr);
         return 1;
       }
       // reap finished runs
@@ -596,8 +570,6 @@ int RunSweep(const std::string& sweep_file, const SweepOptions& options, const S
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(200));
     }
-    ::sigaction(SIGINT, &old_int, nullptr);
-    ::sigaction(SIGTERM, &old_term, nullptr);
   }
 
   // a single array task leaves the merge to the merge job

@@ -27,31 +27,6 @@ namespace cher::coordinator {
 namespace fs = std::filesystem;
 namespace {
 
-volatile sig_atomic_t g_stop = 0;
-
-void OnStopSignal(int) { g_stop = 1; }
-
-// installs the stop handlers for the lifetime of a Train call
-class StopSignals {
- public:
-  StopSignals() {
-    g_stop = 0;
-    struct sigaction action {};
-    action.sa_handler = OnStopSignal;
-    sigemptyset(&action.sa_mask);
-    ::sigaction(SIGINT, &action, &old_int_);
-    ::sigaction(SIGTERM, &action, &old_term_);
-  }
-  ~StopSignals() {
-    ::sigaction(SIGINT, &old_int_, nullptr);
-    ::sigaction(SIGTERM, &old_term_, nullptr);
-  }
-
- private:
-  struct sigaction old_int_ {};
-  struct sigaction old_term_ {};
-};
-
 uint64_t RandomBits() {
   std::random_device device;
   return (static_cast<uint64_t>(device()) << 32) ^ device();
@@ -117,7 +92,7 @@ std::optional<std::string> LastErrorLine(const std::string& log_path) {
 
 }  // namespace
 
-bool StopRequested() { return g_stop != 0; }
+bool StopRequested() { return ScopedStopSignals::requested(); }
 
 std::string ExecutableDirectory() {
   std::error_code ec;
@@ -286,7 +261,7 @@ TrainResult Train(const TrainRequest& request, const TrainOptions& options,
     }
 
     // 4. supervise until the learner is done, fails, the user stops us, or eval is good enough
-    StopSignals signals;
+    ScopedStopSignals signals;
     const double wall_before = PreviousWallSeconds(run_dir.string());
     const double progress_s =
         options.progress_s > 0 ? options.progress_s : (options.terminal ? 1.0 : 30.0);

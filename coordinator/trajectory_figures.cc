@@ -84,8 +84,12 @@ void MazePanel(const TracedRun& run, const nlohmann::json& trace, std::ostream& 
     const int target = episode.value("target", -1);
     const std::string name = target >= 0 ? "target " + std::to_string(target) : "episode";
     const std::string lc = " lc " + std::to_string(color++);
+    std::string about = "return " + Fixed(episode.value("return", 0.0), 1);
+    if (episode.contains("goal_miss_mean")) {
+      about += ", goals missed by " + Fixed(episode["goal_miss_mean"].get<double>(), 2);
+    }
     plot += ", " + file + " skip 1 using 2:3 with lines lw 2" + lc + " title " +
-            GnuplotQuoted(name + ": path (return " + Fixed(episode.value("return", 0.0), 1) + ")");
+            GnuplotQuoted(name + ": path (" + about + ")");
     if (trace.value("algo", "") != "td3") {
       plot += ", " + file + " skip 1 using (($6 > 0) ? $4 : 1/0):5 with points pt 6 ps 1" + lc +
               " title " + GnuplotQuoted(name + ": manager goals");

@@ -18,9 +18,6 @@ namespace t = cher::transport;
 
 namespace {
 
-std::atomic<bool> g_stop{false};
-void OnSignal(int) { g_stop = true; }
-
 std::string Fixed(double value, int decimals) {
   char text[64];
   std::snprintf(text, sizeof text, "%.*f", decimals, value);
@@ -248,8 +245,7 @@ int RunLive(const LiveOptions& options) {
         view.Handle(channel, bytes);
       },
       subscribe);
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
+  const ScopedStopSignals signals;
   const auto start = std::chrono::steady_clock::now();
   auto next = start;
   view.Render(NowUtime(), options.terminal);  // starts the rate clock
@@ -257,7 +253,8 @@ int RunLive(const LiveOptions& options) {
     try {
       transport.HandleTimeout(20);
     } catch (const std::exception&) {
-      if (!g_stop) throw;  // a stop signal interrupts LCM's wait, which it reports as a failure
+      if (!ScopedStopSignals::requested())
+        throw;  // a stop signal interrupts LCM's wait, which it reports as a failure
     }
     const auto now = std::chrono::steady_clock::now();
     if (now >= next + std::chrono::duration<double>(options.period_s)) {
@@ -265,7 +262,7 @@ int RunLive(const LiveOptions& options) {
       std::fputs(view.Render(NowUtime(), options.terminal).c_str(), stdout);
       std::fflush(stdout);
     }
-    if (g_stop) break;
+    if (ScopedStopSignals::requested()) break;
     if (options.duration_s > 0 &&
         now - start >= std::chrono::duration<double>(options.duration_s)) {
       break;

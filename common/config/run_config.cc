@@ -10,6 +10,7 @@
 
 #include <toml++/toml.h>
 
+#include "common/config/toml_text.h"
 #include "common/util/check.h"
 #include "common/util/rng.h"
 
@@ -229,14 +230,7 @@ uint64_t Fnv1a(const std::string& text) {
 }  // namespace
 
 RunConfig ParseRunConfig(const std::string& text, const std::string& source) {
-  toml::table root;
-  try {
-    root = toml::parse(text, source);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream where;
-    where << e.source().begin;
-    CHER_THROW_UNLESS(false, source, ": ", e.description(), " at ", where.str());
-  }
+  toml::table root = ParseToml(text, source);
   RunConfig c;
   Section top(&root, "", &source);
 
@@ -360,11 +354,7 @@ RunConfig ParseRunConfig(const std::string& text, const std::string& source) {
 }
 
 RunConfig LoadRunConfig(const std::string& path) {
-  std::ifstream in(path);
-  CHER_THROW_UNLESS(in.good(), "cannot read config file '", path, "'");
-  std::stringstream text;
-  text << in.rdbuf();
-  return ParseRunConfig(text.str(), path);
+  return ParseRunConfig(ReadTextFile(path, "config file"), path);
 }
 
 void Validate(const RunConfig& c, const std::string& source) {

@@ -18,6 +18,10 @@ extern "C" void HandleStopSignal(int) {
   if (g_request_stop) g_request_stop();
 }
 
+volatile sig_atomic_t g_scoped_stop = 0;
+
+extern "C" void RaiseScopedStop(int) { g_scoped_stop = 1; }
+
 }  // namespace
 
 void DieWithParent() {
@@ -35,6 +39,22 @@ void OnStopSignal(void (*request_stop)()) {
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);
 }
+
+ScopedStopSignals::ScopedStopSignals() {
+  g_scoped_stop = 0;
+  struct sigaction action {};
+  action.sa_handler = RaiseScopedStop;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, &old_int_);
+  sigaction(SIGTERM, &action, &old_term_);
+}
+
+ScopedStopSignals::~ScopedStopSignals() {
+  sigaction(SIGINT, &old_int_, nullptr);
+  sigaction(SIGTERM, &old_term_, nullptr);
+}
+
+bool ScopedStopSignals::requested() { return g_scoped_stop != 0; }
 
 int64_t NowUtime() {
   return std::chrono::duration_cast<std::chrono::microseconds>(

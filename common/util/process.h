@@ -3,6 +3,8 @@
 /// Process lifecycle shared by every cher binary: die with the parent, and turn SIGINT/SIGTERM
 /// into a stop request.
 
+#include <signal.h>
+
 #include <cstdint>
 #include <string>
 
@@ -23,6 +25,25 @@ void DieWithParent();
 
 /// Calls `request_stop` (which must only set a flag) on SIGINT and SIGTERM.
 void OnStopSignal(void (*request_stop)());
+
+/// While an instance lives, SIGINT and SIGTERM only raise a flag (requested()), and the handlers
+/// it replaced come back when it goes. For loops that stop their children before they stop
+/// themselves: the coordinator's train and sweep, the live view. Not nested within one thread of
+/// control: each new instance clears the flag.
+class ScopedStopSignals {
+ public:
+  ScopedStopSignals();
+  ~ScopedStopSignals();
+  ScopedStopSignals(const ScopedStopSignals&) = delete;
+  ScopedStopSignals& operator=(const ScopedStopSignals&) = delete;
+
+  /// Whether SIGINT or SIGTERM arrived since the newest instance was made.
+  static bool requested();
+
+ private:
+  struct sigaction old_int_ {};
+  struct sigaction old_term_ {};
+};
 
 /// Microseconds since the Unix epoch (the `utime` of every message).
 int64_t NowUtime();

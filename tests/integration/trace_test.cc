@@ -74,6 +74,26 @@ TEST(TraceTest, PointMazeWritesThePathAndGoalsOfOneEpisodePerTargetDeterministic
     EXPECT_EQ(std::stoi(rows.front().at("period_start")), 1);
     EXPECT_EQ(periods, (episode["length"].get<int>() + run.config().algo.meta_period - 1) /
                            run.config().algo.meta_period);
+    EXPECT_EQ(episode["periods"].get<int>(), periods);
+    // within a period the goal in the plane stays put (h carries it); each period ends where the
+    // next begins, the last at "end": the trace's mean miss is the distance to those
+    double miss = 0;
+    size_t start = 0;
+    for (size_t i = 1; i <= rows.size(); ++i) {
+      if (i < rows.size() && std::stoi(rows[i].at("period_start")) == 0) {
+        EXPECT_NEAR(std::stod(rows[i].at("goal_x")), std::stod(rows[start].at("goal_x")), 1e-3);
+        EXPECT_NEAR(std::stod(rows[i].at("goal_y")), std::stod(rows[start].at("goal_y")), 1e-3);
+        continue;
+      }
+      const double end_x =
+          i < rows.size() ? std::stod(rows[i].at("x")) : episode["end"][0].get<double>();
+      const double end_y =
+          i < rows.size() ? std::stod(rows[i].at("y")) : episode["end"][1].get<double>();
+      miss += std::hypot(std::stod(rows[start].at("goal_x")) - end_x,
+                         std::stod(rows[start].at("goal_y")) - end_y);
+      start = i;
+    }
+    EXPECT_NEAR(miss / periods, episode["goal_miss_mean"].get<double>(), 1e-3);
   }
   const CsvRows layout = ReadCsv(dir + "/layout.csv");
   int walls = 0, targets = 0;
