@@ -177,6 +177,21 @@ TEST(ReportTest, TheCommittedDynamicLambdaRowIsRedrawnWithItsSpaceTimeDiagram) {
       << md;
 }
 
+TEST(ReportTest, TheCommittedAntGatherRowIsRedrawnWithItsGoalTrajectories) {
+  // campaign row 2 as far as it got (3 of 6 runs), traces committed
+  TempDir dir;
+  const fs::path copy = dir.path() / "paper-ant-gather";
+  fs::copy(CHER_SOURCE_DIR "/results/paper-ant-gather", copy, fs::copy_options::recursive);
+  fs::remove_all(copy / "report");
+  const std::string md = ReadFile(WriteReport(copy.string()));
+  for (const char* png : {"ant-gather_goal_trajectories", "ant-gather_eval_return",
+                          "ant-gather_eval_fell", "ant-gather_q_worker"}) {
+    EXPECT_TRUE(IsPng(copy / "report" / (std::string(png) + ".png"))) << png;
+  }
+  EXPECT_EQ(md.find("evaluation success"), std::string::npos) << "Gather defines no success";
+  EXPECT_NE(md.find("| ant-gather hrl | return_mean100 | 2 | 0.495 |"), std::string::npos) << md;
+}
+
 TEST(ReportTest, EmptyDirectoryIsAnError) {
   TempDir dir;
   EXPECT_THROW(WriteReport(dir.str()), Error);
