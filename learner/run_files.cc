@@ -13,6 +13,7 @@
 
 #include "common/transport/event_log.h"
 #include "common/util/check.h"
+#include "common/util/checked_file.h"
 
 namespace cher::learner {
 namespace fs = std::filesystem;
@@ -94,8 +95,14 @@ int64_t CsvTable::Supersede(const std::string& column, int64_t limit,
     }
   }
   if (count == 0) return 0;
-  {
-    const bool exists = fs::exists(superseded_path);
+  // A kill between this append and the rewrite below leaves the rows in both files, and the
+  // next incarnation supersedes the same block again: it is appended only if it is not already
+  // the side file's tail, so a row is never kept twice.
+  const bool exists = fs::exists(superseded_path);
+  const std::string side = exists ? ReadWholeFile(superseded_path) : std::string();
+  const bool already = side.size() >= moved.size() &&
+                       side.compare(side.size() - moved.size(), moved.size(), moved) == 0;
+  if (!already) {
     std::ofstream out(superseded_path, std::ios::app);
     if (!exists) out << JoinCsv(columns_) << "\n";
     out << moved;
