@@ -142,17 +142,26 @@ TEST(ReportTest, SettingsOutsideThePapersGridsAreSaidInTheReport) {
       << md;
 }
 
+// `report` on a copy of results/<sweep> (its committed report removed): the README's text, after
+// checking that each of `pngs` was drawn
+std::string RedrawCommitted(const TempDir& dir, const std::string& sweep,
+                            const std::vector<std::string>& pngs) {
+  const fs::path copy = dir.path() / sweep;
+  fs::copy(std::string(CHER_SOURCE_DIR "/results/") + sweep, copy, fs::copy_options::recursive);
+  fs::remove_all(copy / "report");
+  const std::string md = ReadFile(WriteReport(copy.string()));
+  for (const std::string& png : pngs) {
+    EXPECT_TRUE(IsPng(copy / "report" / (png + ".png"))) << sweep << ": " << png;
+  }
+  return md;
+}
+
 TEST(ReportTest, TheCommittedCampaignResultsAreRedrawn) {
   // results/ holds each campaign sweep's small files; `report` must redraw them as committed
   TempDir dir;
-  const fs::path copy = dir.path() / "paper-ring";
-  fs::copy(CHER_SOURCE_DIR "/results/paper-ring", copy, fs::copy_options::recursive);
-  fs::remove_all(copy / "report");
-  const std::string md = ReadFile(WriteReport(copy.string()));
-  for (const char* png : {"ring_eval_return", "ring_eval_episode_speed_mean_mps",
-                          "ring_eval_episode_speed_std_mps", "ring_train_return"}) {
-    EXPECT_TRUE(IsPng(copy / "report" / (std::string(png) + ".png"))) << png;
-  }
+  const std::string md = RedrawCommitted(dir, "paper-ring",
+                                         {"ring_eval_return", "ring_eval_episode_speed_mean_mps",
+                                          "ring_eval_episode_speed_std_mps", "ring_train_return"});
   EXPECT_EQ(md.find("evaluation success"), std::string::npos) << "the ring defines no success";
   EXPECT_NE(md.find("## Final performance over seeds"), std::string::npos) << md;
   // row 1 complete: three seeds of each, the figures of docs/RESULTS.md
@@ -165,29 +174,20 @@ TEST(ReportTest, TheCommittedCampaignResultsAreRedrawn) {
 TEST(ReportTest, TheCommittedDynamicLambdaRowIsRedrawnWithItsSpaceTimeDiagram) {
   // campaign row 4: CHER with dynamic λ on the ring, its traces (cher-actor --trace) committed
   TempDir dir;
-  const fs::path copy = dir.path() / "paper-ring-dynamic";
-  fs::copy(CHER_SOURCE_DIR "/results/paper-ring-dynamic", copy, fs::copy_options::recursive);
-  fs::remove_all(copy / "report");
-  const std::string md = ReadFile(WriteReport(copy.string()));
-  for (const char* png : {"ring_lambda", "ring_q_worker", "ring_space_time", "ring_eval_return"}) {
-    EXPECT_TRUE(IsPng(copy / "report" / (std::string(png) + ".png"))) << png;
-  }
+  const std::string md =
+      RedrawCommitted(dir, "paper-ring-dynamic",
+                      {"ring_lambda", "ring_q_worker", "ring_space_time", "ring_eval_return"});
   EXPECT_NE(md.find("ring_space_time.png"), std::string::npos) << md;
   EXPECT_NE(md.find("| ring cher ρ=0.250 | return_mean100 | 3 | 1256.271 |"), std::string::npos)
       << md;
 }
 
 TEST(ReportTest, TheCommittedAntGatherRowIsRedrawnWithItsGoalTrajectories) {
-  // campaign row 2 as far as it got (3 of 6 runs), traces committed
+  // campaign row 2 as far as it got (3 of 6 runs finished, one partial), traces committed
   TempDir dir;
-  const fs::path copy = dir.path() / "paper-ant-gather";
-  fs::copy(CHER_SOURCE_DIR "/results/paper-ant-gather", copy, fs::copy_options::recursive);
-  fs::remove_all(copy / "report");
-  const std::string md = ReadFile(WriteReport(copy.string()));
-  for (const char* png : {"ant-gather_goal_trajectories", "ant-gather_eval_return",
-                          "ant-gather_eval_fell", "ant-gather_q_worker"}) {
-    EXPECT_TRUE(IsPng(copy / "report" / (std::string(png) + ".png"))) << png;
-  }
+  const std::string md = RedrawCommitted(dir, "paper-ant-gather",
+                                         {"ant-gather_goal_trajectories", "ant-gather_eval_return",
+                                          "ant-gather_eval_fell", "ant-gather_q_worker"});
   EXPECT_EQ(md.find("evaluation success"), std::string::npos) << "Gather defines no success";
   EXPECT_NE(md.find("| ant-gather hrl | return_mean100 | 2 | 0.495 |"), std::string::npos) << md;
 }
