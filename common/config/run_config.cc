@@ -264,6 +264,7 @@ RunConfig ParseRunConfig(const std::string& text, const std::string& source) {
   algo.Get("manager_critic_every", &c.algo.manager_critic_every);
   algo.Get("manager_actor_every", &c.algo.manager_actor_every);
   algo.Get("worker_bootstraps_at_termination", &c.algo.worker_bootstraps_at_termination);
+  algo.Get("worker_samples_period_end", &c.algo.worker_samples_period_end);
   c.lambda_set = algo.Has("lambda");
   algo.Get("lambda", &c.algo.lambda);
   algo.GetOptional("delta", &c.algo.delta);
@@ -436,7 +437,8 @@ std::string ToToml(const RunConfig& c) {
       << "manager_critic_every = " << a.manager_critic_every << "\n"
       << "manager_actor_every = " << a.manager_actor_every << "\n"
       << "worker_bootstraps_at_termination = "
-      << (a.worker_bootstraps_at_termination ? "true" : "false") << "\n";
+      << (a.worker_bootstraps_at_termination ? "true" : "false") << "\n"
+      << "worker_samples_period_end = " << (a.worker_samples_period_end ? "true" : "false") << "\n";
   if (a.delta) {
     out << "delta = " << Number(*a.delta) << "\n";
   } else if (a.algo == rl::Algo::kCher) {

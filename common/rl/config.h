@@ -68,6 +68,9 @@ struct RlConfig {
   /// The goal-conditioned worker keeps its bootstrap at environment terminations (h-baselines;
   /// see HierarchicalReplay). false cuts it there like the manager's.
   bool worker_bootstraps_at_termination = true;
+  /// The goal-conditioned worker's samples (and the CHER gradient's worker step) include each
+  /// period's last step. false is h-baselines' sampler (see WorkerSampling; docs/FIDELITY.md).
+  bool worker_samples_period_end = false;
   Td3Config worker;
   Td3Config manager;
 

@@ -52,7 +52,8 @@ LearnerCore::LearnerCore(const RlConfig& config, const TaskSpec& task)
       task_(task),
       rng_(config.seed, /*stream=*/0x1ea4e4),
       replay_(task.shape, GoalsOrEmpty(task), config.meta_period, config.buffer_transitions,
-              config.reward_scale, config.worker_bootstraps_at_termination),
+              config.reward_scale,
+              {config.worker_bootstraps_at_termination, config.worker_samples_period_end}),
       worker_("worker",
               task.shape.obs_dim +
                   (config.hierarchical() ? task.shape.goal_dim : task.shape.context_dim),

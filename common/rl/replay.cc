@@ -23,12 +23,14 @@ void CopyColumn(const std::vector<float>& src, int64_t row, int n, nn::Matrix* d
 
 HierarchicalReplay::HierarchicalReplay(const TaskShape& shape, const GoalSpace& goals,
                                        int meta_period, int64_t capacity_transitions,
-                                       double reward_scale, bool worker_bootstraps_at_termination)
+                                       double reward_scale, WorkerSampling worker_sampling)
     : shape_(shape),
       goals_(goals),
       k_(meta_period),
       reward_scale_(reward_scale),
-      worker_cuts_at_termination_(shape.goal_dim == 0 || !worker_bootstraps_at_termination),
+      worker_cuts_at_termination_(shape.goal_dim == 0 ||
+                                  !worker_sampling.bootstraps_at_termination),
+      worker_samples_period_end_(shape.goal_dim == 0 || worker_sampling.samples_period_end),
       capacity_periods_(capacity_transitions / meta_period) {
   CHER_THROW_UNLESS(capacity_periods_ >= 1, "replay capacity ", capacity_transitions,
                     " holds no period of ", meta_period, " steps");
@@ -192,6 +194,20 @@ void HierarchicalReplay::Commit(OpenPeriod* open) {
   open->started = started;
 }
 
+int HierarchicalReplay::WorkerSteps(int64_t period) const {
+  const int length = length_[period];
+  return worker_samples_period_end_ || length == 1 ? length : length - 1;
+}
+
+void HierarchicalReplay::PickWorkerStep(Rng& rng, int64_t* period, int* step) const {
+  // rejection sampling makes the pairs uniform over the steps drawn from
+  const int most = worker_samples_period_end_ || k_ == 1 ? k_ : k_ - 1;
+  do {
+    *period = static_cast<int64_t>(rng.Below(static_cast<uint64_t>(size_periods_)));
+    *step = static_cast<int>(rng.Below(static_cast<uint64_t>(most)));
+  } while (*step >= WorkerSteps(*period));
+}
+
 void HierarchicalReplay::SampleWorker(int batch_size, Rng& rng, WorkerBatch* b) const {
   CHER_DEMAND(size_transitions_ > 0);
   const TaskShape& s = shape_;
@@ -203,13 +219,9 @@ void HierarchicalReplay::SampleWorker(int batch_size, Rng& rng, WorkerBatch* b) 
   b->reward.resize(1, batch_size);
   b->not_done.resize(1, batch_size);
   for (int col = 0; col < batch_size; ++col) {
-    // rejection sampling makes (period, step) pairs uniform over stored steps
     int64_t p;
     int i;
-    do {
-      p = static_cast<int64_t>(rng.Below(static_cast<uint64_t>(size_periods_)));
-      i = static_cast<int>(rng.Below(static_cast<uint64_t>(k_)));
-    } while (i >= length_[p]);
+    PickWorkerStep(rng, &p, &i);
     const int64_t row = StepIndex(p, i);
     CopyColumn(obs_, row, s.obs_dim, &b->state, col);
     CopyColumn(next_obs_, row, s.obs_dim, &b->next_state, col);
@@ -240,10 +252,7 @@ void HierarchicalReplay::SampleWorkerHindsight(int batch_size, double fraction, 
   for (int col = 0; col < batch_size; ++col) {
     int64_t p;
     int i;
-    do {
-      p = static_cast<int64_t>(rng.Below(static_cast<uint64_t>(size_periods_)));
-      i = static_cast<int>(rng.Below(static_cast<uint64_t>(k_)));
-    } while (i >= length_[p]);
+    PickWorkerStep(rng, &p, &i);
     const int64_t row = StepIndex(p, i);
     const float* obs = obs_.data() + row * s.obs_dim;
     const float* next = next_obs_.data() + row * s.obs_dim;
@@ -303,7 +312,7 @@ void HierarchicalReplay::SampleManager(int batch_size, Rng& rng, ManagerBatch* b
     for (int i = 0; i < length; ++i) sum += reward_[first + i];
     b->reward(0, col) = static_cast<float>(reward_scale_ * sum);
     b->not_done(0, col) = done_[last] ? 0.f : 1.f;
-    const int i = static_cast<int>(rng.Below(static_cast<uint64_t>(length)));
+    const int i = static_cast<int>(rng.Below(static_cast<uint64_t>(WorkerSteps(p))));
     CopyColumn(obs_, first, s.obs_dim, &b->start_obs, col);
     CopyColumn(obs_, first + i, s.obs_dim, &b->worker_obs, col);
     CopyColumn(next_obs_, first + i, s.obs_dim, &b->worker_next_obs, col);

@@ -69,17 +69,28 @@ struct IngestCounters {
 /// Outcome of HierarchicalReplay::Ingest.
 enum class IngestStatus { kAccepted, kRejectedDimensions, kRejectedNonFinite, kDuplicateOrLate };
 
+/// How a goal-conditioned worker's transitions are drawn (a flat agent, goal_dim 0, always cuts
+/// its bootstrap at terminations and samples every step).
+struct WorkerSampling {
+  /// Samples keep their bootstrap at an environment termination (h-baselines; its rewards are
+  /// negative distances, so a cut would make ending the episode — falling — the worker's cheapest
+  /// way out of a goal). The manager's samples always stop there.
+  bool bootstraps_at_termination = true;
+  /// A period's last step is drawn too. false is h-baselines' sampler, which draws step i of a
+  /// period of L steps from 0 … L − 2 (the only step when L = 1): every bootstrap state s_{i+1}
+  /// is then the start of another sampled step with the goal h carried to it, and the transition
+  /// into an episode's end (a fall) never reaches the worker's critic. Also the step the CHER
+  /// gradient uses.
+  bool samples_period_end = false;
+};
+
 /// The replay buffer and the per-actor assembly of chunks into periods.
 class HierarchicalReplay {
  public:
   /// @param capacity_transitions worker transitions held (capacity_transitions / k periods).
-  /// @param worker_bootstraps_at_termination the goal-conditioned worker's samples keep their
-  ///   bootstrap at an environment termination (h-baselines; its rewards are negative distances,
-  ///   so a cut would make ending the episode — falling — the worker's cheapest way out of a
-  ///   goal). The manager's samples, and a flat agent's (goal_dim 0), always stop there.
   HierarchicalReplay(const TaskShape& shape, const GoalSpace& goals, int meta_period,
                      int64_t capacity_transitions, double reward_scale,
-                     bool worker_bootstraps_at_termination = true);
+                     WorkerSampling worker_sampling = {});
 
   /// Validates `chunk` (dimensions, finite values) and appends its steps to the actor's open
   /// period, committing periods as they complete (k steps, or an episode end). A seq gap or a new
@@ -93,11 +104,13 @@ class HierarchicalReplay {
   const IngestCounters& counters() const { return counters_; }
   const TaskShape& shape() const { return shape_; }
 
-  /// Uniform over stored (period, step) pairs; not_done is 0 only at terminal steps, and for a
-  /// goal-conditioned worker that bootstraps at termination never. @pre size_transitions() > 0.
+  /// Uniform over the stored (period, step) pairs the worker draws from (WorkerSampling); not_done
+  /// is 0 only at terminal steps, and for a goal-conditioned worker that bootstraps at termination
+  /// never. @pre size_transitions() > 0.
   void SampleWorker(int batch_size, Rng& rng, WorkerBatch* batch) const;
-  /// Uniform over periods, with a uniform step of each; with `whole_periods` also every step's
-  /// observation and action (period_obs, period_action, period_length). @pre size_periods() > 0.
+  /// Uniform over periods, with a uniform step of each that the worker draws from; with
+  /// `whole_periods` also every step's observation and action (period_obs, period_action,
+  /// period_length). @pre size_periods() > 0.
   void SampleManager(int batch_size, Rng& rng, ManagerBatch* batch,
                      bool whole_periods = false) const;
 
@@ -129,12 +142,17 @@ class HierarchicalReplay {
   void Commit(OpenPeriod* open);
   void ResetOpen(OpenPeriod* open);
   int64_t StepIndex(int64_t period, int step) const { return period * k_ + step; }
+  // the steps of period p the worker draws from: its first WorkerSteps(p)
+  int WorkerSteps(int64_t period) const;
+  // a (period, step) pair uniform over those the worker draws from
+  void PickWorkerStep(Rng& rng, int64_t* period, int* step) const;
 
   TaskShape shape_;
   GoalSpace goals_;
   int k_;
   double reward_scale_;
   bool worker_cuts_at_termination_;  // false for a goal-conditioned worker that bootstraps
+  bool worker_samples_period_end_;   // true for a flat agent
   int64_t capacity_periods_;
   int64_t head_ = 0;  // next period slot to write
   int64_t size_periods_ = 0;

@@ -56,9 +56,11 @@ TEST(PaperSettingsTest, EveryShippedConfigResolvesToThePapersLambda) {
       EXPECT_EQ(c.algo.lambda, kPaper.at(c.run.env).lambda) << entry.path();
     }
     EXPECT_TRUE(config::PaperRangeNotes(c).empty()) << entry.path();
-    // the authors' code: no updates during the random steps, the worker bootstraps at a fall
+    // the authors' code: no updates during the random steps, the worker bootstraps at a fall and
+    // never draws a period's last step
     EXPECT_EQ(c.algo.learning_starts, c.exploration.random_steps) << entry.path();
     EXPECT_TRUE(c.algo.worker_bootstraps_at_termination) << entry.path();
+    EXPECT_FALSE(c.algo.worker_samples_period_end) << entry.path();
     ++checked;
   }
   EXPECT_EQ(checked, 30);  // 6 environments × 5 algorithms

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <map>
+#include <set>
 
 #include <gtest/gtest.h>
 
@@ -14,10 +15,10 @@ namespace {
 
 using testing::PointChunks;
 
-HierarchicalReplay MakeReplay(int64_t capacity = 10000) {
+HierarchicalReplay MakeReplay(int64_t capacity = 10000, WorkerSampling sampling = {}) {
   PointTask env;
   const TaskSpec task = TaskFromSpec(env.spec(), Algo::kCher);
-  return HierarchicalReplay(task.shape, task.goals, 10, capacity, 0.5);
+  return HierarchicalReplay(task.shape, task.goals, 10, capacity, 0.5, sampling);
 }
 
 TEST(ReplayTest, WholePeriodsFromOneActor) {
@@ -120,23 +121,47 @@ TEST(ReplayTest, RejectsWrongDimensionsAndNonFinite) {
   EXPECT_EQ(dut.Ingest(chunk), IngestStatus::kAccepted);
 }
 
-TEST(ReplayTest, SamplingIsUniformOverStoredSteps) {
-  HierarchicalReplay dut = MakeReplay(100);  // 10 periods; older ones are overwritten
-  for (const auto& chunk : PointChunks(20, 10, 0, 1, true, 11)) dut.Ingest(chunk);
+// How often each stored step (keyed by its observation) is drawn in 20 000 worker samples of 10
+// full periods, and the observations of the periods' last steps.
+struct Draws {
+  std::map<std::pair<float, float>, int> count;
+  std::set<std::pair<float, float>> period_ends;
+};
+Draws DrawWorkerSteps(WorkerSampling sampling) {
+  HierarchicalReplay dut = MakeReplay(100, sampling);  // 10 periods; older ones are overwritten
+  const auto chunks = PointChunks(20, 10, 0, 1, true, 11);
+  for (const auto& chunk : chunks) dut.Ingest(chunk);
   EXPECT_EQ(dut.size_periods(), 10);
   EXPECT_EQ(dut.size_transitions(), 100);
+  Draws draws;
+  for (const auto& chunk : chunks) draws.period_ends.insert({chunk.obs[18], chunk.obs[19]});
   Rng rng(12);
   WorkerBatch batch;
-  std::map<std::pair<float, float>, int> seen;
   for (int round = 0; round < 200; ++round) {
     dut.SampleWorker(100, rng, &batch);
-    for (int j = 0; j < 100; ++j) ++seen[{batch.state(0, j), batch.state(1, j)}];
+    for (int j = 0; j < 100; ++j) ++draws.count[{batch.state(0, j), batch.state(1, j)}];
   }
+  return draws;
+}
+
+TEST(ReplayTest, SamplingIsUniformOverStoredSteps) {
+  const Draws draws = DrawWorkerSteps({.samples_period_end = true});
   // 100 stored steps, 20 000 draws: each about 200 times
-  EXPECT_EQ(seen.size(), 100u);
-  for (const auto& [key, count] : seen) {
+  EXPECT_EQ(draws.count.size(), 100u);
+  for (const auto& [key, count] : draws.count) {
     EXPECT_GT(count, 130);
     EXPECT_LT(count, 270);
+  }
+}
+
+TEST(ReplayTest, TheAuthorsSamplerNeverDrawsAPeriodsLastStep) {
+  const Draws draws = DrawWorkerSteps({});
+  // 9 steps of each of the 10 periods, 20 000 draws: each about 222 times, the 10th never
+  EXPECT_EQ(draws.count.size(), 90u);
+  for (const auto& [key, count] : draws.count) {
+    EXPECT_EQ(draws.period_ends.count(key), 0u) << "a period's last step was drawn";
+    EXPECT_GT(count, 150);
+    EXPECT_LT(count, 300);
   }
 }
 
