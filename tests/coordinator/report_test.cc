@@ -183,13 +183,15 @@ TEST(ReportTest, TheCommittedDynamicLambdaRowIsRedrawnWithItsSpaceTimeDiagram) {
 }
 
 TEST(ReportTest, TheCommittedAntGatherRowIsRedrawnWithItsGoalTrajectories) {
-  // campaign row 2 as far as it got (3 of 6 runs finished, one partial), traces committed
+  // campaign row 2 with the sampler that draws every step (4 of 6 runs), traces committed
   TempDir dir;
-  const std::string md = RedrawCommitted(dir, "paper-ant-gather",
+  const std::string md = RedrawCommitted(dir, "paper-ant-gather-period-end",
                                          {"ant-gather_goal_trajectories", "ant-gather_eval_return",
                                           "ant-gather_eval_fell", "ant-gather_q_worker"});
   EXPECT_EQ(md.find("evaluation success"), std::string::npos) << "Gather defines no success";
   EXPECT_NE(md.find("| ant-gather hrl | return_mean100 | 2 | 0.495 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| ant-gather cher λ=0.0100 | return_mean100 | 2 | 0.170 |"), std::string::npos)
+      << md;
 }
 
 TEST(ReportTest, EmptyDirectoryIsAnError) {
