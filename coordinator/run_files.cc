@@ -218,6 +218,7 @@ void WriteSummaryJson(const std::string& run_dir, const config::RunConfig& confi
   out["return_mean100"] = Optional(progress.Last("return_mean100"));
   out["lambda"] = Optional(progress.Last("lambda"));
   out["delta"] = config.algo.delta ? json(*config.algo.delta) : json(nullptr);
+  out["learner_threads"] = config.learner.threads;
   if (eval.empty()) {
     out["final_eval"] = nullptr;
   } else {

@@ -539,6 +539,7 @@ int RunSweep(const std::string& sweep_file, const SweepOptions& options, const S
         train.out = dir;
         train.run_id = id;
         train.terminal = false;
+        train.concurrent_runs = parallel;
         TrainRequest request;
         if (ActionFor(dir, id) == PointAction::kResume) {
           train.resume_dir = (fs::path(dir) / id).string();

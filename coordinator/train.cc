@@ -123,6 +123,7 @@ TrainResult Train(const TrainRequest& request, const TrainOptions& options,
   bool resuming = false;
   std::optional<PortLock> port;
   std::optional<DirectoryLock> run_lock;  // one writer per run directory, held until we return
+  bool config_changed = false;            // a resumed run's config.toml needs rewriting
   const std::string lock_role =
       options.resume_dir.empty() ? "cher-coordinator train" : "cher-coordinator train --resume";
   try {
@@ -134,6 +135,12 @@ TrainResult Train(const TrainRequest& request, const TrainOptions& options,
                         "' is not a run directory (no config.toml)");
       run_lock = DirectoryLock::Acquire((run_dir / "run.lock").string(), lock_role);
       config = config::LoadRunConfig((run_dir / "config.toml").string());
+      // a config.toml from before learner.threads existed resolves it now, and records it
+      if (config.learner.threads == 0) {
+        config.learner.threads = config::AutoLearnerThreads(options.concurrent_runs);
+        config_changed = true;
+      }
+      config::CheckLearnerThreads(config);
       if (fs::exists(run_dir / "summary.json")) {
         out << run_dir.string() << "\n";
         log.Line("run " + config.run.run_id + " is already finished (summary.json exists)");
@@ -150,6 +157,10 @@ TrainResult Train(const TrainRequest& request, const TrainOptions& options,
     } else {
       const std::string configs_dir = FindConfigsDir();
       config = ResolveTrainConfig(request, configs_dir, specs);
+      if (config.learner.threads == 0) {
+        config.learner.threads = config::AutoLearnerThreads(options.concurrent_runs);
+      }
+      config::CheckLearnerThreads(config);
       config.run.run_id =
           options.run_id.empty() ? config::MakeRunId(config, RandomBits()) : options.run_id;
       if (const auto missing = runtime_missing()) {
@@ -192,7 +203,7 @@ TrainResult Train(const TrainRequest& request, const TrainOptions& options,
                       first_port + options.port_range, "): every lock in ", options.port_lock_dir,
                       " is held");
     const std::string url = UrlWithPort(config.run.lcm_url, port->port());
-    if (!resuming || url != config.run.lcm_url) {
+    if (!resuming || url != config.run.lcm_url || config_changed) {
       config.run.lcm_url = url;
       WriteFileAtomically((run_dir / "config.toml").string(), config::ToToml(config));
     }

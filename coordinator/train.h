@@ -32,6 +32,9 @@ struct TrainOptions {
   bool terminal = false;     ///< progress as one updating line (stderr is a terminal)
   double actor_exit_s = 30;  ///< after the learner finished, how long actors may take to stop
   double stop_grace_s = 10;  ///< SIGTERM → SIGKILL grace when stopping
+  /// Runs sharing this machine's CPUs at once (a sweep's --max-parallel): learner.threads =
+  /// "auto" divides the CPUs among them.
+  int concurrent_runs = 1;
 };
 
 /// What a train call ended with.

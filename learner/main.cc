@@ -8,6 +8,7 @@
 #include <CLI/CLI.hpp>
 
 #include "common/config/run_config.h"
+#include "common/nn/threads.h"
 #include "common/util/atomic_file.h"
 #include "common/util/check.h"
 #include "common/util/dir_lock.h"
@@ -31,6 +32,11 @@ int main(int argc, char** argv) {
                  "rebuild the learner from a run's journal.lcm alone (no LCM, no actors)");
   app.add_option("--out", replay_out, "with --replay: the folder to write the checkpoint into");
   app.add_option("--until-step", until_step, "with --replay: stop once this many steps are in");
+  int threads = 0;
+  app.add_option("--threads", threads,
+                 "with --replay: the threads its products use (default: the run's "
+                 "learner.threads, at most the CPUs available); the weights are the same for any")
+      ->check(CLI::Range(1, 1024));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -44,13 +50,14 @@ int main(int argc, char** argv) {
     try {
       const auto result = cher::learner::ReplayJournal(
           replay_journal, replay_out,
-          until_step >= 0 ? std::optional<int64_t>(until_step) : std::nullopt);
+          until_step >= 0 ? std::optional<int64_t>(until_step) : std::nullopt, threads);
       std::printf(
           "replayed %lld chunks (%lld ingest records checked, %lld resumes) of run %s: %lld "
-          "steps, %lld worker updates\n%s",
+          "steps, %lld worker updates at %d thread%s\n%s",
           static_cast<long long>(result.chunks), static_cast<long long>(result.records),
           static_cast<long long>(result.resumes), result.run_id.c_str(),
           static_cast<long long>(result.steps), static_cast<long long>(result.updates_worker),
+          result.threads, result.threads == 1 ? "" : "s",
           cher::inspect::ToText(result.params).c_str());
       return 0;
     } catch (const std::exception& e) {
@@ -58,10 +65,11 @@ int main(int argc, char** argv) {
       return 1;
     }
   }
-  if (config_path.empty() || run_dir.empty() || until_step >= 0 || !replay_out.empty()) {
+  if (config_path.empty() || run_dir.empty() || until_step >= 0 || !replay_out.empty() ||
+      threads != 0) {
     std::fprintf(stderr,
-                 "cher-learner: training needs --config and --run-dir (--out and "
-                 "--until-step go with --replay)\n");
+                 "cher-learner: training needs --config and --run-dir (--out, --until-step and "
+                 "--threads go with --replay; a run's threads are its learner.threads)\n");
     return 2;
   }
   cher::DieWithParent();
@@ -90,6 +98,9 @@ int main(int argc, char** argv) {
     } else {
       lock = cher::DirectoryLock::Acquire(lock_path, "cher-learner");
     }
+    cher::config::CheckLearnerThreads(config);
+    cher::nn::SetThreads(config.learner.threads > 0 ? config.learner.threads
+                                                    : cher::config::AutoLearnerThreads());
     learner.emplace(config, run_dir, resume);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "cher-learner: %s\n", e.what());

@@ -10,12 +10,14 @@
 #include <sstream>
 
 #include "common/config/run_config.h"
+#include "common/nn/threads.h"
 #include "common/rl/checkpoint_file.h"
 #include "common/rl/learner_core.h"
 #include "common/transport/channels.h"
 #include "common/transport/codec.h"
 #include "common/transport/event_log.h"
 #include "common/util/check.h"
+#include "common/util/thread_pool.h"
 #include "inspect/wire_types.h"
 #include "learner/run_files.h"
 
@@ -74,7 +76,9 @@ std::map<int64_t, ResumePoint> FindResumePoints(const std::string& journal,
 }  // namespace
 
 ReplayResult ReplayJournal(const std::string& journal, const std::string& out_dir,
-                           std::optional<int64_t> until_step) {
+                           std::optional<int64_t> until_step, int threads) {
+  CHER_THROW_UNLESS(threads >= 0, "replay threads must be at least 1 (0: the run's), got ",
+                    threads);
   const std::string checkpoint = rl::CheckpointPaths(out_dir).latest;
   CHER_THROW_UNLESS(!fs::exists(checkpoint), "--out ", out_dir,
                     " already holds a checkpoint; a replay never overwrites one");
@@ -100,6 +104,10 @@ ReplayResult ReplayJournal(const std::string& journal, const std::string& out_di
 
   ReplayResult result;
   result.run_id = config.run.run_id;
+  const int run_threads =
+      config.learner.threads > 0 ? config.learner.threads : config::AutoLearnerThreads();
+  result.threads = threads > 0 ? threads : std::min(run_threads, AvailableCpus());
+  nn::SetThreads(result.threads);
   const std::string transitions = t::ChannelName(config.run.run_id, t::Stream::kTransitions);
   const std::string ingest = t::ChannelName(config.run.run_id, t::Stream::kIngest);
   const std::string config_channel = t::ChannelName(config.run.run_id, t::Stream::kConfig);

@@ -30,17 +30,19 @@ struct ReplayResult {
   /// Seconds spent in the learner's own work (LearnerCore::Ingest and RunDueUpdates), without
   /// reading or decoding the journal: the learner's rate measured alone (cher-bench e2e).
   double learn_s = 0.0;
+  int threads = 1;             ///< threads the products used
   inspect::ParamsHash params;  ///< hash of the rebuilt learner's parameters
 };
 
 /// Replays `journal` into `out_dir` (created; must not hold a checkpoint already): writes
 /// out_dir/config.toml (the journal's config), out_dir/checkpoints/latest.ckpt (the rebuilt
 /// learner) and out_dir/params.txt (its parameter hash). With `until_step`, stops after the
-/// first chunk that brings the ingested steps to at least that many.
+/// first chunk that brings the ingested steps to at least that many. The products use `threads`
+/// (0: the run's learner.threads, at most the CPUs available): any count gives the same weights.
 /// @throws cher::Error when the journal has no CONFIG first, a resumed incarnation starts from a
 /// state the journal never reaches, the journal is damaged before its end, or it disagrees with
 /// the rebuilt learner.
 ReplayResult ReplayJournal(const std::string& journal, const std::string& out_dir,
-                           std::optional<int64_t> until_step);
+                           std::optional<int64_t> until_step, int threads = 0);
 
 }  // namespace cher::learner

@@ -1,5 +1,6 @@
 #include "common/config/run_config.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -13,6 +14,7 @@
 #include "common/config/toml_text.h"
 #include "common/util/check.h"
 #include "common/util/rng.h"
+#include "common/util/thread_pool.h"
 
 namespace cher::config {
 namespace {
@@ -65,6 +67,22 @@ class Section {
       (*out)[std::string(key.str())] = value;
       used_.insert(std::string(key.str()));
     }
+  }
+
+  // "auto" (read as 0) or a count of at least 1
+  void GetAutoCount(const char* key, int* out) {
+    used_.insert(key);
+    if (table_ == nullptr) return;
+    const toml::node* node = table_->get(key);
+    if (node == nullptr) return;
+    if (node->is_string() && node->as_string()->get() == "auto") {
+      *out = 0;
+      return;
+    }
+    if (!node->is_integer() || node->as_integer()->get() < 1) {
+      WrongType(key, "\"auto\" or a positive integer");
+    }
+    Read(*node, key, out);
   }
 
   bool Has(const char* key) const { return table_ != nullptr && table_->get(key) != nullptr; }
@@ -306,6 +324,7 @@ RunConfig ParseRunConfig(const std::string& text, const std::string& source) {
   learner.Get("log_interval_s", &c.learner.log_interval_s);
   learner.Get("credit_steps", &c.learner.credit_steps);
   learner.Get("ingest_queue", &c.learner.ingest_queue);
+  learner.GetAutoCount("threads", &c.learner.threads);
   learner.Finish();
 
   Section eval = top.Sub("eval");
@@ -356,6 +375,18 @@ RunConfig ParseRunConfig(const std::string& text, const std::string& source) {
 
 RunConfig LoadRunConfig(const std::string& path) {
   return ParseRunConfig(ReadTextFile(path, "config file"), path);
+}
+
+int AutoLearnerThreads(int concurrent_runs) {
+  const int share = AvailableCpus() / std::max(concurrent_runs, 1);
+  return std::clamp(share, 1, kMaxAutoLearnerThreads);
+}
+
+void CheckLearnerThreads(const RunConfig& config) {
+  const int cpus = AvailableCpus();
+  CHER_THROW_UNLESS(config.learner.threads <= cpus, "'learner.threads' is ", config.learner.threads,
+                    " but this process may run on ", cpus, " CPU", cpus == 1 ? "" : "s",
+                    " (its affinity mask); use at most ", cpus, " or \"auto\"");
 }
 
 void Validate(const RunConfig& c, const std::string& source) {
@@ -469,7 +500,10 @@ std::string ToToml(const RunConfig& c) {
       << "checkpoint_replay = " << (c.learner.checkpoint_replay ? "true" : "false") << "\n"
       << "log_interval_s = " << Number(c.learner.log_interval_s) << "\n"
       << "credit_steps = " << c.learner.credit_steps << "\n"
-      << "ingest_queue = " << c.learner.ingest_queue << "\n";
+      << "ingest_queue = " << c.learner.ingest_queue << "\n"
+      << "threads = "
+      << (c.learner.threads == 0 ? std::string("\"auto\"") : std::to_string(c.learner.threads))
+      << "\n";
   out << "\n[eval]\n"
       << "enabled = " << (c.eval.enabled ? "true" : "false") << "\n"
       << "every_steps = " << c.eval.every_steps << "\n"

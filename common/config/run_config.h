@@ -50,6 +50,9 @@ struct LearnerSection {
   /// by stale weights is worth less, and large enough to keep the pipe full.
   int64_t credit_steps = 200;
   int ingest_queue = 4096;  ///< bounded queue between LCM thread and learner
+  /// Threads the learner's products use (cher::nn::SetThreads); 0 is "auto" until the run's
+  /// coordinator resolves it (AutoLearnerThreads), and config.toml records the number used.
+  int threads = 0;
 };
 
 /// [eval]: the evaluation actor's budget.
@@ -108,6 +111,18 @@ rl::TaskSpec TaskOf(const RunConfig& config);
 
 /// A fresh run id: <env>-<algo>-s<seed>-<6 random hex>.
 std::string MakeRunId(const RunConfig& config, uint64_t random);
+
+/// "auto" stops here: more threads have not been measured to pay for a batch of 128.
+inline constexpr int kMaxAutoLearnerThreads = 4;
+
+/// The learner threads "auto" gives when `concurrent_runs` runs share this process's CPUs (its
+/// affinity mask, so a taskset or batch allocation is respected): the CPUs divided among the
+/// runs, at least 1, at most kMaxAutoLearnerThreads.
+int AutoLearnerThreads(int concurrent_runs = 1);
+
+/// @throws cher::Error naming learner.threads and the CPUs available when it asks for more
+/// threads than this process may run on.
+void CheckLearnerThreads(const RunConfig& config);
 
 /// The paper's grids (appendix D): fixed λ searched in [0.005, 0.01]; δ set at 25 %, 50 % or 75 %
 /// of the HRL worker return, i.e. ρ in [0.25, 0.75].

@@ -4,10 +4,15 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <memory>
+
+#include "common/util/check.h"
+#include "common/util/thread_pool.h"
 
 namespace cher::nn::internal {
 
 #if !CHER_NN_AVX2
+namespace portable {
 namespace {
 
 // Portable versions: loop orders the compiler vectorises (unit stride innermost), no scratch.
@@ -92,7 +97,8 @@ void Gemv(int m, int k, const float* w, int ldw, const float* x, const float* bi
   }
 }
 
-#endif  // CHER_NN_AVX2
+}  // namespace portable
+#endif  // !CHER_NN_AVX2
 
 void AddRowSums(int m, int n, const float* a, int lda, float* sums) {
   for (int j = 0; j < n; ++j) {
@@ -102,11 +108,12 @@ void AddRowSums(int m, int n, const float* a, int lda, float* sums) {
 }
 
 #if !CHER_NN_AVX2
-const char* KernelVariant() { return "portable"; }
+namespace {
 
-std::vector<const KernelSet*> AvailableKernelSets() {
-  static const KernelSet kPortable = {"portable", &GemmNN, &GemmTN, &GemmNTAccumulate, &Gemv};
-  return {&kPortable};
+const KernelSet& Chosen() {
+  static const KernelSet set = {"portable", &portable::GemmNN, &portable::GemmTN,
+                                &portable::GemmNTAccumulate, &portable::Gemv};
+  return set;
 }
 #else
 
@@ -169,22 +176,79 @@ const KernelSet& Chosen() {
   }();
   return chosen;
 }
+#endif  // CHER_NN_AVX2
+
+// The pool the products are split across; none while one thread is asked for.
+std::unique_ptr<ThreadPool>& Pool() {
+  static std::unique_ptr<ThreadPool> pool;
+  return pool;
+}
+
+// Rows of a part: whole row panels of the widest kernel set (2 × 16 lanes), so no part has a
+// ragged panel that the whole product would not have.
+constexpr int kPartRows = 32;
+// Products smaller than this many multiply-adds run whole: splitting costs a wake-up.
+constexpr int64_t kMinSplitMacs = int64_t{1} << 19;
+
+// Runs product(first_row, rows) over rows [0, m) in up to Pool()'s thread count parts of whole
+// kPartRows blocks. Each element of C is computed by the same operations in the same order
+// whatever the split (the kernels accumulate every element down the depth alone), so results
+// are bit-identical to one thread.
+template <typename Product>
+void SplitRows(int m, int n, int k, Product&& product) {
+  ThreadPool* pool = Pool().get();
+  const int blocks = (m + kPartRows - 1) / kPartRows;
+  if (pool == nullptr || blocks < 2 || int64_t{m} * n * k < kMinSplitMacs) {
+    product(0, m);
+    return;
+  }
+  const int per_part = (blocks + pool->threads() - 1) / pool->threads();
+  const int parts = (blocks + per_part - 1) / per_part;
+  auto part = [&](int t) {
+    const int first = t * per_part * kPartRows;
+    product(first, std::min(m - first, per_part * kPartRows));
+  };
+  pool->Run(parts, part);
+}
+
+// aux offset to row `first` (the bias per row, the mask per element): both start at row first
+inline const float* AuxAt(const float* aux, Epilogue epilogue, int first) {
+  return epilogue == Epilogue::kNone ? aux : aux + first;
+}
 
 }  // namespace
 
+void SetThreads(int threads) {
+  CHER_THROW_UNLESS(threads >= 1, "nn threads must be at least 1, got ", threads);
+  if (threads == Threads()) return;
+  Pool().reset();
+  if (threads > 1) Pool() = std::make_unique<ThreadPool>(threads);
+}
+
+int Threads() { return Pool() == nullptr ? 1 : Pool()->threads(); }
+
 void GemmNN(int m, int n, int k, const float* a, int lda, const float* b, int ldb, float* c,
             int ldc, Epilogue epilogue, const float* aux, int ldaux) {
-  Chosen().gemm_nn(m, n, k, a, lda, b, ldb, c, ldc, epilogue, aux, ldaux);
+  SplitRows(m, n, k, [&](int first, int rows) {
+    Chosen().gemm_nn(rows, n, k, a + first, lda, b, ldb, c + first, ldc, epilogue,
+                     AuxAt(aux, epilogue, first), ldaux);
+  });
 }
 
 void GemmTN(int m, int n, int k, const float* a, int lda, const float* b, int ldb, float* c,
             int ldc, Epilogue epilogue, const float* aux, int ldaux) {
-  Chosen().gemm_tn(m, n, k, a, lda, b, ldb, c, ldc, epilogue, aux, ldaux);
+  // C's rows are Aᵀ's rows, i.e. A's columns
+  SplitRows(m, n, k, [&](int first, int rows) {
+    Chosen().gemm_tn(rows, n, k, a + static_cast<int64_t>(first) * lda, lda, b, ldb, c + first, ldc,
+                     epilogue, AuxAt(aux, epilogue, first), ldaux);
+  });
 }
 
 void GemmNTAccumulate(int m, int n, int k, const float* a, int lda, const float* b, int ldb,
                       float* c, int ldc) {
-  Chosen().gemm_nt_accumulate(m, n, k, a, lda, b, ldb, c, ldc);
+  SplitRows(m, n, k, [&](int first, int rows) {
+    Chosen().gemm_nt_accumulate(rows, n, k, a + first, lda, b, ldb, c + first, ldc);
+  });
 }
 
 void Gemv(int m, int k, const float* w, int ldw, const float* x, const float* bias, bool relu,
@@ -203,6 +267,12 @@ std::vector<const KernelSet*> AvailableKernelSets() {
 #endif
   return sets;
 }
-#endif  // CHER_NN_AVX2
 
 }  // namespace cher::nn::internal
+
+namespace cher::nn {
+
+void SetThreads(int threads) { internal::SetThreads(threads); }
+int Threads() { return internal::Threads(); }
+
+}  // namespace cher::nn

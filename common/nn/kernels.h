@@ -48,6 +48,10 @@ void Gemv(int m, int k, const float* w, int ldw, const float* x, const float* bi
 /// sums (m) += row sums of A (m×n, lda): the bias gradient.
 void AddRowSums(int m, int n, const float* a, int lda, float* sums);
 
+/// See cher::nn::SetThreads (common/nn/threads.h): GemmNN, GemmTN and GemmNTAccumulate split.
+void SetThreads(int threads);
+int Threads();
+
 /// The name of the kernel set in use ("avx2-fma", "avx512", "portable"), for reports.
 const char* KernelVariant();
 

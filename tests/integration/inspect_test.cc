@@ -19,12 +19,27 @@
 #include "common/transport/channels.h"
 #include "common/transport/codec.h"
 #include "common/transport/lcm_transport.h"
+#include "common/util/thread_pool.h"
 #include "tests/integration/test_run.h"
 
 namespace cher::testing {
 namespace {
 
-std::string Config(int64_t steps) { return SmallPointMazeConfig(steps, /*seed=*/3); }
+// The small run at the TD3 width with its learner's products split across 2 threads (at most
+// the CPUs there are), so that its replay at 1 thread shows the split changes no weight.
+std::string Config(int64_t steps) {
+  std::string text = SmallPointMazeConfig(steps, /*seed=*/3);
+  for (const char* net :
+       {"[algo.worker]\nhidden = [64, 64]", "[algo.manager]\nhidden = [64, 64]"}) {
+    std::string wide = net;
+    wide.replace(wide.find("[64, 64]"), 8, "[256, 256]");
+    text.replace(text.find(net), std::string(net).size(), wide);
+  }
+  const int threads = std::min(2, AvailableCpus());
+  text.replace(text.find("[learner]\n"), 10,
+               "[learner]\nthreads = " + std::to_string(threads) + "\n");
+  return text;
+}
 
 // A budget the test never reaches: it ends the run with SIGTERM once the live view has shown
 // what it checks, so a fast machine cannot finish the run before the view sees it.
@@ -226,6 +241,17 @@ TEST(InspectTest, LoggedRunIsSummarisedWatchedAndReplayed) {
   ASSERT_EQ(code, 0) << replayed_params;
   EXPECT_EQ(ParamsLine(replay), ParamsLine(live_params)) << replay << live_params;
   EXPECT_EQ(replayed_params, live_params);  // every network's hash
+  // ... whatever the threads: the run's learner split its products across 2, this replay none
+  EXPECT_NE(replay.find("at " + std::to_string(std::min(2, AvailableCpus())) + " thread"),
+            std::string::npos)
+      << replay;
+  const std::string one_thread =
+      RunCommand(Bin("cher-learner") + " --replay " + dir + "/journal.lcm --out " + dir +
+                     "/replay-1thread --threads 1",
+                 &code);
+  ASSERT_EQ(code, 0) << one_thread;
+  EXPECT_NE(one_thread.find("at 1 thread\n"), std::string::npos) << one_thread;
+  EXPECT_EQ(ParamsLine(one_thread), ParamsLine(live_params)) << one_thread << live_params;
   // ... and the hash sees a difference: half the journal gives other parameters
   const std::string half =
       RunCommand(Bin("cher-learner") + " --replay " + dir + "/journal.lcm --out " + dir +

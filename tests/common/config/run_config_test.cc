@@ -5,6 +5,7 @@
 
 #include "common/rl/point_task.h"
 #include "common/util/check.h"
+#include "common/util/thread_pool.h"
 
 namespace cher::config {
 namespace {
@@ -104,6 +105,38 @@ TEST(RunConfigTest, NonFiniteAndAbsurdValuesAreRefusedNamingTheKey) {
   ExpectRejected("[cooperation]\ncoop_ratio = 1.5\n", {"cooperation.coop_ratio", "[0, 1)"});
   ExpectRejected("[cooperation]\nreference_j = inf\n", {"cooperation.reference_j"});
   ExpectRejected("[exploration]\nnoise = inf\n", {"exploration.noise"});
+}
+
+TEST(RunConfigTest, LearnerThreadsAreAutoOrACountTheCpusAllow) {
+  EXPECT_EQ(ParseRunConfig("", "x").learner.threads, 0);  // auto
+  EXPECT_EQ(ParseRunConfig("[learner]\nthreads = \"auto\"\n", "x").learner.threads, 0);
+  EXPECT_EQ(ParseRunConfig("[learner]\nthreads = 1\n", "x").learner.threads, 1);
+  ExpectRejected("[learner]\nthreads = 0\n", {"my.toml", "learner.threads", "\"auto\""});
+  ExpectRejected("[learner]\nthreads = -2\n", {"learner.threads", "positive integer"});
+  ExpectRejected("[learner]\nthreads = \"all\"\n", {"learner.threads"});
+  ExpectRejected("[learner]\nthreads = 1.5\n", {"learner.threads"});
+  // more than the affinity mask holds is refused, naming the key and the CPUs there are
+  const int cpus = AvailableCpus();
+  RunConfig too_many =
+      ParseRunConfig("[learner]\nthreads = " + std::to_string(cpus + 1) + "\n", "x");
+  try {
+    CheckLearnerThreads(too_many);
+    ADD_FAILURE() << "accepted " << cpus + 1 << " threads on " << cpus << " CPUs";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("learner.threads"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(std::to_string(cpus) + " CPU"), std::string::npos)
+        << e.what();
+  }
+  too_many.learner.threads = cpus;
+  EXPECT_NO_THROW(CheckLearnerThreads(too_many));
+  // auto: the CPUs divided among the runs sharing them, at least 1, at most the cap
+  EXPECT_EQ(AutoLearnerThreads(1), std::min(cpus, kMaxAutoLearnerThreads));
+  EXPECT_EQ(AutoLearnerThreads(cpus), 1);
+  EXPECT_EQ(AutoLearnerThreads(4 * cpus), 1);
+  // config.toml records the count
+  RunConfig two = ParseRunConfig("[learner]\nthreads = 2\n", "x");
+  EXPECT_NE(ToToml(two).find("threads = 2\n"), std::string::npos);
+  EXPECT_NE(ToToml(ParseRunConfig("", "x")).find("threads = \"auto\"\n"), std::string::npos);
 }
 
 TEST(RunConfigTest, ResolveAppliesEnvironmentDefaultsAndTask) {

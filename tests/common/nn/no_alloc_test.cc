@@ -12,6 +12,7 @@
 
 #include "common/nn/adam.h"
 #include "common/nn/mlp.h"
+#include "common/nn/threads.h"
 #include "common/util/rng.h"
 
 extern "C" {
@@ -78,7 +79,7 @@ Matrix Filled(int rows, int cols, Rng& rng) {
   return m;
 }
 
-TEST(NoAllocTest, CounterSeesAllocations) {
+TEST(NoAllocCounterTest, CounterSeesAllocations) {
   // proves the wrappers are in place, so a zero below means something
   const long seen = AllocationsDuring([] {
     auto* v = new std::vector<float>(1000);
@@ -90,7 +91,16 @@ TEST(NoAllocTest, CounterSeesAllocations) {
   EXPECT_GE(seen, 2);
 }
 
-TEST(NoAllocTest, ForwardBackwardInferAdamPolyakAllocateNothingOnceSized) {
+// at 1 thread, and split across 2 (the pool is created before counting starts)
+class NoAllocTest : public testing::TestWithParam<int> {
+ protected:
+  void SetUp() override { SetThreads(GetParam()); }
+  void TearDown() override { SetThreads(1); }
+};
+
+INSTANTIATE_TEST_SUITE_P(Threads, NoAllocTest, testing::Values(1, 2));
+
+TEST_P(NoAllocTest, ForwardBackwardInferAdamPolyakAllocateNothingOnceSized) {
   Rng rng(1);
   for (bool tanh_scaled : {false, true}) {
     MlpShape shape;

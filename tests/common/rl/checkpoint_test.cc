@@ -1,9 +1,11 @@
 // Tests LearnerCore::Save/Load (common/rl/learner_core.cc): a restored learner fed the same chunks
-// ends bit-identical to an uninterrupted one.
+// ends bit-identical to an uninterrupted one; and one whose products are split across threads
+// (cher::nn::SetThreads) ends bit-identical to one thread's.
 #include <sstream>
 
 #include <gtest/gtest.h>
 
+#include "common/nn/threads.h"
 #include "common/rl/learner_core.h"
 #include "common/rl/point_task.h"
 #include "common/util/check.h"
@@ -86,6 +88,35 @@ TEST(CheckpointTest, RejectsAnotherAlgorithmOrTask) {
   std::stringstream truncated(checkpoint.str().substr(0, 100));
   LearnerCore other(testing::SmallConfig(Algo::kTd3), TaskFromSpec(env.spec(), Algo::kTd3));
   EXPECT_THROW(other.Load(truncated), Error);
+}
+
+TEST(ThreadsTest, AnUpdateSequenceIsBitIdenticalAtOneTwoAndThreeThreads) {
+  // the paper's widths and batch, so that every large product is split; dynamic λ, so the CHER
+  // gradient and λ's own step run too
+  RlConfig config = testing::SmallConfig(Algo::kCher);
+  config.worker.hidden = config.manager.hidden = {256, 256};
+  config.batch_size = 128;
+  config.learning_starts = 200;
+  config.delta = -3.0;
+  config.lambda_start_updates = 2;
+  PointTask env;
+  const TaskSpec task = TaskFromSpec(env.spec(), Algo::kCher);
+  const auto chunks = testing::PointChunks(20, 15, 0, 7, true, 22);
+  std::vector<std::vector<nn::Vector>> params;
+  std::vector<double> lambdas;
+  for (const int threads : {1, 2, 3}) {
+    nn::SetThreads(threads);
+    LearnerCore core(config, task);
+    Feed(core, chunks, 0, chunks.size());
+    EXPECT_GT(core.metrics().updates_manager, 5);
+    params.push_back(AllParams(core));
+    lambdas.push_back(core.lambda());
+  }
+  nn::SetThreads(1);
+  EXPECT_TRUE(params[1] == params[0]) << "2 threads";
+  EXPECT_TRUE(params[2] == params[0]) << "3 threads";
+  EXPECT_EQ(lambdas[1], lambdas[0]);
+  EXPECT_EQ(lambdas[2], lambdas[0]);
 }
 
 }  // namespace

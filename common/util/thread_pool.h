@@ -1,0 +1,55 @@
+#pragma once
+/// @file
+/// A small fixed pool of threads for splitting one computation into parts (the learner's
+/// products): created once, no allocation per call. Between calls its threads spin briefly, so
+/// the next product of an update finds them awake, then sleep, so an idle pool takes no CPU from
+/// the actors beside it.
+
+#include <atomic>
+#include <cstdint>
+#include <thread>
+#include <vector>
+
+namespace cher {
+
+class ThreadPool {
+ public:
+  /// A pool of `threads` (≥ 1) counting the caller's: threads − 1 are started.
+  /// @throws cher::Error when a thread cannot be created (naming the reason).
+  explicit ThreadPool(int threads);
+  ~ThreadPool();
+  ThreadPool(const ThreadPool&) = delete;
+  ThreadPool& operator=(const ThreadPool&) = delete;
+
+  int threads() const { return static_cast<int>(workers_.size()) + 1; }
+
+  /// Runs part(context, t) for every t in [0, parts) and returns when all have: the caller runs
+  /// some of them itself. parts ≤ threads(). Calls from several threads at once are serialised
+  /// (the later caller runs its parts alone, one after another).
+  void Run(int parts, void (*part)(void* context, int t), void* context);
+
+  /// Run for any callable taking the part's index.
+  template <typename F>
+  void Run(int parts, F& part) {
+    Run(
+        parts, [](void* c, int t) { (*static_cast<F*>(c))(t); }, &part);
+  }
+
+ private:
+  void WorkerLoop(int index);
+
+  std::vector<std::thread> workers_;
+  // one call's work: published by bumping generation_
+  void (*part_)(void*, int) = nullptr;
+  void* context_ = nullptr;
+  int parts_ = 0;
+  std::atomic<uint64_t> generation_{0};
+  std::atomic<int> unfinished_{0};
+  std::atomic<bool> busy_{false};
+  std::atomic<bool> stopping_{false};
+};
+
+/// The CPUs this process may run on (its affinity mask: a taskset or batch allocation), ≥ 1.
+int AvailableCpus();
+
+}  // namespace cher

@@ -1,0 +1,109 @@
+// Tests common/util/thread_pool.cc and the nn products split across it (common/nn/kernels.cc):
+// every part runs once, and every result is bit-identical to one thread's.
+#include <atomic>
+#include <cstring>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "common/nn/adam.h"
+#include "common/nn/mlp.h"
+#include "common/nn/threads.h"
+#include "common/util/check.h"
+#include "common/util/rng.h"
+#include "common/util/thread_pool.h"
+
+namespace cher::nn {
+namespace {
+
+TEST(ThreadPoolTest, EveryPartRunsOnceInEveryCall) {
+  ThreadPool pool(3);
+  ASSERT_EQ(pool.threads(), 3);
+  std::vector<std::atomic<int>> runs(3);
+  // calls of changing width back to back: a worker still reading one call's fields while the
+  // next is written would run a part twice or miss one
+  for (int call = 0; call < 600; ++call) {
+    const int parts = 1 + call % 3;
+    for (auto& r : runs) r.store(0);
+    auto part = [&](int t) { runs[t].fetch_add(1); };
+    pool.Run(parts, part);
+    for (int t = 0; t < 3; ++t) ASSERT_EQ(runs[t].load(), t < parts ? 1 : 0) << "call " << call;
+  }
+}
+
+TEST(ThreadPoolTest, ACallFromASecondThreadRunsAloneAndCompletely) {
+  ThreadPool pool(2);
+  std::atomic<int> total{0};
+  auto many = [&] {
+    for (int i = 0; i < 2000; ++i) {
+      auto part = [&](int) { total.fetch_add(1); };
+      pool.Run(2, part);
+    }
+  };
+  std::thread other(many);
+  many();
+  other.join();
+  EXPECT_EQ(total.load(), 2 * 2000 * 2);
+}
+
+TEST(ThreadPoolTest, AvailableCpusIsTheAffinityMask) {
+  EXPECT_GE(AvailableCpus(), 1);
+  EXPECT_LE(AvailableCpus(), static_cast<int>(std::thread::hardware_concurrency()));
+}
+
+MlpShape Critic(int in, std::vector<int> hidden) {
+  MlpShape shape;
+  shape.input_dim = in;
+  shape.hidden = std::move(hidden);
+  shape.output_dim = 1;
+  return shape;
+}
+
+// The outputs, input gradients and parameters after `steps` Adam steps of an Mlp at `threads`.
+std::vector<float> TrainedBits(const MlpShape& shape, int batch, int threads, int steps) {
+  SetThreads(threads);
+  Rng rng(21);
+  Mlp net(shape);
+  net.Initialize(rng);
+  Adam adam(net.num_params());
+  std::vector<float> bits;
+  for (int s = 0; s < steps; ++s) {
+    Matrix x(shape.input_dim, batch);
+    for (int64_t i = 0; i < x.size(); ++i) x.data()[i] = static_cast<float>(rng.Uniform(-2, 2));
+    const Matrix y = net.Forward(x);
+    net.ZeroGrad();
+    const Matrix dx = net.Backward(y.array() - 1.0f, kParamGrads | kInputGrads);
+    adam.Step(net.grads(), net.params());
+    bits.insert(bits.end(), y.data(), y.data() + y.size());
+    bits.insert(bits.end(), dx.data(), dx.data() + dx.size());
+  }
+  bits.insert(bits.end(), net.params().data(), net.params().data() + net.params().size());
+  SetThreads(1);
+  return bits;
+}
+
+TEST(NnThreadsTest, ProductsAreBitIdenticalAtOneTwoAndThreeThreads) {
+  // the TD3 width, and widths whose row blocks split unevenly (300 = 9 blocks of 32 + 12)
+  for (const MlpShape& shape : {Critic(60, {256, 256}), Critic(45, {300, 97})}) {
+    const std::vector<float> one = TrainedBits(shape, 128, 1, 5);
+    for (int threads : {2, 3}) {
+      const std::vector<float> many = TrainedBits(shape, 128, threads, 5);
+      ASSERT_EQ(many.size(), one.size());
+      EXPECT_EQ(std::memcmp(many.data(), one.data(), one.size() * sizeof(float)), 0)
+          << threads << " threads, first hidden width " << shape.hidden[0];
+    }
+  }
+}
+
+TEST(NnThreadsTest, ThreadCountsBelowOneAreRefused) {
+  EXPECT_THROW(SetThreads(0), Error);
+  EXPECT_THROW(SetThreads(-2), Error);
+  EXPECT_EQ(Threads(), 1);
+  SetThreads(2);
+  EXPECT_EQ(Threads(), 2);
+  SetThreads(1);
+  EXPECT_EQ(Threads(), 1);
+}
+
+}  // namespace
+}  // namespace cher::nn
