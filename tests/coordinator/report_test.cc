@@ -194,6 +194,16 @@ TEST(ReportTest, TheCommittedAntGatherRowIsRedrawnWithItsGoalTrajectories) {
       << md;
 }
 
+TEST(ReportTest, TheCommittedAntGatherRowWithTheAuthorsSamplerIsRedrawn) {
+  // campaign row 2 again with h-baselines' worker sampler (seeds 0 and 1), traces committed
+  TempDir dir;
+  const std::string md = RedrawCommitted(dir, "paper-ant-gather",
+                                         {"ant-gather_goal_trajectories", "ant-gather_q_worker"});
+  EXPECT_NE(md.find("| ant-gather hrl | return_mean100 | 2 | 1.585 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| ant-gather cher λ=0.0100 | return_mean100 | 2 | 1.220 |"), std::string::npos)
+      << md;
+}
+
 TEST(ReportTest, EmptyDirectoryIsAnError) {
   TempDir dir;
   EXPECT_THROW(WriteReport(dir.str()), Error);
