@@ -187,7 +187,8 @@ std::unique_ptr<ThreadPool>& Pool() {
 // Rows of a part: whole row panels of the widest kernel set (2 × 16 lanes), so no part has a
 // ragged panel that the whole product would not have.
 constexpr int kPartRows = 32;
-// Products smaller than this many multiply-adds run whole: splitting costs a wake-up.
+// Products smaller than this many multiply-adds run whole: splitting costs a wake-up. A first
+// guess (≈ 6 µs of one core's work), not yet measured.
 constexpr int64_t kMinSplitMacs = int64_t{1} << 19;
 
 // Runs product(first_row, rows) over rows [0, m) in up to Pool()'s thread count parts of whole

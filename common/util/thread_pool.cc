@@ -9,8 +9,9 @@
 namespace cher {
 namespace {
 
-// Pauses a waiting thread spins before it sleeps: 0.1–0.5 ms (a pause takes 10–140 cycles by
-// CPU), longer than the gaps between the products of one update, short beside an idle learner's.
+// Pauses a waiting thread spins before it sleeps: roughly 0.1–0.5 ms (a pause takes 10–140
+// cycles by CPU), meant to outlast the gaps between the products of one update and to be short
+// beside an idle learner's waits. Not yet tuned by measurement.
 constexpr int kSpins = 4000;
 
 inline void CpuRelax() {
