@@ -2,9 +2,12 @@
 // `cher-coordinator train` (learner, 1, 2 or 4 actors, and the eval actor: the run's evaluation
 // budget is part of the figure) beside the same work done in one process by rl::InProcessDriver
 // on the run's own resolved config, and beside the learner alone: the run's journal replayed
-// (the same chunks, the same updates, checked record by record, no actors).
+// (the same chunks, the same updates, checked record by record, no actors). Those runs use one
+// learner thread; ring, point-maze and ant-maze with 2 actors then run at 2 learner threads
+// beside the same run at 1.
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -14,6 +17,7 @@
 #include "common/config/run_config.h"
 #include "common/envs/registry.h"
 #include "common/rl/inprocess_driver.h"
+#include "common/util/thread_pool.h"
 #include "learner/replay.h"
 
 namespace cher::bench {
@@ -55,21 +59,34 @@ double LearnerAloneStepsPerS(const fs::path& run_dir, const fs::path& scratch) {
   return replay.steps / replay.learn_s;
 }
 
+double ChunkLossPct(const fs::path& run) {
+  const ChunkCounts chunks = ChunkCountsOf(run);
+  return 100.0 * chunks.lost / static_cast<double>(chunks.received + chunks.lost);
+}
+
+std::vector<std::string> Sets(int learner_threads) {
+  std::string threads = "learner.threads=";
+  threads += std::to_string(learner_threads);  // not `"…" + to_string`: GCC 12's false -Wrestrict
+  return {std::string(kRandomSteps), std::string(kLearningStarts), threads};
+}
+
 }  // namespace
 
 std::vector<BenchRow> RunE2eSuite(const BenchOptions& options) {
   const int64_t steps = options.run_steps > 0 ? options.run_steps : kDefaultRunSteps;
   ScratchDir scratch;
   std::vector<BenchRow> rows;
+  // the 2-actor runs at one learner thread, the reference of the 2-thread rows below
+  std::map<std::string, RunRates> two_actors_one_thread;
   for (const std::string env : {"point-maze", "ant-maze"}) {
     std::optional<RunRates> in_process;
     for (int actors : {1, 2, 4}) {
       const std::string name = "e2e_" + env + "_" + std::to_string(actors) + "actors";
       std::fprintf(stderr, "cher-bench e2e: %s, %lld steps\n", name.c_str(),
                    static_cast<long long>(steps));
-      const fs::path run = Train(scratch.path() / name, env, actors, steps,
-                                 {std::string(kRandomSteps), std::string(kLearningStarts)});
+      const fs::path run = Train(scratch.path() / name, env, actors, steps, Sets(1));
       const RunRates rates = WholeRunRates(run, steps);
+      if (actors == 2) two_actors_one_thread[env] = rates;
       if (!in_process) {
         std::fprintf(stderr, "cher-bench e2e: %s in one process\n", env.c_str());
         in_process = InProcess(run);
@@ -83,13 +100,32 @@ std::vector<BenchRow> RunE2eSuite(const BenchOptions& options) {
           {name + "_updates_per_s", rates.updates_per_s, in_process->updates_per_s, Unit::kPerS});
       rows.push_back(
           {name + "_vs_learner_alone_steps_per_s", rates.steps_per_s, alone, Unit::kPerS});
-      const ChunkCounts chunks = ChunkCountsOf(run);
-      rows.push_back({name + "_chunk_loss_pct",
-                      100.0 * chunks.lost / static_cast<double>(chunks.received + chunks.lost),
-                      std::nullopt, Unit::kPct});
+      rows.push_back({name + "_chunk_loss_pct", ChunkLossPct(run), std::nullopt, Unit::kPct});
     }
   }
 
+  // The learner's nn products on 2 threads against 1 (learner.threads), 2 actors each
+  if (AvailableCpus() < 2) {
+    std::fprintf(stderr,
+                 "cher-bench e2e: 1 CPU in this process's affinity mask; the 2-thread "
+                 "rows are left out\n");
+    return rows;
+  }
+  for (const std::string env : {"ring", "point-maze", "ant-maze"}) {
+    const std::string name = "e2e_" + env + "_2actors";
+    if (two_actors_one_thread.count(env) == 0) {
+      std::fprintf(stderr, "cher-bench e2e: %s, 1 learner thread\n", name.c_str());
+      two_actors_one_thread[env] = WholeRunRates(
+          Train(scratch.path() / (name + "_1threads"), env, 2, steps, Sets(1)), steps);
+    }
+    std::fprintf(stderr, "cher-bench e2e: %s, 2 learner threads\n", name.c_str());
+    const fs::path run = Train(scratch.path() / (name + "_2threads"), env, 2, steps, Sets(2));
+    const RunRates rates = WholeRunRates(run, steps);
+    rows.push_back({name + "_2threads_steps_per_s", rates.steps_per_s,
+                    two_actors_one_thread[env].steps_per_s, Unit::kPerS});
+    rows.push_back(
+        {name + "_2threads_chunk_loss_pct", ChunkLossPct(run), std::nullopt, Unit::kPct});
+  }
   return rows;
 }
 

@@ -1,10 +1,16 @@
 // cher-bench learner: one worker TD3 update and one manager CHER update at batch 128 with the Ant
-// shapes, beside the same math in PyTorch (bench/torch_learner.py).
+// shapes, at 1 and 2 nn threads, beside the same math in PyTorch at the same number of intra-op
+// threads (bench/torch_learner.py).
 #include <cstdio>
+#include <string>
+#include <vector>
 
 #include "bench/suites.h"
 #include "bench/timing.h"
+#include "common/nn/threads.h"
 #include "common/rl/learner_core.h"
+#include "common/util/check.h"
+#include "common/util/thread_pool.h"
 
 namespace cher::bench {
 namespace {
@@ -49,20 +55,26 @@ void Fill(rl::LearnerCore& core, int steps) {
   }
 }
 
-}  // namespace
-
-std::vector<BenchRow> RunLearnerSuite(const BenchOptions& options) {
+// The rows at `threads` nn threads, named with the `_<N>threads` suffix.
+void AddRowsAtThreads(const BenchOptions& options, int threads, std::vector<BenchRow>* rows) {
+  nn::SetThreads(threads);
   rl::RlConfig config;
   config.algo = rl::Algo::kCher;
   config.batch_size = 128;
   config.lambda = 0.005;
   rl::LearnerCore core(config, AntTask());
   Fill(core, 20000);
-  std::vector<BenchRow> rows;
+  // appended, not `"_" + to_string(…)`: GCC 12 warns falsely (-Wrestrict) on that form
+  std::string suffix = "_";
+  suffix += std::to_string(threads);
+  suffix += "threads";
+  // a thread's CPU clock leaves out the pool's work: the threaded figures are wall time always
+  BenchOptions timing = options;
+  if (threads > 1) timing.thread_cpu_time = false;
 
-  std::fprintf(stderr, "cher-bench learner: worker_update_b128\n");
+  std::fprintf(stderr, "cher-bench learner: worker_update_b128%s\n", suffix.c_str());
   rl::WorkerBatch wb;
-  const double worker_s = MedianSecondsPerCall(options, [&] {
+  const double worker_s = MedianSecondsPerCall(timing, [&] {
     // one full TD3 step: sample, both critics, actor, targets
     core.replay().SampleWorker(config.batch_size, core.rng(), &wb);
     core.worker().UpdateCritics(wb.state, wb.action, wb.reward, wb.next_state, wb.not_done,
@@ -70,12 +82,12 @@ std::vector<BenchRow> RunLearnerSuite(const BenchOptions& options) {
     core.worker().UpdateActor(wb.state);
     core.worker().UpdateTargets();
   });
-  rows.push_back({"worker_update_b128", 1.0 / worker_s, std::nullopt, Unit::kPerS});
+  rows->push_back({"worker_update_b128" + suffix, 1.0 / worker_s, std::nullopt, Unit::kPerS});
 
-  std::fprintf(stderr, "cher-bench learner: manager_cher_update_b128\n");
+  std::fprintf(stderr, "cher-bench learner: manager_cher_update_b128%s\n", suffix.c_str());
   rl::ManagerBatch mb;
   rl::Td3& manager = *core.manager();
-  const double manager_s = MedianSecondsPerCall(options, [&] {
+  const double manager_s = MedianSecondsPerCall(timing, [&] {
     // sample, both manager critics, the CHER actor step (paper form), targets
     core.replay().SampleManager(config.batch_size, core.rng(), &mb);
     manager.UpdateCritics(mb.state, mb.goal, mb.reward, mb.next_state, mb.not_done, core.rng());
@@ -83,7 +95,34 @@ std::vector<BenchRow> RunLearnerSuite(const BenchOptions& options) {
     manager.ApplyActorGrads();
     manager.UpdateTargets();
   });
-  rows.push_back({"manager_cher_update_b128", 1.0 / manager_s, std::nullopt, Unit::kPerS});
+  rows->push_back(
+      {"manager_cher_update_b128" + suffix, 1.0 / manager_s, std::nullopt, Unit::kPerS});
+  nn::SetThreads(1);
+}
+
+const BenchRow& Row(const std::vector<BenchRow>& rows, const std::string& name) {
+  for (const BenchRow& row : rows) {
+    if (row.name == name) return row;
+  }
+  CHER_THROW_UNLESS(false, "cher-bench learner: no row ", name);
+}
+
+}  // namespace
+
+std::vector<BenchRow> RunLearnerSuite(const BenchOptions& options) {
+  std::vector<BenchRow> rows;
+  AddRowsAtThreads(options, 1, &rows);
+  if (AvailableCpus() < 2) {
+    std::fprintf(stderr,
+                 "cher-bench learner: 1 CPU in this process's affinity mask; the "
+                 "2-thread rows are left out\n");
+    return rows;
+  }
+  AddRowsAtThreads(options, 2, &rows);
+  // ours at 2 threads against ours at 1: the reference column holds the 1-thread figure
+  rows.push_back({"threads_speedup_worker_update_b128",
+                  Row(rows, "worker_update_b128_2threads").ours,
+                  Row(rows, "worker_update_b128_1threads").ours, Unit::kPerS});
   return rows;
 }
 

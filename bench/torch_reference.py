@@ -110,10 +110,36 @@ def nn_suite(min_time_s, repetitions):
     return rows
 
 
+def set_threads(threads):
+    """torch's intra-op threads and, where torch calls OpenBLAS, OpenBLAS's own pool: the pthread
+    build Debian ships keeps its pool apart from torch.set_num_threads."""
+    torch.set_num_threads(threads)
+    import ctypes
+    for path in loaded_blas():
+        if "libopenblas" in os.path.basename(path):
+            ctypes.CDLL(path).openblas_set_num_threads(threads)
+
+
 def learner_suite(min_time_s, repetitions):
-    # the learning core's peer lives in its own file; it times with this module's clock
+    """The learning core's peer (torch_learner.py) at 1 and 2 threads, as cher-bench learner."""
+    global clock
     import torch_learner
-    return torch_learner.learner_suite(min_time_s, repetitions, median_seconds_per_call)
+    rows = []
+    for threads in (1, 2):
+        if threads > len(os.sched_getaffinity(0)):
+            print(f"torch_reference learner: fewer than {threads} CPUs, no {threads}-thread rows",
+                  file=sys.stderr)
+            continue
+        set_threads(threads)
+        saved = clock
+        if threads > 1:
+            clock = time.perf_counter  # a thread's CPU clock leaves out the other threads' work
+        for name, value, unit in torch_learner.learner_suite(min_time_s, repetitions,
+                                                             median_seconds_per_call):
+            rows.append((f"{name}_{threads}threads", value, unit))
+        clock = saved
+        set_threads(1)
+    return rows
 
 
 # Suites with a PyTorch peer; other suites' references are measured inside cher-bench.

@@ -32,14 +32,23 @@ T WaitChange(const std::atomic<T>& value, T old) {
   return value.load(std::memory_order_acquire);
 }
 
+// The claim word: the call's number, its part count and the next part no thread has taken, in
+// one atomic so a thread claims a part of the call it means or of none.
+constexpr int kCallShift = 16;
+
+uint64_t ClaimWord(uint64_t call, int parts, int next) {
+  return call << kCallShift | static_cast<uint64_t>(parts) << 8 | static_cast<uint64_t>(next);
+}
+
 }  // namespace
 
 ThreadPool::ThreadPool(int threads) {
-  CHER_THROW_UNLESS(threads >= 1, "a thread pool needs at least 1 thread, got ", threads);
+  CHER_THROW_UNLESS(threads >= 1 && threads <= kMaxThreads, "a thread pool takes 1 to ",
+                    kMaxThreads, " threads, got ", threads);
   workers_.reserve(static_cast<size_t>(threads - 1));
   for (int i = 1; i < threads; ++i) {
     try {
-      workers_.emplace_back([this, i] { WorkerLoop(i); });
+      workers_.emplace_back([this] { WorkerLoop(); });
     } catch (const std::system_error& e) {
       stopping_.store(true);
       generation_.fetch_add(1);
@@ -67,27 +76,45 @@ void ThreadPool::Run(int parts, void (*part)(void* context, int t), void* contex
   }
   part_ = part;
   context_ = context;
-  parts_ = parts;
-  // every worker acknowledges every call, with a part or without, so none can still be reading
-  // this call's fields when the next call writes them
-  unfinished_.store(static_cast<int>(workers_.size()), std::memory_order_relaxed);
-  generation_.fetch_add(1, std::memory_order_acq_rel);
+  done_.store(0, std::memory_order_relaxed);
+  const uint64_t call = ++calls_;
+  claim_.store(ClaimWord(call, parts, 0), std::memory_order_release);
+  generation_.store(call, std::memory_order_release);
   generation_.notify_all();
-  part(context, 0);
-  for (int left = unfinished_.load(std::memory_order_acquire); left != 0;
-       left = unfinished_.load(std::memory_order_acquire)) {
-    WaitChange(unfinished_, left);
+  // the caller takes parts too, and every part no worker has claimed by then: a worker the
+  // scheduler has not run (other processes on its core) delays nothing it has not started
+  RunClaimedParts(call);
+  for (int done = done_.load(std::memory_order_acquire); done != parts;
+       done = done_.load(std::memory_order_acquire)) {
+    WaitChange(done_, done);
   }
   busy_.store(false, std::memory_order_release);
 }
 
-void ThreadPool::WorkerLoop(int index) {
+void ThreadPool::RunClaimedParts(uint64_t call) {
+  uint64_t word = claim_.load(std::memory_order_acquire);
+  while (true) {
+    if (word >> kCallShift != call) return;  // that call is over
+    const int parts = static_cast<int>((word >> 8) & 0xff);
+    const int next = static_cast<int>(word & 0xff);
+    if (next >= parts) return;  // every part taken
+    if (!claim_.compare_exchange_weak(word, word + 1, std::memory_order_acq_rel,
+                                      std::memory_order_acquire)) {
+      continue;  // `word` now holds the current claim
+    }
+    // the call cannot end before this part is done, so its fields stay as they are meanwhile
+    part_(context_, next);
+    if (done_.fetch_add(1, std::memory_order_acq_rel) + 1 == parts) done_.notify_one();
+    word = claim_.load(std::memory_order_acquire);
+  }
+}
+
+void ThreadPool::WorkerLoop() {
   uint64_t seen = 0;
   while (true) {
     seen = WaitChange(generation_, seen);
     if (stopping_.load(std::memory_order_acquire)) return;
-    if (index < parts_) part_(context_, index);
-    if (unfinished_.fetch_sub(1, std::memory_order_acq_rel) == 1) unfinished_.notify_one();
+    RunClaimedParts(seen);
   }
 }
 

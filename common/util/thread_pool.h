@@ -14,7 +14,10 @@ namespace cher {
 
 class ThreadPool {
  public:
-  /// A pool of `threads` (≥ 1) counting the caller's: threads − 1 are started.
+  /// The most threads a pool takes (a part's index fits a byte of the claim word).
+  static constexpr int kMaxThreads = 255;
+
+  /// A pool of `threads` (1 to kMaxThreads) counting the caller's: threads − 1 are started.
   /// @throws cher::Error when a thread cannot be created (naming the reason).
   explicit ThreadPool(int threads);
   ~ThreadPool();
@@ -23,8 +26,10 @@ class ThreadPool {
 
   int threads() const { return static_cast<int>(workers_.size()) + 1; }
 
-  /// Runs part(context, t) for every t in [0, parts) and returns when all have: the caller runs
-  /// some of them itself. parts ≤ threads(). Calls from several threads at once are serialised
+  /// Runs part(context, t) for every t in [0, parts) and returns when all have. Parts go to
+  /// whichever thread claims them first, the caller included, which then takes every part no
+  /// worker has claimed: a worker kept off its core by other processes delays only a part it
+  /// started. parts ≤ threads(). Calls from several threads at once are serialised
   /// (the later caller runs its parts alone, one after another).
   void Run(int parts, void (*part)(void* context, int t), void* context);
 
@@ -36,15 +41,18 @@ class ThreadPool {
   }
 
  private:
-  void WorkerLoop(int index);
+  void WorkerLoop();
+  // Takes and runs parts of call `call` until none is left (or that call is over).
+  void RunClaimedParts(uint64_t call);
 
   std::vector<std::thread> workers_;
-  // one call's work: published by bumping generation_
+  // one call's work, written by the caller before it publishes the call in claim_
   void (*part_)(void*, int) = nullptr;
   void* context_ = nullptr;
-  int parts_ = 0;
-  std::atomic<uint64_t> generation_{0};
-  std::atomic<int> unfinished_{0};
+  uint64_t calls_ = 0;                   // calls so far; the caller's alone
+  std::atomic<uint64_t> claim_{0};       // see ClaimWord in thread_pool.cc
+  std::atomic<int> done_{0};             // parts of the current call finished
+  std::atomic<uint64_t> generation_{0};  // the latest call's number: wakes the workers
   std::atomic<bool> busy_{false};
   std::atomic<bool> stopping_{false};
 };

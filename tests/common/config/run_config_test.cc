@@ -1,6 +1,11 @@
 // Tests common/config/run_config.cc.
 #include "common/config/run_config.h"
 
+#include <sched.h>
+
+#include <string>
+#include <thread>
+
 #include <gtest/gtest.h>
 
 #include "common/rl/point_task.h"
@@ -137,6 +142,42 @@ TEST(RunConfigTest, LearnerThreadsAreAutoOrACountTheCpusAllow) {
   RunConfig two = ParseRunConfig("[learner]\nthreads = 2\n", "x");
   EXPECT_NE(ToToml(two).find("threads = 2\n"), std::string::npos);
   EXPECT_NE(ToToml(ParseRunConfig("", "x")).find("threads = \"auto\"\n"), std::string::npos);
+}
+
+// Runs `fn` on a thread of its own whose affinity mask holds only the first CPU of this one's, as
+// under `taskset -c 0` or a one-CPU batch allocation (a mask is per thread: the test's stays).
+template <typename Fn>
+void OnOneCpu(Fn fn) {
+  std::thread narrowed([&] {
+    cpu_set_t mask;
+    CPU_ZERO(&mask);
+    ASSERT_EQ(sched_getaffinity(0, sizeof(mask), &mask), 0);
+    int first = 0;
+    while (!CPU_ISSET(first, &mask)) ++first;
+    CPU_ZERO(&mask);
+    CPU_SET(first, &mask);
+    ASSERT_EQ(sched_setaffinity(0, sizeof(mask), &mask), 0);
+    fn();
+  });
+  narrowed.join();
+}
+
+TEST(RunConfigTest, AutoOnAOneCpuAffinityMaskIsOneThread) {
+  int cpus = 0;
+  int auto_threads = 0;
+  std::string refusal;
+  OnOneCpu([&] {
+    cpus = AvailableCpus();
+    auto_threads = AutoLearnerThreads(1);
+    try {
+      CheckLearnerThreads(ParseRunConfig("[learner]\nthreads = 2\n", "x"));
+    } catch (const Error& e) {
+      refusal = e.what();
+    }
+  });
+  EXPECT_EQ(cpus, 1);
+  EXPECT_EQ(auto_threads, 1);
+  EXPECT_NE(refusal.find("1 CPU"), std::string::npos) << "2 threads on a 1-CPU mask: " << refusal;
 }
 
 TEST(RunConfigTest, ResolveAppliesEnvironmentDefaultsAndTask) {
