@@ -199,8 +199,8 @@ TEST(ReportTest, TheCommittedAntGatherRowWithTheAuthorsSamplerIsRedrawn) {
   TempDir dir;
   const std::string md = RedrawCommitted(dir, "paper-ant-gather",
                                          {"ant-gather_goal_trajectories", "ant-gather_q_worker"});
-  EXPECT_NE(md.find("| ant-gather hrl | return_mean100 | 2 | 1.585 |"), std::string::npos) << md;
-  EXPECT_NE(md.find("| ant-gather cher λ=0.0100 | return_mean100 | 2 | 1.220 |"), std::string::npos)
+  EXPECT_NE(md.find("| ant-gather hrl | return_mean100 | 3 | 1.430 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| ant-gather cher λ=0.0100 | return_mean100 | 3 | 1.657 |"), std::string::npos)
       << md;
 }
 
