@@ -7,13 +7,13 @@
 
 #include "bench/child_process.h"
 #include "common/util/check.h"
-#include "coordinator/csv_table.h"
+#include "common/util/csv.h"
 #include "coordinator/train.h"
 
 namespace cher::bench {
 
 namespace fs = std::filesystem;
-using coordinator::CsvTable;
+using cher::CsvTable;
 
 ScratchDir::ScratchDir() {
   std::string pattern = (fs::temp_directory_path() / "cher-bench-runs-XXXXXX").string();

@@ -70,7 +70,11 @@ void AddRowsAtThreads(const BenchOptions& options, int threads, std::vector<Benc
   suffix += "threads";
   // a thread's CPU clock leaves out the pool's work: the threaded figures are wall time always
   BenchOptions timing = options;
-  if (threads > 1) timing.thread_cpu_time = false;
+  if (threads > 1 && timing.thread_cpu_time) {
+    std::fprintf(stderr, "cher-bench learner: the %d-thread rows are timed in wall time\n",
+                 threads);
+    timing.thread_cpu_time = false;
+  }
 
   std::fprintf(stderr, "cher-bench learner: worker_update_b128%s\n", suffix.c_str());
   rl::WorkerBatch wb;

@@ -12,6 +12,7 @@
 #include "bench/suites.h"
 #include "cher/build_info.h"
 #include "common/nn/kernels.h"
+#include "common/util/thread_pool.h"
 
 namespace cher::bench {
 namespace {
@@ -150,11 +151,12 @@ int Main(int argc, char** argv) {
   mallopt(M_MMAP_THRESHOLD, 512 << 20);
 
   std::fprintf(stderr,
-               "cher-bench: arch %s (flags '%s'), %s, %s build, nn kernels %s, 1 thread, "
+               "cher-bench: arch %s (flags '%s'), %s, %s build, nn kernels %s, %d CPU(s) in the "
+               "affinity mask, one nn thread unless a row says `_<N>threads`, "
                "min-time %.2f s, %d repetitions, medians of %s\n",
                build_info::kArch, build_info::kArchFlags, build_info::kCompiler,
-               build_info::kBuildType, nn::internal::KernelVariant(), options.min_time_s,
-               options.repetitions,
+               build_info::kBuildType, nn::internal::KernelVariant(), AvailableCpus(),
+               options.min_time_s, options.repetitions,
                options.thread_cpu_time ? "thread CPU time" : "steady_clock wall time");
   std::vector<BenchRow> rows;
   for (const Suite* suite : selected) {

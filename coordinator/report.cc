@@ -13,7 +13,7 @@
 #include <sstream>
 
 #include "common/util/check.h"
-#include "coordinator/csv_table.h"
+#include "common/util/csv.h"
 #include "coordinator/statistics.h"
 #include "coordinator/trajectory_figures.h"
 

@@ -15,8 +15,8 @@
 #include <nlohmann/json.hpp>
 
 #include "common/util/check.h"
+#include "common/util/csv.h"
 #include "common/util/process.h"
-#include "coordinator/csv_table.h"
 
 namespace cher::coordinator {
 namespace fs = std::filesystem;

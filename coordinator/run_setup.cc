@@ -13,7 +13,7 @@
 #include "common/config/toml_text.h"
 #include "common/envs/registry.h"
 #include "common/util/check.h"
-#include "coordinator/csv_table.h"
+#include "common/util/csv.h"
 
 namespace cher::coordinator {
 namespace fs = std::filesystem;

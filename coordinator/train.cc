@@ -16,9 +16,9 @@
 
 #include "common/rl/checkpoint_file.h"
 #include "common/util/check.h"
+#include "common/util/csv.h"
 #include "common/util/dir_lock.h"
 #include "common/util/process.h"
-#include "coordinator/csv_table.h"
 #include "coordinator/report.h"
 #include "coordinator/run_files.h"
 #include "coordinator/supervisor.h"

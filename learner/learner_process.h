@@ -72,7 +72,7 @@ class LearnerProcess {
   std::unique_ptr<Inbox> inbox_;
   rl::LearnerCore core_;
   ActorTable actors_;
-  CsvTable progress_, episodes_, eval_;
+  CsvAppender progress_, episodes_, eval_;
   Journal journal_;
 
   int64_t version_ = 0;  // newest published weights version (this incarnation)

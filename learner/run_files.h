@@ -1,7 +1,7 @@
 #pragma once
 /// @file
-/// The learner's files in a run directory (DESIGN.md §5): CSV tables appended row by row, the
-/// LCM-eventlog journal, and atomic checkpoint writes.
+/// The learner's files in a run directory (DESIGN.md §5): the CSV tables' columns (the tables
+/// themselves are common/util/csv.h's), the LCM-eventlog journal, and atomic checkpoint writes.
 
 #include <cstdint>
 #include <cstdio>
@@ -13,41 +13,16 @@
 #include "common/envs/env.h"
 #include "common/rl/checkpoint_file.h"
 #include "common/util/atomic_file.h"
+#include "common/util/csv.h"
 #include "common/util/process.h"
 
 struct _lcm_eventlog_t;
 
 namespace cher::learner {
 
+using cher::Cell;
 using cher::NowUtime;
 using cher::ResidentMb;
-
-/// An append-only CSV file with a fixed header; resuming a run appends to the existing file.
-class CsvTable {
- public:
-  /// Opens (or creates, writing `columns` as the header) the file at `path`.
-  /// @throws cher::Error when the file cannot be opened, or an existing header differs.
-  CsvTable(const std::string& path, std::vector<std::string> columns);
-  ~CsvTable();
-  CsvTable(const CsvTable&) = delete;
-  CsvTable& operator=(const CsvTable&) = delete;
-
-  /// Moves every row whose `column` exceeds `limit` out of the file (rewritten atomically) and
-  /// appends them to `superseded_path` (same header), so the file holds only what a run resumed
-  /// from a checkpoint at `limit` continues. @returns the rows moved.
-  /// @throws cher::Error when a file cannot be read or written, or `column` is not a column.
-  int64_t Supersede(const std::string& column, int64_t limit, const std::string& superseded_path);
-
-  /// Appends one row; @pre values.size() == columns. Numbers are written plainly.
-  void Row(const std::vector<std::string>& values);
-  void Flush();
-  const std::vector<std::string>& columns() const { return columns_; }
-
- private:
-  std::string path_;
-  std::vector<std::string> columns_;
-  std::FILE* file_ = nullptr;
-};
 
 /// episodes.csv's columns: the episode's actor, incarnation, step, return, length and success,
 /// then the task's other info values.
@@ -58,11 +33,6 @@ std::vector<std::string> EpisodeColumns(const envs::EnvSpec& task);
 /// each of the task's eval_extras (mean speed, its spread and safety interventions on the
 /// traffic tasks; apples and bombs on Ant Gather).
 std::vector<std::string> EvalColumns(const envs::EnvSpec& task);
-
-/// A number as CSV text: integers plainly, others with up to 8 significant digits.
-std::string Cell(double value);
-std::string Cell(int64_t value);
-inline std::string Cell(int value) { return Cell(static_cast<int64_t>(value)); }
 
 /// The learner's journal: an LCM eventlog (readable by lcm-logplayer and LCM's log API) of the
 /// config, every chunk it ingested, and the ingest records, in order, each followed by its seal

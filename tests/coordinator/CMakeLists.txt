@@ -11,7 +11,7 @@ set(coordinator_test_defs
   CHER_COORDINATOR="$<TARGET_FILE:cher-coordinator>")
 
 cher_add_test(coordinator_test
-  SOURCES csv_table_test.cc port_lock_test.cc run_setup_test.cc supervisor_test.cc
+  SOURCES port_lock_test.cc run_setup_test.cc supervisor_test.cc
           report_test.cc paper_settings_test.cc statistics_test.cc
   LIBS cher::coordinator cher::rl)
 cher_add_test(coordinator_process_test

@@ -10,13 +10,13 @@
 
 #include <nlohmann/json.hpp>
 
-#include "coordinator/csv_table.h"
+#include "common/util/csv.h"
 #include "tests/coordinator/test_support.h"
 
 namespace {
 
 namespace fs = std::filesystem;
-using cher::coordinator::CsvTable;
+using cher::CsvTable;
 using cher::coordinator::testing::ReadFile;
 using cher::coordinator::testing::TempDir;
 using cher::coordinator::testing::WaitUntil;

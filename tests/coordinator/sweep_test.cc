@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "common/util/check.h"
-#include "coordinator/csv_table.h"
+#include "common/util/csv.h"
 #include "coordinator/run_files.h"
 #include "tests/coordinator/test_support.h"
 

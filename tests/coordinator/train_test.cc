@@ -14,7 +14,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "coordinator/csv_table.h"
+#include "common/util/csv.h"
 #include "coordinator/status.h"
 #include "tests/coordinator/test_support.h"
 
