@@ -195,12 +195,21 @@ TEST(ReportTest, TheCommittedAntGatherRowIsRedrawnWithItsGoalTrajectories) {
 }
 
 TEST(ReportTest, TheCommittedAntGatherRowWithTheAuthorsSamplerIsRedrawn) {
-  // campaign row 2 again with h-baselines' worker sampler (seeds 0 and 1), traces committed
+  // campaign row 2 again with h-baselines' worker sampler (seeds 0, 1 and 2), traces committed
   TempDir dir;
   const std::string md = RedrawCommitted(dir, "paper-ant-gather",
                                          {"ant-gather_goal_trajectories", "ant-gather_q_worker"});
   EXPECT_NE(md.find("| ant-gather hrl | return_mean100 | 3 | 1.430 |"), std::string::npos) << md;
   EXPECT_NE(md.find("| ant-gather cher λ=0.0100 | return_mean100 | 3 | 1.657 |"), std::string::npos)
+      << md;
+}
+
+TEST(ReportTest, TheCommittedAntGatherRowWithTheAuthorsGradientIsRedrawn) {
+  // campaign row 3: CHER with cg_form = "code", 3 seeds, traces committed
+  TempDir dir;
+  const std::string md = RedrawCommitted(dir, "paper-ant-gather-code",
+                                         {"ant-gather_goal_trajectories", "ant-gather_q_worker"});
+  EXPECT_NE(md.find("| ant-gather cher λ=0.0100 | return_mean100 | 3 | 3.577 |"), std::string::npos)
       << md;
 }
 
