@@ -62,6 +62,8 @@ void AddRowsAtThreads(const BenchOptions& options, int threads, std::vector<Benc
   config.algo = rl::Algo::kCher;
   config.batch_size = 128;
   config.lambda = 0.005;
+  // the form bench/torch_learner.py writes, so both columns do the same math
+  config.cg_form = rl::CooperativeGradientForm::kPaper;
   rl::LearnerCore core(config, AntTask());
   Fill(core, 20000);
   // appended, not `"_" + to_string(…)`: GCC 12 warns falsely (-Wrestrict) on that form

@@ -81,7 +81,9 @@ struct RlConfig {
   double lambda_log_init = -4.2;        ///< ℓ₀, λ = exp(ℓ)
   float lambda_lr = 3e-4f;              ///< Adam learning rate on ℓ
   int64_t lambda_start_updates = 1000;  ///< manager critic updates before λ adapts
-  CooperativeGradientForm cg_form = CooperativeGradientForm::kPaper;
+  // The authors' form by default: the paper's λ were tuned on it and campaign row 3 found it the
+  // one that carries the effect (docs/FIDELITY.md); "paper" differentiates the theorem.
+  CooperativeGradientForm cg_form = CooperativeGradientForm::kCode;
 
   // HIRO (paper appendix D): goal candidates scored per sampled meta-period
   int hiro_candidates = 10;  ///< original, s_{t+k} − s_t, and the rest Gaussian around it

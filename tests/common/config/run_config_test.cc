@@ -53,7 +53,7 @@ horizon = 200
 contact_forces = 1
 [algo]
 delta = -12.5
-cg_form = "code"
+cg_form = "paper"
 [algo.worker]
 hidden = [64, 64]
 gamma = 0.95
@@ -71,7 +71,7 @@ episodes = 3
   EXPECT_EQ(*dut.env.horizon, 200);
   EXPECT_EQ(dut.env.params.at("contact_forces"), 1.0);
   EXPECT_EQ(*dut.algo.delta, -12.5);
-  EXPECT_EQ(dut.algo.cg_form, rl::CooperativeGradientForm::kCode);
+  EXPECT_EQ(dut.algo.cg_form, rl::CooperativeGradientForm::kPaper);  // the default is code
   EXPECT_EQ(dut.algo.worker.hidden, (std::vector<int>{64, 64}));
   EXPECT_FLOAT_EQ(dut.algo.worker.gamma, 0.95f);
   EXPECT_EQ(dut.exploration.random_steps, 100);
