@@ -1,11 +1,14 @@
 #include "common/nn/kernels.h"
 
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <memory>
 
+#include "common/nn/threads.h"
 #include "common/util/check.h"
 #include "common/util/thread_pool.h"
 
@@ -275,5 +278,27 @@ namespace cher::nn {
 
 void SetThreads(int threads) { internal::SetThreads(threads); }
 int Threads() { return internal::Threads(); }
+
+void RunSideBySide(int tasks, void (*task)(void* context, int t), void* context) {
+  CHER_DEMAND(tasks >= 0 && tasks <= kMaxSideBySideTasks);
+  ThreadPool* pool = internal::Pool().get();
+  if (pool == nullptr || tasks < 2 || tasks > pool->threads()) {
+    for (int t = 0; t < tasks; ++t) task(context, t);
+    return;
+  }
+  // a pool thread must not throw out of its loop: each task's exception waits here
+  std::array<std::exception_ptr, kMaxSideBySideTasks> errors;
+  auto guarded = [&](int t) {
+    try {
+      task(context, t);
+    } catch (...) {
+      errors[static_cast<size_t>(t)] = std::current_exception();
+    }
+  };
+  pool->Run(tasks, guarded);
+  for (const std::exception_ptr& error : errors) {
+    if (error) std::rethrow_exception(error);
+  }
+}
 
 }  // namespace cher::nn

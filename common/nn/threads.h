@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// How many threads the nn products of this process use.
+/// How many threads the nn products of this process use, and independent work beside them.
 
 namespace cher::nn {
 
@@ -14,5 +14,21 @@ void SetThreads(int threads);
 
 /// The threads the products use.
 int Threads();
+
+/// Runs task(context, t) for every t in [0, tasks) (tasks ≤ kMaxSideBySideTasks) side by side on
+/// the same threads, each task on one thread (the products inside a task run unsplit on it), and
+/// returns when all have; with fewer threads than tasks they run one after another on the caller.
+/// Meant for independent work that owns its data (the twin critics): each task's results are the
+/// same whichever thread runs it. An exception thrown by a task is rethrown here, the lowest task's
+/// first, after every task has ended.
+inline constexpr int kMaxSideBySideTasks = 8;
+void RunSideBySide(int tasks, void (*task)(void* context, int t), void* context);
+
+/// RunSideBySide for any callable taking the task's index.
+template <typename F>
+void RunSideBySide(int tasks, F& task) {
+  RunSideBySide(
+      tasks, [](void* c, int t) { (*static_cast<F*>(c))(t); }, &task);
+}
 
 }  // namespace cher::nn

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "common/nn/threads.h"
 #include "common/util/check.h"
 
 namespace cher::rl {
@@ -77,8 +78,13 @@ const nn::Matrix& Td3::TargetValues(const nn::Matrix& reward, const nn::Matrix& 
     }
   }
   Concat(next_state, next_action_, &critic_in_);
-  target_ = critic1_target_.Forward(critic_in_);
-  target_ = target_.cwiseMin(critic2_target_.Forward(critic_in_));
+  // the twin targets side by side, each net's buffers its own
+  const nn::Matrix* q[2] = {nullptr, nullptr};
+  auto forward = [&](int t) {
+    q[t] = &(t == 0 ? critic1_target_ : critic2_target_).Forward(critic_in_);
+  };
+  nn::RunSideBySide(2, forward);
+  target_ = q[0]->cwiseMin(*q[1]);
   target_ = reward + config_.gamma * not_done.cwiseProduct(target_);
   return target_;
 }
@@ -89,30 +95,32 @@ CriticStats Td3::UpdateCritics(const nn::Matrix& state, const nn::Matrix& action
   const int batch = static_cast<int>(state.cols());
   TargetValues(reward, next_state, not_done, rng);
   Concat(state, action, &critic_in_);
-  CriticStats stats;
   const float d = config_.huber_delta;
-  struct Level {
-    nn::Mlp* net;
-    nn::Adam* opt;
-    const char* which;
-  };
-  for (const Level& level :
-       {Level{&critic1_, &critic1_opt_, "critic 1"}, Level{&critic2_, &critic2_opt_, "critic 2"}}) {
-    const nn::Matrix& q = level.net->Forward(critic_in_);
-    grad_q_.resize(1, batch);
-    double loss = 0.0;
+  // the twin critics side by side: each owns its net, optimizer and gradient buffer, so either
+  // thread computes the same bits
+  double loss[2] = {0.0, 0.0};
+  float q_mean = 0.f;
+  auto update = [&](int t) {
+    nn::Mlp& net = t == 0 ? critic1_ : critic2_;
+    nn::Matrix& grad_q = critic_grad_q_[t];
+    const nn::Matrix& q = net.Forward(critic_in_);
+    grad_q.resize(1, batch);
     for (int j = 0; j < batch; ++j) {
       const float x = q(0, j) - target_(0, j);
-      loss += Huber(x, d);
-      grad_q_(0, j) = HuberGrad(x, d) / static_cast<float>(batch);
+      loss[t] += Huber(x, d);
+      grad_q(0, j) = HuberGrad(x, d) / static_cast<float>(batch);
     }
-    if (level.net == &critic1_) stats.q_mean = q.mean();
-    stats.loss += loss / batch;
-    level.net->ZeroGrad();
-    level.net->Backward(grad_q_, nn::kParamGrads);
-    CheckFinite(*level.net, level.which);
-    level.opt->Step(level.net->grads(), level.net->params());
-  }
+    if (t == 0) q_mean = q.mean();
+    net.ZeroGrad();
+    net.Backward(grad_q, nn::kParamGrads);
+    CheckFinite(net, t == 0 ? "critic 1" : "critic 2");
+    (t == 0 ? critic1_opt_ : critic2_opt_).Step(net.grads(), net.params());
+  };
+  nn::RunSideBySide(2, update);
+  CriticStats stats;
+  stats.q_mean = q_mean;
+  stats.loss += loss[0] / batch;
+  stats.loss += loss[1] / batch;
   return stats;
 }
 
@@ -139,9 +147,16 @@ void Td3::ApplyActorGrads() {
 }
 
 void Td3::UpdateTargets() {
-  nn::PolyakUpdate(actor_, config_.tau, &actor_target_);
-  nn::PolyakUpdate(critic1_, config_.tau, &critic1_target_);
-  nn::PolyakUpdate(critic2_, config_.tau, &critic2_target_);
+  // on the threads that updated each critic, where its parameters are in cache
+  auto polyak = [&](int t) {
+    if (t == 0) {
+      nn::PolyakUpdate(actor_, config_.tau, &actor_target_);
+      nn::PolyakUpdate(critic1_, config_.tau, &critic1_target_);
+    } else {
+      nn::PolyakUpdate(critic2_, config_.tau, &critic2_target_);
+    }
+  };
+  nn::RunSideBySide(2, polyak);
 }
 
 void Td3::CheckFinite(const nn::Mlp& net, const char* which) const {

@@ -91,6 +91,7 @@ class Td3 {
   nn::Adam actor_opt_, critic1_opt_, critic2_opt_;
   // workspaces, kept alive between updates
   nn::Matrix next_action_, critic_in_, target_, grad_q_;
+  nn::Matrix critic_grad_q_[2];  // each twin critic's loss gradient, apart so they run side by side
 };
 
 /// Writes / restores an Mlp's parameters and an Adam's state (shared with other levels).

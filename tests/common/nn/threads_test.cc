@@ -95,6 +95,52 @@ TEST(NnThreadsTest, ProductsAreBitIdenticalAtOneTwoAndThreeThreads) {
   }
 }
 
+TEST(NnThreadsTest, SideBySideTasksRunOnceEachWithTheirProductsUnsplit) {
+  for (int threads : {1, 2, 3}) {
+    SetThreads(threads);
+    // a task's products, split or not, give the same bits; the task's net is its own
+    const MlpShape shape = Critic(45, {300, 97});
+    Rng rng(5);
+    Mlp nets[2] = {Mlp(shape), Mlp(shape)};
+    for (Mlp& net : nets) net.Initialize(rng);
+    const Matrix x = Matrix::Constant(45, 128, 0.25f);
+    std::atomic<int> runs[2] = {0, 0};
+    Matrix out[2];
+    auto task = [&](int t) {
+      runs[t].fetch_add(1);
+      out[t] = nets[t].Forward(x);
+    };
+    RunSideBySide(2, task);
+    EXPECT_EQ(runs[0].load(), 1) << threads << " threads";
+    EXPECT_EQ(runs[1].load(), 1) << threads << " threads";
+    SetThreads(1);
+    for (int t = 0; t < 2; ++t) {
+      const Matrix alone = nets[t].Forward(x);
+      EXPECT_EQ(std::memcmp(alone.data(), out[t].data(), alone.size() * sizeof(float)), 0)
+          << "task " << t << " at " << threads << " threads";
+    }
+  }
+}
+
+TEST(NnThreadsTest, ASideBySideTasksExceptionReachesTheCallerAfterEveryTaskEnded) {
+  for (int threads : {1, 2}) {
+    SetThreads(threads);
+    std::atomic<int> finished{0};
+    auto task = [&](int t) {
+      if (t == 1) throw Error("task 1 failed");
+      finished.fetch_add(1);
+    };
+    try {
+      RunSideBySide(2, task);
+      ADD_FAILURE() << "no exception at " << threads << " threads";
+    } catch (const Error& e) {
+      EXPECT_STREQ(e.what(), "task 1 failed");
+    }
+    EXPECT_EQ(finished.load(), 1) << threads << " threads";
+  }
+  SetThreads(1);
+}
+
 TEST(NnThreadsTest, ThreadCountsBelowOneAreRefused) {
   EXPECT_THROW(SetThreads(0), Error);
   EXPECT_THROW(SetThreads(-2), Error);
