@@ -6,8 +6,25 @@
 
 #include "actor/actor_process.h"
 #include "actor/trace.h"
+#include "actor/video.h"
 #include "common/config/run_config.h"
 #include "common/util/process.h"
+
+namespace {
+
+// A command that replays a trained policy: 0 when it wrote its files, 1 with its error.
+template <typename F>
+int RunReplay(const char* flag, F&& write) {
+  try {
+    write();
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "cher-actor %s: %s\n", flag, e.what());
+    return 1;
+  }
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"cher-actor: steps a simulator with the newest weights, publishes transitions"};
@@ -15,6 +32,8 @@ int main(int argc, char** argv) {
   int actor_id = 0;
   bool eval = false;
   cher::actor::TraceOptions trace;
+  cher::actor::VideoOptions video;
+  std::string checkpoint;
   auto* config_opt = app.add_option("--config", config_path, "the run's resolved config.toml");
   app.add_option("--actor-id", actor_id, "training actor index, 0-based")->check(CLI::Range(0, 63));
   app.add_flag("--eval", eval, "be the evaluation actor (deterministic, pinned versions)");
@@ -24,9 +43,28 @@ int main(int argc, char** argv) {
       "policy per target (path and goals; the ring's space-time samples beside all-human)");
   app.add_option("--trace-out", trace.out_dir, "with --trace: the folder instead of trajectories/")
       ->needs(trace_opt);
-  app.add_option("--checkpoint", trace.checkpoint,
-                 "with --trace: this checkpoint file instead of the newest good one")
-      ->needs(trace_opt);
+  auto* video_opt = app.add_option(
+      "--video", video.run_dir,
+      "render one deterministic evaluation episode of RUN_DIR's checkpointed policy (MuJoCo "
+      "tasks; the manager's goal red, the target green) into --out");
+  app.add_option("--out", video.out, "with --video: FILE.mp4, FILE.gif, or FILE.png (last frame)")
+      ->needs(video_opt);
+  app.add_option("--target", video.target,
+                 "with --video: X,Y, one of the task's evaluation targets (default: its first)")
+      ->needs(video_opt);
+  app.add_option("--width", video.width, "with --video: pixels (default 480)")
+      ->needs(video_opt)
+      ->check(CLI::Range(16, 640));
+  app.add_option("--height", video.height, "with --video: pixels (default 360)")
+      ->needs(video_opt)
+      ->check(CLI::Range(16, 480));
+  app.add_option("--max-steps", video.max_steps, "with --video: show at most N steps (0: all)")
+      ->needs(video_opt)
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--checkpoint", checkpoint,
+                 "with --trace or --video: this checkpoint file instead of the newest good one");
+  video_opt->excludes(trace_opt);
+  config_opt->excludes(video_opt);
   app.add_option("--space-time-every", trace.space_time_every,
                  "with --trace on the ring: sample every N steps (default 5, 1 s)")
       ->needs(trace_opt);
@@ -36,17 +74,15 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return e.get_exit_code() == 0 ? app.exit(e) : (app.exit(e), 2);
   }
-  if (trace_opt->count() > 0) {
-    try {
-      cher::actor::WriteTraces(trace);
-      return 0;
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "cher-actor --trace: %s\n", e.what());
-      return 1;
-    }
+  if (!checkpoint.empty() && trace_opt->count() == 0 && video_opt->count() == 0) {
+    std::fprintf(stderr, "cher-actor: --checkpoint needs --trace or --video\n");
+    return 2;
   }
+  trace.checkpoint = video.checkpoint = checkpoint;
+  if (video_opt->count() > 0) return RunReplay("--video", [&] { cher::actor::WriteVideo(video); });
+  if (trace_opt->count() > 0) return RunReplay("--trace", [&] { cher::actor::WriteTraces(trace); });
   if (config_path.empty()) {
-    std::fprintf(stderr, "cher-actor: --config (or --trace RUN_DIR) is required\n");
+    std::fprintf(stderr, "cher-actor: --config (or --trace / --video RUN_DIR) is required\n");
     return 2;
   }
   cher::DieWithParent();

@@ -1,5 +1,7 @@
 #include "actor/trace.h"
 
+#include "actor/checkpointed_policy.h"
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -27,41 +29,6 @@
 namespace cher::actor {
 namespace {
 namespace fs = std::filesystem;
-
-struct CheckpointedPolicy {
-  WeightsVersion weights;
-  int64_t steps = 0;
-  std::string path;
-};
-
-// the acting networks of the newest checkpoint that passes its checksums (or of `checkpoint`)
-CheckpointedPolicy LoadPolicy(const config::RunConfig& config, const std::string& run_dir,
-                              const std::string& checkpoint) {
-  const rl::CheckpointPaths paths(run_dir);
-  const std::vector<std::string> candidates =
-      checkpoint.empty() ? std::vector<std::string>{paths.latest, paths.previous}
-                         : std::vector<std::string>{checkpoint};
-  std::string refusals;
-  for (const std::string& path : candidates) {
-    if (!fs::exists(path)) {
-      refusals += "\n  " + path + ": no such file";
-      continue;
-    }
-    std::optional<rl::CheckpointFile> file;
-    try {
-      file = rl::CheckpointFile::Read(path);
-    } catch (const Error& e) {
-      refusals += std::string("\n  ") + e.what();
-      continue;
-    }
-    rl::LearnerCore core(config.algo, config::TaskOf(config));
-    ViewStream in(file->core());
-    core.Load(in);
-    return {core.PolicyWeights(), core.metrics().steps, path};
-  }
-  CHER_THROW_UNLESS(false, "no usable checkpoint for ", run_dir, ":", refusals);
-  return {};
-}
 
 std::string Number(double v) {
   if (!std::isfinite(v)) return "nan";

@@ -1,6 +1,7 @@
 // The MuJoCo half of the "envs" benchmark suite: each MuJoCo environment's step rate beside the
 // bare frame_skip × mj_step rate of the same model doing the same physics (DESIGN.md §4, §7). The
-// cher-bench binary links cher::envs and cher::envs_mujoco for it.
+// cher-bench binary links cher::envs and cher::envs_mujoco for it. Then the cost of a rendered
+// frame per step.
 #include <algorithm>
 #include <cstdio>
 #include <string>
@@ -8,9 +9,12 @@
 
 #include "bench/bench_row.h"
 #include "bench/suites.h"
+#include "bench/timing.h"
 #include "common/envs/mujoco/mujoco_environment.h"
+#include "common/envs/mujoco/renderer.h"
 #include "common/envs/mujoco/step_replay.h"
 #include "common/envs/registry.h"
+#include "common/util/rng.h"
 
 namespace cher::bench {
 namespace {
@@ -18,6 +22,48 @@ namespace {
 double Median(std::vector<double> values) {
   std::sort(values.begin(), values.end());
   return values[values.size() / 2];
+}
+
+// Environment steps/s with uniform random actions, a frame rendered after each step or not.
+double StepsPerSecond(envs::MujocoEnvironment& env, envs::OffscreenRenderer* renderer,
+                      const BenchOptions& options) {
+  const envs::EnvSpec& spec = env.spec();
+  envs::Observation obs = envs::Observation::For(spec);
+  Rng rng(3);
+  env.Reset(1, &obs);
+  std::vector<double> action(spec.action_low.size());
+  uint64_t checksum = 0;
+  const double s = MedianSecondsPerCall(options, [&] {
+    for (size_t i = 0; i < action.size(); ++i) {
+      action[i] = rng.Uniform(spec.action_low[i], spec.action_high[i]);
+    }
+    const envs::StepOutcome out = env.Step(action, &obs);
+    if (out.done || out.truncated) env.Reset(rng.NextU64(), &obs);
+    if (renderer != nullptr) checksum += renderer->Render({})[0];
+  });
+  if (checksum == 1) std::fprintf(stderr, " ");  // keeps the frames from being optimised away
+  return 1.0 / s;
+}
+
+// env_step_rendered_<name>_480x360: ours = environment steps/s with a 480 × 360 frame rendered
+// by MuJoCo on OSMesa after every step (what `cher-inspect video` does), reference = the same
+// steps without frames; the ratio is the share of the step rate left with images.
+std::vector<BenchRow> RunRenderRows(const BenchOptions& options) {
+  std::vector<BenchRow> rows;
+  for (const char* name : {"point-maze", "ant-maze"}) {
+    const auto env = envs::MakeEnvironment(name);
+    auto& mujoco_env = dynamic_cast<envs::MujocoEnvironment&>(*env);
+    envs::OffscreenRenderer renderer(&mujoco_env, 480, 360);
+    BenchRow row;
+    row.name = std::string("env_step_rendered_") + name + "_480x360";
+    row.reference = StepsPerSecond(mujoco_env, nullptr, options);
+    row.ours = StepsPerSecond(mujoco_env, &renderer, options);
+    row.unit = Unit::kPerS;
+    std::fprintf(stderr, "envs: %s %.0f steps/s with a frame each, %.0f without\n", name, row.ours,
+                 *row.reference);
+    rows.push_back(row);
+  }
+  return rows;
 }
 
 }  // namespace
@@ -53,6 +99,7 @@ std::vector<BenchRow> RunMujocoSuite(const BenchOptions& options) {
                  replay.last_replays_matched() ? "" : ", TRAJECTORIES DIFFER");
     rows.push_back(row);
   }
+  for (const BenchRow& row : RunRenderRows(options)) rows.push_back(row);
   return rows;
 }
 

@@ -31,17 +31,28 @@ target_link_libraries(cher_lcm INTERFACE ${CHER_LCM_LIBRARY})
 target_include_directories(cher_lcm INTERFACE ${CHER_LCM_INCLUDE_DIR})
 add_library(cher::lcm ALIAS cher_lcm)
 
+# cher_system_library(NAME LIBRARY HEADER MESSAGE): the interface target cher::NAME for a system
+# library found by its file and one header, or a fatal error saying which Debian package holds it.
+function(cher_system_library name library header message)
+  string(TOUPPER "${name}" upper)
+  find_library(CHER_${upper}_LIBRARY ${library})
+  find_path(CHER_${upper}_INCLUDE_DIR ${header})
+  if(NOT CHER_${upper}_LIBRARY OR NOT CHER_${upper}_INCLUDE_DIR)
+    message(FATAL_ERROR "${message} (deploy/cher does this when run as root)")
+  endif()
+  add_library(cher_${name} INTERFACE)
+  target_link_libraries(cher_${name} INTERFACE ${CHER_${upper}_LIBRARY})
+  target_include_directories(cher_${name} INTERFACE ${CHER_${upper}_INCLUDE_DIR})
+  add_library(cher::${name} ALIAS cher_${name})
+endfunction()
+
 # libsumo (SUMO's in-process C++ API) from the sumo package.
-find_library(CHER_SUMO_LIBRARY sumocpp)
-find_path(CHER_SUMO_INCLUDE_DIR libsumo/Simulation.h)
-if(NOT CHER_SUMO_LIBRARY OR NOT CHER_SUMO_INCLUDE_DIR)
-  message(FATAL_ERROR "libsumo (libsumocpp.so and /usr/include/libsumo) not found: install the "
-                      "Debian package 'sumo' (deploy/cher does this when run as root)")
-endif()
-add_library(cher_sumo INTERFACE)
-target_link_libraries(cher_sumo INTERFACE ${CHER_SUMO_LIBRARY})
-target_include_directories(cher_sumo INTERFACE ${CHER_SUMO_INCLUDE_DIR})
-add_library(cher::sumo ALIAS cher_sumo)
+cher_system_library(sumo sumocpp libsumo/Simulation.h
+  "libsumo (libsumocpp.so and /usr/include/libsumo) not found: install the Debian package 'sumo'")
 
 # Java (for the lcm-spy types jar) is optional.
 find_package(Java COMPONENTS Development QUIET)
+
+# Headless rendering (the videos of trained policies): Mesa's off-screen GL, no X server, no GPU
+cher_system_library(osmesa OSMesa GL/osmesa.h
+  "OSMesa not found: install the Debian package 'libosmesa6-dev'")

@@ -1,10 +1,14 @@
 // cher-inspect: live view of a run's LCM traffic, LCM log summaries and exports, parameter hashes.
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <exception>
 #include <filesystem>
 #include <iostream>
+#include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -24,10 +28,25 @@ int Fail(int code, const std::string& message) {
   return code;
 }
 
+// Runs cher-actor, which sits beside this binary, in place of this process.
+int RunActor(const std::vector<std::string>& args) {
+  std::error_code error;
+  const fs::path self = fs::read_symlink("/proc/self/exe", error);
+  if (error) return Fail(1, "cannot find this binary's folder: " + error.message());
+  const std::string actor = (self.parent_path() / "cher-actor").string();
+  std::vector<char*> argv = {const_cast<char*>(actor.c_str())};
+  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  ::execv(actor.c_str(), argv.data());
+  return Fail(1, "cannot run " + actor + ": " + std::strerror(errno));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"cher-inspect: watch a run live, read LCM logs and journals, hash parameters"};
+  CLI::App app{
+      "cher-inspect: watch a run live, read LCM logs and journals, hash parameters, render "
+      "videos"};
   app.require_subcommand(1);
 
   std::string live_url, live_run;
@@ -65,12 +84,40 @@ int main(int argc, char** argv) {
   params->add_option("--config", ckpt_config,
                      "its resolved config.toml (default: the run directory's, two folders up)");
 
+  std::string video_run, video_out, video_checkpoint, video_target;
+  int video_width = 480, video_height = 360, video_max_steps = 0;
+  CLI::App* video = app.add_subcommand(
+      "video",
+      "render one deterministic evaluation episode of a run's checkpointed policy (MuJoCo tasks; "
+      "runs cher-actor --video, which links the simulator and the renderer)");
+  video->add_option("RUN", video_run, "a run directory")->required();
+  video->add_option("--out", video_out, "FILE.mp4, FILE.gif, or FILE.png (the last frame)")
+      ->required();
+  video->add_option("--checkpoint", video_checkpoint,
+                    "a checkpoint file instead of the newest good one");
+  video->add_option("--target", video_target,
+                    "X,Y: one of the task's evaluation targets (default: its first)");
+  video->add_option("--width", video_width, "pixels (default 480)")->check(CLI::Range(16, 640));
+  video->add_option("--height", video_height, "pixels (default 360)")->check(CLI::Range(16, 480));
+  video->add_option("--max-steps", video_max_steps, "show at most N steps (0: all)")
+      ->check(CLI::NonNegativeNumber);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return e.get_exit_code() == 0 ? app.exit(e) : (app.exit(e), 2);
   }
 
+  if (*video) {
+    std::vector<std::string> args = {"--video",     video_run,
+                                     "--out",       video_out,
+                                     "--width",     std::to_string(video_width),
+                                     "--height",    std::to_string(video_height),
+                                     "--max-steps", std::to_string(video_max_steps)};
+    if (!video_checkpoint.empty()) args.insert(args.end(), {"--checkpoint", video_checkpoint});
+    if (!video_target.empty()) args.insert(args.end(), {"--target", video_target});
+    return RunActor(args);
+  }
   try {
     if (*live) {
       if (live_url.empty() == live_run.empty()) return Fail(2, "live needs one of --url or --run");

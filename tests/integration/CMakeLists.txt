@@ -28,4 +28,4 @@ add_dependencies(durability_test cher-learner cher-actor cher-inspect cher-coord
 cher_add_test(trace_test SOURCES trace_test.cc test_run.cc
   LIBS cher::config cher::envs cher::rl cher::transport nlohmann_json::nlohmann_json TIMEOUT 180)
 target_compile_definitions(trace_test PRIVATE CHER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
-add_dependencies(trace_test cher-actor cher-coordinator)
+add_dependencies(trace_test cher-actor cher-coordinator cher-inspect)

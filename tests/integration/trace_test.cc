@@ -1,5 +1,6 @@
-// cher-actor --trace (DESIGN.md §5 trajectories/) and the report's figures drawn from it: a
-// checkpoint written by the learning core, the real binary, the real point-maze and ring.
+// cher-actor --trace (DESIGN.md §5 trajectories/) and the report's figures drawn from it, and
+// cher-inspect video: a checkpoint written by the learning core, the real binaries, the real
+// point-maze and ring.
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -168,6 +169,60 @@ TEST(TraceTest, RingWritesTheSpaceTimeOfThePolicyBesideTheAllHumanRing) {
       RunCommand(kBin + "/cher-coordinator report " + run.run_dir() + " 2>&1", &code);
   ASSERT_EQ(code, 0) << report;
   EXPECT_TRUE(fs::exists(run.run_dir() + "/report/space_time.png")) << report;
+}
+
+// `cher-inspect video`, through the cher-actor --video it runs: the encoded files are what their
+// extensions say (ffmpeg's own probe counts the frames), and wrong requests are refused plainly
+TEST(VideoTest, APointMazeEpisodeBecomesAnMp4AGifAndAStill) {
+  TestRun run(SmallPointMazeConfig(1000));
+  WriteCheckpoint(run, rl::CheckpointPaths(run.run_dir()).latest);
+  const std::string dir = run.run_dir() + "/video";
+  fs::create_directories(dir);
+  int code = -1;
+  for (const std::string file : {"episode.mp4", "episode.gif", "last.png"}) {
+    const std::string out =
+        RunCommand(kBin + "/cher-inspect video " + run.run_dir() + " --out " + dir + "/" + file +
+                       " --target 4,4 --max-steps 12 --width 64 --height 48 2>&1",
+                   &code);
+    ASSERT_EQ(code, 0) << out;
+    EXPECT_NE(out.find("12 frames"), std::string::npos) << out;
+    EXPECT_NE(out.find("target (4, 4)"), std::string::npos) << out;
+  }
+  const std::string frames = RunCommand(
+      "ffprobe -v error -count_frames -show_entries stream=nb_read_frames,width,height -of "
+      "csv=p=0 " +
+          dir + "/episode.mp4",
+      &code);
+  ASSERT_EQ(code, 0) << frames;
+  EXPECT_EQ(frames, "64,48,12\n");
+  EXPECT_EQ(ReadText(dir + "/episode.gif").substr(0, 6), "GIF89a");
+  EXPECT_EQ(ReadText(dir + "/last.png").substr(1, 3), "PNG");
+}
+
+TEST(VideoTest, AWrongTargetAnUnknownFormatAndARingRunAreRefused) {
+  TestRun run(SmallPointMazeConfig(1000));
+  WriteCheckpoint(run, rl::CheckpointPaths(run.run_dir()).latest);
+  int code = -1;
+  std::string out = RunCommand(kBin + "/cher-inspect video " + run.run_dir() + " --out " +
+                                   run.run_dir() + "/a.mp4 --target 3,3 2>&1",
+                               &code);
+  EXPECT_EQ(code, 1);
+  EXPECT_NE(out.find("--target 3,3 is not an evaluation target of point-maze; its targets: 4,0 "
+                     "4,4 0,4"),
+            std::string::npos)
+      << out;
+  out = RunCommand(
+      kBin + "/cher-inspect video " + run.run_dir() + " --out " + run.run_dir() + "/a.avi 2>&1",
+      &code);
+  EXPECT_EQ(code, 1);
+  EXPECT_NE(out.find("the extension must be .mp4, .gif or .png"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(run.run_dir() + "/a.avi"));
+  TestRun ring("[run]\nenv = \"ring\"\nalgo = \"hrl\"\nseed = 3\nsteps = 1000\n");
+  out = RunCommand(
+      kBin + "/cher-inspect video " + ring.run_dir() + " --out " + ring.run_dir() + "/a.mp4 2>&1",
+      &code);
+  EXPECT_EQ(code, 1);
+  EXPECT_NE(out.find("--video draws the MuJoCo tasks; ring is not one"), std::string::npos) << out;
 }
 
 }  // namespace

@@ -27,6 +27,11 @@ cher_add_library(envs_mujoco
   PUBLIC_DEPS cher::envs_core
   PRIVATE_DEPS cher::util mujoco::mujoco)
 
+# MuJoCo's renderer on an off-screen Mesa context, for videos: apart, so the trainers do not link GL.
+cher_add_library(envs_mujoco_render SOURCES renderer.cc
+  PUBLIC_DEPS cher::envs_mujoco
+  PRIVATE_DEPS cher::util mujoco::mujoco cher::osmesa)
+
 # Draws a layout for docs/ENVIRONMENTS.md: cher-env-plot NAME OUT.png | gnuplot
 add_executable(cher-env-plot layout_plot_main.cc)
 target_link_libraries(cher-env-plot PRIVATE cher::envs cher::envs_mujoco mujoco::mujoco)

@@ -70,6 +70,9 @@ class MujocoEnvironment : public Environment {
   void SetStateForTest(std::span<const double> qpos, std::span<const double> qvel,
                        Observation* obs);
 
+ private:
+  friend class OffscreenRenderer;  // draws the live simulator state
+
  protected:
   /// `params` holds every option the task knows with its default; `options.params` may override
   /// them. @throws cher::Error naming an unknown key and listing the known ones, or for a bad

@@ -11,3 +11,6 @@ cher_add_test(envs_mujoco_test
     raw_stepper_test.cc
     step_replay_test.cc
   LIBS cher::envs_mujoco cher_envs_conformance cher::util mujoco::mujoco)
+
+cher_add_test(envs_render_test SOURCES renderer_test.cc
+  LIBS cher::envs_mujoco_render cher::envs_mujoco cher::util)

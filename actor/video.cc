@@ -1,0 +1,171 @@
+#include "actor/video.h"
+
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <sstream>
+#include <vector>
+
+#include "actor/checkpointed_policy.h"
+#include "common/config/run_config.h"
+#include "common/envs/mujoco/mujoco_environment.h"
+#include "common/envs/mujoco/renderer.h"
+#include "common/envs/registry.h"
+#include "common/rl/policy.h"
+#include "common/rl/rollout.h"
+#include "common/util/check.h"
+#include "common/util/rng.h"
+
+namespace cher::actor {
+namespace {
+namespace fs = std::filesystem;
+
+// the index of "X,Y" among the task's evaluation targets (0 for ""); the message lists them
+int TargetIndex(const envs::EnvSpec& spec, const std::string& target) {
+  if (target.empty()) return spec.eval_targets.empty() ? -1 : 0;
+  std::string known;
+  for (size_t i = 0; i < spec.eval_targets.size(); ++i) {
+    const auto& t = spec.eval_targets[i];
+    std::ostringstream name;
+    name << t[0] << "," << t[1];
+    if (name.str() == target) return static_cast<int>(i);
+    known += ' ';
+    known += name.str();
+  }
+  CHER_THROW_UNLESS(false, "--target ", target, " is not an evaluation target of ", spec.name,
+                    known.empty() ? " (it has none)" : "; its targets:" + known);
+  return -1;
+}
+
+// ffmpeg reading raw RGB frames on its standard input; the extension of `out` picks the format
+class Encoder {
+ public:
+  Encoder(const std::string& out, int width, int height, double fps) {
+    CHER_THROW_UNLESS(std::system("command -v ffmpeg >/dev/null 2>&1") == 0,
+                      "ffmpeg is not installed; it encodes the video (apt-get install ffmpeg)");
+    const std::string ext = fs::path(out).extension().string();
+    std::string format;
+    if (ext == ".mp4") {
+      format = "-c:v libx264 -pix_fmt yuv420p -crf 23";
+    } else if (ext == ".gif") {
+      format = "-vf \"split[a][b];[a]palettegen[p];[b][p]paletteuse\"";
+    } else if (ext == ".png") {
+      format = "-update 1 -frames:v 1";  // overwritten by every frame: the last one stays
+    } else {
+      CHER_THROW_UNLESS(false, "--out ", out, ": the extension must be .mp4, .gif or .png");
+    }
+    std::ostringstream command;
+    command << "ffmpeg -loglevel error -y -f rawvideo -pix_fmt rgb24 -s " << width << "x" << height
+            << " -r " << fps << " -i - " << format << " '" << out << "'";
+    still_ = ext == ".png";
+    pipe_ = ::popen(command.str().c_str(), "w");
+    CHER_THROW_UNLESS(pipe_ != nullptr, "cannot start ffmpeg");
+  }
+  ~Encoder() {
+    if (pipe_ != nullptr) ::pclose(pipe_);
+  }
+  // a still keeps only the newest frame, handed over at Finish
+  void Add(const std::vector<uint8_t>& rgb) {
+    if (still_) {
+      last_ = rgb;
+      return;
+    }
+    Write(rgb);
+  }
+  void Finish() {
+    if (still_ && !last_.empty()) Write(last_);
+    const int status = ::pclose(pipe_);
+    pipe_ = nullptr;
+    CHER_THROW_UNLESS(WIFEXITED(status) && WEXITSTATUS(status) == 0, "ffmpeg failed (exit status ",
+                      status, ")");
+  }
+
+ private:
+  void Write(const std::vector<uint8_t>& rgb) {
+    CHER_THROW_UNLESS(std::fwrite(rgb.data(), 1, rgb.size(), pipe_) == rgb.size(),
+                      "ffmpeg stopped reading frames");
+  }
+  FILE* pipe_ = nullptr;
+  bool still_ = false;
+  std::vector<uint8_t> last_;
+};
+
+}  // namespace
+
+void WriteVideo(const VideoOptions& options) {
+  CHER_THROW_UNLESS(!options.out.empty(), "--video needs --out FILE (.mp4, .gif or .png)");
+  CHER_THROW_UNLESS(options.max_steps >= 0, "--max-steps must be >= 0, got ", options.max_steps);
+  const fs::path config_path = fs::path(options.run_dir) / "config.toml";
+  CHER_THROW_UNLESS(fs::exists(config_path), options.run_dir,
+                    " is not a run directory (no config.toml)");
+  const config::RunConfig config = config::LoadRunConfig(config_path.string());
+  const rl::TaskSpec task = config::TaskOf(config);
+  auto env = envs::MakeEnvironment(config.run.env, config.env);
+  auto* mujoco = dynamic_cast<envs::MujocoEnvironment*>(env.get());
+  CHER_THROW_UNLESS(mujoco != nullptr, "--video draws the MuJoCo tasks; ", config.run.env,
+                    " is not one");
+  const envs::EnvSpec& spec = env->spec();
+  const int target = TargetIndex(spec, options.target);
+  const CheckpointedPolicy loaded = LoadPolicy(config, options.run_dir, options.checkpoint);
+  rl::ActingPolicy policy(config.algo, task, config.exploration);
+  policy.SetWeights(loaded.weights);
+  env->SetEvalTarget(target);
+  envs::OffscreenRenderer renderer(mujoco, options.width, options.height);
+  // the episode is the run's first evaluation episode of that target, as --trace's
+  Rng rng(config.run.seed, rl::kEvalStream);
+  uint64_t seed = 0;
+  for (int t = 0; t <= std::max(target, 0); ++t) {
+    seed = rng.NextU64();
+    if (t < std::max(target, 0)) {
+      for (int e = 1; e < config.eval.episodes; ++e) rng.NextU64();
+    }
+  }
+  const double fps = 1.0 / renderer.seconds_per_step();
+  Encoder encoder(options.out, options.width, options.height, fps);
+  const bool relative = spec.goal_mode == envs::GoalMode::kRelative;
+  const int gx = spec.goal_dim() ? spec.goal_indices[0] : 0;
+  const int gy = spec.goal_dim() ? spec.goal_indices[1] : 1;
+  std::vector<envs::SceneMarker> markers;
+  int frames = 0;
+  rl::EvaluationRollout rollout(env.get(), &policy);
+  const rl::RolloutEpisode episode = rollout.Run(seed, rng, [&](const rl::RolloutStep& s) {
+    if (options.max_steps > 0 && s.t >= options.max_steps) return;
+    markers.clear();
+    if (target >= 0) {
+      envs::SceneMarker goal;
+      goal.x = spec.eval_targets[target][0];
+      goal.y = spec.eval_targets[target][1];
+      goal.radius = 0.8;
+      goal.rgba[0] = 0.1f, goal.rgba[1] = 0.9f, goal.rgba[2] = 0.2f, goal.rgba[3] = 0.7f;
+      markers.push_back(goal);
+    }
+    if (s.goal.size() >= 2) {
+      // the goal the manager set, in the plane (relative goals from where the agent is)
+      envs::SceneMarker goal;
+      goal.x = s.goal[0] + (relative ? s.observation[gx] : 0.0);
+      goal.y = s.goal[1] + (relative ? s.observation[gy] : 0.0);
+      goal.z = 0.5;
+      goal.radius = 0.4;
+      markers.push_back(goal);
+    }
+    encoder.Add(renderer.Render(markers));
+    ++frames;
+  });
+  encoder.Finish();
+  std::ostringstream where;
+  if (target >= 0) {
+    where << ", target (" << spec.eval_targets[target][0] << ", " << spec.eval_targets[target][1]
+          << ")";
+  }
+  std::printf(
+      "%s: %d frames at %.0f fps, %dx%d, policy of step %lld (%s), return %.3f over %d "
+      "steps%s\n",
+      options.out.c_str(), frames, fps, options.width, options.height,
+      static_cast<long long>(loaded.steps), loaded.path.c_str(), episode.ret, episode.length,
+      where.str().c_str());
+}
+
+}  // namespace cher::actor
