@@ -347,6 +347,16 @@ std::string WriteReport(const std::string& dir) {
     md << "## " << env << "\n\n";
     add("eval_success", "evaluation success rate", "success rate",
         GroupCurves(groups, data_dir, "eval.csv", "success_rate", true), {});
+    // one panel per target where there are several (the paper's Ant Maze figures)
+    const std::vector<std::vector<double>>& targets = groups.front().runs.front().eval_targets;
+    for (size_t t = 0; targets.size() > 1 && t < targets.size(); ++t) {
+      std::string column = "success_t";
+      column += std::to_string(t);
+      std::ostringstream title;
+      title << "evaluation success at target (" << targets[t][0] << ", " << targets[t][1] << ")";
+      add("eval_" + column, title.str(), "success rate",
+          GroupCurves(groups, data_dir, "eval.csv", column.c_str(), true), {});
+    }
     add("eval_return", "evaluation return", "average return",
         GroupCurves(groups, data_dir, "eval.csv", "average_return", true), {});
     // the task's own measures (mean speed and its spread on the traffic tasks, apples and bombs

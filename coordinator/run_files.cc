@@ -103,6 +103,7 @@ RunSnapshot ReadRunSnapshot(const std::string& dir) {
   s.eval_success = eval.Last("success_rate");
   s.eval_return = eval.Last("average_return");
   s.has_success = c.task.has_success;
+  if (s.has_success) s.eval_targets = c.task.eval_targets;
   for (const std::string& name : c.task.eval_extras)
     s.eval_extras.emplace_back(name, eval.Last(name));
   for (const char* column : {"critic_loss_worker", "critic_loss_manager", "actor_loss_worker",

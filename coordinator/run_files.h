@@ -51,6 +51,8 @@ struct RunSnapshot {
   /// Cooperation settings outside the paper's grids (config::PaperRangeNotes).
   std::vector<std::string> notes;
   bool has_success = true;  ///< the task defines success (EnvSpec::has_success)
+  /// The task's evaluation targets (EnvSpec::eval_targets); eval.csv has success_t<i> for each.
+  std::vector<std::vector<double>> eval_targets;
   /// The newest eval.csv row's eval extras (EnvSpec::eval_extras), in the task's order.
   std::vector<std::pair<std::string, std::optional<double>>> eval_extras;
   /// Why the run counts as diverged (a non-finite loss or value in progress.csv, or a finished
