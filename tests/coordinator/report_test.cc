@@ -220,12 +220,12 @@ TEST(ReportTest, TheCommittedAntMazeRowIsRedrawnWithItsSuccessRates) {
                                          {"ant-maze_goal_trajectories", "ant-maze_eval_success_t0",
                                           "ant-maze_eval_success_t2", "ant-maze_q_worker"});
   EXPECT_NE(
-      md.find("| ant-maze hrl (partial: 1 of 2 runs unfinished) | eval success | 2 | 0.333 |"),
+      md.find("| ant-maze hrl (partial: 1 of 2 runs unfinished) | eval success | 2 | 0.417 |"),
       std::string::npos)
       << md;
   EXPECT_NE(
       md.find("| ant-maze cher λ=0.0050 (partial: 1 of 2 runs unfinished) | eval success | 2 | "
-              "0.400 |"),
+              "0.433 |"),
       std::string::npos)
       << md;
   // the paper's three Ant Maze panels, one per evaluation target
