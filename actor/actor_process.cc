@@ -67,6 +67,7 @@ ActorProcess::ActorProcess(const config::RunConfig& config, int actor_id, bool e
   header.context_dim = task_.shape.context_dim;
   header.goal_dim = task_.shape.goal_dim;
   header.action_dim = task_.shape.action_dim;
+  header.image_bytes = env_->spec().image_bytes();
   builder_ =
       std::make_unique<rl::ChunkBuilder>(header, env_->spec().info_names, config.actor.chunk_steps);
   last_control_time_ = last_heartbeat_ = Clock::now();
@@ -280,7 +281,7 @@ int ActorProcess::RunTraining() {
     const bool random = !weights_ || control_->learner_steps < config_.exploration.random_steps;
     const bool period_start =
         policy_.Act(obs_f.data(), ctx_f.data(), random ? rl::ActMode::kRandom : rl::ActMode::kNoisy,
-                    rng_, action_f.data());
+                    rng_, action_f.data(), obs.image.data());
     std::copy(action_f.begin(), action_f.end(), action_d.begin());
     const envs::StepOutcome out = env_->Step(action_d, &next);
     ToFloat(next.worker, &next_f);
@@ -302,6 +303,8 @@ int ActorProcess::RunTraining() {
     record.done = out.done;
     record.truncated = out.truncated;
     record.info = env_->info().data();
+    record.image = obs.image.data();
+    record.next_image = next.image.data();
     if (builder_->Add(record)) PublishChunk();
     policy_.Advance(obs_f.data(), next_f.data());
     ++episode_step;

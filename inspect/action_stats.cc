@@ -114,10 +114,12 @@ ActionStats SummarizeActions(const std::string& journal, int64_t window) {
   stats.run_id = config.run.run_id;
   stats.chunks = total;
   const envs::EnvSpec& task = config.task;
-  const rl::TaskShape shape = config::TaskOf(config).shape;
+  const rl::TaskSpec task_spec = config::TaskOf(config);
+  const rl::TaskShape& shape = task_spec.shape;
   t::Expectations expect;
   expect.run_id = config.run.run_id;
-  expect.dims = t::ExpectedDims{shape.obs_dim, shape.context_dim, shape.goal_dim, shape.action_dim};
+  expect.dims = t::ExpectedDims{shape.obs_dim, shape.context_dim, shape.goal_dim, shape.action_dim,
+                                static_cast<int32_t>(task_spec.image.size())};
   WindowSums first, last;
   last.first_chunk = std::max<int64_t>(0, total - window);
   transport::LogReader reader(journal);

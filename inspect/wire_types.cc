@@ -7,9 +7,8 @@ namespace t = cher::transport;
 
 namespace {
 
-template <typename Plain>
+template <typename Plain, typename Lcm = t::LcmType<Plain>>
 WireType Make(const char* stream) {
-  using Lcm = t::LcmType<Plain>;
   return WireType{Lcm::getTypeName(), Lcm::getHash(), stream, &t::DescribeWire<Plain>,
                   &t::ValidateWire<Plain>};
 }
@@ -19,9 +18,10 @@ WireType Make(const char* stream) {
 const std::vector<WireType>& WireTypes() {
   static const std::vector<WireType> types = {
       Make<TransitionChunk>("TRANSITIONS"), Make<WeightsFragment>("WEIGHTS"),
-      Make<EpisodeSummary>("EPISODES"),     Make<Metrics>("METRICS"),
-      Make<Heartbeat>("HEARTBEAT"),         Make<Control>("CONTROL"),
-      Make<IngestRecord>("INGEST"),         Make<ConfigMessage>("CONFIG")};
+      Make<EpisodeSummary>("EPISODES"), Make<Metrics>("METRICS"), Make<Heartbeat>("HEARTBEAT"),
+      Make<Control>("CONTROL"), Make<IngestRecord>("INGEST"), Make<ConfigMessage>("CONFIG"),
+      // the chunk version with frames, on the same stream (the walks take either version)
+      Make<TransitionChunk, cher::lcmt_image_transition_chunk>("TRANSITIONS")};
   return types;
 }
 

@@ -17,7 +17,8 @@ add_custom_target(cher_lcmtypes_cpp ALL DEPENDS ${cpp_headers})
 add_library(cher_lcmtypes INTERFACE)
 add_library(cher::lcmtypes ALIAS cher_lcmtypes)
 add_dependencies(cher_lcmtypes cher_lcmtypes_cpp)
-target_include_directories(cher_lcmtypes INTERFACE ${cpp_out})
+# SYSTEM: lcm-gen's code for nested types trips -Wpedantic, and generated code is not ours to fix
+target_include_directories(cher_lcmtypes SYSTEM INTERFACE ${cpp_out})
 target_link_libraries(cher_lcmtypes INTERFACE cher::lcm)
 
 # The Java jar lets lcm-spy decode every CHER channel.

@@ -12,13 +12,13 @@ namespace {
 
 // Validate the raw bytes (fingerprint, lengths, run, limits), decode, convert, then check the
 // decoded message; returns the message or the error with whoever it names.
-template <typename Plain>
+template <typename Plain, typename Lcm = t::LcmType<Plain>>
 std::variant<Plain, t::DecodeError> SafeDecode(std::span<const uint8_t> bytes,
                                                const t::Expectations& header,
                                                const t::Expectations& full, bool* attributable) {
   *attributable = false;
   if (auto error = t::ValidateWire<Plain>(bytes, header)) return *error;
-  t::LcmType<Plain> msg;
+  Lcm msg;
   if (msg.decode(bytes.data(), 0, static_cast<int>(bytes.size())) < 0) {
     return t::DecodeError{t::RejectReason::kTruncated, "generated decoder refused the bytes"};
   }
@@ -26,6 +26,14 @@ std::variant<Plain, t::DecodeError> SafeDecode(std::span<const uint8_t> bytes,
   *attributable = true;
   if (auto error = t::CheckMessage(plain, full)) return *error;
   return plain;
+}
+
+// The chunk in bytes that SafeDecode already decoded once (so they decode).
+template <typename Lcm>
+TransitionChunk DecodedAgain(std::span<const uint8_t> bytes) {
+  Lcm msg;
+  msg.decode(bytes.data(), 0, static_cast<int>(bytes.size()));
+  return t::FromLcm(msg);
 }
 
 }  // namespace
@@ -97,14 +105,18 @@ void Inbox::Push(Inbound item) {
 
 void Inbox::OnChunk(std::span<const uint8_t> bytes) {
   bool attributable = false;
-  auto result = SafeDecode<TransitionChunk>(bytes, header_expect_, full_expect_, &attributable);
+  const bool frames = t::IsImageChunk(bytes);
+  auto result =
+      frames ? SafeDecode<TransitionChunk, cher::lcmt_image_transition_chunk>(
+                   bytes, header_expect_, full_expect_, &attributable)
+             : SafeDecode<TransitionChunk>(bytes, header_expect_, full_expect_, &attributable);
   if (auto* error = std::get_if<t::DecodeError>(&result)) {
     std::optional<ActorKey> who;
     if (attributable) {
       // the header decoded: blame the actor it names
-      t::LcmType<TransitionChunk> msg;
-      msg.decode(bytes.data(), 0, static_cast<int>(bytes.size()));
-      who = ActorKey{msg.actor_id, msg.actor_incarnation};
+      const TransitionChunk chunk = frames ? DecodedAgain<cher::lcmt_image_transition_chunk>(bytes)
+                                           : DecodedAgain<cher::lcmt_transition_chunk>(bytes);
+      who = ActorKey{chunk.actor_id, chunk.actor_incarnation};
     }
     Reject(*error, who);
     return;

@@ -47,8 +47,10 @@ const std::vector<std::string> kProgressColumns = {"steps",
                                                    "updates_per_s",
                                                    "eval_return"};
 
-t::ExpectedDims DimsOf(const rl::TaskShape& s) {
-  return {s.obs_dim, s.context_dim, s.goal_dim, s.action_dim};
+t::ExpectedDims DimsOf(const rl::TaskSpec& task) {
+  const rl::TaskShape& s = task.shape;
+  return {s.obs_dim, s.context_dim, s.goal_dim, s.action_dim,
+          static_cast<int32_t>(task.image.size())};
 }
 
 }  // namespace
@@ -61,8 +63,7 @@ LearnerProcess::LearnerProcess(const config::RunConfig& config, const std::strin
       incarnation_(NewIncarnation()),
       transport_(std::make_unique<t::LcmTransport>(config.run.lcm_url)),
       inbox_(std::make_unique<Inbox>(transport_.get(), config.run.run_id,
-                                     DimsOf(config::TaskOf(config).shape),
-                                     config.learner.ingest_queue)),
+                                     DimsOf(config::TaskOf(config)), config.learner.ingest_queue)),
       core_(config.algo, config::TaskOf(config)),
       actors_(config_, config_hash_),
       progress_(run_dir + "/progress.csv", kProgressColumns),

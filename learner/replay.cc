@@ -114,7 +114,7 @@ ReplayResult ReplayJournal(const std::string& journal, const std::string& out_di
   t::Expectations expect;
   expect.run_id = config.run.run_id;
   expect.dims = t::ExpectedDims{task.shape.obs_dim, task.shape.context_dim, task.shape.goal_dim,
-                                task.shape.action_dim};
+                                task.shape.action_dim, static_cast<int32_t>(task.image.size())};
 
   // a resumed run: where each later incarnation started (pass 1), so that this pass can keep
   // the state at that point and go on from it when the incarnation's events begin

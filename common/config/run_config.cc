@@ -365,6 +365,9 @@ RunConfig ParseRunConfig(const std::string& text, const std::string& source) {
   task.Get("eval_extras", &c.task.eval_extras);
   task.Get("info_names", &c.task.info_names);
   task.Get("eval_targets", &c.task.eval_targets);
+  task.Get("image_height", &c.task.image_height);
+  task.Get("image_width", &c.task.image_width);
+  task.Get("manager_hidden_obs", &c.task.manager_hidden_obs);
   task.Finish();
   if (!c.task.name.empty()) c.algo.reward_scale = c.task.reward_scale;
 
@@ -540,6 +543,15 @@ std::string ToToml(const RunConfig& c) {
       out << (i ? ", " : "") << List(t.eval_targets[i]);
     }
     out << "]\n";
+    // only the visual tasks have these, so every other task's resolved config (and hash) is as it
+    // was before they existed
+    if (t.image_bytes() > 0) {
+      out << "image_height = " << t.image_height << "\n"
+          << "image_width = " << t.image_width << "\n";
+    }
+    if (!t.manager_hidden_obs.empty()) {
+      out << "manager_hidden_obs = " << List(t.manager_hidden_obs) << "\n";
+    }
   }
   return out.str();
 }

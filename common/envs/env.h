@@ -41,6 +41,13 @@ struct EnvSpec {
   std::vector<std::string> eval_extras;
   std::vector<std::string> info_names;            ///< named per-step values; includes "success"
   std::vector<std::vector<double>> eval_targets;  ///< evaluation targets (may be empty)
+  /// The image the manager sees beside its state (the visual tasks): image_height × image_width
+  /// RGB bytes, rows from the top, channel fastest; 0 × 0 for a task without one.
+  int image_height = 0;
+  int image_width = 0;
+  /// Worker-observation indices the manager is not shown (zeroed in its input): the visual task's
+  /// x, y, which the manager must read from the image instead. The worker sees them.
+  std::vector<int> manager_hidden_obs;
 
   int action_dim() const { return static_cast<int>(action_low.size()); }
   /// The index of info value `name` in info_names, or -1 when the task has none of that name.
@@ -51,6 +58,9 @@ struct EnvSpec {
     return -1;
   }
   int goal_dim() const { return static_cast<int>(goal_indices.size()); }
+  /// Bytes of one image (0 without one).
+  int image_bytes() const { return image_height * image_width * kImageChannels; }
+  static constexpr int kImageChannels = 3;
 };
 
 /// Options a run's config may override; each environment rejects keys of `params` it does not
@@ -66,10 +76,12 @@ struct EnvOptions {
 struct Observation {
   std::vector<double> worker;   ///< obs_dim values
   std::vector<double> context;  ///< context_dim values
+  std::vector<uint8_t> image;   ///< spec.image_bytes() values (empty without an image)
 
   /// An observation sized for `spec`.
   static Observation For(const EnvSpec& spec) {
-    return {std::vector<double>(spec.obs_dim), std::vector<double>(spec.context_dim)};
+    return {std::vector<double>(spec.obs_dim), std::vector<double>(spec.context_dim),
+            std::vector<uint8_t>(static_cast<size_t>(spec.image_bytes()))};
   }
 };
 

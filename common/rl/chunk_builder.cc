@@ -6,10 +6,23 @@
 
 namespace cher::rl {
 
+int ChunkStepsWithinBudget(const TransitionChunk& h, int num_info, int chunk_steps) {
+  CHER_THROW_UNLESS(chunk_steps >= 1, "chunk_steps must be at least 1, got ", chunk_steps);
+  // per step: the float arrays, reward and info, the int and flag arrays, the two frames
+  const int64_t floats = 2 * int64_t{h.obs_dim} + 2 * int64_t{h.context_dim} + h.goal_dim +
+                         h.action_dim + 1 + num_info;
+  const int64_t per_step = 4 * floats + 4 + 8 + 4 * 1 + 2 * int64_t{h.image_bytes};
+  // the fixed part: header fields, names and info names, generously
+  const int64_t fixed = 1024 + int64_t{num_info} * 64;
+  const int64_t fit = std::max<int64_t>(1, (kChunkByteBudget - fixed) / per_step);
+  return static_cast<int>(std::min<int64_t>(chunk_steps, fit));
+}
+
 ChunkBuilder::ChunkBuilder(const TransitionChunk& header, std::vector<std::string> info_names,
                            int chunk_steps)
-    : chunk_(header), chunk_steps_(chunk_steps) {
-  CHER_THROW_UNLESS(chunk_steps >= 1, "chunk_steps must be at least 1, got ", chunk_steps);
+    : chunk_(header),
+      chunk_steps_(
+          ChunkStepsWithinBudget(header, static_cast<int>(info_names.size()), chunk_steps)) {
   // size once for a full chunk, then shrink: growing back within capacity never reallocates
   const auto num_info = static_cast<int32_t>(info_names.size());
   chunk_.Resize(chunk_steps, num_info);
@@ -42,6 +55,15 @@ bool ChunkBuilder::Add(const StepRecord& step) {
   put(step.next_context, c.context_dim, &c.next_context);
   put(step.goal, c.goal_dim, &c.goal);
   put(step.action, c.action_dim, &c.action);
+  if (c.image_bytes > 0) {
+    auto put_frame = [&c, t](const uint8_t* src, std::vector<uint8_t>* dst) {
+      CHER_DEMAND(src != nullptr);
+      dst->resize(static_cast<size_t>(t + 1) * c.image_bytes);
+      std::copy_n(src, c.image_bytes, dst->data() + static_cast<int64_t>(t) * c.image_bytes);
+    };
+    put_frame(step.image, &c.image);
+    put_frame(step.next_image, &c.next_image);
+  }
   c.reward[t] = step.reward;
   c.episode_step[t] = step.episode_step;
   c.episode_index[t] = step.episode_index;

@@ -1,6 +1,7 @@
 #pragma once
 /// @file
-/// Accumulates an actor's steps into TransitionChunks of a fixed number of steps.
+/// Accumulates an actor's steps into TransitionChunks of a fixed number of steps, fewer where
+/// that many would not fit one datagram (the tasks with frames).
 
 #include <cstdint>
 #include <string>
@@ -25,13 +26,22 @@ struct StepRecord {
   bool subgoal_tested = false;
   bool done = false;
   bool truncated = false;
-  const double* info = nullptr;  ///< info_names.size() values
+  const double* info = nullptr;         ///< info_names.size() values
+  const uint8_t* image = nullptr;       ///< the frame of obs (image_bytes; null without frames)
+  const uint8_t* next_image = nullptr;  ///< the frame of next_obs
 };
+
+/// Bytes a chunk may take on the wire: one datagram, LCM's fragmentation size less headers.
+inline constexpr int64_t kChunkByteBudget = 60000;
+
+/// Steps per chunk: `chunk_steps`, or as many as fit kChunkByteBudget when fewer do (at least 1).
+int ChunkStepsWithinBudget(const TransitionChunk& header, int num_info, int chunk_steps);
 
 /// Builds chunks of `chunk_steps` steps with consecutive seq numbers.
 class ChunkBuilder {
  public:
-  /// `header` supplies run_id, actor id and incarnation, env name, config hash and dimensions.
+  /// `header` supplies run_id, actor id and incarnation, env name, config hash and dimensions
+  /// (image_bytes among them); chunks hold ChunkStepsWithinBudget(header, ..., chunk_steps) steps.
   ChunkBuilder(const TransitionChunk& header, std::vector<std::string> info_names, int chunk_steps);
 
   /// Appends a step; returns true when the chunk is full and ready (see chunk()).
@@ -57,6 +67,7 @@ class ChunkBuilder {
   void Clear();
 
   int64_t next_seq() const { return next_seq_; }
+  int chunk_steps() const { return chunk_steps_; }
   int64_t actor_steps() const { return actor_steps_; }
 
  private:

@@ -40,6 +40,7 @@ DriverResult InProcessDriver::Run(const std::function<void(const EvalPoint&)>& o
   header.context_dim = task.shape.context_dim;
   header.goal_dim = task.shape.goal_dim;
   header.action_dim = task.shape.action_dim;
+  header.image_bytes = spec.image_bytes();
   ChunkBuilder builder(header, spec.info_names, config_.chunk_steps);
 
   envs::Observation obs = envs::Observation::For(spec);
@@ -64,7 +65,8 @@ DriverResult InProcessDriver::Run(const std::function<void(const EvalPoint&)>& o
     ToFloat(obs.context, &ctx_f);
     const ActMode mode =
         step < config_.exploration.random_steps ? ActMode::kRandom : ActMode::kNoisy;
-    const bool period_start = policy.Act(obs_f.data(), ctx_f.data(), mode, rng_, action_f.data());
+    const bool period_start =
+        policy.Act(obs_f.data(), ctx_f.data(), mode, rng_, action_f.data(), obs.image.data());
     for (size_t i = 0; i < action_f.size(); ++i) action_d[i] = action_f[i];
     const envs::StepOutcome out = train_env_->Step(action_d, &next);
     ToFloat(next.worker, &next_f);
@@ -85,6 +87,8 @@ DriverResult InProcessDriver::Run(const std::function<void(const EvalPoint&)>& o
     record.done = out.done;
     record.truncated = out.truncated;
     record.info = train_env_->info().data();
+    record.image = obs.image.data();
+    record.next_image = next.image.data();
     if (builder.Add(record)) hand_over();
 
     policy.Advance(obs_f.data(), next_f.data());

@@ -6,6 +6,7 @@
 #include <ostream>
 
 #include "common/rl/hac.h"
+#include "common/rl/manager_input.h"
 
 #include "common/rl/checkpoint_file.h"
 #include "common/util/check.h"
@@ -44,6 +45,18 @@ TaskSpec TaskFromSpec(const envs::EnvSpec& spec, Algo algo) {
     task.goals = GoalSpace::FromSpec(spec);
     task.shape.goal_dim = task.goals.dim();
   }
+  CHER_THROW_UNLESS(spec.image_height >= 0 && spec.image_width >= 0 &&
+                        (spec.image_height > 0) == (spec.image_width > 0),
+                    "task ", spec.name, " has a ", spec.image_height, " x ", spec.image_width,
+                    " image, expected both sizes positive or both 0");
+  if (spec.image_bytes() > 0) {
+    task.image = {spec.image_height, spec.image_width, envs::EnvSpec::kImageChannels};
+  }
+  for (const int index : spec.manager_hidden_obs) {
+    CHER_THROW_UNLESS(index >= 0 && index < spec.obs_dim, "task ", spec.name, " hides observation ",
+                      index, " from the manager, expected 0..", spec.obs_dim - 1);
+  }
+  task.manager_hidden_obs = spec.manager_hidden_obs;
   return task;
 }
 
@@ -53,7 +66,8 @@ LearnerCore::LearnerCore(const RlConfig& config, const TaskSpec& task)
       rng_(config.seed, /*stream=*/0x1ea4e4),
       replay_(task.shape, GoalsOrEmpty(task), config.meta_period, config.buffer_transitions,
               config.reward_scale,
-              {config.worker_bootstraps_at_termination, config.worker_samples_period_end}),
+              {config.worker_bootstraps_at_termination, config.worker_samples_period_end},
+              static_cast<int>(task.image.size())),
       worker_("worker",
               task.shape.obs_dim +
                   (config.hierarchical() ? task.shape.goal_dim : task.shape.context_dim),
@@ -64,9 +78,14 @@ LearnerCore::LearnerCore(const RlConfig& config, const TaskSpec& task)
   if (config_.hierarchical()) {
     CHER_THROW_UNLESS(task.shape.goal_dim > 0, AlgoName(config.algo),
                       " needs a goal space; the task has none");
-    manager_.emplace("manager", task.shape.obs_dim + task.shape.context_dim, task.goals.low(),
-                     task.goals.high(), config.manager, rng_);
+    // HAC's hindsight batch copies states column by column and knows nothing of frames
+    CHER_THROW_UNLESS(task.image.size() == 0 || config.algo != Algo::kHac,
+                      "hac is not built for tasks whose manager sees a frame");
+    manager_.emplace("manager", ManagerStateDim(task), task.goals.low(), task.goals.high(),
+                     config.manager, rng_, ManagerConv(task));
   } else {
+    CHER_THROW_UNLESS(task.image.size() == 0,
+                      "flat td3 is not built for tasks whose observation has a frame");
     CHER_THROW_UNLESS(task.shape.goal_dim == 0, "flat td3 takes no goals; the task has ",
                       task.shape.goal_dim);
   }
@@ -182,12 +201,14 @@ void LearnerCore::UpdateManagerCritic() {
     BuildHacManagerBatch(b, task_.goals, config_.manager.gamma, config_.hac_threshold, &hac_batch_);
   }
   const ManagerBatch& t = hac ? hac_batch_ : b;
-  const CriticStats stats =
-      manager_->UpdateCritics(t.state, t.goal, t.reward, t.next_state, t.not_done, rng_);
+  const CriticStats stats = manager_->UpdateCritics(
+      ManagerInput(task_, t.state, t.image, &manager_in_), t.goal, t.reward,
+      ManagerInput(task_, t.next_state, t.next_image, &manager_next_in_), t.not_done, rng_);
   ++metrics_.updates_manager;
   metrics_.critic_loss_manager = stats.loss;
   // the worker's value under the manager's current goals: q_worker, and the λ loss's input
-  const nn::Matrix goal0 = manager_->actor().Forward(b.state);
+  const nn::Matrix goal0 =
+      manager_->actor().Forward(ManagerInput(task_, b.state, b.image, &manager_in_));
   const double q_worker = ComputeWorkerValue(b, goal0, /*with_grad=*/false).mean;
   metrics_.q_worker = q_worker;
   if (config_.algo == Algo::kCher && config_.delta &&
@@ -283,9 +304,10 @@ double LearnerCore::ManagerActorLoss(const ManagerBatch& b, double lambda, bool 
   const int goal_dim = task_.shape.goal_dim;
   nn::Mlp& actor = manager_->actor();
   nn::Mlp& critic = manager_->critic1();
-  const nn::Matrix goal0 = actor.Forward(b.state);
-  nn::Matrix manager_in(b.state.rows() + goal_dim, batch);
-  manager_in.topRows(b.state.rows()) = b.state;
+  const nn::Matrix& state = ManagerInput(task_, b.state, b.image, &manager_in_);
+  const nn::Matrix goal0 = actor.Forward(state);
+  nn::Matrix manager_in(state.rows() + goal_dim, batch);
+  manager_in.topRows(state.rows()) = state;
   manager_in.bottomRows(goal_dim) = goal0;
   double loss = -critic.Forward(manager_in).mean();
   // the cooperative term −λ·mean(r_w + Q_w1)

@@ -22,6 +22,10 @@ struct TaskSpec {
   TaskShape shape;
   std::vector<float> action_low, action_high;
   GoalSpace goals;  ///< empty for flat TD3
+  /// The frame the manager sees (0 × 0 × 0 without one) and the worker-observation indices it
+  /// is not shown (manager_input.h).
+  nn::ImageShape image;
+  std::vector<int> manager_hidden_obs;
 };
 
 /// The task of an environment spec for `algo` (flat TD3 has no goals).
@@ -135,6 +139,7 @@ class LearnerCore {
   std::optional<HiroRelabeler> hiro_;
   bool worker_frozen_ = false;
   nn::Matrix goal_i_, worker_in_, critic_in_, grad_out_, grad_goal_;
+  nn::Matrix manager_in_, manager_next_in_;  // ManagerInput's workspaces
 };
 
 }  // namespace cher::rl

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "common/rl/manager_input.h"
 #include "common/util/check.h"
 
 namespace cher::rl {
@@ -20,7 +21,8 @@ nn::MlpShape WorkerActorShape(const RlConfig& config, const TaskSpec& task) {
 
 nn::MlpShape ManagerActorShape(const RlConfig& config, const TaskSpec& task) {
   nn::MlpShape shape;
-  shape.input_dim = task.shape.obs_dim + task.shape.context_dim;
+  shape.input_dim = ManagerStateDim(task);
+  shape.conv = ManagerConv(task);
   shape.hidden = config.manager.hidden;
   shape.output_dim = task.shape.goal_dim;
   shape.output = nn::OutputActivation::kTanhScaled;
@@ -75,14 +77,14 @@ void ActingPolicy::Explore(ActMode mode, const std::vector<float>& low,
 }
 
 bool ActingPolicy::Act(const float* obs, const float* context, ActMode mode, Rng& rng,
-                       float* action) {
+                       float* action, const uint8_t* image) {
   const TaskShape& s = task_.shape;
   const bool period_start = t_ % config_.meta_period == 0;
   std::copy_n(obs, s.obs_dim, worker_in_.begin());
   if (manager_) {
     if (period_start) {
-      std::copy_n(obs, s.obs_dim, manager_in_.begin());
-      std::copy_n(context, s.context_dim, manager_in_.begin() + s.obs_dim);
+      CHER_DEMAND(image != nullptr || task_.image.size() == 0);
+      ManagerInput(task_, image, obs, context, manager_in_.data());
       if (mode != ActMode::kRandom) manager_->Infer(manager_in_, goal_);
       Explore(mode, task_.goals.low(), task_.goals.high(), rng, goal_.data());
       tested_ = config_.algo == Algo::kHac && mode == ActMode::kNoisy &&

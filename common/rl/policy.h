@@ -46,12 +46,14 @@ class ActingPolicy {
   /// Starts an episode: the next Act chooses a new goal.
   void BeginEpisode() { t_ = 0; }
 
-  /// Chooses the action for worker observation `obs` and manager extras `context`. On a period
+  /// Chooses the action for worker observation `obs`, manager extras `context` and, on a task
+  /// whose manager sees a frame, that frame's bytes `image` (required there). On a period
   /// start the manager picks a goal; otherwise the goal carried by h is used. Under HAC a noisy
   /// period start is a subgoal test with probability hac_test_rate (drawn from `rng`): the
   /// worker then acts without noise for the whole period. Writes the action
   /// into `action` and returns whether this step started a period.
-  bool Act(const float* obs, const float* context, ActMode mode, Rng& rng, float* action);
+  bool Act(const float* obs, const float* context, ActMode mode, Rng& rng, float* action,
+           const uint8_t* image = nullptr);
 
   /// After the environment step: carries the goal to the next observation, g ← h(s, g, s').
   void Advance(const float* obs, const float* next_obs);

@@ -23,7 +23,8 @@ void CopyColumn(const std::vector<float>& src, int64_t row, int n, nn::Matrix* d
 
 HierarchicalReplay::HierarchicalReplay(const TaskShape& shape, const GoalSpace& goals,
                                        int meta_period, int64_t capacity_transitions,
-                                       double reward_scale, WorkerSampling worker_sampling)
+                                       double reward_scale, WorkerSampling worker_sampling,
+                                       int image_bytes)
     : shape_(shape),
       goals_(goals),
       k_(meta_period),
@@ -31,6 +32,7 @@ HierarchicalReplay::HierarchicalReplay(const TaskShape& shape, const GoalSpace& 
       worker_cuts_at_termination_(shape.goal_dim == 0 ||
                                   !worker_sampling.bootstraps_at_termination),
       worker_samples_period_end_(shape.goal_dim == 0 || worker_sampling.samples_period_end),
+      image_bytes_(image_bytes),
       capacity_periods_(capacity_transitions / meta_period) {
   CHER_THROW_UNLESS(capacity_periods_ >= 1, "replay capacity ", capacity_transitions,
                     " holds no period of ", meta_period, " steps");
@@ -49,6 +51,9 @@ HierarchicalReplay::HierarchicalReplay(const TaskShape& shape, const GoalSpace& 
   done_.assign(rows, 0);
   truncated_.assign(rows, 0);
   tested_.assign(rows, 0);
+  CHER_THROW_UNLESS(image_bytes >= 0, "image_bytes is ", image_bytes, ", expected >= 0");
+  first_image_.assign(static_cast<size_t>(capacity_periods_) * image_bytes, 0);
+  end_image_.assign(first_image_.size(), 0);
 }
 
 bool HierarchicalReplay::Validate(const TransitionChunk& c, IngestStatus* status) const {
@@ -60,7 +65,8 @@ bool HierarchicalReplay::Validate(const TransitionChunk& c, IngestStatus* status
       c.context.size() == n * c.context_dim && c.next_context.size() == n * c.context_dim &&
       c.goal.size() == n * c.goal_dim && c.action.size() == n * c.action_dim &&
       c.reward.size() == n && c.period_start.size() == n && c.done.size() == n &&
-      c.truncated.size() == n && c.subgoal_tested.size() == n;
+      c.truncated.size() == n && c.subgoal_tested.size() == n && c.image_bytes == image_bytes_ &&
+      c.image.size() == n * c.image_bytes && c.next_image.size() == n * c.image_bytes;
   if (!dims_ok) {
     *status = IngestStatus::kRejectedDimensions;
     return false;
@@ -133,6 +139,8 @@ void HierarchicalReplay::ResetOpen(OpenPeriod* open) {
   open->done.clear();
   open->truncated.clear();
   open->tested.clear();
+  open->first_image.clear();
+  open->last_next_image.clear();
 }
 
 void HierarchicalReplay::AppendStep(const TransitionChunk& c, int t, OpenPeriod* open) {
@@ -150,6 +158,14 @@ void HierarchicalReplay::AppendStep(const TransitionChunk& c, int t, OpenPeriod*
   open->done.push_back(c.done[t]);
   open->truncated.push_back(c.truncated[t]);
   open->tested.push_back(c.subgoal_tested[t]);
+  if (image_bytes_ > 0) {
+    const auto frame = static_cast<int64_t>(t) * image_bytes_;
+    if (open->length == 0) {
+      open->first_image.assign(c.image.begin() + frame, c.image.begin() + frame + image_bytes_);
+    }
+    open->last_next_image.assign(c.next_image.begin() + frame,
+                                 c.next_image.begin() + frame + image_bytes_);
+  }
   ++open->length;
 }
 
@@ -177,6 +193,10 @@ void HierarchicalReplay::Commit(OpenPeriod* open) {
             ? goals_.IntrinsicReward(obs_.data() + row * s.obs_dim, goal_.data() + row * s.goal_dim,
                                      next_obs_.data() + row * s.obs_dim)
             : static_cast<float>(reward_scale_ * open->reward[i]);
+  }
+  if (image_bytes_ > 0) {
+    std::copy_n(open->first_image.data(), image_bytes_, first_image_.data() + p * image_bytes_);
+    std::copy_n(open->last_next_image.data(), image_bytes_, end_image_.data() + p * image_bytes_);
   }
   length_[p] = open->length;
   size_transitions_ += open->length - old_length;
@@ -293,6 +313,8 @@ void HierarchicalReplay::SampleManager(int batch_size, Rng& rng, ManagerBatch* b
   b->worker_next_obs.resize(s.obs_dim, batch_size);
   b->worker_action.resize(s.action_dim, batch_size);
   b->tested.resize(batch_size);
+  b->image.resize(image_bytes_, batch_size);
+  b->next_image.resize(image_bytes_, batch_size);
   if (whole_periods) {
     b->period_obs.resize(static_cast<int64_t>(s.obs_dim) * k_, batch_size);
     b->period_action.resize(static_cast<int64_t>(s.action_dim) * k_, batch_size);
@@ -318,6 +340,16 @@ void HierarchicalReplay::SampleManager(int batch_size, Rng& rng, ManagerBatch* b
     CopyColumn(next_obs_, first + i, s.obs_dim, &b->worker_next_obs, col);
     CopyColumn(action_, first + i, s.action_dim, &b->worker_action, col);
     b->tested[col] = tested_[first];
+    if (image_bytes_ > 0) {
+      const uint8_t* start = first_image_.data() + p * image_bytes_;
+      const uint8_t* end = end_image_.data() + p * image_bytes_;
+      float* image = b->image.col(col).data();
+      float* next_image = b->next_image.col(col).data();
+      for (int j = 0; j < image_bytes_; ++j) {
+        image[j] = static_cast<float>(start[j]) * (1.0f / 255.0f);
+        next_image[j] = static_cast<float>(end[j]) * (1.0f / 255.0f);
+      }
+    }
     if (whole_periods) {
       // period rows are contiguous in storage, so the whole period is one copy per field
       b->period_length[col] = length;
@@ -346,6 +378,11 @@ void HierarchicalReplay::Save(BinaryWriter& out) const {
   out.WriteVector(done_);
   out.WriteVector(truncated_);
   out.WriteVector(tested_);
+  // frames only where the task has them, so the checkpoints of every other task are unchanged
+  if (image_bytes_ > 0) {
+    out.WriteVector(first_image_);
+    out.WriteVector(end_image_);
+  }
   out.Write<int64_t>(static_cast<int64_t>(open_.size()));
   for (const auto& [actor, open] : open_) {
     out.Write(actor);
@@ -360,6 +397,10 @@ void HierarchicalReplay::Save(BinaryWriter& out) const {
     out.WriteVector(open.done);
     out.WriteVector(open.truncated);
     out.WriteVector(open.tested);
+    if (image_bytes_ > 0) {
+      out.WriteVector(open.first_image);
+      out.WriteVector(open.last_next_image);
+    }
   }
 }
 
@@ -388,6 +429,10 @@ void HierarchicalReplay::Load(BinaryReader& in) {
   in.ReadArrayInto(done_.data(), static_cast<int64_t>(done_.size()));
   in.ReadArrayInto(truncated_.data(), static_cast<int64_t>(truncated_.size()));
   in.ReadArrayInto(tested_.data(), static_cast<int64_t>(tested_.size()));
+  if (image_bytes_ > 0) {
+    in.ReadArrayInto(first_image_.data(), static_cast<int64_t>(first_image_.size()));
+    in.ReadArrayInto(end_image_.data(), static_cast<int64_t>(end_image_.size()));
+  }
   open_.clear();
   const auto streams = in.Read<int64_t>();
   CHER_THROW_UNLESS(streams >= 0 && streams < (1 << 20), "checkpoint has ", streams, " streams");
@@ -405,6 +450,10 @@ void HierarchicalReplay::Load(BinaryReader& in) {
     open.done = in.ReadVector<int8_t>();
     open.truncated = in.ReadVector<int8_t>();
     open.tested = in.ReadVector<int8_t>();
+    if (image_bytes_ > 0) {
+      open.first_image = in.ReadVector<uint8_t>();
+      open.last_next_image = in.ReadVector<uint8_t>();
+    }
   }
 }
 

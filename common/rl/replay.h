@@ -46,6 +46,9 @@ struct ManagerBatch {
   nn::Matrix worker_next_obs;  ///< obs_{i+1}
   nn::Matrix worker_action;    ///< stored a_i
   std::vector<int8_t> tested;  ///< whether the period was acted as a HAC subgoal test
+  // the frames the manager sees, as floats in [0, 1] (byte / 255), only for a task with frames
+  nn::Matrix image;       ///< the frame at the period start (image_bytes × B)
+  nn::Matrix next_image;  ///< the frame after the period's last step
   // the whole period, filled only when SampleManager is asked for it (HIRO); step i of column j
   // at rows i·dim .. (i+1)·dim − 1, steps at and after period_length[j] undefined
   nn::Matrix period_obs;           ///< obs_0 .. obs_{k−1} (obs_dim·k × B)
@@ -88,9 +91,11 @@ struct WorkerSampling {
 class HierarchicalReplay {
  public:
   /// @param capacity_transitions worker transitions held (capacity_transitions / k periods).
+  /// @param image_bytes bytes of the frame each chunk step carries (0: none). Only the manager
+  /// sees frames, so a period keeps two: at its start and after its last step.
   HierarchicalReplay(const TaskShape& shape, const GoalSpace& goals, int meta_period,
                      int64_t capacity_transitions, double reward_scale,
-                     WorkerSampling worker_sampling = {});
+                     WorkerSampling worker_sampling = {}, int image_bytes = 0);
 
   /// Validates `chunk` (dimensions, finite values) and appends its steps to the actor's open
   /// period, committing periods as they complete (k steps, or an episode end). A seq gap or a new
@@ -116,6 +121,7 @@ class HierarchicalReplay {
 
   /// The stored meta-period length (the learner's k).
   int meta_period() const { return k_; }
+  int image_bytes() const { return image_bytes_; }
 
   /// A worker batch where each sample, with probability `fraction`, has its goal replaced by the
   /// goal h-consistent with the period's end (HAC hindsight goals: relative s_end − s_i, absolute
@@ -135,6 +141,7 @@ class HierarchicalReplay {
     int length = 0;
     std::vector<float> obs, next_obs, context, next_context, goal, action, reward;
     std::vector<int8_t> done, truncated, tested;
+    std::vector<uint8_t> first_image, last_next_image;  // frames at the start and after the end
   };
 
   bool Validate(const TransitionChunk& chunk, IngestStatus* status) const;
@@ -153,6 +160,7 @@ class HierarchicalReplay {
   double reward_scale_;
   bool worker_cuts_at_termination_;  // false for a goal-conditioned worker that bootstraps
   bool worker_samples_period_end_;   // true for a flat agent
+  int image_bytes_;
   int64_t capacity_periods_;
   int64_t head_ = 0;  // next period slot to write
   int64_t size_periods_ = 0;
@@ -165,6 +173,7 @@ class HierarchicalReplay {
   std::vector<float> obs_, next_obs_, context_, next_context_, goal_, action_, reward_;
   std::vector<float> worker_reward_;  // intrinsic (hierarchical) or scaled env reward (flat)
   std::vector<int8_t> done_, truncated_, tested_;
+  std::vector<uint8_t> first_image_, end_image_;  // per period: frames at its start, after its end
 };
 
 }  // namespace cher::rl

@@ -24,8 +24,8 @@ RolloutEpisode EvaluationRollout::Run(uint64_t seed, Rng& rng, const Observer& o
   for (;;) {
     ToFloat(obs_.worker, &obs_f_);
     ToFloat(obs_.context, &ctx_f_);
-    const bool period_start =
-        policy_->Act(obs_f_.data(), ctx_f_.data(), ActMode::kDeterministic, rng, action_f_.data());
+    const bool period_start = policy_->Act(obs_f_.data(), ctx_f_.data(), ActMode::kDeterministic,
+                                           rng, action_f_.data(), obs_.image.data());
     std::copy(action_f_.begin(), action_f_.end(), action_d_.begin());
     const envs::StepOutcome out = env_->Step(action_d_, &next_);
     if (observer) {

@@ -10,8 +10,10 @@ namespace cher::rl {
 namespace {
 
 nn::MlpShape ActorShape(int state_dim, const std::vector<float>& low,
-                        const std::vector<float>& high, const std::vector<int>& hidden) {
+                        const std::vector<float>& high, const std::vector<int>& hidden,
+                        const std::optional<nn::ConvShape>& conv) {
   nn::MlpShape shape;
+  shape.conv = conv;
   shape.input_dim = state_dim;
   shape.hidden = hidden;
   shape.output_dim = static_cast<int>(low.size());
@@ -21,8 +23,10 @@ nn::MlpShape ActorShape(int state_dim, const std::vector<float>& low,
   return shape;
 }
 
-nn::MlpShape CriticShape(int state_dim, int action_dim, const std::vector<int>& hidden) {
+nn::MlpShape CriticShape(int state_dim, int action_dim, const std::vector<int>& hidden,
+                         const std::optional<nn::ConvShape>& conv) {
   nn::MlpShape shape;
+  shape.conv = conv;
   shape.input_dim = state_dim + action_dim;
   shape.hidden = hidden;
   shape.output_dim = 1;
@@ -39,17 +43,18 @@ nn::Mlp Initialized(const nn::MlpShape& shape, Rng& rng) {
 }  // namespace
 
 Td3::Td3(const std::string& name, int state_dim, std::vector<float> action_low,
-         std::vector<float> action_high, const Td3Config& config, Rng& init_rng)
+         std::vector<float> action_high, const Td3Config& config, Rng& init_rng,
+         const std::optional<nn::ConvShape>& conv)
     : name_(name),
       state_dim_(state_dim),
       low_(std::move(action_low)),
       high_(std::move(action_high)),
       config_(config),
-      actor_(Initialized(ActorShape(state_dim, low_, high_, config.hidden), init_rng)),
-      critic1_(Initialized(CriticShape(state_dim, static_cast<int>(low_.size()), config.hidden),
-                           init_rng)),
-      critic2_(Initialized(CriticShape(state_dim, static_cast<int>(low_.size()), config.hidden),
-                           init_rng)),
+      actor_(Initialized(ActorShape(state_dim, low_, high_, config.hidden, conv), init_rng)),
+      critic1_(Initialized(
+          CriticShape(state_dim, static_cast<int>(low_.size()), config.hidden, conv), init_rng)),
+      critic2_(Initialized(
+          CriticShape(state_dim, static_cast<int>(low_.size()), config.hidden, conv), init_rng)),
       actor_target_(actor_),
       critic1_target_(critic1_),
       critic2_target_(critic2_),

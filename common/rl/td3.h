@@ -3,6 +3,7 @@
 /// TD3 for one level of the hierarchy (or flat): an actor, twin critics with min target, target
 /// policy smoothing, delayed actor and target updates, Huber critic loss and Polyak targets.
 
+#include <optional>
 #include <vector>
 
 #include "common/nn/adam.h"
@@ -31,8 +32,11 @@ inline float HuberGrad(float x, float d) { return x > d ? d : (x < -d ? -d : x);
 class Td3 {
  public:
   /// Builds and initialises (the authors' initialisation) every network; targets start equal.
+  /// With `conv`, the state begins with an image and every network (actor, critics, targets)
+  /// has its own encoder in front, as h-baselines builds them; state_dim counts the image.
   Td3(const std::string& name, int state_dim, std::vector<float> action_low,
-      std::vector<float> action_high, const Td3Config& config, Rng& init_rng);
+      std::vector<float> action_high, const Td3Config& config, Rng& init_rng,
+      const std::optional<nn::ConvShape>& conv = std::nullopt);
 
   /// One update of both critics towards y = r + γ·not_done·min(Q1', Q2')(s', π'(s') + ε), with
   /// ε the clipped target policy noise. @throws cher::Error on a non-finite gradient.

@@ -10,12 +10,13 @@ namespace cher::transport {
 namespace {
 
 /// Splits a row-major array of `rows` × `cols` values into the nested rows LCM wants.
-std::vector<std::vector<float>> ToRows(const std::vector<float>& flat, int32_t rows, int32_t cols,
-                                       const char* field) {
+template <typename T>
+std::vector<std::vector<T>> ToRows(const std::vector<T>& flat, int32_t rows, int32_t cols,
+                                   const char* field) {
   const size_t expected = static_cast<size_t>(rows) * static_cast<size_t>(cols);
   CHER_THROW_UNLESS(flat.size() == expected, "chunk ", field, " holds ", flat.size(),
                     " values, expected ", rows, " x ", cols, " = ", expected);
-  std::vector<std::vector<float>> out(static_cast<size_t>(rows));
+  std::vector<std::vector<T>> out(static_cast<size_t>(rows));
   for (size_t r = 0; r < out.size(); ++r) {
     const auto begin = flat.begin() + static_cast<std::ptrdiff_t>(r * static_cast<size_t>(cols));
     out[r].assign(begin, begin + cols);
@@ -24,11 +25,12 @@ std::vector<std::vector<float>> ToRows(const std::vector<float>& flat, int32_t r
 }
 
 /// Joins nested rows of `cols` values each back into one row-major array.
-std::vector<float> FromRows(const std::vector<std::vector<float>>& rows, int32_t num_rows,
-                            int32_t cols, const char* field) {
+template <typename T>
+std::vector<T> FromRows(const std::vector<std::vector<T>>& rows, int32_t num_rows, int32_t cols,
+                        const char* field) {
   CHER_THROW_UNLESS(rows.size() == static_cast<size_t>(num_rows), "chunk ", field, " has ",
                     rows.size(), " rows, expected ", num_rows);
-  std::vector<float> flat;
+  std::vector<T> flat;
   flat.reserve(static_cast<size_t>(num_rows) * static_cast<size_t>(cols));
   for (const auto& row : rows) {
     // the generated decoder leaves rows of a zero-width array empty
@@ -164,6 +166,28 @@ TransitionChunk FromLcm(const cher::lcmt_transition_chunk& m) {
   out.truncated = m.truncated;
   out.info_names = m.info_names;
   out.info = FromRows(m.info, m.num_steps, m.num_info, "info");
+  return out;
+}
+
+cher::lcmt_image_transition_chunk ToImageLcm(const TransitionChunk& m) {
+  CHER_THROW_UNLESS(m.image_bytes > 0, "chunk image_bytes is ", m.image_bytes,
+                    ", expected > 0 for the chunk version with frames");
+  cher::lcmt_image_transition_chunk out;
+  out.steps = ToLcm(m);
+  out.num_steps = m.num_steps;
+  out.image_bytes = m.image_bytes;
+  out.image = ToRows(m.image, m.num_steps, m.image_bytes, "image");
+  out.next_image = ToRows(m.next_image, m.num_steps, m.image_bytes, "next_image");
+  return out;
+}
+
+TransitionChunk FromLcm(const cher::lcmt_image_transition_chunk& m) {
+  CHER_THROW_UNLESS(m.num_steps == m.steps.num_steps, "image chunk num_steps ", m.num_steps,
+                    " differs from its nested chunk's ", m.steps.num_steps);
+  TransitionChunk out = FromLcm(m.steps);
+  out.image_bytes = m.image_bytes;
+  out.image = FromRows(m.image, m.num_steps, m.image_bytes, "image");
+  out.next_image = FromRows(m.next_image, m.num_steps, m.image_bytes, "next_image");
   return out;
 }
 
@@ -451,32 +475,32 @@ ConfigMessage FromLcm(const cher::lcmt_config& m) {
   return out;
 }
 
-template <typename Plain>
-std::vector<uint8_t> Encode(const Plain& msg) {
-  const LcmType<Plain> lcm = ToLcm(msg);
+namespace {
+
+template <typename Lcm>
+std::vector<uint8_t> EncodeLcm(const Lcm& lcm) {
   const int size = lcm.getEncodedSize();
-  CHER_THROW_UNLESS(size > 0, LcmType<Plain>::getTypeName(), " encodes to ", size,
+  CHER_THROW_UNLESS(size > 0, Lcm::getTypeName(), " encodes to ", size,
                     " bytes, expected a positive size under 2 GiB");
   std::vector<uint8_t> bytes(static_cast<size_t>(size));
   const int written = lcm.encode(bytes.data(), 0, size);
-  CHER_THROW_UNLESS(written == size, LcmType<Plain>::getTypeName(), " encoded ", written,
-                    " bytes, expected ", size);
+  CHER_THROW_UNLESS(written == size, Lcm::getTypeName(), " encoded ", written, " bytes, expected ",
+                    size);
   return bytes;
 }
 
-template <typename Plain>
-Decoded<Plain> Decode(std::span<const uint8_t> bytes, const Expectations& expect) {
+template <typename Lcm, typename Plain>
+Decoded<Plain> DecodeAs(std::span<const uint8_t> bytes, const Expectations& expect) {
   // the raw walk proves every length fits the buffer before the generated decoder trusts it
   if (auto error = ValidateWire<Plain>(bytes, expect)) return std::move(*error);
   try {
-    LcmType<Plain> lcm;
+    Lcm lcm;
     const int size = static_cast<int>(bytes.size());
     const int used = lcm.decode(bytes.data(), 0, size);
     if (used != size) {
-      return DecodeError{RejectReason::kLength, std::string(LcmType<Plain>::getTypeName()) +
-                                                    " decoder used " + std::to_string(used) +
-                                                    " of " + std::to_string(size) +
-                                                    " validated bytes"};
+      return DecodeError{RejectReason::kLength, std::string(Lcm::getTypeName()) + " decoder used " +
+                                                    std::to_string(used) + " of " +
+                                                    std::to_string(size) + " validated bytes"};
     }
     if (auto error = CheckLcmOnly(lcm)) return std::move(*error);
     Plain plain = FromLcm(lcm);
@@ -484,15 +508,43 @@ Decoded<Plain> Decode(std::span<const uint8_t> bytes, const Expectations& expect
     return plain;
   } catch (const std::exception& e) {
     // unreachable after validation; kept so that no input can ever throw out of Decode
-    return DecodeError{RejectReason::kLength, std::string(LcmType<Plain>::getTypeName()) +
+    return DecodeError{RejectReason::kLength, std::string(Lcm::getTypeName()) +
                                                   " failed to decode validated bytes: " + e.what()};
   }
+}
+
+}  // namespace
+
+template <typename Plain>
+std::vector<uint8_t> Encode(const Plain& msg) {
+  return EncodeLcm(ToLcm(msg));
+}
+
+template <>
+std::vector<uint8_t> Encode(const TransitionChunk& msg) {
+  // a chunk without frames keeps version 1, so every other task's traffic is unchanged
+  if (msg.image_bytes > 0) return EncodeLcm(ToImageLcm(msg));
+  CHER_THROW_UNLESS(msg.image.empty() && msg.next_image.empty(), "chunk holds ", msg.image.size(),
+                    " frame bytes but image_bytes is ", msg.image_bytes);
+  return EncodeLcm(ToLcm(msg));
+}
+
+template <typename Plain>
+Decoded<Plain> Decode(std::span<const uint8_t> bytes, const Expectations& expect) {
+  return DecodeAs<LcmType<Plain>, Plain>(bytes, expect);
+}
+
+template <>
+Decoded<TransitionChunk> Decode(std::span<const uint8_t> bytes, const Expectations& expect) {
+  if (IsImageChunk(bytes)) {
+    return DecodeAs<cher::lcmt_image_transition_chunk, TransitionChunk>(bytes, expect);
+  }
+  return DecodeAs<cher::lcmt_transition_chunk, TransitionChunk>(bytes, expect);
 }
 
 #define CHER_INSTANTIATE_CODEC(Plain)                        \
   template std::vector<uint8_t> Encode<Plain>(const Plain&); \
   template Decoded<Plain> Decode<Plain>(std::span<const uint8_t>, const Expectations&);
-CHER_INSTANTIATE_CODEC(TransitionChunk)
 CHER_INSTANTIATE_CODEC(WeightsFragment)
 CHER_INSTANTIATE_CODEC(EpisodeSummary)
 CHER_INSTANTIATE_CODEC(Metrics)

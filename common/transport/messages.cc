@@ -20,6 +20,8 @@ void TransitionChunk::Resize(int32_t steps, int32_t num_info) {
   truncated.assign(n, 0);
   info_names.resize(static_cast<size_t>(num_info));
   info.assign(n * static_cast<size_t>(num_info), 0.0f);
+  image.assign(n * static_cast<size_t>(image_bytes), 0);
+  next_image.assign(n * static_cast<size_t>(image_bytes), 0);
 }
 
 }  // namespace cher

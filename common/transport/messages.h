@@ -47,6 +47,12 @@ struct TransitionChunk {
   std::vector<std::string> info_names;  ///< num_info names
   std::vector<float> info;              ///< num_steps × num_info
 
+  /// Frames of the tasks whose manager sees an image: bytes per frame, 0 for the others (which
+  /// travel as lcmt_transition_chunk; a chunk with frames as lcmt_image_transition_chunk).
+  int32_t image_bytes = 0;
+  std::vector<uint8_t> image;       ///< num_steps × image_bytes: the frame of s_t
+  std::vector<uint8_t> next_image;  ///< num_steps × image_bytes: the frame of s_{t+1}
+
   /// Sizes every array for num_steps and the dimensions already set; values are zeroed.
   void Resize(int32_t steps, int32_t num_info);
 

@@ -9,6 +9,7 @@
 #include "cher/lcmt_control.hpp"
 #include "cher/lcmt_episode_summary.hpp"
 #include "cher/lcmt_heartbeat.hpp"
+#include "cher/lcmt_image_transition_chunk.hpp"
 #include "cher/lcmt_ingest_record.hpp"
 #include "cher/lcmt_metrics.hpp"
 #include "cher/lcmt_transition_chunk.hpp"
@@ -53,6 +54,13 @@ std::string RejectCounts::ToString() const {
   return out;
 }
 
+bool IsImageChunk(std::span<const uint8_t> bytes) {
+  if (bytes.size() < 8) return false;
+  uint64_t hash = 0;
+  for (size_t i = 0; i < 8; ++i) hash = (hash << 8) | bytes[i];
+  return hash == static_cast<uint64_t>(cher::lcmt_image_transition_chunk::getHash());
+}
+
 namespace {
 
 /// Quotes received text for an error message: printable ASCII kept, the rest escaped, cut at 48.
@@ -95,9 +103,11 @@ struct KnownType {
   const char* name;
   uint64_t hash;
 };
-const std::array<KnownType, 8>& KnownTypes() {
-  static const std::array<KnownType, 8> types = {{
+const std::array<KnownType, 9>& KnownTypes() {
+  static const std::array<KnownType, 9> types = {{
       {"lcmt_transition_chunk", static_cast<uint64_t>(cher::lcmt_transition_chunk::getHash())},
+      {"lcmt_image_transition_chunk",
+       static_cast<uint64_t>(cher::lcmt_image_transition_chunk::getHash())},
       {"lcmt_weights_fragment", static_cast<uint64_t>(cher::lcmt_weights_fragment::getHash())},
       {"lcmt_episode_summary", static_cast<uint64_t>(cher::lcmt_episode_summary::getHash())},
       {"lcmt_metrics", static_cast<uint64_t>(cher::lcmt_metrics::getHash())},
@@ -139,6 +149,7 @@ class WireReader {
 
   const Limits& limits() const { return expect_.limits; }
   const Expectations& expect() const { return expect_; }
+  std::span<const uint8_t> bytes() const { return bytes_; }
 
   bool Fail(RejectReason reason, std::string message) {
     if (!error_) error_ = DecodeError{reason, Cat(type_, " ", message)};
@@ -304,16 +315,16 @@ constexpr WireKind kF64 = WireKind::kFloat64;
 
 // one walk per type, in the field order of its .lcm file
 
-void Walk(WireReader& r, const TransitionChunk*) {
+// the fields of lcmt_transition_chunk after its fingerprint; `steps` receives num_steps
+bool WalkChunkFields(WireReader& r, int64_t* steps) {
   const Limits& lim = r.limits();
   const auto& dims = r.expect().dims;
   auto want = [&dims](int32_t ExpectedDims::*field) -> std::optional<int32_t> {
     if (!dims) return std::nullopt;
     return (*dims).*field;
   };
-  int64_t obs = 0, ctx = 0, goal = 0, act = 0, steps = 0, info = 0;
-  (void)(r.Fingerprint(cher::lcmt_transition_chunk::getHash(), "lcmt_transition_chunk") &&
-         r.Int("utime", kI64) && r.RunId() && r.Int("actor_id", kI32) &&
+  int64_t obs = 0, ctx = 0, goal = 0, act = 0, info = 0;
+  return r.Int("utime", kI64) && r.RunId() && r.Int("actor_id", kI32) &&
          r.Int("actor_incarnation", kI64) && r.Int("seq", kI64) &&
          r.String("env_name", lim.max_name_bytes) && r.Int("config_hash", kI64) &&
          r.Int("learner_incarnation", kI64) && r.Int("weights_version", kI64) &&
@@ -321,16 +332,45 @@ void Walk(WireReader& r, const TransitionChunk*) {
          r.Dimension("context_dim", want(&ExpectedDims::context_dim), &ctx) &&
          r.Dimension("goal_dim", want(&ExpectedDims::goal_dim), &goal) &&
          r.Dimension("action_dim", want(&ExpectedDims::action_dim), &act) &&
-         r.Count("num_steps", lim.max_chunk_steps, &steps) && r.Array("obs", kF32, steps * obs) &&
-         r.Array("next_obs", kF32, steps * obs) && r.Array("context", kF32, steps * ctx) &&
-         r.Array("next_context", kF32, steps * ctx) && r.Array("goal", kF32, steps * goal) &&
-         r.Array("action", kF32, steps * act) && r.Array("reward", kF32, steps) &&
-         r.Array("episode_step", kI32, steps) && r.Array("episode_index", kI64, steps) &&
-         r.Array("period_start", kI8, steps) && r.Array("subgoal_tested", kI8, steps) &&
-         r.Array("done", kI8, steps) && r.Array("truncated", kI8, steps) &&
+         r.Count("num_steps", lim.max_chunk_steps, steps) && r.Array("obs", kF32, *steps * obs) &&
+         r.Array("next_obs", kF32, *steps * obs) && r.Array("context", kF32, *steps * ctx) &&
+         r.Array("next_context", kF32, *steps * ctx) && r.Array("goal", kF32, *steps * goal) &&
+         r.Array("action", kF32, *steps * act) && r.Array("reward", kF32, *steps) &&
+         r.Array("episode_step", kI32, *steps) && r.Array("episode_index", kI64, *steps) &&
+         r.Array("period_start", kI8, *steps) && r.Array("subgoal_tested", kI8, *steps) &&
+         r.Array("done", kI8, *steps) && r.Array("truncated", kI8, *steps) &&
          r.Count("num_info", lim.max_named_values, &info) &&
-         r.Strings("info_names", info, lim.max_name_bytes) && r.Array("info", kF32, steps * info) &&
-         r.Finish());
+         r.Strings("info_names", info, lim.max_name_bytes) && r.Array("info", kF32, *steps * info);
+}
+
+void Walk(WireReader& r, const TransitionChunk*) {
+  int64_t steps = 0;
+  const auto& dims = r.expect().dims;
+  const int32_t want_image = dims ? dims->image_bytes : -1;  // -1: any
+  if (!IsImageChunk(r.bytes())) {
+    (void)(r.Fingerprint(cher::lcmt_transition_chunk::getHash(), "lcmt_transition_chunk") &&
+           WalkChunkFields(r, &steps) &&
+           (want_image <= 0 || r.Fail(RejectReason::kDimensions,
+                                      Cat("carries no frames (lcmt_transition_chunk), expected ",
+                                          want_image, " bytes per frame"))) &&
+           r.Finish());
+    return;
+  }
+  // version 2: the version-1 fields nested (no fingerprint of their own), then the frames
+  int64_t image_steps = 0, image = 0;
+  (void)(r.Fingerprint(cher::lcmt_image_transition_chunk::getHash(),
+                       "lcmt_image_transition_chunk") &&
+         WalkChunkFields(r, &steps) &&
+         r.Count("num_steps", r.limits().max_chunk_steps, &image_steps) &&
+         (image_steps == steps ||
+          r.Fail(RejectReason::kDimensions,
+                 Cat("num_steps is ", image_steps, ", expected the nested chunk's ", steps))) &&
+         r.Count("image_bytes", r.limits().max_image_bytes, &image, WireKind::kDimension) &&
+         (want_image < 0 || image == want_image ||
+          r.Fail(RejectReason::kDimensions,
+                 Cat("image_bytes is ", image, ", expected ", want_image))) &&
+         r.Array("image", WireKind::kByte, steps * image) &&
+         r.Array("next_image", WireKind::kByte, steps * image) && r.Finish());
 }
 
 void Walk(WireReader& r, const WeightsFragment*) {
@@ -622,6 +662,13 @@ std::optional<DecodeError> CheckMessage(const TransitionChunk& m, const Expectat
   c.Size("truncated", m.truncated.size(), n, "num_steps");
   c.Size("info", m.info.size(), n * k, "num_steps x num_info");
   c.Range("num_info", k, 0, lim.max_named_values);
+  c.Range("image_bytes", m.image_bytes, 0, lim.max_image_bytes);
+  if (expect.dims && m.image_bytes != expect.dims->image_bytes) {
+    c.Fail(RejectReason::kDimensions,
+           Cat("image_bytes is ", m.image_bytes, ", expected ", expect.dims->image_bytes));
+  }
+  c.Size("image", m.image.size(), n * m.image_bytes, "num_steps x image_bytes");
+  c.Size("next_image", m.next_image.size(), n * m.image_bytes, "num_steps x image_bytes");
   if (auto error = c.Take()) return error;
 
   c.AllFinite("obs", m.obs);

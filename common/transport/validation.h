@@ -97,6 +97,7 @@ struct ExpectedDims {
   int32_t context_dim = 0;
   int32_t goal_dim = 0;
   int32_t action_dim = 0;
+  int32_t image_bytes = 0;  ///< bytes per frame; 0: the chunks carry no frames
 
   bool operator==(const ExpectedDims&) const = default;
 };
@@ -109,6 +110,7 @@ inline constexpr int32_t kMaxFragmentPayload = 60000;
 struct Limits {
   int32_t max_chunk_steps = 16384;      ///< steps in one transition chunk
   int32_t max_dim = 4096;               ///< any one dimension (obs, context, goal, action)
+  int32_t max_image_bytes = 1 << 16;    ///< bytes of one frame in a chunk (a 128 × 128 RGB one)
   int32_t max_named_values = 1024;      ///< named extras (chunk/episode info, metric values)
   int32_t max_actors = 4096;            ///< entries in a CONTROL message
   int32_t max_ingest_chunks = 1 << 20;  ///< chunks in one ingest record
@@ -136,6 +138,10 @@ struct Expectations {
 /// Returns the first problem found, or nothing when the generated decoder may safely run.
 template <typename Plain>
 std::optional<DecodeError> ValidateWire(std::span<const uint8_t> bytes, const Expectations& expect);
+
+/// Whether `bytes` begin with the fingerprint of lcmt_image_transition_chunk, the chunk version
+/// that carries frames (ValidateWire and Decode of TransitionChunk take both versions).
+bool IsImageChunk(std::span<const uint8_t> bytes);
 
 /// Checks a decoded chunk: run, dimensions, array sizes, finite values and ranges.
 std::optional<DecodeError> CheckMessage(const TransitionChunk& msg, const Expectations& expect);
