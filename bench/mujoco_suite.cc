@@ -1,7 +1,7 @@
 // The MuJoCo half of the "envs" benchmark suite: each MuJoCo environment's step rate beside the
 // bare frame_skip × mj_step rate of the same model doing the same physics (DESIGN.md §4, §7). The
 // cher-bench binary links cher::envs and cher::envs_mujoco for it. Then the cost of a rendered
-// frame per step.
+// frame per step, and of Visual Ant Maze's images.
 #include <algorithm>
 #include <cstdio>
 #include <string>
@@ -45,6 +45,44 @@ double StepsPerSecond(envs::MujocoEnvironment& env, envs::OffscreenRenderer* ren
   return 1.0 / s;
 }
 
+// The manager's images: env_step_visual-ant-maze_vs_ant-maze, ours = Visual Ant Maze's steps/s
+// (a 32 x 32 top-down image drawn after each), reference = Ant Maze's (the same physics, no image):
+// the share of the actor's step rate left with images; and env_render_topdown_32x32, the time of
+// one such image alone (OSMesa on this machine's CPU), no reference.
+std::vector<BenchRow> RunImageRows(const BenchOptions& options) {
+  std::vector<BenchRow> rows;
+  const auto visual = envs::MakeEnvironment("visual-ant-maze");
+  const auto state = envs::MakeEnvironment("ant-maze");
+  BenchRow step;
+  step.name = "env_step_visual-ant-maze_vs_ant-maze";
+  step.ours = StepsPerSecond(dynamic_cast<envs::MujocoEnvironment&>(*visual), nullptr, options);
+  step.reference = StepsPerSecond(dynamic_cast<envs::MujocoEnvironment&>(*state), nullptr, options);
+  step.unit = Unit::kPerS;
+  std::fprintf(stderr, "envs: visual-ant-maze %.0f steps/s with its image, ant-maze %.0f\n",
+               step.ours, *step.reference);
+  rows.push_back(step);
+
+  // the task's own model: its walls, its renderer settings (no multisampling)
+  auto& ant = dynamic_cast<envs::MujocoEnvironment&>(*visual);
+  envs::Observation obs = envs::Observation::For(ant.spec());
+  ant.Reset(1, &obs);
+  envs::OffscreenRenderer renderer(&ant, 32, 32);
+  const std::vector<envs::SceneMarker> no_markers;
+  envs::FreeCamera camera;  // Visual Ant Maze's: 15 above the ant, looking down
+  camera.lookat = {ant.qpos()[0], ant.qpos()[1], 0.0};
+  uint64_t checksum = 0;
+  const double s = MedianSecondsPerCall(
+      options, [&] { checksum += renderer.RenderFreeCamera(camera, no_markers)[0]; });
+  if (checksum == 1) std::fprintf(stderr, " ");  // keeps the frames from being optimised away
+  BenchRow render;
+  render.name = "env_render_topdown_32x32";
+  render.ours = 1e6 * s;
+  render.unit = Unit::kUs;
+  std::fprintf(stderr, "envs: a 32 x 32 top-down frame takes %.0f us\n", render.ours);
+  rows.push_back(render);
+  return rows;
+}
+
 // env_step_rendered_<name>_480x360: ours = environment steps/s with a 480 × 360 frame rendered
 // by MuJoCo on OSMesa after every step (what `cher-inspect video` does), reference = the same
 // steps without frames; the ratio is the share of the step rate left with images.
@@ -63,6 +101,7 @@ std::vector<BenchRow> RunRenderRows(const BenchOptions& options) {
                  *row.reference);
     rows.push_back(row);
   }
+  for (const BenchRow& row : RunImageRows(options)) rows.push_back(row);
   return rows;
 }
 
@@ -75,7 +114,8 @@ std::vector<BenchRow> RunMujocoSuite(const BenchOptions& options) {
   std::vector<BenchRow> rows;
   const int repetitions = std::max(options.repetitions, 1);
   const double seconds = options.min_time_s / repetitions;
-  for (const char* name : {"point-maze", "ant-maze", "ant-four-rooms", "ant-gather"}) {
+  for (const char* name :
+       {"point-maze", "ant-maze", "ant-four-rooms", "ant-gather", "visual-ant-maze"}) {
     const auto env = envs::MakeEnvironment(name);
     auto& mujoco_env = dynamic_cast<envs::MujocoEnvironment&>(*env);
     // size one replay from a short calibration so that it takes about `seconds`

@@ -10,6 +10,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "common/envs/registry.h"
 #include "common/rl/config.h"
 #include "common/util/check.h"
 #include "coordinator/report.h"
@@ -114,8 +115,11 @@ void AddTrainFlags(CLI::App* app, TrainFlags* f) {
                                   "a run config (TOML) over the "
                                   "shipped configs/<env>-<algo>.toml")
                       ->check(CLI::ExistingFile);
-  f->env_opt = app->add_option("--env", f->env,
-                               "point-maze, ant-maze, ant-four-rooms, ant-gather, ring, highway");
+  std::string env_names;
+  for (const std::string& name : cher::envs::EnvironmentNames()) {
+    env_names += (env_names.empty() ? "" : ", ") + name;
+  }
+  f->env_opt = app->add_option("--env", f->env, env_names);
   f->algo_opt = app->add_option("--algo", f->algo, "td3, hrl, cher, hiro, hac");
   f->seed_opt = app->add_option("--seed", f->seed, "random seed")
                     ->check(WholeNumberIn<uint64_t>(0, std::numeric_limits<uint64_t>::max()));

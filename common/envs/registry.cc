@@ -21,6 +21,7 @@ const std::map<std::string, Factory>& Factories() {
       {"ant-gather", &MakeAntGather},
       {"ant-maze", &MakeAntMaze},
       {"point-maze", &MakePointMaze},
+      {"visual-ant-maze", &MakeVisualAntMaze},
       {"highway", [](const EnvOptions& o) { return std::make_unique<traffic::HighwayEnv>(o); }},
       {"ring", [](const EnvOptions& o) { return std::make_unique<traffic::RingRoadEnv>(o); }},
   };

@@ -10,7 +10,8 @@
 
 namespace cher::envs {
 
-/// The registered names, sorted: point-maze, ant-maze, ant-four-rooms, ant-gather, ring, highway.
+/// The registered names, sorted: point-maze, ant-maze, ant-four-rooms, ant-gather,
+/// visual-ant-maze, ring, highway.
 std::vector<std::string> EnvironmentNames();
 
 /// Builds environment `name` with `options`.

@@ -24,10 +24,13 @@ struct PaperCooperation {
   double coop_ratio;
 };
 
-// paper appendix D; point-maze is not a paper task: it takes the navigation tasks' values
+// paper appendix D; point-maze is not a paper task: it takes the navigation tasks' values; the
+// appendix's Visual Ant Maze names none: it takes Ant Maze's
 const std::map<std::string, PaperCooperation> kPaper = {
-    {"ant-gather", {0.01, 0.75}}, {"ant-maze", {0.005, 0.25}}, {"ant-four-rooms", {0.005, 0.25}},
-    {"ring", {0.01, 0.25}},       {"highway", {0.01, 0.25}},   {"point-maze", {0.005, 0.25}}};
+    {"ant-gather", {0.01, 0.75}},      {"ant-maze", {0.005, 0.25}},
+    {"ant-four-rooms", {0.005, 0.25}}, {"ring", {0.01, 0.25}},
+    {"highway", {0.01, 0.25}},         {"point-maze", {0.005, 0.25}},
+    {"visual-ant-maze", {0.005, 0.25}}};
 
 // sweeps that vary λ or ρ on purpose: the paper's own δ study on Ant Gather (§5.5), whose ratios
 // include its figures' 91.7 % and the no-cooperation 0
@@ -63,7 +66,8 @@ TEST(PaperSettingsTest, EveryShippedConfigResolvesToThePapersLambda) {
     EXPECT_FALSE(c.algo.worker_samples_period_end) << entry.path();
     ++checked;
   }
-  EXPECT_EQ(checked, 30);  // 6 environments × 5 algorithms
+  // 6 environments × 5 algorithms, and visual-ant-maze × the two built for its frames
+  EXPECT_EQ(checked, 32);
 }
 
 TEST(PaperSettingsTest, EveryShippedSweepUsesThePapersLambdaAndRatio) {

@@ -10,8 +10,8 @@ foreach(dir IN LISTS cher_mujoco_includes)
 endforeach()
 set_target_properties(mujoco::mujoco PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${cher_mujoco_existing}")
 
-# The MuJoCo tasks (point-maze, ant-maze, ant-four-rooms, ant-gather). MuJoCo is a private
-# dependency: no public header of this library includes it.
+# The MuJoCo tasks (point-maze, ant-maze, ant-four-rooms, ant-gather; visual-ant-maze is below).
+# MuJoCo is a private dependency: no public header of this library includes it.
 cher_add_library(envs_mujoco
   SOURCES
     action_clip.cc
@@ -27,8 +27,10 @@ cher_add_library(envs_mujoco
   PUBLIC_DEPS cher::envs_core
   PRIVATE_DEPS cher::util mujoco::mujoco)
 
-# MuJoCo's renderer on an off-screen Mesa context, for videos: apart, so the trainers do not link GL.
-cher_add_library(envs_mujoco_render SOURCES renderer.cc
+# MuJoCo's renderer on an off-screen Mesa context, for videos and for the one task that sees images
+# (visual-ant-maze): apart, so that what needs neither (the simulator tests, the layout plot) does
+# not link GL.
+cher_add_library(envs_mujoco_render SOURCES renderer.cc visual_ant_maze_env.cc
   PUBLIC_DEPS cher::envs_mujoco
   PRIVATE_DEPS cher::util mujoco::mujoco cher::osmesa)
 

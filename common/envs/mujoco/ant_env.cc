@@ -37,6 +37,12 @@ constexpr double kResetVelocityNoise = 0.1;
 constexpr double kGatherStartHeight = 0.55;
 constexpr double kGatherStartAnkle = 1.0;
 constexpr double kGatherResetPositionNoise = 0.01;
+// Visual Ant Maze (docs/FIDELITY.md): 32 x 32 images; a wall cell's red and green are its row
+// and column over 5 (h-baselines' constant, the U-maze's size), blue 0.4
+constexpr int kVisualImageSize = 32;
+constexpr double kVisualColourCells = 5.0;
+constexpr double kVisualBlue = 0.4;
+constexpr double kMazeBlockSize = 8.0;
 
 // info layout: "success" first, then per-task values
 enum MazeInfo { kMazeSuccess, kMazeDistance };
@@ -102,6 +108,32 @@ EnvSpec AntSpec(AntTask task, bool contact_forces) {
   return spec;
 }
 
+// The manager reads x, y from the image: they are hidden from it, the worker keeps them.
+EnvSpec VisualAntMazeSpec(bool contact_forces) {
+  EnvSpec spec = AntSpec(AntTask::kMaze, contact_forces);
+  spec.name = "visual-ant-maze";
+  spec.image_height = kVisualImageSize;
+  spec.image_width = kVisualImageSize;
+  spec.manager_hidden_obs = {0, 1};
+  return spec;
+}
+
+// One box per wall cell (not merged into runs as Ant Maze's are): each cell has its own colour.
+std::vector<WallBox> VisualMazeWalls() {
+  const MazeLayout layout = MazeLayout::UMaze(kMazeBlockSize);
+  const double h = 0.5 * layout.block_size();
+  std::vector<WallBox> walls;
+  for (int i = 0; i < static_cast<int>(layout.rows().size()); ++i) {
+    for (int j = 0; j < static_cast<int>(layout.rows()[i].size()); ++j) {
+      if (!layout.IsWall(i, j)) continue;
+      WallBox box{layout.CellX(j), layout.CellY(i), h, h};
+      box.rgba = {i / kVisualColourCells, j / kVisualColourCells, kVisualBlue, 1.0};
+      walls.push_back(box);
+    }
+  }
+  return walls;
+}
+
 bool ContactForcesOption(const EnvOptions& options) {
   const auto it = options.params.find("contact_forces");
   if (it == options.params.end()) return false;
@@ -115,7 +147,7 @@ bool ContactForcesOption(const EnvOptions& options) {
 std::string AntTaskXml(AntTask task) {
   switch (task) {
     case AntTask::kMaze:
-      return AntXml(MazeLayout::UMaze(8.0).WallBoxes(), kMazeWallHalfHeight);
+      return AntXml(MazeLayout::UMaze(kMazeBlockSize).WallBoxes(), kMazeWallHalfHeight);
     case AntTask::kFourRooms:
       return AntXml(MazeLayout::FourRooms(2.0).WallBoxes(), kFourRoomsWallHalfHeight);
     case AntTask::kGather:
@@ -124,8 +156,26 @@ std::string AntTaskXml(AntTask task) {
   return {};
 }
 
+std::string VisualAntMazeXml() {
+  std::string xml = AntXml(VisualMazeWalls(), kMazeWallHalfHeight);
+  // No multisampling for the task's frames: on Mesa's CPU renderer resolving 4 samples took
+  // 3.1 of the 5.4 ms a 32 x 32 frame cost (mujoco-py renders with the model's default 4; the
+  // difference is the blending of edge pixels, FIDELITY.md)
+  const std::string open = "<mujoco model=\"ant\">\n";
+  CHER_DEMAND(xml.compare(0, open.size(), open) == 0);
+  xml.insert(open.size(), "  <visual><quality offsamples=\"0\"/></visual>\n");
+  return xml;
+}
+
 AntEnv::AntEnv(AntTask task, const EnvOptions& options)
-    : MujocoEnvironment(AntSpec(task, ContactForcesOption(options)), AntTaskXml(task), kFrameSkip,
+    : AntEnv(task, AntSpec(task, ContactForcesOption(options)), AntTaskXml(task), options) {}
+
+AntEnv::AntEnv(VisualMaze, const EnvOptions& options)
+    : AntEnv(AntTask::kMaze, VisualAntMazeSpec(ContactForcesOption(options)), VisualAntMazeXml(),
+             options) {}
+
+AntEnv::AntEnv(AntTask task, EnvSpec spec, std::string model_xml, const EnvOptions& options)
+    : MujocoEnvironment(std::move(spec), std::move(model_xml), kFrameSkip,
                         {{"contact_forces", 0.0}}, options),
       task_(task),
       contact_forces_(ContactForcesOption(options)) {

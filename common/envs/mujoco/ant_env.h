@@ -1,6 +1,7 @@
 #pragma once
 /// @file
-/// The ant tasks of the paper: Ant Maze, Ant Four Rooms and Ant Gather (DESIGN.md §7).
+/// The ant tasks of the paper: Ant Maze, Ant Four Rooms and Ant Gather (DESIGN.md §7), and the
+/// model and spec of Visual Ant Maze (whose image visual_ant_maze_env.h draws).
 
 #include <array>
 #include <string>
@@ -16,12 +17,17 @@ enum class AntTask { kMaze, kFourRooms, kGather };
 /// The MuJoCo model of `task`: the ant and the task's walls.
 std::string AntTaskXml(AntTask task);
 
+/// Visual Ant Maze's model: Ant Maze's, but with one wall block per grid cell, each coloured
+/// rgba(row / 5, col / 5, 0.4, 1) as h-baselines' ImageAntMaze does, so that a top-down image
+/// tells where the ant is.
+std::string VisualAntMazeXml();
+
 /// The 8-joint ant in one of the tasks. The worker observation is the ant's own state in every
 /// task — qpos (15), qvel (14), 0.001·t, and with option "contact_forces" = 1 the external contact
 /// forces of its 13 bodies clipped to ±1 (78 more) — so one worker fits all three; the target (the
 /// mazes) or the range sensors (Gather) are context for the manager only. Goals are qpos[0:15],
-/// relative.
-class AntEnv final : public MujocoEnvironment {
+/// relative. Not final: VisualAntMazeEnv adds the image to Ant Maze.
+class AntEnv : public MujocoEnvironment {
  public:
   /// Apples and bombs placed at each Gather reset.
   static constexpr int kGatherObjectsPerKind = 8;
@@ -47,6 +53,13 @@ class AntEnv final : public MujocoEnvironment {
   void SetObjectsForTest(const std::vector<GatherObject>& objects) { objects_ = objects; }
 
  protected:
+  /// Selects the constructor of Visual Ant Maze.
+  struct VisualMaze {};
+
+  /// Ant Maze on VisualAntMazeXml(), with Visual Ant Maze's spec (name, the 32 × 32 image, x and
+  /// y hidden from the manager): for VisualAntMazeEnv, which draws the image the spec announces.
+  AntEnv(VisualMaze, const EnvOptions& options);
+
   void ResetTask(Rng& rng) override;
   void SetControls(std::span<const double> action) override;
   void EvaluateStep(StepOutcome* out) override;
@@ -54,6 +67,8 @@ class AntEnv final : public MujocoEnvironment {
   void WriteObservation(Observation* obs) const override;
 
  private:
+  AntEnv(AntTask task, EnvSpec spec, std::string model_xml, const EnvOptions& options);
+
   void WriteSensors(std::span<double> out) const;
 
   AntTask task_;

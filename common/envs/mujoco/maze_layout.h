@@ -2,6 +2,7 @@
 /// @file
 /// Maze layouts drawn on a grid of square blocks, as the environments build their walls from.
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -13,6 +14,8 @@ struct WallBox {
   double y = 0.0;       ///< centre y
   double half_x = 0.0;  ///< half size along x
   double half_y = 0.0;  ///< half size along y
+  /// The colour it is drawn in: grey, unless a task paints its walls (Visual Ant Maze does).
+  std::array<double, 4> rgba = {0.4, 0.4, 0.5, 1.0};
 };
 
 /// A maze on a grid: '#' is a wall block, '.' free, 'r' the free start cell, which sits at the

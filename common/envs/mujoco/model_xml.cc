@@ -11,7 +11,8 @@ void WriteWalls(std::ostringstream& xml, const std::vector<WallBox>& walls, doub
     const WallBox& w = walls[i];
     xml << "    <geom name=\"wall_" << i << "\" type=\"box\" contype=\"0\" conaffinity=\"1\" pos=\""
         << w.x << ' ' << w.y << ' ' << half_height << "\" size=\"" << w.half_x << ' ' << w.half_y
-        << ' ' << half_height << "\" rgba=\"0.4 0.4 0.5 1\"/>\n";
+        << ' ' << half_height << "\" rgba=\"" << w.rgba[0] << ' ' << w.rgba[1] << ' ' << w.rgba[2]
+        << ' ' << w.rgba[3] << "\"/>\n";
   }
 }
 

@@ -54,10 +54,12 @@ namespace {
 
 void CheckObservationSize(const EnvSpec& spec, const Observation* obs) {
   CHER_THROW_UNLESS(obs->worker.size() == static_cast<size_t>(spec.obs_dim) &&
-                        obs->context.size() == static_cast<size_t>(spec.context_dim),
+                        obs->context.size() == static_cast<size_t>(spec.context_dim) &&
+                        obs->image.size() == static_cast<size_t>(spec.image_bytes()),
                     spec.name, ": observation buffers hold ", obs->worker.size(), " + ",
-                    obs->context.size(), " values, expected ", spec.obs_dim, " + ",
-                    spec.context_dim, " (use Observation::For(spec))");
+                    obs->context.size(), " values and ", obs->image.size(),
+                    " image bytes, expected ", spec.obs_dim, " + ", spec.context_dim, " and ",
+                    spec.image_bytes(), " (use Observation::For(spec))");
 }
 
 }  // namespace
@@ -127,6 +129,7 @@ std::span<const double> MujocoEnvironment::ctrl() const {
 
 void MujocoEnvironment::SetStateForTest(std::span<const double> qpos, std::span<const double> qvel,
                                         Observation* obs) {
+  CheckObservationSize(spec_, obs);
   const mjModel* m = sim_->model();
   mjData* d = sim_->data();
   CHER_THROW_UNLESS(qpos.size() == static_cast<size_t>(m->nq), "qpos has ", qpos.size(),
@@ -148,7 +151,8 @@ std::vector<WallBox> MujocoEnvironment::WallBoxes() const {
     if (m->geom_bodyid[g] != 0 || m->geom_type[g] != mjGEOM_BOX) continue;
     const double* p = m->geom_pos + 3 * g;
     const double* size = m->geom_size + 3 * g;
-    walls.push_back({p[0], p[1], size[0], size[1]});
+    const float* rgba = m->geom_rgba + 4 * g;
+    walls.push_back({p[0], p[1], size[0], size[1], {rgba[0], rgba[1], rgba[2], rgba[3]}});
   }
   return walls;
 }

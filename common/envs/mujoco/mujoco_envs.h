@@ -20,4 +20,8 @@ std::unique_ptr<Environment> MakeAntFourRooms(const EnvOptions& options);
 /// Ant Gather ("ant-gather").
 std::unique_ptr<Environment> MakeAntGather(const EnvOptions& options);
 
+/// Visual Ant Maze ("visual-ant-maze"). Defined with the task in visual_ant_maze_env.cc, in
+/// cher::envs_mujoco_render: it draws with OSMesa, which cher::envs_mujoco does not link.
+std::unique_ptr<Environment> MakeVisualAntMaze(const EnvOptions& options);
+
 }  // namespace cher::envs

@@ -1,7 +1,9 @@
 // The shared environment conformance suite (tests/common/envs/conformance.h).
 #include "tests/common/envs/conformance.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -38,6 +40,14 @@ void CheckSpec(const EnvSpec& spec) {
   bool has_success = false;
   for (const auto& name : spec.info_names) has_success |= name == "success";
   EXPECT_TRUE(has_success) << "info_names must include \"success\"";
+  // an image is both sizes or neither
+  EXPECT_GE(spec.image_height, 0);
+  EXPECT_GE(spec.image_width, 0);
+  EXPECT_EQ(spec.image_height == 0, spec.image_width == 0);
+  for (int i : spec.manager_hidden_obs) {
+    EXPECT_GE(i, 0);
+    EXPECT_LT(i, spec.obs_dim);
+  }
 }
 
 // A fixed random action sequence within the bounds.
@@ -63,6 +73,7 @@ std::vector<double> Rollout(Environment& env, uint64_t seed,
     const StepOutcome out = env.Step(action, &obs);
     trace.insert(trace.end(), obs.worker.begin(), obs.worker.end());
     trace.insert(trace.end(), obs.context.begin(), obs.context.end());
+    trace.insert(trace.end(), obs.image.begin(), obs.image.end());
     trace.push_back(out.reward);
     trace.push_back(out.done);
     trace.push_back(out.truncated);
@@ -84,8 +95,15 @@ void RunConformance(const EnvFactory& make, const ConformanceBudget& budget) {
   env->Reset(1, &obs);
   EXPECT_EQ(obs.worker.size(), static_cast<size_t>(spec.obs_dim));
   EXPECT_EQ(obs.context.size(), static_cast<size_t>(spec.context_dim));
+  EXPECT_EQ(obs.image.size(), static_cast<size_t>(spec.image_bytes()));
   EXPECT_EQ(env->info().size(), spec.info_names.size());
   EXPECT_TRUE(AllFinite(obs.worker));
+  if (spec.image_bytes() > 0) {
+    // an image is drawn: not one flat colour
+    EXPECT_NE(std::count(obs.image.begin(), obs.image.end(), obs.image[0]),
+              static_cast<std::ptrdiff_t>(obs.image.size()))
+        << "the reset's image is one flat value";
+  }
 
   // determinism: same seed and actions give identical trajectories, in one instance and across
   // two; a different seed gives a different one

@@ -1,8 +1,8 @@
 #pragma once
 /// @file
-/// The one conformance suite every environment runs (shapes, bounds, seeded determinism, finite
-/// values over long random rollouts, reset after done). An environment's test calls
-/// RunConformance with a factory and a step budget.
+/// The one conformance suite every environment runs (shapes, images included, bounds, seeded
+/// determinism, finite values over long random rollouts, reset after done). An environment's test
+/// calls RunConformance with a factory and a step budget.
 
 #include <functional>
 #include <memory>

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -23,7 +24,8 @@ std::string ErrorOf(const std::string& name, const EnvOptions& options = {}) {
 TEST(RegistryTest, ListsTheMujocoTasksSorted) {
   const auto names = EnvironmentNames();
   EXPECT_TRUE(std::is_sorted(names.begin(), names.end()));
-  for (const char* name : {"point-maze", "ant-maze", "ant-four-rooms", "ant-gather"}) {
+  for (const char* name :
+       {"point-maze", "ant-maze", "ant-four-rooms", "ant-gather", "visual-ant-maze"}) {
     EXPECT_NE(std::find(names.begin(), names.end(), name), names.end()) << name;
   }
 }
@@ -49,7 +51,8 @@ TEST(RegistryTest, PerEnvironmentDefaults) {
   for (const Expected& e : {Expected{"point-maze", 1.0, 0.005, 50, 4, 2, 2},
                             Expected{"ant-maze", 0.1, 0.005, 500, 30, 2, 15},
                             Expected{"ant-four-rooms", 0.1, 0.005, 500, 30, 2, 15},
-                            Expected{"ant-gather", 10.0, 0.01, 500, 30, 20, 15}}) {
+                            Expected{"ant-gather", 10.0, 0.01, 500, 30, 20, 15},
+                            Expected{"visual-ant-maze", 0.1, 0.005, 500, 30, 2, 15}}) {
     const auto dut = MakeEnvironment(e.name);
     const EnvSpec& spec = dut->spec();
     EXPECT_EQ(spec.name, e.name);
@@ -60,6 +63,18 @@ TEST(RegistryTest, PerEnvironmentDefaults) {
     EXPECT_EQ(spec.context_dim, e.context_dim) << e.name;
     EXPECT_EQ(spec.goal_dim(), e.goal_dim) << e.name;
     EXPECT_EQ(spec.goal_mode, GoalMode::kRelative) << e.name;
+  }
+}
+
+TEST(RegistryTest, OnlyTheVisualTaskHasAnImage) {
+  // the MuJoCo tasks (a SUMO task is one simulation per process, made by its own tests)
+  for (const std::string name :
+       {"point-maze", "ant-maze", "ant-four-rooms", "ant-gather", "visual-ant-maze"}) {
+    const auto dut = MakeEnvironment(name);
+    const bool visual = name == "visual-ant-maze";
+    EXPECT_EQ(dut->spec().image_bytes(), visual ? 32 * 32 * 3 : 0) << name;
+    const std::vector<int> hidden = visual ? std::vector<int>{0, 1} : std::vector<int>{};
+    EXPECT_EQ(dut->spec().manager_hidden_obs, hidden) << name;
   }
 }
 

@@ -14,3 +14,7 @@ cher_add_test(envs_mujoco_test
 
 cher_add_test(envs_render_test SOURCES renderer_test.cc
   LIBS cher::envs_mujoco_render cher::envs_mujoco cher::util)
+
+# Visual Ant Maze: its images (drawn with OSMesa) and the conformance of the task.
+cher_add_test(envs_visual_ant_maze_test SOURCES visual_ant_maze_test.cc
+  LIBS cher::envs_mujoco_render cher::envs_mujoco cher_envs_conformance cher::util)
