@@ -105,8 +105,13 @@ void WriteVideo(const VideoOptions& options) {
   const rl::TaskSpec task = config::TaskOf(config);
   auto env = envs::MakeEnvironment(config.run.env, config.env);
   auto* mujoco = dynamic_cast<envs::MujocoEnvironment*>(env.get());
-  CHER_THROW_UNLESS(mujoco != nullptr, "--video draws the MuJoCo tasks; ", config.run.env,
-                    " is not one");
+  // the ring's picture of an episode is its space-time diagram, made by the trace instead
+  CHER_THROW_UNLESS(mujoco != nullptr, "--video films the MuJoCo tasks; ", config.run.env,
+                    " is a traffic task, with no scene to film",
+                    config.run.env == "ring"
+                        ? ": its picture of an episode is the space-time diagram, which "
+                          "`cher-actor --trace RUN` records and `cher-coordinator report` draws"
+                        : "");
   const envs::EnvSpec& spec = env->spec();
   const int target = TargetIndex(spec, options.target);
   const CheckpointedPolicy loaded = LoadPolicy(config, options.run_dir, options.checkpoint);

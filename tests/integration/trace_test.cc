@@ -222,7 +222,11 @@ TEST(VideoTest, AWrongTargetAnUnknownFormatAndARingRunAreRefused) {
       kBin + "/cher-inspect video " + ring.run_dir() + " --out " + ring.run_dir() + "/a.mp4 2>&1",
       &code);
   EXPECT_EQ(code, 1);
-  EXPECT_NE(out.find("--video draws the MuJoCo tasks; ring is not one"), std::string::npos) << out;
+  EXPECT_NE(out.find("--video films the MuJoCo tasks; ring is a traffic task"), std::string::npos)
+      << out;
+  EXPECT_NE(out.find("the space-time diagram, which `cher-actor --trace RUN` records"),
+            std::string::npos)
+      << out;
 }
 
 }  // namespace
