@@ -85,7 +85,7 @@ enum class YScale { kLinear, kLog };
 
 void Plot(const fs::path& png, const std::string& title, const std::string& ylabel,
           const std::vector<Curve>& curves, const std::vector<Level>& levels, bool bands,
-          YScale scale) {
+          YScale scale, const std::string& xlabel = "environment steps") {
   if (curves.empty()) return;
   const fs::path script = fs::path(png).replace_extension(".gp");
   {
@@ -93,7 +93,8 @@ void Plot(const fs::path& png, const std::string& title, const std::string& ylab
     gp << "set terminal " << GnuplotTerminal() << " size 900,540\n"
        << "set output " << GnuplotQuoted(png.string()) << "\n"
        << "set title " << GnuplotQuoted(title) << " noenhanced\n"
-       << "set xlabel 'environment steps'\nset ylabel " << GnuplotQuoted(ylabel) << " noenhanced\n"
+       << "set xlabel " << GnuplotQuoted(xlabel) << "\nset ylabel " << GnuplotQuoted(ylabel)
+       << " noenhanced\n"
        << "set grid\nset key below noenhanced\nset format x '%.1s%c'\n"
        << "set style fill transparent solid 0.2 noborder\n";
     if (scale == YScale::kLog) gp << "set logscale y\nset format y '%.0e'\n";
@@ -154,6 +155,55 @@ std::vector<Curve> GroupCurves(const std::vector<Group>& groups, const fs::path&
       curve.lowest = std::min({curve.lowest, r[1], r[4]});
       curve.highest = std::max({curve.highest, r[1], r[5]});
     }
+    curves.push_back(curve);
+  }
+  return curves;
+}
+
+// eval.csv's `y` against the learner's wall-clock seconds: each evaluation placed at the wall
+// time progress.csv logged when the run had taken its steps (linear between the logged rows)
+Series WallClockSeries(const fs::path& run_dir, const char* y) {
+  // a progress.csv without wall_s (older runs) gives no rows, so no curve
+  const Series wall = ReadSeries(run_dir / "progress.csv", "steps", "wall_s");
+  Series out;
+  for (const auto& [steps, value] : ReadSeries(run_dir / "eval.csv", "steps", y)) {
+    const auto after = std::find_if(wall.begin(), wall.end(),
+                                    [steps](const auto& row) { return row.first >= steps; });
+    if (after == wall.end()) continue;
+    double seconds = after->second;
+    if (after != wall.begin() && after->first > steps) {
+      const auto& before = *(after - 1);
+      seconds = before.second + (after->second - before.second) * (steps - before.first) /
+                                    (after->first - before.first);
+    }
+    out.emplace_back(seconds, value);
+  }
+  return out;
+}
+
+// the curves of eval.csv's `y` over wall-clock time for each group (the paper's Visual Ant Maze
+// figure on duration), binned at a 50th of the longest run
+std::vector<Curve> WallClockCurves(const std::vector<Group>& groups, const fs::path& data_dir,
+                                   const char* y) {
+  std::vector<std::vector<Series>> by_group;
+  double longest = 0;
+  for (const Group& group : groups) {
+    by_group.emplace_back();
+    for (const RunSnapshot& run : group.runs) {
+      by_group.back().push_back(WallClockSeries(run.dir, y));
+      if (!by_group.back().back().empty()) {
+        longest = std::max(longest, by_group.back().back().back().first);
+      }
+    }
+  }
+  std::vector<Curve> curves;
+  if (longest <= 0) return curves;
+  for (size_t g = 0; g < groups.size(); ++g) {
+    const auto rows = MeanStdOverRuns(by_group[g], longest / 50.0);
+    if (rows.empty()) continue;
+    const fs::path data = data_dir / (Slug(groups[g].label) + "." + y + ".wall.dat");
+    WriteData(data, rows);
+    Curve curve{data, groups[g].label, rows.front()[1], rows.front()[1]};
     curves.push_back(curve);
   }
   return curves;
@@ -364,10 +414,11 @@ std::string WriteReport(const std::string& dir) {
     }
     auto add = [&](const std::string& name, const std::string& title, const std::string& ylabel,
                    const std::vector<Curve>& curves, const std::vector<Level>& levels,
-                   YScale scale = YScale::kLinear) {
+                   YScale scale = YScale::kLinear,
+                   const std::string& xlabel = "environment steps") {
       if (curves.empty()) return;
       const fs::path png = report / (prefix + name + ".png");
-      Plot(png, env + ": " + title, ylabel, curves, levels, bands, scale);
+      Plot(png, env + ": " + title, ylabel, curves, levels, bands, scale, xlabel);
       images.push_back(png.filename().string());
       md << "![" << env << " " << title << "](" << png.filename().string() << ")\n\n";
     };
@@ -386,6 +437,13 @@ std::string WriteReport(const std::string& dir) {
     }
     add("eval_return", "evaluation return", "average return",
         GroupCurves(groups, data_dir, "eval.csv", "average_return", true), {});
+    // the same two over the learner's wall-clock time: what a step costs each configuration
+    // (runs that shared the machine shared its load)
+    const std::string wall = "wall-clock time of the learner (s)";
+    add("eval_success_wall", "evaluation success rate over wall-clock time", "success rate",
+        WallClockCurves(groups, data_dir, "success_rate"), {}, YScale::kLinear, wall);
+    add("eval_return_wall", "evaluation return over wall-clock time", "average return",
+        WallClockCurves(groups, data_dir, "average_return"), {}, YScale::kLinear, wall);
     // the task's own measures (mean speed and its spread on the traffic tasks, apples and bombs
     // on Gather), from the first run's config; other runs of the env share its task
     for (const auto& [name, value] : groups.front().runs.front().eval_extras) {

@@ -138,6 +138,46 @@ TEST(ReportTest, LambdaIsDrawnOnALogAxisWhereItSpansDecadesWithoutTheRunsThatHav
   EXPECT_EQ(md.find("λ over time"), std::string::npos) << md;
 }
 
+TEST(ReportTest, EvaluationsAreDrawnOverTheLearnersWallClockTimeToo) {
+  TempDir dir;
+  const fs::path fast = dir.path() / "point-maze-cher-s0-aaaaaa";
+  const fs::path slow = dir.path() / "point-maze-hiro-s0-bbbbbb";
+  WriteRun(fast, "cher", 0, 0);
+  WriteRun(slow, "hiro", 0, 0);
+  // the learner logged 100 s per 250 steps (cher) and 300 s (hiro): the evaluations at 250·i
+  // steps lie at 100·i and 300·i s; hiro's at 500 steps, between two rows, is interpolated
+  WriteFile(fast / "progress.csv",
+            "steps,return_mean100,lambda,q_worker,wall_s\n250,-5,0.01,-3,100\n500,-5,0.01,-3,200\n"
+            "750,-5,0.01,-3,300\n1000,-5,0.01,-3,400\n");
+  WriteFile(slow / "progress.csv",
+            "steps,return_mean100,lambda,q_worker,wall_s\n250,-5,0,-3,300\n750,-5,0,-3,900\n"
+            "1000,-5,0,-3,1200\n");
+  const std::string md = ReadFile(WriteReport(dir.str()));
+  EXPECT_NE(md.find("evaluation success rate over wall-clock time"), std::string::npos) << md;
+  EXPECT_TRUE(IsPng(dir.path() / "report" / "point-maze_eval_success_wall.png"));
+  EXPECT_TRUE(IsPng(dir.path() / "report" / "point-maze_eval_return_wall.png"));
+  // the data files: (seconds, mean, ...) rows binned at a 50th of the longest run (1 200 s)
+  auto data_of = [&dir](const std::string& algo) {
+    for (const auto& entry : fs::directory_iterator(dir.path() / "report" / "data")) {
+      const std::string name = entry.path().filename().string();
+      if (name.find("_" + algo) != std::string::npos && name.ends_with(".success_rate.wall.dat")) {
+        return ReadFile(entry.path());
+      }
+    }
+    ADD_FAILURE() << "no wall-clock data of " << algo;
+    return std::string();
+  };
+  const std::string cher = data_of("cher");
+  EXPECT_NE(cher.find("\n96 0.2 "), std::string::npos) << cher;   // 100 s, in the 96 s bin
+  EXPECT_NE(cher.find("\n408 0.8 "), std::string::npos) << cher;  // 400 s
+  const std::string hiro = data_of("hiro");
+  EXPECT_NE(hiro.find("\n600 0.4 "), std::string::npos) << hiro;   // 500 steps: 600 s
+  EXPECT_NE(hiro.find("\n1200 0.8 "), std::string::npos) << hiro;  // 1 000 steps: 1 200 s
+  EXPECT_NE(ReadFile(dir.path() / "report" / "point-maze_eval_success_wall.gp")
+                .find("wall-clock time of the learner (s)"),
+            std::string::npos);
+}
+
 TEST(ReportTest, DivergedAndUnreadableRunsAreNamedNotAveraged) {
   TempDir dir;
   WriteRun(dir.path() / "point-maze-hrl-s0-aaaaaa", "hrl", 0, 0);
