@@ -280,11 +280,21 @@ TEST(RuntimeTest, HostilePublisherIsCountedAndHarmless) {
                     transport::Encode(foreign));
     foreign.run_id = "someone-else-entirely";
     hostile.Publish(transitions, transport::Encode(foreign));
-    sent += 4;
+    // the chunk version with frames, to a learner whose task has none (from "actor 8"), and one
+    // cut inside its frames
+    TransitionChunk framed = chunk;
+    framed.actor_id = 8;
+    framed.image_bytes = 48;
+    framed.Resize(10, 0);
+    const std::vector<uint8_t> framed_bytes = transport::Encode(framed);
+    hostile.Publish(transitions, framed_bytes);
+    hostile.Publish(transitions,
+                    std::vector<uint8_t>(framed_bytes.begin(), framed_bytes.end() - 100));
+    sent += 6;
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   ASSERT_TRUE(run.Running("learner")) << run.Log("learner");
-  EXPECT_EQ(sent, 40 * 7);
+  EXPECT_EQ(sent, 40 * 9);
   const auto rejected = [&] {
     int64_t total = 0;
     for (const auto& row : ReadCsv(run.run_dir() + "/transport.csv")) {
@@ -299,12 +309,20 @@ TEST(RuntimeTest, HostilePublisherIsCountedAndHarmless) {
   run.Signal("learner", SIGTERM);
   ExpectAllExitCleanly(run, 30);
   // counted and dropped; the real actors trained on, losing nothing
+  bool framed_counted = false;
   for (const auto& row : ActorRows(run)) {
     if (row.at("actor") == "0" || row.at("actor") == "1") {
       EXPECT_EQ(Int(row, "lost"), 0);
       EXPECT_GT(Int(row, "chunks"), 10);
     }
+    // the frame chunks decode, so they are blamed on the actor they name
+    if (row.at("actor") == "8") {
+      EXPECT_GT(Int(row, "rejected_dimensions"), 20);
+      EXPECT_EQ(Int(row, "chunks"), 0);
+      framed_counted = true;
+    }
   }
+  EXPECT_TRUE(framed_counted) << "no transport.csv row for the actor that sent frames";
   EXPECT_GT(rejected(), 40);
 }
 
