@@ -303,6 +303,20 @@ TEST(ReportTest, TheCommittedAntMazeRowIsRedrawnWithItsSuccessRates) {
   EXPECT_NE(md.find("evaluation success at target (0, 16)"), std::string::npos) << md;
 }
 
+TEST(ReportTest, TheCommittedVisualAntMazeRowIsRedrawnOverStepsAndWallClockTime) {
+  // campaign row 6, partial: one seed each, about half a million steps
+  TempDir dir;
+  const std::string md =
+      RedrawCommitted(dir, "paper-visual-ant-maze",
+                      {"visual-ant-maze_eval_success", "visual-ant-maze_eval_success_wall",
+                       "visual-ant-maze_eval_return_wall"});
+  EXPECT_NE(md.find("| visual-ant-maze-cher-s0-de72ae | visual-ant-maze | cher | 0 | 0.0050 |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| 510129 | 0.267 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| 476811 | 0.333 |"), std::string::npos) << md;
+}
+
 TEST(ReportTest, EmptyDirectoryIsAnError) {
   TempDir dir;
   EXPECT_THROW(WriteReport(dir.str()), Error);
