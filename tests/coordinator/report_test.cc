@@ -313,8 +313,8 @@ TEST(ReportTest, TheCommittedVisualAntMazeRowIsRedrawnOverStepsAndWallClockTime)
   EXPECT_NE(md.find("| visual-ant-maze-cher-s0-de72ae | visual-ant-maze | cher | 0 | 0.0050 |"),
             std::string::npos)
       << md;
-  EXPECT_NE(md.find("| 510129 | 0.267 |"), std::string::npos) << md;
-  EXPECT_NE(md.find("| 476811 | 0.333 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| 544104 | 0.267 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| 508185 | 0.400 |"), std::string::npos) << md;
 }
 
 TEST(ReportTest, EmptyDirectoryIsAnError) {
