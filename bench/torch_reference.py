@@ -238,6 +238,8 @@ def main():
     parser.add_argument("--repetitions", type=int, default=5)
     parser.add_argument("--cpu-time", action="store_true",
                         help="time with this thread's CPU clock instead of wall time")
+    parser.add_argument("--allow-reference-blas", action="store_true",
+                        help="time torch even on the reference BLAS (its figures are not a peer)")
     args = parser.parse_args()
     global clock
     if args.cpu_time:
@@ -246,6 +248,14 @@ def main():
     torch.manual_seed(0)
     env = environment()
     print("torch_reference: " + json.dumps(env), file=sys.stderr)
+    # the libblas.so.3 torch resolves its products in (the alternative Debian points it to)
+    reference = [path for path in env["blas_loaded"] if os.path.basename(path).startswith("libblas")
+                 and not any(fast in path for fast in ("openblas", "blis", "mkl"))]
+    if reference and not args.allow_reference_blas:
+        # on Debian's libblas3 every product is ~30x slower and every ratio against it inflated
+        sys.exit(f"torch_reference: torch calls the reference BLAS ({', '.join(reference)}), not an "
+                 "optimised one; install libopenblas0-pthread (deploy/cher bench does) or pass "
+                 "--allow-reference-blas")
     suites = list(SUITES) if args.suite == "all" else [s for s in [args.suite] if s in SUITES]
     rows = []
     for suite in suites:

@@ -51,11 +51,13 @@ ConvStack::ConvStack(const ConvShape& shape) : shape_(shape) {
     layer.bias_offset = offset + s.filters * layer.patch();
     offset = layer.bias_offset + s.filters;
     max_cols_ = std::max(max_cols_, layer.patch() * layer.positions());
+    max_weights_ = std::max(max_weights_, layer.patch() * s.filters);
     max_image_ = std::max(max_image_, layer.out.size());
     layers_.push_back(layer);
     in = layer.out;
   }
   num_params_ = offset;
+  weight_grads_t_.resize(static_cast<size_t>(max_weights_));
   cols_.resize(layers_.size());
   outputs_.resize(layers_.size());
 }
@@ -73,31 +75,42 @@ void ConvStack::Initialize(std::span<float> params, Rng& rng) const {
   }
 }
 
+namespace {
+
+// The kernel columns [first, last) of a kernel row that fall inside the image when the
+// kernel's left edge is at x0: the ones between are a contiguous run of pixels in both the image
+// and the patch, so each kernel row is one copy (or one sum) and the rest padding.
+std::pair<int, int> InsideColumns(int x0, int kernel, int width) {
+  const int first = std::clamp(-x0, 0, kernel);
+  const int last = std::clamp(width - x0, first, kernel);
+  return {first, last};
+}
+
+}  // namespace
+
 void ConvStack::Im2Col(const Layer& layer, const float* input, int64_t ld_input, int n,
                        float* cols) {
   const int c = layer.in.channels, k = layer.kernel;
-  const auto run = static_cast<size_t>(c) * sizeof(float);
+  const int64_t row = int64_t{c} * k;  // one kernel row of a patch
   const int64_t patch = layer.patch();
   float* col = cols;
   for (int j = 0; j < n; ++j) {
     const float* image = input + ld_input * j;
     for (int oy = 0; oy < layer.out.height; ++oy) {
       for (int ox = 0; ox < layer.out.width; ++ox, col += patch) {
+        const int x0 = ox * layer.stride - layer.pad_x;
+        const auto [first, last] = InsideColumns(x0, k, layer.in.width);
         for (int ky = 0; ky < k; ++ky) {
           const int iy = oy * layer.stride + ky - layer.pad_y;
-          float* dst = col + int64_t{c} * k * ky;
-          if (iy < 0 || iy >= layer.in.height) {
-            std::memset(dst, 0, run * static_cast<size_t>(k));
+          float* dst = col + row * ky;
+          if (iy < 0 || iy >= layer.in.height || first == last) {
+            std::fill(dst, dst + row, 0.0f);
             continue;
           }
-          for (int kx = 0; kx < k; ++kx, dst += c) {
-            const int ix = ox * layer.stride + kx - layer.pad_x;
-            if (ix < 0 || ix >= layer.in.width) {
-              std::memset(dst, 0, run);
-            } else {
-              std::memcpy(dst, image + int64_t{c} * (ix + int64_t{layer.in.width} * iy), run);
-            }
-          }
+          std::fill(dst, dst + int64_t{c} * first, 0.0f);
+          const float* src = image + int64_t{c} * (x0 + first + int64_t{layer.in.width} * iy);
+          std::copy(src, src + int64_t{c} * (last - first), dst + int64_t{c} * first);
+          std::fill(dst + int64_t{c} * last, dst + row, 0.0f);
         }
       }
     }
@@ -106,6 +119,7 @@ void ConvStack::Im2Col(const Layer& layer, const float* input, int64_t ld_input,
 
 void ConvStack::Col2Im(const Layer& layer, const float* cols, int n, float* image_out) {
   const int c = layer.in.channels, k = layer.kernel;
+  const int64_t row = int64_t{c} * k;
   const int64_t patch = layer.patch(), size = layer.in.size();
   std::fill(image_out, image_out + size * n, 0.0f);
   const float* col = cols;
@@ -113,16 +127,15 @@ void ConvStack::Col2Im(const Layer& layer, const float* cols, int n, float* imag
     float* image = image_out + size * j;
     for (int oy = 0; oy < layer.out.height; ++oy) {
       for (int ox = 0; ox < layer.out.width; ++ox, col += patch) {
+        const int x0 = ox * layer.stride - layer.pad_x;
+        const auto [first, last] = InsideColumns(x0, k, layer.in.width);
+        const int64_t run = int64_t{c} * (last - first);
         for (int ky = 0; ky < k; ++ky) {
           const int iy = oy * layer.stride + ky - layer.pad_y;
           if (iy < 0 || iy >= layer.in.height) continue;
-          const float* src = col + int64_t{c} * k * ky;
-          for (int kx = 0; kx < k; ++kx, src += c) {
-            const int ix = ox * layer.stride + kx - layer.pad_x;
-            if (ix < 0 || ix >= layer.in.width) continue;
-            float* dst = image + int64_t{c} * (ix + int64_t{layer.in.width} * iy);
-            for (int i = 0; i < c; ++i) dst[i] += src[i];
-          }
+          const float* src = col + row * ky + int64_t{c} * first;
+          float* dst = image + int64_t{c} * (x0 + first + int64_t{layer.in.width} * iy);
+          for (int64_t i = 0; i < run; ++i) dst[i] += src[i];
         }
       }
     }
@@ -164,6 +177,28 @@ const float* ConvStack::Forward(const float* params, const float* input, int64_t
   return outputs_.back().data();
 }
 
+void ConvStack::AccumulateWeightGrads(const Layer& layer, int columns, float* weight_grads) {
+  // dW (filters × patch) += δ·colsᵀ sums over every output position of the batch. Computed as
+  // its transpose, dWᵀ += cols·δᵀ, the product's vectors run down the patches (long, contiguous
+  // in cols) instead of the 16 filters, and δ's column for a position is one cache line of
+  // broadcasts: 2× faster at the visual critic's shapes. Each element adds the same products
+  // in the same order either way, so the bits are those of the direct product.
+  const int filters = layer.out.channels;
+  const auto patch = static_cast<int>(layer.patch());
+  const size_t l = static_cast<size_t>(&layer - layers_.data());
+  float* transposed = weight_grads_t_.data();
+  for (int f = 0; f < filters; ++f) {
+    for (int p = 0; p < patch; ++p)
+      transposed[p + int64_t{patch} * f] = weight_grads[f + int64_t{filters} * p];
+  }
+  internal::GemmNTAccumulate(patch, filters, columns, cols_[l].data(), patch, delta_.data(),
+                             filters, transposed, patch);
+  for (int p = 0; p < patch; ++p) {
+    for (int f = 0; f < filters; ++f)
+      weight_grads[f + int64_t{filters} * p] = transposed[p + int64_t{patch} * f];
+  }
+}
+
 const float* ConvStack::Backward(const float* params, const float* grad_output, float* grads,
                                  bool input_grads) {
   CHER_THROW_UNLESS(batch_ > 0, "ConvStack::Backward needs a Forward first");
@@ -179,9 +214,7 @@ const float* ConvStack::Backward(const float* params, const float* grad_output, 
     const int64_t size = layer.out.size() * n;
     for (int64_t i = 0; i < size; ++i) delta_[i] = out[i] > 0.0f ? upstream[i] : 0.0f;
     if (grads != nullptr) {
-      internal::GemmNTAccumulate(filters, patch, columns, delta_.data(), filters,
-                                 cols_[static_cast<size_t>(l)].data(), patch,
-                                 grads + layer.weight_offset, filters);
+      AccumulateWeightGrads(layer, columns, grads + layer.weight_offset);
       internal::AddRowSums(filters, columns, delta_.data(), filters, grads + layer.bias_offset);
     }
     if (l == 0 && !input_grads) return nullptr;

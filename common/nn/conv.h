@@ -100,19 +100,23 @@ class ConvStack {
   // image (in.size × n) = the sum of each patch column back where Im2Col read it
   static void Col2Im(const Layer& layer, const float* cols, int n, float* image);
   void Reserve(int n);
+  // weight_grads (the layer's filters × patch block) += δ·colsᵀ over the last Forward's columns
+  void AccumulateWeightGrads(const Layer& layer, int columns, float* weight_grads);
 
   ConvShape shape_;
   std::vector<Layer> layers_;
   int64_t num_params_ = 0;
-  int64_t max_cols_ = 0;   // the largest im2col matrix of one image (floats)
-  int64_t max_image_ = 0;  // the largest image of one sample, input or output (floats)
+  int64_t max_cols_ = 0;     // the largest im2col matrix of one image (floats)
+  int64_t max_image_ = 0;    // the largest image of one sample, input or output (floats)
+  int64_t max_weights_ = 0;  // the largest layer's weights (floats)
   // per layer, for the last Forward: its im2col patches (the weight gradient's input) and its
   // output (the ReLU's mask); kept whole, so Backward may run several times after one Forward
   std::vector<std::vector<float>> cols_;
   std::vector<std::vector<float>> outputs_;
-  std::vector<float> patch_grads_;  // dL/dpatches of the layer being back-propagated
-  std::vector<float> delta_;        // dL/dz of the layer being back-propagated
-  std::vector<float> below_;        // dL/d(its input)
+  std::vector<float> patch_grads_;     // dL/dpatches of the layer being back-propagated
+  std::vector<float> delta_;           // dL/dz of the layer being back-propagated
+  std::vector<float> below_;           // dL/d(its input)
+  std::vector<float> weight_grads_t_;  // a layer's weight gradient transposed (patch × filters)
   int batch_ = 0, capacity_ = 0;
 };
 

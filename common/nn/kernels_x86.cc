@@ -369,9 +369,20 @@ void GemmTN(int m, int n, int k, const float* a, int lda, const float* b, int ld
   }
 }
 
+// Depth per pass of GemmNTAccumulate. A convolution's weight gradient sums over every output
+// position of the batch (k = 32 768 for the visual critic's first layer): over the whole depth at
+// once, each column tile streams A and its strip of B from memory again. In passes of this depth
+// they stay in L2 for all the tiles. Each element still adds its terms in the order of p (a pass
+// ends by storing the accumulators and the next loads them), so the result is the same bits.
+constexpr int kAccumulateDepth = 256;
+
 void GemmNTAccumulate(int m, int n, int k, const float* a, int lda, const float* b, int ldb,
                       float* c, int ldc) {
-  Gemm<true, Mode::kAccumulate>(m, n, k, a, lda, b, ldb, c, ldc, nullptr, 0);
+  for (int p = 0; p < k; p += kAccumulateDepth) {
+    Gemm<true, Mode::kAccumulate>(m, n, Min(kAccumulateDepth, k - p),
+                                  a + static_cast<int64_t>(p) * lda, lda,
+                                  b + static_cast<int64_t>(p) * ldb, ldb, c, ldc, nullptr, 0);
+  }
 }
 
 void Gemv(int m, int k, const float* w, int ldw, const float* x, const float* bias, bool relu,

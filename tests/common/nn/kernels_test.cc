@@ -140,6 +140,31 @@ TEST_P(KernelsTest, DeepProductsBeyondThePackedDepthMatchReference) {
   }
 }
 
+TEST_P(KernelsTest, TheWeightGradientAddsItsTermsInOrderWhateverTheDepth) {
+  // A convolution's weight gradient sums over thousands of positions, which the SIMD kernels
+  // take in passes: each element must still be C, then one fused multiply-add per p in order —
+  // the bits of the plain loop, so a longer batch never changes how a sum is rounded.
+  if (std::string(set().name) == "portable") GTEST_SKIP() << "the portable set may not fuse";
+  Rng rng(6);
+  for (int m : {16, 75}) {
+    for (int k : {255, 256, 257, 1000, 3000}) {
+      const int n = 16;
+      const std::vector<float> a = Random(static_cast<size_t>(m) * k, rng);
+      const std::vector<float> b = Random(static_cast<size_t>(n) * k, rng);
+      const std::vector<float> c0 = Random(static_cast<size_t>(m) * n, rng);
+      std::vector<float> dut = c0;
+      set().gemm_nt_accumulate(m, n, k, a.data(), m, b.data(), n, dut.data(), m);
+      for (int j = 0; j < n; ++j) {
+        for (int i = 0; i < m; ++i) {
+          float sum = c0[i + j * m];
+          for (int p = 0; p < k; ++p) sum = std::fma(a[i + p * m], b[j + p * n], sum);
+          ASSERT_EQ(dut[i + j * m], sum) << "m " << m << " k " << k << " at " << i << ", " << j;
+        }
+      }
+    }
+  }
+}
+
 TEST_P(KernelsTest, GemvMatchesReference) {
   Rng rng(3);
   for (int m : {1, 5, 8, 9, 31, 64, 65, 100, 256, 257}) {
