@@ -50,7 +50,11 @@ fs::path Train(const fs::path& parent, const std::string& env, int actors, int64
   }
   fs::create_directories(parent);
   const std::string log = (parent / "coordinator.log").string();
-  const int code = RunProgram(argv, log);
+  ChildSpec train;
+  train.name = "train";
+  train.argv = argv;
+  train.log_path = log;
+  const int code = Supervisor().Run(std::move(train));
   CHER_THROW_UNLESS(code == 0, "cher-coordinator train exited ", code, "; its output is in ", log);
   for (const auto& entry : fs::directory_iterator(parent)) {
     if (entry.is_directory() && fs::exists(entry.path() / "summary.json")) return entry.path();

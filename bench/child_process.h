@@ -1,13 +1,16 @@
 #pragma once
 /// @file
 /// Child processes for the multi-process suites (transport, e2e): a forked function talking to
-/// its parent over pipes, and a program run to its end with its output in a log file.
+/// its parent over pipes, run by the Supervisor (common/util/supervisor.h) like every other
+/// child process of cher.
 
 #include <sys/types.h>
 
 #include <functional>
 #include <string>
 #include <vector>
+
+#include "common/util/supervisor.h"
 
 namespace cher::bench {
 
@@ -34,7 +37,7 @@ class ForkedChild {
   int Wait();
 
  private:
-  pid_t pid_ = -1;
+  Supervisor supervisor_;
   int to_child_ = -1;
   int from_child_ = -1;
   std::string buffered_;
@@ -45,10 +48,5 @@ void WriteAll(int fd, const std::string& text);
 
 /// Reads one '\n'-terminated line from `fd` ("" at end of file).
 std::string ReadLineFrom(int fd);
-
-/// Runs `argv` (argv[0] a path) to its end with standard output and error appended to
-/// `log_path`; returns its exit code (128 + signal when killed). The child dies with this
-/// process. @throws cher::Error when it cannot be started.
-int RunProgram(const std::vector<std::string>& argv, const std::string& log_path);
 
 }  // namespace cher::bench

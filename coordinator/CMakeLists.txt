@@ -1,8 +1,8 @@
 # cher-coordinator: runs, sweeps, supervision, results, reports. The library holds everything but
 # main(), so the tests drive the same code.
 cher_add_library(coordinator
-  SOURCES port_lock.cc supervisor.cc run_files.cc run_setup.cc report.cc train.cc
-          sweep.cc status.cc statistics.cc trajectory_figures.cc
+  SOURCES port_lock.cc run_files.cc run_setup.cc report.cc train.cc
+          sweep.cc sweep_run.cc status.cc statistics.cc trajectory_figures.cc
   PUBLIC_DEPS cher::config
   PRIVATE_DEPS cher::envs cher::util tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
 

@@ -12,7 +12,7 @@
 
 #include "common/config/run_config.h"
 #include "common/util/atomic_file.h"
-#include "coordinator/supervisor.h"
+#include "common/util/supervisor.h"
 
 namespace cher::coordinator {
 

@@ -20,9 +20,9 @@
 #include "common/util/csv.h"
 #include "common/util/dir_lock.h"
 #include "common/util/process.h"
+#include "common/util/supervisor.h"
 #include "coordinator/report.h"
 #include "coordinator/run_files.h"
-#include "coordinator/supervisor.h"
 
 namespace cher::coordinator {
 namespace fs = std::filesystem;
@@ -101,328 +101,386 @@ std::string ExecutableDirectory() {
   return ec ? std::string(".") : exe.parent_path().string();
 }
 
-TrainResult Train(const TrainRequest& request, const TrainOptions& options,
-                  const SpecProvider& specs, std::ostream& out, std::ostream& err) {
-  TrainResult result;
-  EventLog log(err, options.terminal);
-  const double started = MonotonicSeconds();
+namespace {
 
-  // 1. the configuration and the run directory; any error here is a bad argument or config
-  const fs::path bin =
-      options.bin_dir.empty() ? fs::path(ExecutableDirectory()) : fs::path(options.bin_dir);
-  const std::string learner = (bin / "cher-learner").string();
-  const std::string actor = (bin / "cher-actor").string();
-  // checked once the config is known good and before anything is made
-  auto runtime_missing = [&]() -> std::optional<std::string> {
+// The run's two programs, beside this executable unless the options say where.
+struct Programs {
+  std::string learner, actor;
+  // the first that cannot be executed, checked once the config is known good and before
+  // anything is made
+  std::optional<std::string> Missing() const {
     for (const std::string& program : {learner, actor}) {
       if (::access(program.c_str(), X_OK) != 0) return program;
     }
     return std::nullopt;
-  };
+  }
+};
+
+Programs FindPrograms(const TrainOptions& options) {
+  const fs::path bin =
+      options.bin_dir.empty() ? fs::path(ExecutableDirectory()) : fs::path(options.bin_dir);
+  return {(bin / "cher-learner").string(), (bin / "cher-actor").string()};
+}
+
+// What phase 1 settles: the run's config and its directory, held by this process.
+struct RunSetup {
   config::RunConfig config;
   fs::path run_dir;
   bool resuming = false;
-  std::optional<PortLock> port;
-  std::optional<DirectoryLock> run_lock;  // one writer per run directory, held until we return
   bool config_changed = false;            // a resumed run's config.toml needs rewriting
-  const std::string lock_role =
-      options.resume_dir.empty() ? "cher-coordinator train" : "cher-coordinator train --resume";
-  try {
-    if (!options.resume_dir.empty()) {
-      CHER_THROW_UNLESS(options.transfer_worker.empty(),
-                        "--transfer-worker starts a run; a resumed run keeps its own");
-      run_dir = options.resume_dir;
-      CHER_THROW_UNLESS(IsRunDir(run_dir.string()), "--resume '", run_dir.string(),
-                        "' is not a run directory (no config.toml)");
-      run_lock = DirectoryLock::Acquire((run_dir / "run.lock").string(), lock_role);
-      config = config::LoadRunConfig((run_dir / "config.toml").string());
-      // a config.toml from before learner.threads existed resolves it now, and records it
-      if (config.learner.threads == 0) {
-        config.learner.threads = config::AutoLearnerThreads(options.concurrent_runs);
-        config_changed = true;
-      }
-      config::CheckLearnerThreads(config);
-      if (fs::exists(run_dir / "summary.json")) {
-        out << run_dir.string() << "\n";
-        log.Line("run " + config.run.run_id + " is already finished (summary.json exists)");
-        result.exit_code = 0;
-        result.run_dir = run_dir.string();
-        return result;
-      }
-      resuming = true;
-      if (const auto missing = runtime_missing()) {
-        log.Line("error: cannot execute '" + *missing +
-                 "': build the cher-learner and cher-actor targets");
-        return result;
-      }
-    } else {
-      const std::string configs_dir = FindConfigsDir();
-      config = ResolveTrainConfig(request, configs_dir, specs);
-      if (config.learner.threads == 0) {
-        config.learner.threads = config::AutoLearnerThreads(options.concurrent_runs);
-      }
-      config::CheckLearnerThreads(config);
-      config.run.run_id =
-          options.run_id.empty() ? config::MakeRunId(config, RandomBits()) : options.run_id;
-      if (const auto missing = runtime_missing()) {
-        log.Line("error: cannot execute '" + *missing +
-                 "': build the cher-learner and cher-actor targets");
-        return result;
-      }
-      if (!options.transfer_worker.empty()) {
-        // checked before the run directory exists, so a bad file leaves nothing behind
-        CHER_THROW_UNLESS(fs::is_regular_file(options.transfer_worker), "--transfer-worker '",
-                          options.transfer_worker, "' is not a file");
-        rl::CheckpointFile::Read(options.transfer_worker);
-        // the run's config names the checkpoint, so learner and actors share one config hash
-        config.algo.transfer_worker = fs::absolute(options.transfer_worker).string();
-      }
-      fs::create_directories(options.out);
-      run_dir = fs::path(options.out) / config.run.run_id;
-      // mkdir is the claim: an existing directory is never overwritten
-      if (::mkdir(run_dir.c_str(), 0755) != 0) {
-        CHER_THROW_UNLESS(errno != EEXIST, "run directory '", run_dir.string(),
-                          "' already exists; a run directory is never overwritten (continue it "
-                          "with --resume)");
-        CHER_THROW_UNLESS(false, "cannot create run directory '", run_dir.string(),
-                          "': ", std::strerror(errno));
-      }
-      run_lock = DirectoryLock::Acquire((run_dir / "run.lock").string(), lock_role);
+  std::optional<DirectoryLock> run_lock;  // one writer per run directory, held until we return
+};
+
+std::string LockRole(const TrainOptions& options) {
+  return options.resume_dir.empty() ? "cher-coordinator train" : "cher-coordinator train --resume";
+}
+
+std::optional<TrainResult> MissingProgram(const Programs& programs, EventLog& log) {
+  const auto missing = programs.Missing();
+  if (!missing) return std::nullopt;
+  log.Line("error: cannot execute '" + *missing +
+           "': build the cher-learner and cher-actor targets");
+  return TrainResult{};
+}
+
+// Phase 1, resuming: the run directory's own config. @returns a result when the run ends here
+// (it is already finished, or a program is missing). @throws on a bad directory or config.
+std::optional<TrainResult> SetUpResume(const TrainOptions& options, const Programs& programs,
+                                       RunSetup* setup, std::ostream& out, EventLog& log) {
+  CHER_THROW_UNLESS(options.transfer_worker.empty(),
+                    "--transfer-worker starts a run; a resumed run keeps its own");
+  setup->run_dir = options.resume_dir;
+  const fs::path& run_dir = setup->run_dir;
+  CHER_THROW_UNLESS(IsRunDir(run_dir.string()), "--resume '", run_dir.string(),
+                    "' is not a run directory (no config.toml)");
+  setup->run_lock = DirectoryLock::Acquire((run_dir / "run.lock").string(), LockRole(options));
+  config::RunConfig& config = setup->config;
+  config = config::LoadRunConfig((run_dir / "config.toml").string());
+  // a config.toml from before learner.threads existed resolves it now, and records it
+  if (config.learner.threads == 0) {
+    config.learner.threads = config::AutoLearnerThreads(options.concurrent_runs);
+    setup->config_changed = true;
+  }
+  config::CheckLearnerThreads(config);
+  if (fs::exists(run_dir / "summary.json")) {
+    out << run_dir.string() << "\n";
+    log.Line("run " + config.run.run_id + " is already finished (summary.json exists)");
+    return TrainResult{0, run_dir.string()};
+  }
+  setup->resuming = true;
+  return MissingProgram(programs, log);
+}
+
+// Phase 1, a new run: its config resolved from the request, its directory claimed.
+std::optional<TrainResult> SetUpNewRun(const TrainRequest& request, const TrainOptions& options,
+                                       const SpecProvider& specs, const Programs& programs,
+                                       RunSetup* setup, EventLog& log) {
+  config::RunConfig& config = setup->config;
+  config = ResolveTrainConfig(request, FindConfigsDir(), specs);
+  if (config.learner.threads == 0) {
+    config.learner.threads = config::AutoLearnerThreads(options.concurrent_runs);
+  }
+  config::CheckLearnerThreads(config);
+  config.run.run_id =
+      options.run_id.empty() ? config::MakeRunId(config, RandomBits()) : options.run_id;
+  if (auto missing = MissingProgram(programs, log)) return missing;
+  if (!options.transfer_worker.empty()) {
+    // checked before the run directory exists, so a bad file leaves nothing behind
+    CHER_THROW_UNLESS(fs::is_regular_file(options.transfer_worker), "--transfer-worker '",
+                      options.transfer_worker, "' is not a file");
+    rl::CheckpointFile::Read(options.transfer_worker);
+    // the run's config names the checkpoint, so learner and actors share one config hash
+    config.algo.transfer_worker = fs::absolute(options.transfer_worker).string();
+  }
+  fs::create_directories(options.out);
+  setup->run_dir = fs::path(options.out) / config.run.run_id;
+  const fs::path& run_dir = setup->run_dir;
+  // mkdir is the claim: an existing directory is never overwritten
+  if (::mkdir(run_dir.c_str(), 0755) != 0) {
+    CHER_THROW_UNLESS(errno != EEXIST, "run directory '", run_dir.string(),
+                      "' already exists; a run directory is never overwritten (continue it "
+                      "with --resume)");
+    CHER_THROW_UNLESS(false, "cannot create run directory '", run_dir.string(),
+                      "': ", std::strerror(errno));
+  }
+  setup->run_lock = DirectoryLock::Acquire((run_dir / "run.lock").string(), LockRole(options));
+  return std::nullopt;
+}
+
+// Phase 2: a port of our own, held until we return (the config's port is the first one tried),
+// recorded in config.toml; the run's log opened. @returns the run's LCM URL.
+std::string ClaimPort(RunSetup& setup, const TrainOptions& options, std::optional<PortLock>* port,
+                      std::ostream& out, EventLog& log) {
+  config::RunConfig& config = setup.config;
+  const int first_port = UrlPort(config.run.lcm_url);
+  *port = PortLock::Acquire(first_port, options.port_range, options.port_lock_dir);
+  CHER_THROW_UNLESS(port->has_value(), "no free LCM port in [", first_port, ", ",
+                    first_port + options.port_range, "): every lock in ", options.port_lock_dir,
+                    " is held");
+  const std::string url = UrlWithPort(config.run.lcm_url, (*port)->port());
+  if (!setup.resuming || url != config.run.lcm_url || setup.config_changed) {
+    config.run.lcm_url = url;
+    WriteFileAtomically((setup.run_dir / "config.toml").string(), config::ToToml(config));
+  }
+  out << setup.run_dir.string() << "\n" << std::flush;
+  fs::create_directories(setup.run_dir / "logs");
+  log.Open(setup.run_dir / "logs" / "coordinator.log");
+  log.Line(std::string(setup.resuming ? "resuming " : "starting ") + config.run.run_id + " on " +
+           url);
+  for (const std::string& note : config::PaperRangeNotes(config)) log.Line("note: " + note);
+  return url;
+}
+
+// Phase 3: the learner, the training actors, the evaluator and the logger, supervised.
+// @returns the training actors' names.
+std::vector<std::string> StartProcesses(const RunSetup& setup, const Programs& programs,
+                                        const std::string& url, const TrainOptions& options,
+                                        Supervisor& supervisor) {
+  const fs::path& run_dir = setup.run_dir;
+  const std::string config_path = (run_dir / "config.toml").string();
+  auto child = [&](const std::string& name, std::vector<std::string> argv) {
+    ChildSpec spec;
+    spec.name = name;
+    spec.argv = std::move(argv);
+    spec.log_path = (run_dir / "logs" / (name + ".log")).string();
+    spec.max_restarts = options.max_restarts;
+    spec.unblocks_stop_signals = true;
+    return spec;
+  };
+  const std::vector<std::string> learner_argv = {programs.learner, "--config",
+                                                 config_path,      "--run-dir",
+                                                 run_dir.string(), "--run-lock-held-by-parent"};
+  ChildSpec learner = child("learner", learner_argv);
+  if (setup.resuming && HasCheckpoint(run_dir)) learner.argv.push_back("--resume");
+  // a restarted learner continues from its newest checkpoint, when it has written one
+  learner.restart_argv = [learner_argv, run_dir] {
+    std::vector<std::string> argv = learner_argv;
+    if (HasCheckpoint(run_dir)) argv.push_back("--resume");
+    return argv;
+  };
+  // a learner that cannot start will not start on a retry either (util/process.h)
+  learner.final_exit_codes = {kExitUsage, kExitWillRecur};
+  supervisor.Start(learner);
+
+  std::vector<std::string> actor_names;
+  for (int i = 0; i < setup.config.run.actors; ++i) {
+    actor_names.push_back("actor-" + std::to_string(i));
+    supervisor.Start(child(actor_names.back(), {programs.actor, "--config", config_path,
+                                                "--actor-id", std::to_string(i)}));
+  }
+  if (setup.config.eval.enabled) {
+    supervisor.Start(
+        child("eval", {programs.actor, "--config", config_path, "--actor-id", "0", "--eval"}));
+  }
+  if (options.log) {
+    // -l is broken in LCM 1.3.1 (--lcm-url= works); SIGINT drops what is buffered, so flush often
+    const std::string log_file = (run_dir / "log.lcm").string();
+    std::vector<std::string> argv = {options.lcm_logger, "--lcm-url=" + url, "--flush-interval=100",
+                                     "--quiet"};
+    ChildSpec logger = child("logger", argv);
+    logger.unblocks_stop_signals = false;  // not a cher program
+    if (fs::exists(log_file)) logger.argv.push_back("--append");
+    logger.argv.push_back(log_file);
+    argv.push_back("--append");
+    argv.push_back(log_file);
+    logger.restart_argv = [argv] { return argv; };
+    supervisor.Start(logger);
+  }
+  return actor_names;
+}
+
+// How the supervision loop ended.
+enum class End { kFinished, kEarly, kFailed, kInterrupted };
+struct Outcome {
+  End end = End::kFailed;
+  std::string stop_reason;
+  bool cause_recurs = false;  // the learner failed in a way a restart meets again
+};
+
+// One look at the children and the run's files: the outcome, once the run must end.
+std::optional<Outcome> CheckRun(const Supervisor& supervisor,
+                                const std::vector<std::string>& actor_names,
+                                const fs::path& run_dir, const TrainOptions& options,
+                                EventLog& log) {
+  const ChildStatus& l = supervisor.status("learner");
+  if (l.state == ChildState::kFinished) return Outcome{End::kFinished, "steps reached"};
+  if (l.state == ChildState::kFailed) {
+    const std::string learner_log = (run_dir / "logs" / "learner.log").string();
+    log.Line("learner failed: " + l.last_exit_text + "; see " + learner_log);
+    Outcome failed{End::kFailed, "learner failed: " + l.last_exit_text};
+    failed.cause_recurs = WIFEXITED(l.last_status) && WEXITSTATUS(l.last_status) == kExitWillRecur;
+    if (const auto why = LastErrorLine(learner_log)) {
+      log.Line("learner: " + *why);
+      failed.stop_reason += ": " + *why;
     }
+    return failed;
+  }
+  bool any_actor = false;
+  for (const std::string& name : actor_names) {
+    // an actor that exited 0 was told to stop by the learner, which is about to finish
+    any_actor |= supervisor.status(name).state != ChildState::kFailed;
+  }
+  if (!any_actor) {
+    log.Line("every training actor has failed; see " + (run_dir / "logs").string());
+    return Outcome{End::kFailed, "every training actor has failed"};
+  }
+  if (StopRequested()) return Outcome{End::kInterrupted, "interrupted"};
+  if (options.stop_at_eval_success) {
+    const CsvTable eval = CsvTable::Read((run_dir / "eval.csv").string());
+    const std::optional<double> success = eval.Last("success_rate");
+    if (success && *success >= *options.stop_at_eval_success) {
+      char text[128];
+      std::snprintf(text, sizeof text, "eval success %.3f >= %.3f", *success,
+                    *options.stop_at_eval_success);
+      return Outcome{End::kEarly, text};
+    }
+  }
+  return std::nullopt;
+}
+
+// Phase 4: supervise until the learner is done, fails, the user stops us, or evaluation is good
+// enough; pids.json kept current meanwhile, progress shown.
+Outcome Supervise(Supervisor& supervisor, const std::vector<std::string>& actor_names,
+                  const fs::path& run_dir, int port, double wall_before, double started,
+                  const TrainOptions& options, EventLog& log) {
+  const double progress_s =
+      options.progress_s > 0 ? options.progress_s : (options.terminal ? 1.0 : 30.0);
+  double next_progress = MonotonicSeconds() + std::min(progress_s, 2.0);
+  double next_pids = 0;
+  while (true) {
+    bool changed = false;
+    for (const ChildEvent& event : supervisor.Poll()) {
+      log.Line(event.name + ": " + event.what);
+      changed = true;
+    }
+    const double now = MonotonicSeconds();
+    if (changed || now >= next_pids) {
+      try {
+        WritePidsJson(run_dir.string(), port, wall_before + now - started, supervisor.statuses());
+      } catch (const IoError& e) {
+        // a full disk: stop the run the polite way, so the learner can still flush
+        log.Line(std::string("error: ") + e.what() + "; stopping the run");
+        return Outcome{End::kFailed, e.what()};
+      }
+      next_pids = now + 5.0;
+    }
+    if (std::optional<Outcome> outcome = CheckRun(supervisor, actor_names, run_dir, options, log)) {
+      return *outcome;
+    }
+    if (now >= next_progress) {
+      log.Progress(ProgressLine(ReadRunSnapshot(run_dir.string())));
+      next_progress = now + progress_s;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+}
+
+// Phase 5: wind down. Actors stop by themselves after the learner's stop; otherwise we stop
+// them; the logger last, so it heard the whole run.
+void WindDown(const Outcome& outcome, Supervisor& supervisor, const TrainOptions& options,
+              EventLog& log) {
+  auto not_logger = [](const std::string& name) { return name != "logger"; };
+  if (outcome.end == End::kFinished) {
+    if (!supervisor.WaitFor(not_logger, options.actor_exit_s)) {
+      log.Line("actors still running " + std::to_string(options.actor_exit_s) +
+               " s after the learner finished; stopping them");
+    }
+  } else {
+    if (outcome.end == End::kEarly) log.Line("stopping: " + outcome.stop_reason);
+    if (outcome.end == End::kInterrupted) log.Line("interrupted; stopping the run");
+  }
+  for (const ChildStatus& s : supervisor.statuses()) {
+    if (s.name != "logger") supervisor.Stop(s.name, options.stop_grace_s);
+  }
+  if (options.log) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    supervisor.Stop("logger", options.stop_grace_s, SIGINT);
+  }
+}
+
+std::string Show(const std::optional<double>& v, int digits) {
+  if (!v || !std::isfinite(*v)) return "-";
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.*f", digits, *v);
+  return buffer;
+}
+
+// Phase 6: the summary marks the run finished; the report is drawn from its files.
+void Finish(const RunSetup& setup, const Outcome& outcome, double wall_s,
+            const Supervisor& supervisor, const TrainOptions& options, std::ostream& out,
+            EventLog& log) {
+  const std::string run_dir = setup.run_dir.string();
+  WriteSummaryJson(run_dir, setup.config, wall_s, supervisor.statuses(), outcome.stop_reason);
+  const RunSnapshot final_state = ReadRunSnapshot(run_dir);
+  std::string report_path;
+  if (options.report) {
+    try {
+      report_path = WriteReport(run_dir);
+    } catch (const std::exception& e) {
+      log.Line(std::string("report not drawn: ") + e.what());
+    }
+  }
+  out << "finished " << setup.config.run.run_id << " (" << outcome.stop_reason
+      << "): " << Show(final_state.steps, 0) << " steps in " << FormatDuration(wall_s)
+      << ", final eval success " << Show(final_state.eval_success, 3) << ", eval return "
+      << Show(final_state.eval_return, 3) << ", return_mean100 "
+      << Show(final_state.return_mean100, 3) << "\n"
+      << "summary: " << (setup.run_dir / "summary.json").string() << "\n";
+  if (!report_path.empty()) out << "report: " << report_path << "\n";
+}
+
+}  // namespace
+
+TrainResult Train(const TrainRequest& request, const TrainOptions& options,
+                  const SpecProvider& specs, std::ostream& out, std::ostream& err) {
+  EventLog log(err, options.terminal);
+  const double started = MonotonicSeconds();
+  const Programs programs = FindPrograms(options);
+  RunSetup setup;
+  try {
+    // 1. the configuration and the run directory; any error here is a bad argument or config
+    const std::optional<TrainResult> ended =
+        options.resume_dir.empty() ? SetUpNewRun(request, options, specs, programs, &setup, log)
+                                   : SetUpResume(options, programs, &setup, out, log);
+    if (ended) return *ended;
   } catch (const std::exception& e) {
     log.Line(std::string("error: ") + e.what());
-    result.exit_code = 2;
-    return result;
+    return TrainResult{2, ""};
   }
-  result.run_dir = run_dir.string();
-
+  TrainResult result{1, setup.run_dir.string()};
   try {
-    // 2. a port of our own, held until we return; the config's port is the first one tried
-    const int first_port = UrlPort(config.run.lcm_url);
-    port = PortLock::Acquire(first_port, options.port_range, options.port_lock_dir);
-    CHER_THROW_UNLESS(port.has_value(), "no free LCM port in [", first_port, ", ",
-                      first_port + options.port_range, "): every lock in ", options.port_lock_dir,
-                      " is held");
-    const std::string url = UrlWithPort(config.run.lcm_url, port->port());
-    if (!resuming || url != config.run.lcm_url || config_changed) {
-      config.run.lcm_url = url;
-      WriteFileAtomically((run_dir / "config.toml").string(), config::ToToml(config));
-    }
-    out << run_dir.string() << "\n" << std::flush;
-    fs::create_directories(run_dir / "logs");
-    log.Open(run_dir / "logs" / "coordinator.log");
-    log.Line(std::string(resuming ? "resuming " : "starting ") + config.run.run_id + " on " + url);
-    for (const std::string& note : config::PaperRangeNotes(config)) log.Line("note: " + note);
-
-    // 3. the processes
-    const std::string config_path = (run_dir / "config.toml").string();
-    std::vector<std::string> learner_argv = {learner,          "--config",
-                                             config_path,      "--run-dir",
-                                             run_dir.string(), "--run-lock-held-by-parent"};
+    std::optional<PortLock> port;
+    const std::string url = ClaimPort(setup, options, &port, out, log);  // 2.
     Supervisor supervisor;
-    ChildSpec learner_spec;
-    learner_spec.name = "learner";
-    learner_spec.argv = learner_argv;
-    if (resuming && HasCheckpoint(run_dir)) learner_spec.argv.push_back("--resume");
-    // a restarted learner continues from its newest checkpoint, when it has written one
-    learner_spec.restart_argv = [learner_argv, run_dir] {
-      std::vector<std::string> argv = learner_argv;
-      if (HasCheckpoint(run_dir)) argv.push_back("--resume");
-      return argv;
-    };
-    learner_spec.log_path = (run_dir / "logs" / "learner.log").string();
-    learner_spec.max_restarts = options.max_restarts;
-    // a learner that cannot start will not start on a retry either (util/process.h)
-    learner_spec.final_exit_codes = {kExitUsage, kExitWillRecur};
-    learner_spec.unblocks_stop_signals = true;
-    supervisor.Start(learner_spec);
-
-    std::vector<std::string> actor_names;
-    for (int i = 0; i < config.run.actors; ++i) {
-      ChildSpec spec;
-      spec.name = "actor-" + std::to_string(i);
-      spec.argv = {actor, "--config", config_path, "--actor-id", std::to_string(i)};
-      spec.log_path = (run_dir / "logs" / (spec.name + ".log")).string();
-      spec.max_restarts = options.max_restarts;
-      spec.unblocks_stop_signals = true;
-      supervisor.Start(spec);
-      actor_names.push_back(spec.name);
-    }
-    if (config.eval.enabled) {
-      ChildSpec spec;
-      spec.name = "eval";
-      spec.argv = {actor, "--config", config_path, "--actor-id", "0", "--eval"};
-      spec.log_path = (run_dir / "logs" / "eval.log").string();
-      spec.max_restarts = options.max_restarts;
-      spec.unblocks_stop_signals = true;
-      supervisor.Start(spec);
-    }
-    if (options.log) {
-      // -l is broken in LCM 1.3.1 (--lcm-url= works); SIGINT drops what is buffered, so flush often
-      const std::string log_file = (run_dir / "log.lcm").string();
-      std::vector<std::string> argv = {options.lcm_logger, "--lcm-url=" + url,
-                                       "--flush-interval=100", "--quiet"};
-      ChildSpec spec;
-      spec.name = "logger";
-      spec.argv = argv;
-      if (fs::exists(log_file)) spec.argv.push_back("--append");
-      spec.argv.push_back(log_file);
-      argv.push_back("--append");
-      argv.push_back(log_file);
-      spec.restart_argv = [argv] { return argv; };
-      spec.log_path = (run_dir / "logs" / "logger.log").string();
-      spec.max_restarts = options.max_restarts;
-      supervisor.Start(spec);
-    }
-
-    // 4. supervise until the learner is done, fails, the user stops us, or eval is good enough
-    ScopedStopSignals signals;
-    const double wall_before = PreviousWallSeconds(run_dir.string());
-    const double progress_s =
-        options.progress_s > 0 ? options.progress_s : (options.terminal ? 1.0 : 30.0);
-    double next_progress = MonotonicSeconds() + std::min(progress_s, 2.0);
-    double next_pids = 0;
-    std::string stop_reason;
-    bool cause_recurs = false;  // the learner failed in a way a restart meets again
-    enum class End { kFinished, kEarly, kFailed, kInterrupted } end = End::kFailed;
-    while (true) {
-      bool changed = false;
-      for (const ChildEvent& event : supervisor.Poll()) {
-        log.Line(event.name + ": " + event.what);
-        changed = true;
-      }
-      const double now = MonotonicSeconds();
-      if (changed || now >= next_pids) {
-        try {
-          WritePidsJson(run_dir.string(), port->port(), wall_before + now - started,
-                        supervisor.statuses());
-        } catch (const IoError& e) {
-          // a full disk: stop the run the polite way, so the learner can still flush
-          log.Line(std::string("error: ") + e.what() + "; stopping the run");
-          stop_reason = e.what();
-          end = End::kFailed;
-          break;
-        }
-        next_pids = now + 5.0;
-      }
-      const ChildStatus& l = supervisor.status("learner");
-      if (l.state == ChildState::kFinished) {
-        end = End::kFinished;
-        stop_reason = "steps reached";
-        break;
-      }
-      if (l.state == ChildState::kFailed) {
-        log.Line("learner failed: " + l.last_exit_text + "; see " + learner_spec.log_path);
-        stop_reason = "learner failed: " + l.last_exit_text;
-        cause_recurs = WIFEXITED(l.last_status) && WEXITSTATUS(l.last_status) == kExitWillRecur;
-        if (const auto why = LastErrorLine(learner_spec.log_path)) {
-          log.Line("learner: " + *why);
-          stop_reason += ": " + *why;
-        }
-        end = End::kFailed;
-        break;
-      }
-      bool any_actor = false;
-      for (const std::string& name : actor_names) {
-        // an actor that exited 0 was told to stop by the learner, which is about to finish
-        any_actor |= supervisor.status(name).state != ChildState::kFailed;
-      }
-      if (!any_actor) {
-        log.Line("every training actor has failed; see " + (run_dir / "logs").string());
-        stop_reason = "every training actor has failed";
-        end = End::kFailed;
-        break;
-      }
-      if (StopRequested()) {
-        stop_reason = "interrupted";
-        end = End::kInterrupted;
-        break;
-      }
-      if (options.stop_at_eval_success) {
-        const CsvTable eval = CsvTable::Read((run_dir / "eval.csv").string());
-        const std::optional<double> success = eval.Last("success_rate");
-        if (success && *success >= *options.stop_at_eval_success) {
-          char text[128];
-          std::snprintf(text, sizeof text, "eval success %.3f >= %.3f", *success,
-                        *options.stop_at_eval_success);
-          stop_reason = text;
-          end = End::kEarly;
-          break;
-        }
-      }
-      if (now >= next_progress) {
-        log.Progress(ProgressLine(ReadRunSnapshot(run_dir.string())));
-        next_progress = now + progress_s;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
+    const std::vector<std::string> actors =
+        StartProcesses(setup, programs, url, options, supervisor);  // 3.
+    const ScopedStopSignals signals;
+    const double wall_before = PreviousWallSeconds(setup.run_dir.string());
+    const Outcome outcome = Supervise(supervisor, actors, setup.run_dir, port->port(), wall_before,
+                                      started, options, log);  // 4.
     log.ClearProgress();
-
-    // 5. wind down: actors stop by themselves after the learner's stop; otherwise we stop them
-    auto not_logger = [](const std::string& name) { return name != "logger"; };
-    if (end == End::kFinished) {
-      if (!supervisor.WaitFor(not_logger, options.actor_exit_s)) {
-        log.Line("actors still running " + std::to_string(options.actor_exit_s) +
-                 " s after the learner finished; stopping them");
-      }
-    } else {
-      if (end == End::kEarly) log.Line("stopping: " + stop_reason);
-      if (end == End::kInterrupted) log.Line("interrupted; stopping the run");
-    }
-    for (const ChildStatus& s : supervisor.statuses()) {
-      if (s.name != "logger") supervisor.Stop(s.name, options.stop_grace_s);
-    }
-    if (options.log) {
-      // the logger last, so it heard the whole run
-      std::this_thread::sleep_for(std::chrono::milliseconds(300));
-      supervisor.Stop("logger", options.stop_grace_s, SIGINT);
-    }
+    WindDown(outcome, supervisor, options, log);  // 5.
     const double wall_s = wall_before + MonotonicSeconds() - started;
     try {
-      WritePidsJson(run_dir.string(), port->port(), wall_s, supervisor.statuses(), stop_reason);
+      WritePidsJson(setup.run_dir.string(), port->port(), wall_s, supervisor.statuses(),
+                    outcome.stop_reason);
     } catch (const IoError& e) {
       log.Line(std::string("error: ") + e.what() + " (pids.json keeps its last state)");
     }
-
-    if (end == End::kFailed || end == End::kInterrupted) {
+    if (outcome.end == End::kFailed || outcome.end == End::kInterrupted) {
       // a resume meets the same failure until its cause (the learner's line above) is mended
-      log.Line("run " + config.run.run_id + " not finished; " +
-               (cause_recurs ? "once the learner's reason above is mended, continue it with: "
-                             : "continue it with: ") +
-               "cher-coordinator train --resume " + run_dir.string());
-      result.exit_code = 1;
+      log.Line("run " + setup.config.run.run_id + " not finished; " +
+               (outcome.cause_recurs
+                    ? "once the learner's reason above is mended, continue it with: "
+                    : "continue it with: ") +
+               "cher-coordinator train --resume " + setup.run_dir.string());
       return result;
     }
-
-    // 6. the summary marks the run finished; the report is drawn from its files
-    WriteSummaryJson(run_dir.string(), config, wall_s, supervisor.statuses(), stop_reason);
-    const RunSnapshot final_state = ReadRunSnapshot(run_dir.string());
-    std::string report_path;
-    if (options.report) {
-      try {
-        report_path = WriteReport(run_dir.string());
-      } catch (const std::exception& e) {
-        log.Line(std::string("report not drawn: ") + e.what());
-      }
-    }
-    auto show = [](const std::optional<double>& v, int digits) {
-      if (!v || !std::isfinite(*v)) return std::string("-");
-      char buffer[64];
-      std::snprintf(buffer, sizeof buffer, "%.*f", digits, *v);
-      return std::string(buffer);
-    };
-    out << "finished " << config.run.run_id << " (" << stop_reason
-        << "): " << show(final_state.steps, 0) << " steps in " << FormatDuration(wall_s)
-        << ", final eval success " << show(final_state.eval_success, 3) << ", eval return "
-        << show(final_state.eval_return, 3) << ", return_mean100 "
-        << show(final_state.return_mean100, 3) << "\n"
-        << "summary: " << (run_dir / "summary.json").string() << "\n";
-    if (!report_path.empty()) out << "report: " << report_path << "\n";
+    Finish(setup, outcome, wall_s, supervisor, options, out, log);  // 6.
     result.exit_code = 0;
     return result;
   } catch (const std::exception& e) {
     log.Line(std::string("error: ") + e.what());
-    result.exit_code = 1;
     return result;
   }
 }

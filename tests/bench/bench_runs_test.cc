@@ -87,15 +87,5 @@ TEST(ChildProcessTest, ForkedChildTalksOverPipesAndReturnsItsExitCode) {
   EXPECT_EQ(dut.Wait(), 7);
 }
 
-TEST(ChildProcessTest, RunProgramLogsOutputAndReportsTheExitCode) {
-  ScratchDir dir;
-  const std::string log = (dir.path() / "log").string();
-  EXPECT_EQ(RunProgram({"/bin/sh", "-c", "echo out; echo err >&2; exit 3"}, log), 3);
-  std::ifstream in(log);
-  const std::string text((std::istreambuf_iterator<char>(in)), {});
-  EXPECT_EQ(text, "out\nerr\n");
-  EXPECT_EQ(RunProgram({"/no/such/program"}, log), 127);
-}
-
 }  // namespace
 }  // namespace cher::bench

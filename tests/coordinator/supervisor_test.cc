@@ -1,11 +1,14 @@
-// Tests coordinator/supervisor.cc with real child processes.
-#include "coordinator/supervisor.h"
+// Tests common/util/supervisor.cc with real child processes.
+#include "common/util/supervisor.h"
 
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <iostream>
+
+#include "common/util/check.h"
 #include "tests/coordinator/test_support.h"
 
 namespace cher::coordinator {
@@ -23,6 +26,42 @@ ChildSpec Sleeper(const std::string& name, int max_restarts) {
   spec.argv = {"/bin/sleep", "30"};
   spec.max_restarts = max_restarts;
   return spec;
+}
+
+TEST(SupervisorTest, RunLogsTheOutputAndReturnsTheExitCode) {
+  TempDir dir;
+  ChildSpec spec;
+  spec.name = "sh";
+  spec.argv = {"/bin/sh", "-c", "echo out; echo err >&2; exit 3"};
+  spec.log_path = dir.str() + "/sh.log";
+  EXPECT_EQ(Supervisor().Run(spec), 3);
+  EXPECT_EQ(ReadFile(spec.log_path), "out\nerr\n");
+  spec.argv = {"/no/such/program"};
+  EXPECT_EQ(Supervisor().Run(spec), 127);
+  EXPECT_NE(ReadFile(spec.log_path).find("cannot execute /no/such/program"), std::string::npos);
+}
+
+TEST(SupervisorTest, ABodyRunsInAForkedChildWithItsOutputInTheLog) {
+  // how a sweep runs its points: `train` in a child of the sweep's own binary
+  TempDir dir;
+  ChildSpec spec;
+  spec.name = "body";
+  spec.log_path = dir.str() + "/body.log";
+  const pid_t parent = ::getpid();
+  spec.body = [parent] {
+    std::cout << "in the child: " << (::getpid() != parent) << "\n";
+    std::cerr << "to the log too\n";
+    return 5;
+  };
+  EXPECT_EQ(Supervisor().Run(spec), 5);
+  EXPECT_EQ(ReadFile(spec.log_path), "in the child: 1\nto the log too\n");
+  // what escapes the body is its failure, told in the log
+  spec.body = []() -> int { throw Error("a bad point"); };
+  EXPECT_EQ(Supervisor().Run(spec), 1);
+  EXPECT_NE(ReadFile(spec.log_path).find("error: a bad point"), std::string::npos);
+  ChildSpec nothing;
+  nothing.name = "nothing";
+  EXPECT_THROW(Supervisor().Start(nothing), Error);
 }
 
 TEST(SupervisorTest, KilledChildIsRestartedAsANewProcess) {

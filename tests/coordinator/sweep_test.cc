@@ -1,11 +1,15 @@
-// Tests coordinator/sweep.cc: expansion, bookkeeping, δ from references, results.csv, and a whole
+// Tests coordinator/sweep.cc and sweep_run.cc: expansion, bookkeeping, δ from references, results.csv, and a whole
 // sweep over the fake runtime (fake_runtime.cc) with real processes.
 #include "coordinator/sweep.h"
 
 #include <gtest/gtest.h>
+#include <signal.h>
 
 #include <filesystem>
 #include <sstream>
+#include <thread>
+
+#include <nlohmann/json.hpp>
 
 #include "common/util/check.h"
 #include "common/util/csv.h"
@@ -16,6 +20,7 @@ namespace cher::coordinator {
 namespace {
 
 namespace fs = std::filesystem;
+using nlohmann::json;
 using testing::PointSpec;
 using testing::ReadFile;
 using testing::TempDir;
@@ -240,6 +245,38 @@ TEST_F(SweepRunTest, ResumesAnUnfinishedRun) {
   EXPECT_EQ(ReadFile(fs::path(runs[1]) / "starts.learner"), "fresh\nresume\n");
   EXPECT_EQ(ReadFile(fs::path(runs[0]) / "starts.learner"), "fresh\n");
   EXPECT_TRUE(fs::exists(fs::path(runs[1]) / "summary.json"));
+}
+
+TEST_F(SweepRunTest, AnInterruptStopsItsRunsPolitelyAndTheNextSweepResumesThem) {
+  ::setenv("CHER_FAKE_ROWS", "40", 1);
+  ::setenv("CHER_FAKE_ROW_MS", "100", 1);
+  auto supervised = [&] {  // runs whose train has reached its supervision loop
+    std::vector<fs::path> runs;
+    if (!fs::exists(options_.out)) return runs;
+    for (const auto& entry : fs::directory_iterator(options_.out)) {
+      if (fs::exists(entry.path() / "pids.json")) runs.push_back(entry.path());
+    }
+    return runs;
+  };
+  int code = -1;
+  std::thread sweep([&] { code = Run(); });
+  const bool both_running = testing::WaitUntil([&] { return supervised().size() == 2; }, 30.0);
+  ASSERT_EQ(::kill(::getpid(), SIGINT), 0);
+  sweep.join();
+  ASSERT_TRUE(both_running) << err_;
+  EXPECT_EQ(code, 1);
+  EXPECT_NE(err_.find("sweep interrupted; run it again to resume"), std::string::npos) << err_;
+  // each run was told to stop, and stopped as an interrupted train does: unfinished, resumable
+  for (const fs::path& run : supervised()) {
+    EXPECT_FALSE(fs::exists(run / "summary.json")) << run;
+    EXPECT_EQ(json::parse(ReadFile(run / "pids.json")).value("stop_reason", ""), "interrupted")
+        << run;
+  }
+  ::setenv("CHER_FAKE_ROWS", "5", 1);
+  ::setenv("CHER_FAKE_ROW_MS", "20", 1);
+  ASSERT_EQ(Run(), 0) << err_;
+  EXPECT_NE(err_.find("resuming"), std::string::npos) << err_;
+  EXPECT_EQ(CsvTable::Read((fs::path(options_.out) / "results.csv").string()).rows().size(), 4u);
 }
 
 }  // namespace

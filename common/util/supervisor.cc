@@ -1,4 +1,4 @@
-#include "coordinator/supervisor.h"
+#include "common/util/supervisor.h"
 
 #include <fcntl.h>
 #include <signal.h>
@@ -10,14 +10,22 @@
 #include <cerrno>
 #include <chrono>
 #include <cstring>
+#include <iostream>
+#include <limits>
 #include <thread>
 
 #include "common/util/check.h"
 
-namespace cher::coordinator {
+namespace cher {
 
 double MonotonicSeconds() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+int ExitCodeOf(int status) {
+  if (WIFEXITED(status)) return WEXITSTATUS(status);
+  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
+  return -1;
 }
 
 std::string DescribeWaitStatus(int status) {
@@ -30,6 +38,23 @@ std::string DescribeWaitStatus(int status) {
   return "status " + std::to_string(status);
 }
 
+namespace {
+
+[[noreturn]] void RunBodyAndExit(const std::function<int()>& body) {
+  int code = 1;
+  try {
+    code = body();
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+  } catch (...) {
+  }
+  std::cout.flush();
+  std::cerr.flush();
+  ::_exit(code);
+}
+
+}  // namespace
+
 Supervisor::~Supervisor() {
   for (Child& child : children_) {
     if (child.status.state == ChildState::kRunning) {
@@ -41,7 +66,8 @@ Supervisor::~Supervisor() {
 }
 
 void Supervisor::Start(ChildSpec spec) {
-  CHER_THROW_UNLESS(!spec.argv.empty(), "child '", spec.name, "' has no program");
+  CHER_THROW_UNLESS(!spec.argv.empty() || spec.body, "child '", spec.name,
+                    "' has neither a program nor a body");
   for (const Child& child : children_) {
     CHER_THROW_UNLESS(child.spec.name != spec.name, "a child named '", spec.name,
                       "' is already supervised");
@@ -64,8 +90,22 @@ void Supervisor::Spawn(Child* child, const std::vector<std::string>& argv) {
     sigaddset(&child_mask, SIGINT);
     sigaddset(&child_mask, SIGTERM);
   }
+  if (child->spec.body) {
+    // what the parent has buffered is written once, by the parent, not again by the child
+    std::cout.flush();
+    std::cerr.flush();
+  }
   const pid_t parent = ::getpid();
+  // The stop signals are blocked across fork, so the child starts with them blocked: one sent
+  // right after Start (a stop during start-up) waits, pending, until the child has its own
+  // dispositions, instead of meeting the parent's handler or the default action first.
+  sigset_t stop_signals, parent_mask;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  ::pthread_sigmask(SIG_BLOCK, &stop_signals, &parent_mask);
   const pid_t pid = ::fork();
+  if (pid != 0) ::pthread_sigmask(SIG_SETMASK, &parent_mask, nullptr);
   CHER_THROW_UNLESS(pid >= 0, "fork for '", child->spec.name, "' failed: ", std::strerror(errno));
   if (pid == 0) {
     // die with the coordinator; if it died before prctl took effect, go now
@@ -83,10 +123,12 @@ void Supervisor::Spawn(Child* child, const std::vector<std::string>& argv) {
       }
     }
     // signals the coordinator blocks or ignores must not leak into the child
-    ::sigprocmask(SIG_SETMASK, &child_mask, nullptr);
+    // the default actions first, then the mask: a stop already pending is delivered to them
     ::signal(SIGINT, SIG_DFL);
     ::signal(SIGTERM, SIG_DFL);
     ::signal(SIGPIPE, SIG_DFL);
+    ::sigprocmask(SIG_SETMASK, &child_mask, nullptr);
+    if (child->spec.body) RunBodyAndExit(child->spec.body);
     ::execv(args[0], args.data());
     const char* why = std::strerror(errno);
     const char* what = "cher-coordinator: cannot execute ";
@@ -216,6 +258,14 @@ std::vector<ChildStatus> Supervisor::statuses() const {
   return out;
 }
 
+int Supervisor::Run(ChildSpec spec) {
+  const std::string name = spec.name;
+  Start(std::move(spec));
+  WaitFor([&name](const std::string& n) { return n == name; },
+          std::numeric_limits<double>::infinity());
+  return ExitCodeOf(this->status(name).last_status);
+}
+
 bool Supervisor::AnyRunning() const {
   for (const Child& child : children_) {
     if (child.status.state == ChildState::kRunning) return true;
@@ -223,4 +273,4 @@ bool Supervisor::AnyRunning() const {
   return false;
 }
 
-}  // namespace cher::coordinator
+}  // namespace cher

@@ -1,8 +1,9 @@
 #pragma once
 /// @file
-/// Starting and supervising a run's processes (DESIGN.md §1): every child dies with the
-/// coordinator (PR_SET_PDEATHSIG), writes its output to its own log file, and is restarted when
-/// it dies abnormally, up to a limit; each start is a new incarnation.
+/// Starting and supervising child processes: a run's processes (DESIGN.md §1), a sweep's runs,
+/// a benchmark's programs. Every child dies with its parent (PR_SET_PDEATHSIG), writes its output
+/// to its own log file, and is restarted when it dies abnormally, up to a limit; each start is a
+/// new incarnation.
 
 #include <sys/types.h>
 
@@ -11,12 +12,16 @@
 #include <string>
 #include <vector>
 
-namespace cher::coordinator {
+namespace cher {
 
 /// One supervised process.
 struct ChildSpec {
   std::string name;               ///< "learner", "actor-0", "eval", "logger"
   std::vector<std::string> argv;  ///< program (a path) and arguments of the first start
+  /// Instead of a program: a function the forked child runs, exiting with what it returns (1
+  /// when it throws). Only from a single-threaded parent, since the child continues from a
+  /// copy of it: a sweep forks its runs' `train` this way, in the binary the user started.
+  std::function<int()> body;
   /// Arguments of a restart (called at restart time, e.g. to add --resume once a checkpoint
   /// exists); empty means `argv` again.
   std::function<std::vector<std::string>()> restart_argv;
@@ -69,7 +74,8 @@ class Supervisor {
   /// Kills (SIGKILL) and reaps every child still running.
   ~Supervisor();
 
-  /// Starts `spec`. @throws cher::Error when fork fails or the name is taken.
+  /// Starts `spec`. @throws cher::Error when fork fails, the name is taken, or it has neither a
+  /// program nor a body.
   void Start(ChildSpec spec);
 
   /// Reaps children that exited, restarting those that may be restarted. Never blocks.
@@ -95,6 +101,10 @@ class Supervisor {
   /// Whether any child is running.
   bool AnyRunning() const;
 
+  /// Starts `spec` and waits for its end (no timeout), polling the other children meanwhile.
+  /// @returns its exit code, or 128 + the signal that ended it.
+  int Run(ChildSpec spec);
+
  private:
   struct Child {
     ChildSpec spec;
@@ -112,7 +122,10 @@ class Supervisor {
 /// Seconds on the monotonic clock.
 double MonotonicSeconds();
 
+/// The exit code of a raw wait status, or 128 + the signal that ended the process.
+int ExitCodeOf(int status);
+
 /// "exit 1", "signal 9 (Killed)" for a raw wait status.
 std::string DescribeWaitStatus(int status);
 
-}  // namespace cher::coordinator
+}  // namespace cher
