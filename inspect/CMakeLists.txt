@@ -1,7 +1,8 @@
 # cher-inspect: live view, LCM log summaries and exports, parameter hashes. Links neither MuJoCo
-# nor SUMO (its `video` runs cher-actor). The library also gives cher-learner --replay its
-# parameter hash and wire-type table.
-cher_add_library(inspect SOURCES wire_types.cc log_summary.cc csv_export.cc
+# nor SUMO (its `video` runs cher-actor). It reads logs with what the learner's replay uses too,
+# from below both: the log reader and the wire-type table (common/transport), the parameter
+# hash (common/rl).
+cher_add_library(inspect SOURCES log_summary.cc csv_export.cc
                  params.cc live_view.cc action_stats.cc
   PUBLIC_DEPS cher::config cher::transport cher::rl nlohmann_json::nlohmann_json)
 add_executable(cher-inspect main.cc)

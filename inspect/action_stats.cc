@@ -8,8 +8,8 @@
 #include "common/transport/channels.h"
 #include "common/transport/codec.h"
 #include "common/transport/event_log.h"
+#include "common/transport/wire_types.h"
 #include "common/util/check.h"
-#include "inspect/wire_types.h"
 
 namespace cher::inspect {
 namespace {
@@ -88,7 +88,7 @@ config::RunConfig JournalConfig(transport::LogReader& reader, const std::string&
   auto first = reader.Next();
   CHER_THROW_UNLESS(first.has_value(), journal, " holds no events",
                     reader.damage() ? " (" + reader.damage()->reason + ")" : "");
-  const auto parts = SplitChannel(first->channel);
+  const auto parts = transport::SplitChannel(first->channel);
   CHER_THROW_UNLESS(parts && parts->second == "CONFIG", journal, ": the first event is on ",
                     first->channel, ", expected CHER/<run>/CONFIG (is this a learner's journal?)");
   auto message = t::Decode<ConfigMessage>(first->data, t::Expectations{});

@@ -7,8 +7,8 @@
 #include <vector>
 
 #include "common/transport/event_log.h"
+#include "common/transport/wire_types.h"
 #include "common/util/check.h"
-#include "inspect/wire_types.h"
 
 namespace cher::inspect {
 namespace t = cher::transport;
@@ -135,13 +135,13 @@ void MergeColumns(const Row& row, std::vector<std::string>* header) {
 ExportCounts ExportChannelCsv(const std::string& path, const std::string& channel, bool expand,
                               std::ostream& out) {
   transport::LogReader reader(path);
-  const WireType* type = TypeByChannel(channel);
+  const transport::WireType* type = transport::TypeByChannel(channel);
   ExportCounts counts;
   std::vector<std::pair<int64_t, Row>> rows;
   std::vector<std::string> header;
   while (const auto event = reader.Next()) {
     if (event->channel != channel) continue;
-    if (type == nullptr) type = TypeByFingerprint(event->data);
+    if (type == nullptr) type = transport::TypeByFingerprint(event->data);
     CHER_THROW_UNLESS(type != nullptr, "channel ", channel,
                       " carries no cher type (its first message's fingerprint is unknown)");
     const auto [fields, error] = type->describe(event->data);

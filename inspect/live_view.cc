@@ -10,8 +10,8 @@
 #include "common/transport/channels.h"
 #include "common/transport/codec.h"
 #include "common/transport/lcm_transport.h"
+#include "common/transport/wire_types.h"
 #include "common/util/process.h"
-#include "inspect/wire_types.h"
 
 namespace cher::inspect {
 namespace t = cher::transport;
@@ -71,9 +71,9 @@ void LiveView::OnHeartbeat(const Heartbeat& hb, int64_t utime) {
 }
 
 void LiveView::Handle(const std::string& channel, std::span<const uint8_t> bytes) {
-  const WireType* type = TypeByChannel(channel);
+  const transport::WireType* type = transport::TypeByChannel(channel);
   if (type == nullptr) return;
-  if (const auto parts = SplitChannel(channel)) {
+  if (const auto parts = transport::SplitChannel(channel)) {
     if (runs_heard_.find(parts->first) == std::string::npos) {
       if (!runs_heard_.empty()) runs_heard_ += ' ';
       runs_heard_ += parts->first;

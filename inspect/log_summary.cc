@@ -6,7 +6,7 @@
 #include <sstream>
 
 #include "common/transport/codec.h"
-#include "inspect/wire_types.h"
+#include "common/transport/wire_types.h"
 
 namespace cher::inspect {
 namespace t = cher::transport;
@@ -54,13 +54,14 @@ class Summarizer {
     if (out_->events == 0) out_->first_utime = event.timestamp;
     ++out_->events;
     out_->last_utime = event.timestamp;
-    if (const auto parts = SplitChannel(event.channel)) {
+    if (const auto parts = transport::SplitChannel(event.channel)) {
       if (std::find(out_->runs.begin(), out_->runs.end(), parts->first) == out_->runs.end()) {
         out_->runs.push_back(parts->first);
       }
     }
-    const WireType* type = TypeByChannel(event.channel);
-    if (type == nullptr) type = TypeByFingerprint(event.data);  // a cher type on another channel
+    const transport::WireType* type = transport::TypeByChannel(event.channel);
+    if (type == nullptr)
+      type = transport::TypeByFingerprint(event.data);  // a cher type on another channel
     if (type == nullptr) return;
     channel.type = type->lcm_name;
     const std::string stream = type->stream;

@@ -174,7 +174,7 @@ int main(int argc, char** argv) {
     } catch (const std::exception& e) {
       return Fail(2, e.what());
     }
-    std::cout << cher::inspect::ToText(cher::inspect::HashCheckpoint(ckpt_path, config));
+    std::cout << cher::rl::ToText(cher::inspect::HashCheckpoint(ckpt_path, config));
     return 0;
   } catch (const std::exception& e) {
     return Fail(1, e.what());

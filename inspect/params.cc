@@ -1,73 +1,16 @@
 #include "inspect/params.h"
 
-#include <cstdio>
-#include <cstring>
-#include <fstream>
-
 #include "common/rl/checkpoint_file.h"
-#include "common/util/check.h"
 #include "common/util/checked_file.h"
 
 namespace cher::inspect {
-namespace {
 
-constexpr uint64_t kFnvOffset = 1469598103934665603ULL;
-constexpr uint64_t kFnvPrime = 1099511628211ULL;
-
-uint64_t Fnv(const void* data, size_t bytes, uint64_t hash = kFnvOffset) {
-  const auto* p = static_cast<const uint8_t*>(data);
-  for (size_t i = 0; i < bytes; ++i) hash = (hash ^ p[i]) * kFnvPrime;
-  return hash;
-}
-
-void AddTd3(const std::string& prefix, rl::Td3& td3, ParamsHash* out) {
-  const std::pair<const char*, const nn::Mlp*> nets[] = {{"actor", &td3.actor()},
-                                                         {"critic1", &td3.critic1()},
-                                                         {"critic2", &td3.critic2()},
-                                                         {"actor_target", &td3.actor_target()},
-                                                         {"critic1_target", &td3.critic1_target()},
-                                                         {"critic2_target", &td3.critic2_target()}};
-  for (const auto& [name, net] : nets) {
-    const auto& params = net->params();
-    out->nets.emplace_back(
-        prefix + name, Fnv(params.data(), sizeof(params[0]) * static_cast<size_t>(params.size())));
-    out->num_params += static_cast<int64_t>(params.size());
-  }
-}
-
-}  // namespace
-
-ParamsHash HashParams(rl::LearnerCore& core) {
-  ParamsHash out;
-  AddTd3("worker_", core.worker(), &out);
-  if (rl::Td3* manager = core.manager()) AddTd3("manager_", *manager, &out);
-  const double lambda = core.lambda();
-  out.nets.emplace_back("lambda", Fnv(&lambda, sizeof lambda));
-  uint64_t all = kFnvOffset;
-  for (const auto& [name, hash] : out.nets) all = Fnv(&hash, sizeof hash, all);
-  out.all = all;
-  return out;
-}
-
-std::string ToText(const ParamsHash& hash) {
-  char line[128];
-  std::snprintf(line, sizeof line, "params %016llx (%lld values)\n",
-                static_cast<unsigned long long>(hash.all), static_cast<long long>(hash.num_params));
-  std::string text = line;
-  for (const auto& [name, value] : hash.nets) {
-    std::snprintf(line, sizeof line, "  %-24s %016llx\n", name.c_str(),
-                  static_cast<unsigned long long>(value));
-    text += line;
-  }
-  return text;
-}
-
-ParamsHash HashCheckpoint(const std::string& path, const config::RunConfig& config) {
+rl::ParamsHash HashCheckpoint(const std::string& path, const config::RunConfig& config) {
   const rl::CheckpointFile file = rl::CheckpointFile::Read(path);
   ViewStream in(file.core());
   rl::LearnerCore core(config.algo, config::TaskOf(config));
   core.Load(in);
-  return HashParams(core);
+  return rl::HashParams(core);
 }
 
 }  // namespace cher::inspect

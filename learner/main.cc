@@ -57,8 +57,7 @@ int main(int argc, char** argv) {
           static_cast<long long>(result.chunks), static_cast<long long>(result.records),
           static_cast<long long>(result.resumes), result.run_id.c_str(),
           static_cast<long long>(result.steps), static_cast<long long>(result.updates_worker),
-          result.threads, result.threads == 1 ? "" : "s",
-          cher::inspect::ToText(result.params).c_str());
+          result.threads, result.threads == 1 ? "" : "s", cher::rl::ToText(result.params).c_str());
       return 0;
     } catch (const std::exception& e) {
       std::fprintf(stderr, "cher-learner: %s\n", e.what());

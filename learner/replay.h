@@ -15,7 +15,7 @@
 #include <optional>
 #include <string>
 
-#include "inspect/params.h"
+#include "common/rl/params_hash.h"
 
 namespace cher::learner {
 
@@ -30,8 +30,8 @@ struct ReplayResult {
   /// Seconds spent in the learner's own work (LearnerCore::Ingest and RunDueUpdates), without
   /// reading or decoding the journal: the learner's rate measured alone (cher-bench e2e).
   double learn_s = 0.0;
-  int threads = 1;             ///< threads the products used
-  inspect::ParamsHash params;  ///< hash of the rebuilt learner's parameters
+  int threads = 1;        ///< threads the products used
+  rl::ParamsHash params;  ///< hash of the rebuilt learner's parameters
 };
 
 /// Replays `journal` into `out_dir` (created; must not hold a checkpoint already): writes

@@ -3,5 +3,5 @@
 cher_add_library(rl
   SOURCES config.cc goals.cc replay.cc td3.cc learner_core.cc policy.cc chunk_builder.cc
           point_task.cc inprocess_driver.cc rollout.cc hiro.cc hac.cc checkpoint_file.cc
-          manager_input.cc
+          manager_input.cc params_hash.cc
   PUBLIC_DEPS cher::nn cher::messages cher::envs_core cher::util)

@@ -5,4 +5,5 @@ cher_add_library(messages SOURCES messages.cc)
 # eventlog reader with the journal's seals.
 cher_add_library(transport
   SOURCES codec.cc validation.cc weights.cc channels.cc lcm_transport.cc event_log.cc
+          wire_types.cc
   PUBLIC_DEPS cher::messages cher::lcmtypes cher::util)

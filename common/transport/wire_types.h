@@ -13,7 +13,7 @@
 
 #include "common/transport/validation.h"
 
-namespace cher::inspect {
+namespace cher::transport {
 
 /// One cher LCM type.
 struct WireType {
@@ -43,4 +43,4 @@ std::optional<std::pair<std::string, std::string>> SplitChannel(std::string_view
 /// The fingerprint carried in the first 8 bytes (0 when fewer).
 int64_t FingerprintOf(std::span<const uint8_t> bytes);
 
-}  // namespace cher::inspect
+}  // namespace cher::transport

@@ -1,8 +1,8 @@
-#include "inspect/wire_types.h"
+#include "common/transport/wire_types.h"
 
 #include "common/transport/codec.h"
 
-namespace cher::inspect {
+namespace cher::transport {
 namespace t = cher::transport;
 
 namespace {
@@ -59,4 +59,4 @@ const WireType* TypeByChannel(std::string_view channel) {
   return nullptr;
 }
 
-}  // namespace cher::inspect
+}  // namespace cher::transport
