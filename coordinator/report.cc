@@ -367,124 +367,140 @@ void WriteFinalPerformance(const std::map<std::string, std::map<std::string, Gro
 
 }  // namespace
 
-std::string WriteReport(const std::string& dir) {
-  const std::vector<std::string> run_dirs = FindRunDirs(dir);
-  CHER_THROW_UNLESS(!run_dirs.empty(), "'", dir, "' holds no run (no config.toml in it or its ",
-                    "subdirectories)");
-  const bool single = IsRunDir(dir);
-  const fs::path report = fs::path(dir) / "report";
-  const fs::path data_dir = report / "data";
-  fs::create_directories(data_dir);
+namespace {
 
-  // runs grouped by configuration, groups by environment
-  std::map<std::string, std::map<std::string, Group>> by_env;
-  std::vector<RunSnapshot> runs;
-  std::vector<std::string> unreadable;  // runs whose files could not be read: named, not drawn
+// Runs grouped by configuration, groups by environment; runs whose files cannot be read are
+// named in `unreadable`, not drawn.
+using RunsByEnv = std::map<std::string, std::map<std::string, Group>>;
+RunsByEnv GroupRuns(const std::vector<std::string>& run_dirs, bool single,
+                    std::vector<RunSnapshot>* runs, std::vector<std::string>* unreadable) {
+  RunsByEnv by_env;
   for (const std::string& run_dir : run_dirs) {
     RunSnapshot run;
     try {
       run = ReadRunSnapshot(run_dir);
     } catch (const std::exception& e) {
-      unreadable.push_back(run_dir + ": " + e.what());
+      unreadable->push_back(run_dir + ": " + e.what());
       continue;
     }
     Group& group = by_env[run.env][ConfigurationLabel(run)];
     group.label = single ? run.run_id : ConfigurationLabel(run);
     group.runs.push_back(run);
-    runs.push_back(std::move(run));
+    runs->push_back(std::move(run));
+  }
+  return by_env;
+}
+
+// One environment's figures, drawn into `report` and linked from `md`.
+class EnvSection {
+ public:
+  EnvSection(const std::string& env, const std::vector<Group>& groups, bool single,
+             const fs::path& report, std::ostringstream& md)
+      : env_(env),
+        groups_(groups),
+        single_(single),
+        report_(report),
+        data_dir_(report / "data"),
+        prefix_(single ? "" : Slug(env) + "_"),
+        md_(md) {}
+
+  void Write() {
+    md_ << "## " << env_ << "\n\n";
+    WriteEvaluation();
+    WriteTraining();
+    WriteTraces();
   }
 
-  std::ostringstream md;
-  md << "# cher report: " << fs::path(dir).lexically_normal().filename().string() << "\n\n";
-  md << (single ? "One run.\n\n"
-                : std::to_string(runs.size()) +
-                      " runs; curves are the mean over seeds, bands the minimum to the "
-                      "maximum over seeds.\n\n");
-  std::vector<std::string> images;
-  for (const auto& [env, groups_by_label] : by_env) {
-    std::vector<Group> groups;
-    for (const auto& [label, group] : groups_by_label) groups.push_back(group);
-    const std::string prefix = single ? "" : Slug(env) + "_";
-    const bool bands = !single;
-    std::vector<Level> deltas;
-    for (const Group& g : groups) {
-      if (g.runs.front().delta) {
-        deltas.push_back({*g.runs.front().delta, "δ " + g.label});
-      }
-    }
-    auto add = [&](const std::string& name, const std::string& title, const std::string& ylabel,
-                   const std::vector<Curve>& curves, const std::vector<Level>& levels,
-                   YScale scale = YScale::kLinear,
-                   const std::string& xlabel = "environment steps") {
-      if (curves.empty()) return;
-      const fs::path png = report / (prefix + name + ".png");
-      Plot(png, env + ": " + title, ylabel, curves, levels, bands, scale, xlabel);
-      images.push_back(png.filename().string());
-      md << "![" << env << " " << title << "](" << png.filename().string() << ")\n\n";
-    };
-    md << "## " << env << "\n\n";
-    add("eval_success", "evaluation success rate", "success rate",
-        GroupCurves(groups, data_dir, "eval.csv", "success_rate", true), {});
+ private:
+  void Add(const std::string& name, const std::string& title, const std::string& ylabel,
+           const std::vector<Curve>& curves, const std::vector<Level>& levels = {},
+           YScale scale = YScale::kLinear, const std::string& xlabel = "environment steps") {
+    if (curves.empty()) return;
+    const fs::path png = report_ / (prefix_ + name + ".png");
+    Plot(png, env_ + ": " + title, ylabel, curves, levels, !single_, scale, xlabel);
+    md_ << "![" << env_ << " " << title << "](" << png.filename().string() << ")\n\n";
+  }
+
+  std::vector<Curve> Curves(const char* file, const char* column, bool points) const {
+    return GroupCurves(groups_, data_dir_, file, column, points);
+  }
+
+  void WriteEvaluation() {
+    Add("eval_success", "evaluation success rate", "success rate",
+        Curves("eval.csv", "success_rate", true));
     // one panel per target where there are several (the paper's Ant Maze figures)
-    const std::vector<std::vector<double>>& targets = groups.front().runs.front().eval_targets;
+    const std::vector<std::vector<double>>& targets = groups_.front().runs.front().eval_targets;
     for (size_t t = 0; targets.size() > 1 && t < targets.size(); ++t) {
-      std::string column = "success_t";
-      column += std::to_string(t);
+      const std::string column = "success_t" + std::to_string(t);
       std::ostringstream title;
       title << "evaluation success at target (" << targets[t][0] << ", " << targets[t][1] << ")";
-      add("eval_" + column, title.str(), "success rate",
-          GroupCurves(groups, data_dir, "eval.csv", column.c_str(), true), {});
+      Add("eval_" + column, title.str(), "success rate", Curves("eval.csv", column.c_str(), true));
     }
-    add("eval_return", "evaluation return", "average return",
-        GroupCurves(groups, data_dir, "eval.csv", "average_return", true), {});
+    Add("eval_return", "evaluation return", "average return",
+        Curves("eval.csv", "average_return", true));
     // the same two over the learner's wall-clock time: what a step costs each configuration
     // (runs that shared the machine shared its load)
     const std::string wall = "wall-clock time of the learner (s)";
-    add("eval_success_wall", "evaluation success rate over wall-clock time", "success rate",
-        WallClockCurves(groups, data_dir, "success_rate"), {}, YScale::kLinear, wall);
-    add("eval_return_wall", "evaluation return over wall-clock time", "average return",
-        WallClockCurves(groups, data_dir, "average_return"), {}, YScale::kLinear, wall);
+    Add("eval_success_wall", "evaluation success rate over wall-clock time", "success rate",
+        WallClockCurves(groups_, data_dir_, "success_rate"), {}, YScale::kLinear, wall);
+    Add("eval_return_wall", "evaluation return over wall-clock time", "average return",
+        WallClockCurves(groups_, data_dir_, "average_return"), {}, YScale::kLinear, wall);
     // the task's own measures (mean speed and its spread on the traffic tasks, apples and bombs
     // on Gather), from the first run's config; other runs of the env share its task
-    for (const auto& [name, value] : groups.front().runs.front().eval_extras) {
-      add("eval_" + name, "evaluation " + name, name,
-          GroupCurves(groups, data_dir, "eval.csv", name.c_str(), true), {});
+    for (const auto& [name, value] : groups_.front().runs.front().eval_extras) {
+      Add("eval_" + name, "evaluation " + name, name, Curves("eval.csv", name.c_str(), true));
     }
-    add("train_return", "training return (mean of last 100 episodes)", "return_mean100",
-        GroupCurves(groups, data_dir, "progress.csv", "return_mean100", false), {});
+  }
+
+  void WriteTraining() {
+    Add("train_return", "training return (mean of last 100 episodes)", "return_mean100",
+        Curves("progress.csv", "return_mean100", false));
     YScale lambda_scale = YScale::kLinear;
     const std::vector<Curve> lambdas =
-        LambdaCurves(GroupCurves(groups, data_dir, "progress.csv", "lambda", false), &lambda_scale);
-    add("lambda",
+        LambdaCurves(Curves("progress.csv", "lambda", false), &lambda_scale);
+    Add("lambda",
         lambda_scale == YScale::kLog ? "λ over time (log axis)" : std::string("λ over time"), "λ",
         lambdas, {}, lambda_scale);
-    add("q_worker", "worker value q_worker (Q_w + r_w) and its target δ", "q_worker",
-        GroupCurves(groups, data_dir, "progress.csv", "q_worker", false), deltas);
-    // per configuration, its lowest seed's trace (cher-actor --trace), side by side
+    std::vector<Level> deltas;
+    for (const Group& g : groups_) {
+      if (g.runs.front().delta) deltas.push_back({*g.runs.front().delta, "δ " + g.label});
+    }
+    Add("q_worker", "worker value q_worker (Q_w + r_w) and its target δ", "q_worker",
+        Curves("progress.csv", "q_worker", false), deltas);
+  }
+
+  // per configuration, its lowest seed's trace (cher-actor --trace), side by side
+  void WriteTraces() {
     std::vector<TracedRun> traced;
-    for (const Group& g : groups) {
+    for (const Group& g : groups_) {
       const RunSnapshot* lowest = nullptr;
       for (const RunSnapshot& run : g.runs) {
         if (HasTrace(run.dir) && (!lowest || run.seed < lowest->seed)) lowest = &run;
       }
       if (lowest) {
-        traced.push_back(
-            {single ? lowest->run_id : g.label + " s" + std::to_string(lowest->seed), lowest->dir});
+        traced.push_back({single_ ? lowest->run_id : g.label + " s" + std::to_string(lowest->seed),
+                          lowest->dir});
       }
     }
-    if (!traced.empty()) {
-      const bool ring = env == "ring";
-      const std::string name = ring ? "space_time" : "goal_trajectories";
-      const std::string title = ring ? "space-time diagram of one evaluation episode"
-                                     : "the manager's goals and the agent's path";
-      const fs::path png = report / (prefix + name + ".png");
-      DrawTrajectoryFigure(traced, png);
-      images.push_back(png.filename().string());
-      md << "![" << env << " " << title << "](" << png.filename().string() << ")\n\n";
-    }
+    if (traced.empty()) return;
+    const bool ring = env_ == "ring";
+    const std::string name = ring ? "space_time" : "goal_trajectories";
+    const std::string title = ring ? "space-time diagram of one evaluation episode"
+                                   : "the manager's goals and the agent's path";
+    const fs::path png = report_ / (prefix_ + name + ".png");
+    DrawTrajectoryFigure(traced, png);
+    md_ << "![" << env_ << " " << title << "](" << png.filename().string() << ")\n\n";
   }
 
-  // the table of runs
+  const std::string& env_;
+  const std::vector<Group>& groups_;
+  const bool single_;
+  const fs::path report_, data_dir_;
+  const std::string prefix_;
+  std::ostringstream& md_;
+};
+
+void WriteRunsTable(const std::vector<RunSnapshot>& runs, std::ostringstream& md) {
   md << "## Runs\n\n| run | env | algo | seed | λ | δ | ρ | steps | eval success | eval return | "
         "return_mean100 | wall | state |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const RunSnapshot& r : runs) {
@@ -494,12 +510,15 @@ std::string WriteReport(const std::string& dir) {
        << Opt(r.return_mean100) << " | " << (r.wall_s ? FormatDuration(*r.wall_s) : "-") << " | "
        << (r.finished ? "finished" : "unfinished") << " |\n";
   }
-  if (!single) WriteFinalPerformance(by_env, md);
+}
+
+// the runs left out, and settings outside the paper's grids (they run, but the report says so)
+void WriteCaveats(const std::vector<RunSnapshot>& runs, const std::vector<std::string>& unreadable,
+                  std::ostringstream& md) {
   if (!unreadable.empty()) {
     md << "\n## Runs that could not be read (left out above)\n\n";
     for (const std::string& line : unreadable) md << "* " << line << "\n";
   }
-  // settings outside the paper's grids run, but the report says so
   bool any_note = false;
   for (const RunSnapshot& r : runs) {
     for (const std::string& note : r.notes) {
@@ -508,6 +527,35 @@ std::string WriteReport(const std::string& dir) {
       md << "* " << r.run_id << ": " << note << "\n";
     }
   }
+}
+
+}  // namespace
+
+std::string WriteReport(const std::string& dir) {
+  const std::vector<std::string> run_dirs = FindRunDirs(dir);
+  CHER_THROW_UNLESS(!run_dirs.empty(), "'", dir, "' holds no run (no config.toml in it or its ",
+                    "subdirectories)");
+  const bool single = IsRunDir(dir);
+  const fs::path report = fs::path(dir) / "report";
+  fs::create_directories(report / "data");
+  std::vector<RunSnapshot> runs;
+  std::vector<std::string> unreadable;
+  const RunsByEnv by_env = GroupRuns(run_dirs, single, &runs, &unreadable);
+
+  std::ostringstream md;
+  md << "# cher report: " << fs::path(dir).lexically_normal().filename().string() << "\n\n";
+  md << (single ? "One run.\n\n"
+                : std::to_string(runs.size()) +
+                      " runs; curves are the mean over seeds, bands the minimum to the "
+                      "maximum over seeds.\n\n");
+  for (const auto& [env, groups_by_label] : by_env) {
+    std::vector<Group> groups;
+    for (const auto& [label, group] : groups_by_label) groups.push_back(group);
+    EnvSection(env, groups, single, report, md).Write();
+  }
+  WriteRunsTable(runs, md);
+  if (!single) WriteFinalPerformance(by_env, md);
+  WriteCaveats(runs, unreadable, md);
   const fs::path readme = report / "README.md";
   std::ofstream out(readme);
   out << md.str();
