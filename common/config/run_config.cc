@@ -187,190 +187,160 @@ void ReadTd3(Section section, rl::Td3Config* c) {
   section.Finish();
 }
 
-std::string Number(double value) {
-  char buffer[64];
-  const auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, value);
-  std::string s(buffer, end);
-  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";  // TOML floats need a dot
-  return s;
+}  // namespace
+
+namespace {
+
+void ReadRun(Section run, RunConfig* c) {
+  run.Get("env", &c->run.env);
+  run.Get("algo", &c->run.algo);
+  run.Get("seed", &c->run.seed);
+  run.Get("steps", &c->run.steps);
+  run.Get("actors", &c->run.actors);
+  run.Get("run_id", &c->run.run_id);
+  run.Get("lcm_url", &c->run.lcm_url);
+  run.Finish();
 }
 
-std::string Quoted(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
-  }
-  return out + "\"";
+void ReadEnv(Section env, RunConfig* c) {
+  env.GetOptional("horizon", &c->env.horizon);
+  env.GetOptional("reward_scale", &c->env.reward_scale);
+  Section params = env.Sub("params");
+  params.GetAllNumbers(&c->env.params);
+  params.Finish();
+  env.Finish();
 }
 
-template <typename T>
-std::string List(const std::vector<T>& values) {
-  std::string out = "[";
-  for (size_t i = 0; i < values.size(); ++i) {
-    if (i) out += ", ";
-    if constexpr (std::is_floating_point_v<T>) {
-      out += Number(values[i]);
-    } else if constexpr (std::is_same_v<T, std::string>) {
-      out += Quoted(values[i]);
-    } else {
-      out += std::to_string(values[i]);
-    }
-  }
-  return out + "]";
+// @returns whether algo.learning_starts was given (else it follows exploration.random_steps)
+bool ReadAlgo(Section algo, RunConfig* c) {
+  c->algo.algo = rl::ParseAlgo(c->run.algo);
+  algo.Get("meta_period", &c->algo.meta_period);
+  algo.Get("batch_size", &c->algo.batch_size);
+  algo.Get("buffer_transitions", &c->algo.buffer_transitions);
+  const bool learning_starts_set = algo.Has("learning_starts");
+  algo.Get("learning_starts", &c->algo.learning_starts);
+  algo.Get("updates_per_step", &c->algo.updates_per_step);
+  algo.Get("worker_actor_every", &c->algo.worker_actor_every);
+  algo.Get("manager_critic_every", &c->algo.manager_critic_every);
+  algo.Get("manager_actor_every", &c->algo.manager_actor_every);
+  algo.Get("worker_bootstraps_at_termination", &c->algo.worker_bootstraps_at_termination);
+  algo.Get("worker_samples_period_end", &c->algo.worker_samples_period_end);
+  c->lambda_set = algo.Has("lambda");
+  algo.Get("lambda", &c->algo.lambda);
+  algo.GetOptional("delta", &c->algo.delta);
+  algo.Get("lambda_log_init", &c->algo.lambda_log_init);
+  algo.Get("lambda_lr", &c->algo.lambda_lr);
+  algo.Get("lambda_start_updates", &c->algo.lambda_start_updates);
+  std::string cg_form = rl::CgFormName(c->algo.cg_form);
+  algo.Get("cg_form", &cg_form);
+  c->algo.cg_form = rl::ParseCgForm(cg_form);
+  algo.Get("hiro_candidates", &c->algo.hiro_candidates);
+  algo.Get("hac_test_rate", &c->algo.hac_test_rate);
+  algo.Get("hac_threshold", &c->algo.hac_threshold);
+  algo.Get("hac_hindsight_goal_fraction", &c->algo.hac_hindsight_goal_fraction);
+  algo.Get("transfer_worker", &c->algo.transfer_worker);
+  ReadTd3(algo.Sub("worker"), &c->algo.worker);
+  ReadTd3(algo.Sub("manager"), &c->algo.manager);
+  algo.Finish();
+  c->algo.seed = c->run.seed;
+  return learning_starts_set;
 }
 
-void WriteTd3(std::ostream& out, const char* name, const rl::Td3Config& c) {
-  out << "\n[algo." << name << "]\n"
-      << "hidden = " << List(c.hidden) << "\n"
-      << "actor_lr = " << Number(c.actor_lr) << "\n"
-      << "critic_lr = " << Number(c.critic_lr) << "\n"
-      << "gamma = " << Number(c.gamma) << "\n"
-      << "tau = " << Number(c.tau) << "\n"
-      << "target_noise = " << Number(c.target_noise) << "\n"
-      << "target_noise_clip = " << Number(c.target_noise_clip) << "\n"
-      << "huber_delta = " << Number(c.huber_delta) << "\n";
+void ReadExploration(Section exploration, bool learning_starts_set, RunConfig* c) {
+  exploration.Get("random_steps", &c->exploration.random_steps);
+  exploration.Get("noise", &c->exploration.noise);
+  exploration.Finish();
+  c->algo.hiro_action_noise = c->exploration.noise;  // HIRO scores the actions the actors noised
+  // h-baselines updates nothing during its random steps
+  if (!learning_starts_set) c->algo.learning_starts = c->exploration.random_steps;
 }
+
+void ReadActor(Section actor, RunConfig* c) {
+  actor.Get("chunk_steps", &c->actor.chunk_steps);
+  actor.Get("heartbeat_period_s", &c->actor.heartbeat_period_s);
+  actor.Get("learner_timeout_s", &c->actor.learner_timeout_s);
+  actor.Finish();
+}
+
+void ReadLearner(Section learner, RunConfig* c) {
+  learner.Get("weights_every_updates", &c->learner.weights_every_updates);
+  learner.Get("weights_resend_s", &c->learner.weights_resend_s);
+  learner.Get("checkpoint_every_steps", &c->learner.checkpoint_every_steps);
+  learner.Get("checkpoint_replay", &c->learner.checkpoint_replay);
+  learner.Get("log_interval_s", &c->learner.log_interval_s);
+  learner.Get("credit_steps", &c->learner.credit_steps);
+  learner.Get("ingest_queue", &c->learner.ingest_queue);
+  learner.GetAutoCount("threads", &c->learner.threads);
+  learner.Finish();
+}
+
+void ReadEval(Section eval, RunConfig* c) {
+  eval.Get("enabled", &c->eval.enabled);
+  eval.Get("every_steps", &c->eval.every_steps);
+  eval.Get("episodes", &c->eval.episodes);
+  eval.Get("stop_success", &c->eval.stop_success);
+  eval.Get("final_timeout_s", &c->eval.final_timeout_s);
+  eval.Finish();
+}
+
+void ReadCooperation(Section coop, RunConfig* c) {
+  coop.GetOptional("coop_ratio", &c->cooperation.coop_ratio);
+  coop.GetOptional("reference_j", &c->cooperation.reference_j);
+  coop.Get("reference", &c->cooperation.reference);
+  coop.Finish();
+}
+
+// [task]: the environment's facts, which the coordinator fills from the real environment
+void ReadTask(Section task, const std::string& source, RunConfig* c) {
+  task.Get("name", &c->task.name);
+  task.Get("obs_dim", &c->task.obs_dim);
+  task.Get("context_dim", &c->task.context_dim);
+  task.Get("action_low", &c->task.action_low);
+  task.Get("action_high", &c->task.action_high);
+  task.Get("goal_indices", &c->task.goal_indices);
+  task.Get("goal_low", &c->task.goal_low);
+  task.Get("goal_high", &c->task.goal_high);
+  std::string goal_mode = GoalModeName(c->task.goal_mode);
+  task.Get("goal_mode", &goal_mode);
+  CHER_THROW_UNLESS(goal_mode == "relative" || goal_mode == "absolute", source,
+                    ": 'task.goal_mode' must be \"relative\" or \"absolute\", got '", goal_mode,
+                    "'");
+  c->task.goal_mode =
+      goal_mode == "relative" ? envs::GoalMode::kRelative : envs::GoalMode::kAbsolute;
+  task.Get("horizon", &c->task.horizon);
+  task.Get("reward_scale", &c->task.reward_scale);
+  task.Get("default_lambda", &c->task.default_lambda);
+  task.Get("default_coop_ratio", &c->task.default_coop_ratio);
+  task.Get("has_success", &c->task.has_success);
+  task.Get("eval_extras", &c->task.eval_extras);
+  task.Get("info_names", &c->task.info_names);
+  task.Get("eval_targets", &c->task.eval_targets);
+  task.Get("image_height", &c->task.image_height);
+  task.Get("image_width", &c->task.image_width);
+  task.Get("manager_hidden_obs", &c->task.manager_hidden_obs);
+  task.Finish();
+  if (!c->task.name.empty()) c->algo.reward_scale = c->task.reward_scale;
+}
+
+}  // namespace
 
 const char* GoalModeName(envs::GoalMode mode) {
   return mode == envs::GoalMode::kRelative ? "relative" : "absolute";
 }
 
-uint64_t Fnv1a(const std::string& text) {
-  uint64_t hash = 0xcbf29ce484222325ULL;
-  for (unsigned char c : text) {
-    hash ^= c;
-    hash *= 0x100000001b3ULL;
-  }
-  return hash;
-}
-
-}  // namespace
-
 RunConfig ParseRunConfig(const std::string& text, const std::string& source) {
   toml::table root = ParseToml(text, source);
   RunConfig c;
   Section top(&root, "", &source);
-
-  Section run = top.Sub("run");
-  run.Get("env", &c.run.env);
-  run.Get("algo", &c.run.algo);
-  run.Get("seed", &c.run.seed);
-  run.Get("steps", &c.run.steps);
-  run.Get("actors", &c.run.actors);
-  run.Get("run_id", &c.run.run_id);
-  run.Get("lcm_url", &c.run.lcm_url);
-  run.Finish();
-
-  Section env = top.Sub("env");
-  env.GetOptional("horizon", &c.env.horizon);
-  env.GetOptional("reward_scale", &c.env.reward_scale);
-  Section params = env.Sub("params");
-  params.GetAllNumbers(&c.env.params);
-  params.Finish();
-  env.Finish();
-
-  Section algo = top.Sub("algo");
-  c.algo.algo = rl::ParseAlgo(c.run.algo);
-  algo.Get("meta_period", &c.algo.meta_period);
-  algo.Get("batch_size", &c.algo.batch_size);
-  algo.Get("buffer_transitions", &c.algo.buffer_transitions);
-  const bool learning_starts_set = algo.Has("learning_starts");
-  algo.Get("learning_starts", &c.algo.learning_starts);
-  algo.Get("updates_per_step", &c.algo.updates_per_step);
-  algo.Get("worker_actor_every", &c.algo.worker_actor_every);
-  algo.Get("manager_critic_every", &c.algo.manager_critic_every);
-  algo.Get("manager_actor_every", &c.algo.manager_actor_every);
-  algo.Get("worker_bootstraps_at_termination", &c.algo.worker_bootstraps_at_termination);
-  algo.Get("worker_samples_period_end", &c.algo.worker_samples_period_end);
-  c.lambda_set = algo.Has("lambda");
-  algo.Get("lambda", &c.algo.lambda);
-  algo.GetOptional("delta", &c.algo.delta);
-  algo.Get("lambda_log_init", &c.algo.lambda_log_init);
-  algo.Get("lambda_lr", &c.algo.lambda_lr);
-  algo.Get("lambda_start_updates", &c.algo.lambda_start_updates);
-  std::string cg_form = rl::CgFormName(c.algo.cg_form);
-  algo.Get("cg_form", &cg_form);
-  c.algo.cg_form = rl::ParseCgForm(cg_form);
-  algo.Get("hiro_candidates", &c.algo.hiro_candidates);
-  algo.Get("hac_test_rate", &c.algo.hac_test_rate);
-  algo.Get("hac_threshold", &c.algo.hac_threshold);
-  algo.Get("hac_hindsight_goal_fraction", &c.algo.hac_hindsight_goal_fraction);
-  algo.Get("transfer_worker", &c.algo.transfer_worker);
-  ReadTd3(algo.Sub("worker"), &c.algo.worker);
-  ReadTd3(algo.Sub("manager"), &c.algo.manager);
-  algo.Finish();
-  c.algo.seed = c.run.seed;
-
-  Section exploration = top.Sub("exploration");
-  exploration.Get("random_steps", &c.exploration.random_steps);
-  exploration.Get("noise", &c.exploration.noise);
-  exploration.Finish();
-  c.algo.hiro_action_noise = c.exploration.noise;  // HIRO scores the actions the actors noised
-  // h-baselines updates nothing during its random steps
-  if (!learning_starts_set) c.algo.learning_starts = c.exploration.random_steps;
-
-  Section actor = top.Sub("actor");
-  actor.Get("chunk_steps", &c.actor.chunk_steps);
-  actor.Get("heartbeat_period_s", &c.actor.heartbeat_period_s);
-  actor.Get("learner_timeout_s", &c.actor.learner_timeout_s);
-  actor.Finish();
-
-  Section learner = top.Sub("learner");
-  learner.Get("weights_every_updates", &c.learner.weights_every_updates);
-  learner.Get("weights_resend_s", &c.learner.weights_resend_s);
-  learner.Get("checkpoint_every_steps", &c.learner.checkpoint_every_steps);
-  learner.Get("checkpoint_replay", &c.learner.checkpoint_replay);
-  learner.Get("log_interval_s", &c.learner.log_interval_s);
-  learner.Get("credit_steps", &c.learner.credit_steps);
-  learner.Get("ingest_queue", &c.learner.ingest_queue);
-  learner.GetAutoCount("threads", &c.learner.threads);
-  learner.Finish();
-
-  Section eval = top.Sub("eval");
-  eval.Get("enabled", &c.eval.enabled);
-  eval.Get("every_steps", &c.eval.every_steps);
-  eval.Get("episodes", &c.eval.episodes);
-  eval.Get("stop_success", &c.eval.stop_success);
-  eval.Get("final_timeout_s", &c.eval.final_timeout_s);
-  eval.Finish();
-
-  Section coop = top.Sub("cooperation");
-  coop.GetOptional("coop_ratio", &c.cooperation.coop_ratio);
-  coop.GetOptional("reference_j", &c.cooperation.reference_j);
-  coop.Get("reference", &c.cooperation.reference);
-  coop.Finish();
-
-  Section task = top.Sub("task");
-  task.Get("name", &c.task.name);
-  task.Get("obs_dim", &c.task.obs_dim);
-  task.Get("context_dim", &c.task.context_dim);
-  task.Get("action_low", &c.task.action_low);
-  task.Get("action_high", &c.task.action_high);
-  task.Get("goal_indices", &c.task.goal_indices);
-  task.Get("goal_low", &c.task.goal_low);
-  task.Get("goal_high", &c.task.goal_high);
-  std::string goal_mode = GoalModeName(c.task.goal_mode);
-  task.Get("goal_mode", &goal_mode);
-  CHER_THROW_UNLESS(goal_mode == "relative" || goal_mode == "absolute", source,
-                    ": 'task.goal_mode' must be \"relative\" or \"absolute\", got '", goal_mode,
-                    "'");
-  c.task.goal_mode =
-      goal_mode == "relative" ? envs::GoalMode::kRelative : envs::GoalMode::kAbsolute;
-  task.Get("horizon", &c.task.horizon);
-  task.Get("reward_scale", &c.task.reward_scale);
-  task.Get("default_lambda", &c.task.default_lambda);
-  task.Get("default_coop_ratio", &c.task.default_coop_ratio);
-  task.Get("has_success", &c.task.has_success);
-  task.Get("eval_extras", &c.task.eval_extras);
-  task.Get("info_names", &c.task.info_names);
-  task.Get("eval_targets", &c.task.eval_targets);
-  task.Get("image_height", &c.task.image_height);
-  task.Get("image_width", &c.task.image_width);
-  task.Get("manager_hidden_obs", &c.task.manager_hidden_obs);
-  task.Finish();
-  if (!c.task.name.empty()) c.algo.reward_scale = c.task.reward_scale;
-
+  ReadRun(top.Sub("run"), &c);
+  ReadEnv(top.Sub("env"), &c);
+  const bool learning_starts_set = ReadAlgo(top.Sub("algo"), &c);
+  ReadExploration(top.Sub("exploration"), learning_starts_set, &c);
+  ReadActor(top.Sub("actor"), &c);
+  ReadLearner(top.Sub("learner"), &c);
+  ReadEval(top.Sub("eval"), &c);
+  ReadCooperation(top.Sub("cooperation"), &c);
+  ReadTask(top.Sub("task"), source, &c);
   top.Finish();
   Validate(c, source);
   return c;
@@ -442,124 +412,6 @@ void Resolve(const envs::EnvSpec& spec, RunConfig* c) {
   if (c->algo.algo == rl::Algo::kHrl) c->algo.lambda = 0.0;
   c->algo.seed = c->run.seed;
   Validate(*c, "resolved config");
-}
-
-std::string ToToml(const RunConfig& c) {
-  std::ostringstream out;
-  out << "# cher run configuration, fully resolved: every default written out.\n"
-      << "[run]\n"
-      << "env = " << Quoted(c.run.env) << "\n"
-      << "algo = " << Quoted(c.run.algo) << "\n"
-      << "seed = " << c.run.seed << "\n"
-      << "steps = " << c.run.steps << "\n"
-      << "actors = " << c.run.actors << "\n"
-      << "run_id = " << Quoted(c.run.run_id) << "\n"
-      << "lcm_url = " << Quoted(c.run.lcm_url) << "\n";
-  out << "\n[env]\n";
-  if (c.env.horizon) out << "horizon = " << *c.env.horizon << "\n";
-  if (c.env.reward_scale) out << "reward_scale = " << Number(*c.env.reward_scale) << "\n";
-  out << "\n[env.params]\n";
-  for (const auto& [key, value] : c.env.params) out << key << " = " << Number(value) << "\n";
-  const rl::RlConfig& a = c.algo;
-  out << "\n[algo]\n"
-      << "meta_period = " << a.meta_period << "\n"
-      << "batch_size = " << a.batch_size << "\n"
-      << "buffer_transitions = " << a.buffer_transitions << "\n"
-      << "learning_starts = " << a.learning_starts << "\n"
-      << "updates_per_step = " << Number(a.updates_per_step) << "\n"
-      << "worker_actor_every = " << a.worker_actor_every << "\n"
-      << "manager_critic_every = " << a.manager_critic_every << "\n"
-      << "manager_actor_every = " << a.manager_actor_every << "\n"
-      << "worker_bootstraps_at_termination = "
-      << (a.worker_bootstraps_at_termination ? "true" : "false") << "\n"
-      << "worker_samples_period_end = " << (a.worker_samples_period_end ? "true" : "false") << "\n";
-  if (a.delta) {
-    out << "delta = " << Number(*a.delta) << "\n";
-  } else if (a.algo == rl::Algo::kCher) {
-    out << "lambda = " << Number(a.lambda) << "\n";
-  }
-  out << "lambda_log_init = " << Number(a.lambda_log_init) << "\n"
-      << "lambda_lr = " << Number(a.lambda_lr) << "\n"
-      << "lambda_start_updates = " << a.lambda_start_updates << "\n"
-      << "cg_form = " << Quoted(rl::CgFormName(a.cg_form)) << "\n"
-      << "hiro_candidates = " << a.hiro_candidates << "\n"
-      << "hac_test_rate = " << Number(a.hac_test_rate) << "\n"
-      << "hac_threshold = " << Number(a.hac_threshold) << "\n"
-      << "hac_hindsight_goal_fraction = " << Number(a.hac_hindsight_goal_fraction) << "\n"
-      << "transfer_worker = " << Quoted(a.transfer_worker) << "\n";
-  WriteTd3(out, "worker", a.worker);
-  WriteTd3(out, "manager", a.manager);
-  out << "\n[exploration]\n"
-      << "random_steps = " << c.exploration.random_steps << "\n"
-      << "noise = " << Number(c.exploration.noise) << "\n";
-  out << "\n[actor]\n"
-      << "chunk_steps = " << c.actor.chunk_steps << "\n"
-      << "heartbeat_period_s = " << Number(c.actor.heartbeat_period_s) << "\n"
-      << "learner_timeout_s = " << Number(c.actor.learner_timeout_s) << "\n";
-  out << "\n[learner]\n"
-      << "weights_every_updates = " << c.learner.weights_every_updates << "\n"
-      << "weights_resend_s = " << Number(c.learner.weights_resend_s) << "\n"
-      << "checkpoint_every_steps = " << c.learner.checkpoint_every_steps << "\n"
-      << "checkpoint_replay = " << (c.learner.checkpoint_replay ? "true" : "false") << "\n"
-      << "log_interval_s = " << Number(c.learner.log_interval_s) << "\n"
-      << "credit_steps = " << c.learner.credit_steps << "\n"
-      << "ingest_queue = " << c.learner.ingest_queue << "\n"
-      << "threads = "
-      << (c.learner.threads == 0 ? std::string("\"auto\"") : std::to_string(c.learner.threads))
-      << "\n";
-  out << "\n[eval]\n"
-      << "enabled = " << (c.eval.enabled ? "true" : "false") << "\n"
-      << "every_steps = " << c.eval.every_steps << "\n"
-      << "episodes = " << c.eval.episodes << "\n"
-      << "stop_success = " << Number(c.eval.stop_success) << "\n"
-      << "final_timeout_s = " << Number(c.eval.final_timeout_s) << "\n";
-  out << "\n[cooperation]\n";
-  if (c.cooperation.coop_ratio) out << "coop_ratio = " << Number(*c.cooperation.coop_ratio) << "\n";
-  if (c.cooperation.reference_j) {
-    out << "reference_j = " << Number(*c.cooperation.reference_j) << "\n";
-  }
-  out << "reference = " << Quoted(c.cooperation.reference) << "\n";
-  if (!c.task.name.empty()) {
-    const envs::EnvSpec& t = c.task;
-    out << "\n# the environment's facts, so the learner needs no simulator\n[task]\n"
-        << "name = " << Quoted(t.name) << "\n"
-        << "obs_dim = " << t.obs_dim << "\n"
-        << "context_dim = " << t.context_dim << "\n"
-        << "action_low = " << List(t.action_low) << "\n"
-        << "action_high = " << List(t.action_high) << "\n"
-        << "goal_indices = " << List(t.goal_indices) << "\n"
-        << "goal_low = " << List(t.goal_low) << "\n"
-        << "goal_high = " << List(t.goal_high) << "\n"
-        << "goal_mode = " << Quoted(GoalModeName(t.goal_mode)) << "\n"
-        << "horizon = " << t.horizon << "\n"
-        << "reward_scale = " << Number(t.reward_scale) << "\n"
-        << "default_lambda = " << Number(t.default_lambda) << "\n"
-        << "default_coop_ratio = " << Number(t.default_coop_ratio) << "\n"
-        << "has_success = " << (t.has_success ? "true" : "false") << "\n"
-        << "eval_extras = " << List(t.eval_extras) << "\n"
-        << "info_names = " << List(t.info_names) << "\n"
-        << "eval_targets = [";
-    for (size_t i = 0; i < t.eval_targets.size(); ++i) {
-      out << (i ? ", " : "") << List(t.eval_targets[i]);
-    }
-    out << "]\n";
-    // only the visual tasks have these, so every other task's resolved config (and hash) is as it
-    // was before they existed
-    if (t.image_bytes() > 0) {
-      out << "image_height = " << t.image_height << "\n"
-          << "image_width = " << t.image_width << "\n";
-    }
-    if (!t.manager_hidden_obs.empty()) {
-      out << "manager_hidden_obs = " << List(t.manager_hidden_obs) << "\n";
-    }
-  }
-  return out.str();
-}
-
-int64_t ConfigHash(const RunConfig& config) {
-  RunConfig copy = config;
-  copy.run.run_id.clear();
-  return static_cast<int64_t>(Fnv1a(ToToml(copy)));
 }
 
 rl::TaskSpec TaskOf(const RunConfig& config) {

@@ -100,6 +100,9 @@ void Resolve(const envs::EnvSpec& spec, RunConfig* config);
 /// Checks cross-field rules (λ and δ both set, negative steps, ...). Called by Parse and Resolve.
 void Validate(const RunConfig& config, const std::string& source);
 
+/// "relative" or "absolute", as `task.goal_mode` spells it.
+const char* GoalModeName(envs::GoalMode mode);
+
 /// The fully resolved TOML text: every default written out.
 std::string ToToml(const RunConfig& config);
 
