@@ -304,7 +304,7 @@ TEST(ReportTest, TheCommittedAntMazeRowIsRedrawnWithItsSuccessRates) {
 }
 
 TEST(ReportTest, TheCommittedVisualAntMazeRowIsRedrawnOverStepsAndWallClockTime) {
-  // campaign row 6, partial: one seed each, about half a million steps
+  // campaign row 6, partial: one seed each, 1 M of the paper's 2.5 M steps
   TempDir dir;
   const std::string md =
       RedrawCommitted(dir, "paper-visual-ant-maze",
@@ -313,8 +313,8 @@ TEST(ReportTest, TheCommittedVisualAntMazeRowIsRedrawnOverStepsAndWallClockTime)
   EXPECT_NE(md.find("| visual-ant-maze-cher-s0-de72ae | visual-ant-maze | cher | 0 | 0.0050 |"),
             std::string::npos)
       << md;
-  EXPECT_NE(md.find("| 544104 | 0.267 |"), std::string::npos) << md;
-  EXPECT_NE(md.find("| 508185 | 0.400 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| 1000008 | 0.467 |"), std::string::npos) << md;  // CHER
+  EXPECT_NE(md.find("| 1000008 | 0.633 |"), std::string::npos) << md;  // HIRO
 }
 
 TEST(ReportTest, EmptyDirectoryIsAnError) {
