@@ -1,5 +1,5 @@
-// Tests coordinator/sweep.cc and sweep_run.cc: expansion, bookkeeping, δ from references, results.csv, and a whole
-// sweep over the fake runtime (fake_runtime.cc) with real processes.
+// Tests coordinator/sweep.cc and sweep_run.cc: expansion, bookkeeping, δ from references,
+// results.csv, and a whole sweep over the fake runtime (fake_runtime.cc) with real processes.
 #include "coordinator/sweep.h"
 
 #include <gtest/gtest.h>
