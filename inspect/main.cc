@@ -41,6 +41,154 @@ int RunActor(const std::vector<std::string>& args) {
   return Fail(1, "cannot run " + actor + ": " + std::strerror(errno));
 }
 
+// One subcommand each: its options, added to the app, and what it does once parsed.
+struct LiveCommand {
+  std::string url, run;
+  double seconds = 0.0;
+  bool plain = false;
+  CLI::App* app = nullptr;
+
+  void Add(CLI::App& parent) {
+    app = parent.add_subcommand("live", "a once-a-second view of a running run");
+    app->add_option("--url", url, "LCM URL to listen on (every run on it)");
+    app->add_option("--run", run, "a run directory: its config.toml gives URL and run id");
+    app->add_option("--seconds", seconds, "stop after this many seconds (0: until Ctrl-C)");
+    app->add_flag("--plain", plain, "plain lines even in a terminal");
+  }
+  int Run() const {
+    if (url.empty() == run.empty()) return Fail(2, "live needs one of --url or --run");
+    cher::inspect::LiveOptions options;
+    options.url = url;
+    if (!run.empty()) {
+      const auto config = cher::config::LoadRunConfig(run + "/config.toml");
+      options.url = config.run.lcm_url;
+      options.run_id = config.run.run_id;
+    }
+    options.duration_s = seconds;
+    options.terminal = !plain && ::isatty(STDOUT_FILENO);
+    return cher::inspect::RunLive(options);
+  }
+};
+
+struct LogCommand {
+  std::string path, export_channel;
+  bool json = false, csv = false, expand = false;
+  CLI::App* app = nullptr;
+
+  void Add(CLI::App& parent) {
+    app = parent.add_subcommand("log", "summarize an LCM log or journal, or export a channel");
+    app->add_option("FILE", path, "an LCM eventlog (lcm-logger's log.lcm or journal.lcm)")
+        ->required();
+    app->add_flag("--json", json, "the summary as JSON");
+    app->add_option("--export", export_channel, "a channel to export");
+    app->add_flag("--csv", csv, "with --export: CSV on standard output");
+    app->add_flag("--expand", expand, "with --export: one column per array element");
+  }
+  int Run() const {
+    if (!export_channel.empty()) {
+      if (!csv) return Fail(2, "--export needs --csv (the only export format)");
+      const auto counts = cher::inspect::ExportChannelCsv(path, export_channel, expand, std::cout);
+      std::fprintf(stderr, "cher-inspect: %lld rows from %s (%lld unreadable messages skipped)\n",
+                   static_cast<long long>(counts.rows), export_channel.c_str(),
+                   static_cast<long long>(counts.skipped));
+      return 0;
+    }
+    if (csv || expand) return Fail(2, "--csv and --expand go with --export CHANNEL");
+    const auto summary = cher::inspect::SummarizeLog(path);
+    if (json) {
+      std::cout << cher::inspect::ToJson(summary).dump(2) << "\n";
+    } else {
+      std::cout << cher::inspect::ToText(summary);
+    }
+    // a damaged log is a failure for scripts, after everything readable is shown
+    if (summary.damage) {
+      std::fprintf(stderr, "cher-inspect: %s is damaged at byte %lld: %s\n", path.c_str(),
+                   static_cast<long long>(summary.damage->offset), summary.damage->reason.c_str());
+      return 1;
+    }
+    return 0;
+  }
+};
+
+struct ActionsCommand {
+  std::string journal;
+  int64_t window = 200;
+  CLI::App* app = nullptr;
+
+  void Add(CLI::App& parent) {
+    app = parent.add_subcommand(
+        "actions",
+        "the worker's actions and the manager's goals, first and last chunks of a journal");
+    app->add_option("JOURNAL", journal, "a learner's journal.lcm")->required();
+    app->add_option("--chunks", window, "chunks in each window (default 200)")
+        ->check(CLI::PositiveNumber);
+  }
+  int Run() const {
+    std::cout << cher::inspect::FormatActionStats(cher::inspect::SummarizeActions(journal, window));
+    return 0;
+  }
+};
+
+struct ParamsCommand {
+  std::string checkpoint, config_path;
+  CLI::App* app = nullptr;
+
+  void Add(CLI::App& parent) {
+    app = parent.add_subcommand("params", "hash a checkpoint's network parameters");
+    app->add_option("CKPT", checkpoint, "a learner checkpoint (checkpoints/latest.ckpt)")
+        ->required();
+    app->add_option("--config", config_path,
+                    "its resolved config.toml (default: the run directory's, two folders up)");
+  }
+  int Run() const {
+    const std::string path =
+        config_path.empty()
+            ? (fs::path(checkpoint).parent_path().parent_path() / "config.toml").string()
+            : config_path;
+    cher::config::RunConfig config;
+    try {
+      config = cher::config::LoadRunConfig(path);
+      cher::config::TaskOf(config);
+    } catch (const std::exception& e) {
+      return Fail(2, e.what());
+    }
+    std::cout << cher::rl::ToText(cher::inspect::HashCheckpoint(checkpoint, config));
+    return 0;
+  }
+};
+
+struct VideoCommand {
+  std::string run, out, checkpoint, target;
+  int width = 480, height = 360, max_steps = 0;
+  CLI::App* app = nullptr;
+
+  void Add(CLI::App& parent) {
+    app = parent.add_subcommand(
+        "video",
+        "render one deterministic evaluation episode of a run's checkpointed policy (MuJoCo "
+        "tasks; runs cher-actor --video, which links the simulator and the renderer)");
+    app->add_option("RUN", run, "a run directory")->required();
+    app->add_option("--out", out, "FILE.mp4, FILE.gif, or FILE.png (the last frame)")->required();
+    app->add_option("--checkpoint", checkpoint, "a checkpoint file instead of the newest good one");
+    app->add_option("--target", target,
+                    "X,Y: one of the task's evaluation targets (default: its first)");
+    app->add_option("--width", width, "pixels (default 480)")->check(CLI::Range(16, 640));
+    app->add_option("--height", height, "pixels (default 360)")->check(CLI::Range(16, 480));
+    app->add_option("--max-steps", max_steps, "show at most N steps (0: all)")
+        ->check(CLI::NonNegativeNumber);
+  }
+  int Run() const {
+    std::vector<std::string> args = {"--video",     run,
+                                     "--out",       out,
+                                     "--width",     std::to_string(width),
+                                     "--height",    std::to_string(height),
+                                     "--max-steps", std::to_string(max_steps)};
+    if (!checkpoint.empty()) args.insert(args.end(), {"--checkpoint", checkpoint});
+    if (!target.empty()) args.insert(args.end(), {"--target", target});
+    return RunActor(args);
+  }
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -48,134 +196,27 @@ int main(int argc, char** argv) {
       "cher-inspect: watch a run live, read LCM logs and journals, hash parameters, render "
       "videos"};
   app.require_subcommand(1);
-
-  std::string live_url, live_run;
-  double live_seconds = 0.0;
-  bool live_plain = false;
-  CLI::App* live = app.add_subcommand("live", "a once-a-second view of a running run");
-  live->add_option("--url", live_url, "LCM URL to listen on (every run on it)");
-  live->add_option("--run", live_run, "a run directory: its config.toml gives URL and run id");
-  live->add_option("--seconds", live_seconds, "stop after this many seconds (0: until Ctrl-C)");
-  live->add_flag("--plain", live_plain, "plain lines even in a terminal");
-
-  std::string log_path, export_channel;
-  bool log_json = false, log_csv = false, log_expand = false;
-  CLI::App* log = app.add_subcommand("log", "summarize an LCM log or journal, or export a channel");
-  log->add_option("FILE", log_path, "an LCM eventlog (lcm-logger's log.lcm or journal.lcm)")
-      ->required();
-  log->add_flag("--json", log_json, "the summary as JSON");
-  log->add_option("--export", export_channel, "a channel to export");
-  log->add_flag("--csv", log_csv, "with --export: CSV on standard output");
-  log->add_flag("--expand", log_expand, "with --export: one column per array element");
-
-  std::string actions_journal;
-  int64_t actions_window = 200;
-  CLI::App* actions = app.add_subcommand(
-      "actions",
-      "the worker's actions and the manager's goals, first and last chunks of a journal");
-  actions->add_option("JOURNAL", actions_journal, "a learner's journal.lcm")->required();
-  actions->add_option("--chunks", actions_window, "chunks in each window (default 200)")
-      ->check(CLI::PositiveNumber);
-
-  std::string ckpt_path, ckpt_config;
-  CLI::App* params = app.add_subcommand("params", "hash a checkpoint's network parameters");
-  params->add_option("CKPT", ckpt_path, "a learner checkpoint (checkpoints/latest.ckpt)")
-      ->required();
-  params->add_option("--config", ckpt_config,
-                     "its resolved config.toml (default: the run directory's, two folders up)");
-
-  std::string video_run, video_out, video_checkpoint, video_target;
-  int video_width = 480, video_height = 360, video_max_steps = 0;
-  CLI::App* video = app.add_subcommand(
-      "video",
-      "render one deterministic evaluation episode of a run's checkpointed policy (MuJoCo tasks; "
-      "runs cher-actor --video, which links the simulator and the renderer)");
-  video->add_option("RUN", video_run, "a run directory")->required();
-  video->add_option("--out", video_out, "FILE.mp4, FILE.gif, or FILE.png (the last frame)")
-      ->required();
-  video->add_option("--checkpoint", video_checkpoint,
-                    "a checkpoint file instead of the newest good one");
-  video->add_option("--target", video_target,
-                    "X,Y: one of the task's evaluation targets (default: its first)");
-  video->add_option("--width", video_width, "pixels (default 480)")->check(CLI::Range(16, 640));
-  video->add_option("--height", video_height, "pixels (default 360)")->check(CLI::Range(16, 480));
-  video->add_option("--max-steps", video_max_steps, "show at most N steps (0: all)")
-      ->check(CLI::NonNegativeNumber);
-
+  LiveCommand live;
+  LogCommand log;
+  ActionsCommand actions;
+  ParamsCommand params;
+  VideoCommand video;
+  live.Add(app);
+  log.Add(app);
+  actions.Add(app);
+  params.Add(app);
+  video.Add(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return e.get_exit_code() == 0 ? app.exit(e) : (app.exit(e), 2);
   }
-
-  if (*video) {
-    std::vector<std::string> args = {"--video",     video_run,
-                                     "--out",       video_out,
-                                     "--width",     std::to_string(video_width),
-                                     "--height",    std::to_string(video_height),
-                                     "--max-steps", std::to_string(video_max_steps)};
-    if (!video_checkpoint.empty()) args.insert(args.end(), {"--checkpoint", video_checkpoint});
-    if (!video_target.empty()) args.insert(args.end(), {"--target", video_target});
-    return RunActor(args);
-  }
+  if (*video.app) return video.Run();
   try {
-    if (*live) {
-      if (live_url.empty() == live_run.empty()) return Fail(2, "live needs one of --url or --run");
-      cher::inspect::LiveOptions options;
-      options.url = live_url;
-      if (!live_run.empty()) {
-        const auto config = cher::config::LoadRunConfig(live_run + "/config.toml");
-        options.url = config.run.lcm_url;
-        options.run_id = config.run.run_id;
-      }
-      options.duration_s = live_seconds;
-      options.terminal = !live_plain && ::isatty(STDOUT_FILENO);
-      return cher::inspect::RunLive(options);
-    }
-    if (*actions) {
-      std::cout << cher::inspect::FormatActionStats(
-          cher::inspect::SummarizeActions(actions_journal, actions_window));
-      return 0;
-    }
-    if (*log) {
-      if (!export_channel.empty()) {
-        if (!log_csv) return Fail(2, "--export needs --csv (the only export format)");
-        const auto counts =
-            cher::inspect::ExportChannelCsv(log_path, export_channel, log_expand, std::cout);
-        std::fprintf(stderr, "cher-inspect: %lld rows from %s (%lld unreadable messages skipped)\n",
-                     static_cast<long long>(counts.rows), export_channel.c_str(),
-                     static_cast<long long>(counts.skipped));
-        return 0;
-      }
-      if (log_csv || log_expand) return Fail(2, "--csv and --expand go with --export CHANNEL");
-      const auto summary = cher::inspect::SummarizeLog(log_path);
-      if (log_json) {
-        std::cout << cher::inspect::ToJson(summary).dump(2) << "\n";
-      } else {
-        std::cout << cher::inspect::ToText(summary);
-      }
-      // a damaged log is a failure for scripts, after everything readable is shown
-      if (summary.damage) {
-        std::fprintf(stderr, "cher-inspect: %s is damaged at byte %lld: %s\n", log_path.c_str(),
-                     static_cast<long long>(summary.damage->offset),
-                     summary.damage->reason.c_str());
-        return 1;
-      }
-      return 0;
-    }
-    // params
-    if (ckpt_config.empty()) {
-      ckpt_config = (fs::path(ckpt_path).parent_path().parent_path() / "config.toml").string();
-    }
-    cher::config::RunConfig config;
-    try {
-      config = cher::config::LoadRunConfig(ckpt_config);
-      cher::config::TaskOf(config);
-    } catch (const std::exception& e) {
-      return Fail(2, e.what());
-    }
-    std::cout << cher::rl::ToText(cher::inspect::HashCheckpoint(ckpt_path, config));
-    return 0;
+    if (*live.app) return live.Run();
+    if (*actions.app) return actions.Run();
+    if (*log.app) return log.Run();
+    return params.Run();
   } catch (const std::exception& e) {
     return Fail(1, e.what());
   }
