@@ -149,6 +149,124 @@ int ParseErrorCode(const CLI::App& app, const CLI::ParseError& e) {
   return code == 0 ? 0 : 2;
 }
 
+// One subcommand each: its options, added to the app, and what it does once parsed.
+struct TrainCommand {
+  TrainFlags flags;
+  TrainOptions options;
+  CLI::App* app = nullptr;
+
+  void Add(CLI::App& parent) {
+    app = parent.add_subcommand("train", "train one run: learner, actors, eval actor");
+    AddTrainFlags(app, &flags);
+    app->add_option("--out", options.out, "parent of the run directory")->capture_default_str();
+    app->add_flag("--log", options.log, "record the bus with lcm-logger into log.lcm");
+    app->add_option("--resume", options.resume_dir, "continue this run directory")
+        ->check(CLI::ExistingDirectory);
+    app->add_option("--transfer-worker", options.transfer_worker,
+                    "start the worker from this checkpoint");
+    app->add_option("--max-restarts", options.max_restarts,
+                    "restarts per process after abnormal exits")
+        ->capture_default_str();
+    app->add_option("--run-id", options.run_id, "use this run id (sweeps)")->group("");
+  }
+  int Run(bool terminal) {
+    if (!options.resume_dir.empty() && flags.AnyConfigFlag()) {
+      std::cerr << "cher-coordinator: --resume continues a run with its own config.toml; it "
+                   "takes no config flags\n";
+      return 2;
+    }
+    options.terminal = terminal;
+    return Train(flags.Request(), options, RegistrySpec, std::cout, std::cerr).exit_code;
+  }
+};
+
+struct SweepCommand {
+  std::string file;
+  SweepOptions options;
+  CLI::App* app = nullptr;
+
+  void Add(CLI::App& parent) {
+    app = parent.add_subcommand("sweep", "run a sweep: seeds × algos × λ/δ/ρ × envs");
+    app->add_option("SWEEP", file, "the sweep file (TOML)")->required()->check(CLI::ExistingFile);
+    app->add_option("--out", options.out, "the sweep directory")->required();
+    app->add_option("--max-parallel", options.max_parallel,
+                    "runs at once (default: cores / 2, at least 1)");
+    app->add_flag("--log", options.train.log, "record each run's bus into its log.lcm");
+    app->add_option("--point", options.only_point,
+                    "run only point I (a cluster array task; see --plan)");
+    app->add_flag("--merge-only", options.merge_only, "write results.csv and the report only");
+    app->add_flag("--plan", options.plan_only, "bind points to run ids and list them; run nothing");
+  }
+  int Run() {
+    options.train.terminal = false;
+    return RunSweep(file, options, RegistrySpec, std::cout, std::cerr);
+  }
+};
+
+struct ReportCommand {
+  std::string dir;
+  CLI::App* app = nullptr;
+
+  void Add(CLI::App& parent) {
+    app = parent.add_subcommand("report", "plots and a table for a run or a sweep");
+    app->add_option("DIR", dir, "a run or sweep directory")
+        ->required()
+        ->check(CLI::ExistingDirectory);
+  }
+  int Run() const {
+    std::cout << "report: " << WriteReport(dir) << "\n";
+    return 0;
+  }
+};
+
+struct StatusCommand {
+  std::string dir = "runs";
+  CLI::App* app = nullptr;
+
+  void Add(CLI::App& parent) {
+    app = parent.add_subcommand("status", "what runs where, steps/s, return, ETA");
+    app->add_option("DIR", dir, "a run, a sweep or a directory of runs")->capture_default_str();
+  }
+  int Run() const {
+    PrintStatus(dir, std::cout);
+    return 0;
+  }
+};
+
+struct QuickstartCommand {
+  TrainOptions options;
+  double target_success = 0.8;
+  int64_t steps = 0;
+  CLI::Option* steps_opt = nullptr;
+  CLI::App* app = nullptr;
+
+  void Add(CLI::App& parent) {
+    app = parent.add_subcommand("quickstart", "CHER on point-maze, 2 actors and an eval actor");
+    app->add_option("--out", options.out, "parent of the run directory")->capture_default_str();
+    app->add_option("--target-success", target_success, "stop at this eval success rate")
+        ->capture_default_str();
+    steps_opt = app->add_option("--steps", steps, "step cap (default: the shipped config's)");
+  }
+  int Run(bool terminal) {
+    TrainRequest request;
+    request.env = "point-maze";
+    request.algo = "cher";
+    request.actors = 2;
+    request.sets = {"eval.enabled=true"};
+    if (*steps_opt) request.steps = steps;
+    options.stop_at_eval_success = target_success;
+    options.terminal = terminal;
+    std::cerr << "cher: quickstart: CHER on point-maze with a learner, 2 actors and an eval "
+                 "actor, until eval success >= "
+              << target_success << " or the step cap\n";
+    const TrainResult result = Train(request, options, RegistrySpec, std::cout, std::cerr);
+    if (result.exit_code == 0) {
+      std::cout << "quickstart done: the report is in " << result.run_dir << "/report/\n";
+    }
+    return result.exit_code;
+  }
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -159,121 +277,30 @@ int main(int argc, char** argv) {
               << "\n";
     return 2;
   }
-
   CLI::App app{"cher-coordinator: runs, sweeps, supervision, results and reports"};
   app.require_subcommand(1);
   const bool terminal = ::isatty(STDERR_FILENO) != 0;
-
-  // train
-  CLI::App* train = app.add_subcommand("train", "train one run: learner, actors, eval actor");
-  TrainFlags train_flags;
-  AddTrainFlags(train, &train_flags);
-  TrainOptions train_options;
-  train->add_option("--out", train_options.out, "parent of the run directory")
-      ->capture_default_str();
-  train->add_flag("--log", train_options.log, "record the bus with lcm-logger into log.lcm");
-  train->add_option("--resume", train_options.resume_dir, "continue this run directory")
-      ->check(CLI::ExistingDirectory);
-  train->add_option("--transfer-worker", train_options.transfer_worker,
-                    "start the worker from this checkpoint");
-  train
-      ->add_option("--max-restarts", train_options.max_restarts,
-                   "restarts per process after abnormal exits")
-      ->capture_default_str();
-  train->add_option("--run-id", train_options.run_id, "use this run id (sweeps)")->group("");
-
-  // sweep
-  CLI::App* sweep = app.add_subcommand("sweep", "run a sweep: seeds × algos × λ/δ/ρ × envs");
-  std::string sweep_file;
-  SweepOptions sweep_options;
-  sweep->add_option("SWEEP", sweep_file, "the sweep file (TOML)")
-      ->required()
-      ->check(CLI::ExistingFile);
-  sweep->add_option("--out", sweep_options.out, "the sweep directory")->required();
-  sweep->add_option("--max-parallel", sweep_options.max_parallel,
-                    "runs at once (default: cores / 2, at least 1)");
-  sweep->add_flag("--log", sweep_options.train.log, "record each run's bus into its log.lcm");
-  sweep->add_option("--point", sweep_options.only_point,
-                    "run only point I (a cluster array task; see --plan)");
-  sweep->add_flag("--merge-only", sweep_options.merge_only,
-                  "write results.csv and the report only");
-  sweep->add_flag("--plan", sweep_options.plan_only,
-                  "bind points to run ids and list them; run nothing");
-
-  // report
-  CLI::App* report = app.add_subcommand("report", "plots and a table for a run or a sweep");
-  std::string report_dir;
-  report->add_option("DIR", report_dir, "a run or sweep directory")
-      ->required()
-      ->check(CLI::ExistingDirectory);
-
-  // status
-  CLI::App* status = app.add_subcommand("status", "what runs where, steps/s, return, ETA");
-  std::string status_dir = "runs";
-  status->add_option("DIR", status_dir, "a run, a sweep or a directory of runs")
-      ->capture_default_str();
-
-  // quickstart
-  CLI::App* quick =
-      app.add_subcommand("quickstart", "CHER on point-maze, 2 actors and an eval actor");
-  TrainOptions quick_options;
-  double target_success = 0.8;
-  int64_t quick_steps = 0;
-  quick->add_option("--out", quick_options.out, "parent of the run directory")
-      ->capture_default_str();
-  quick->add_option("--target-success", target_success, "stop at this eval success rate")
-      ->capture_default_str();
-  auto* quick_steps_opt =
-      quick->add_option("--steps", quick_steps, "step cap (default: the shipped config's)");
-
+  TrainCommand train;
+  SweepCommand sweep;
+  ReportCommand report;
+  StatusCommand status;
+  QuickstartCommand quickstart;
+  train.Add(app);
+  sweep.Add(app);
+  report.Add(app);
+  status.Add(app);
+  quickstart.Add(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return ParseErrorCode(app, e);
   }
-
   try {
-    if (*train) {
-      if (!train_options.resume_dir.empty() && train_flags.AnyConfigFlag()) {
-        std::cerr << "cher-coordinator: --resume continues a run with its own config.toml; it "
-                     "takes no config flags\n";
-        return 2;
-      }
-      train_options.terminal = terminal;
-      return Train(train_flags.Request(), train_options, RegistrySpec, std::cout, std::cerr)
-          .exit_code;
-    }
-    if (*sweep) {
-      sweep_options.train.terminal = false;
-      return RunSweep(sweep_file, sweep_options, RegistrySpec, std::cout, std::cerr);
-    }
-    if (*report) {
-      const std::string readme = WriteReport(report_dir);
-      std::cout << "report: " << readme << "\n";
-      return 0;
-    }
-    if (*status) {
-      PrintStatus(status_dir, std::cout);
-      return 0;
-    }
-    if (*quick) {
-      TrainRequest request;
-      request.env = "point-maze";
-      request.algo = "cher";
-      request.actors = 2;
-      request.sets = {"eval.enabled=true"};
-      if (*quick_steps_opt) request.steps = quick_steps;
-      quick_options.stop_at_eval_success = target_success;
-      quick_options.terminal = terminal;
-      std::cerr << "cher: quickstart: CHER on point-maze with a learner, 2 actors and an eval "
-                   "actor, until eval success >= "
-                << target_success << " or the step cap\n";
-      const TrainResult result = Train(request, quick_options, RegistrySpec, std::cout, std::cerr);
-      if (result.exit_code == 0) {
-        std::cout << "quickstart done: the report is in " << result.run_dir << "/report/\n";
-      }
-      return result.exit_code;
-    }
+    if (*train.app) return train.Run(terminal);
+    if (*sweep.app) return sweep.Run();
+    if (*report.app) return report.Run();
+    if (*status.app) return status.Run();
+    if (*quickstart.app) return quickstart.Run(terminal);
   } catch (const cher::Error& e) {
     std::cerr << "cher-coordinator: " << e.what() << "\n";
     return 1;
