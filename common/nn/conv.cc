@@ -130,6 +130,7 @@ void ConvStack::Col2Im(const Layer& layer, const float* cols, int n, float* imag
         const int x0 = ox * layer.stride - layer.pad_x;
         const auto [first, last] = InsideColumns(x0, k, layer.in.width);
         const int64_t run = int64_t{c} * (last - first);
+        if (run == 0) continue;  // the kernel lies wholly in the padding
         for (int ky = 0; ky < k; ++ky) {
           const int iy = oy * layer.stride + ky - layer.pad_y;
           if (iy < 0 || iy >= layer.in.height) continue;
@@ -181,7 +182,8 @@ void ConvStack::AccumulateWeightGrads(const Layer& layer, int columns, float* we
   // dW (filters × patch) += δ·colsᵀ sums over every output position of the batch. Computed as
   // its transpose, dWᵀ += cols·δᵀ, the product's vectors run down the patches (long, contiguous
   // in cols) instead of the 16 filters, and δ's column for a position is one cache line of
-  // broadcasts: 2× faster at the visual critic's shapes. Each element adds the same products
+  // broadcasts (with the depth passes, the weight gradient's time in the visual critic's update
+  // fell from ≈ 4.4 to ≈ 3.1 ms, perf; docs/PERFORMANCE.md). Each element adds the same products
   // in the same order either way, so the bits are those of the direct product.
   const int filters = layer.out.channels;
   const auto patch = static_cast<int>(layer.patch());
