@@ -1,8 +1,12 @@
 // cher-bench learner: one worker TD3 update and one manager CHER update at batch 128 with the Ant
 // shapes, at 1 and 2 nn threads, beside the same math in PyTorch at the same number of intra-op
-// threads (bench/torch_learner.py).
+// threads (bench/torch_learner.py). With 2 CPUs, also what sharing a network's parameters between
+// two cores costs on this machine (shared_params_rewrite_*, local_params_rewrite_*).
+#include <atomic>
+#include <chrono>
 #include <cstdio>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "bench/suites.h"
@@ -106,6 +110,48 @@ void AddRowsAtThreads(const BenchOptions& options, int threads, std::vector<Benc
   nn::SetThreads(1);
 }
 
+// One Ant critic's parameters (≈ 80 000 floats) rewritten as Adam or Polyak does (read, modify,
+// store), right after another thread has read them all, as the other half of a split product
+// does, in microseconds; then the same rewrite again, its lines now only in this core's cache
+// (local_params_rewrite_*). Their ratio is what keeping a network's data on one core is worth on
+// this machine (no reference column: nothing of ours against a peer).
+void AddParamsRewriteRows(std::vector<BenchRow>* rows) {
+  constexpr size_t kFloats = 80 * 1024;
+  constexpr int kRounds = 2000;
+  std::vector<float> params(kFloats, 1.f);
+  std::atomic<int> turn{0};  // 0: the rewriter's turn, 1: the reader's
+  std::atomic<float> sink{0.f};
+  std::thread reader([&] {
+    for (int r = 0; r < kRounds; ++r) {
+      while (turn.load(std::memory_order_acquire) != 1) {
+      }
+      float sum = 0.f;
+      for (size_t i = 0; i < kFloats; i += 16) sum += params[i];  // one float a cache line
+      sink.store(sum, std::memory_order_relaxed);
+      turn.store(0, std::memory_order_release);
+    }
+  });
+  using Clock = std::chrono::steady_clock;
+  Clock::duration shared{}, own{};
+  for (int r = 0; r < kRounds; ++r) {
+    while (turn.load(std::memory_order_acquire) != 0) {
+    }
+    const auto start = Clock::now();
+    for (float& p : params) p = 0.5f * p + 1.f;
+    const auto middle = Clock::now();
+    for (float& p : params) p = 0.5f * p + 1.f;
+    own += Clock::now() - middle;
+    shared += middle - start;
+    turn.store(1, std::memory_order_release);
+  }
+  reader.join();
+  const auto us = [](Clock::duration d) {
+    return std::chrono::duration<double, std::micro>(d).count() / kRounds;
+  };
+  rows->push_back({"shared_params_rewrite_320KiB", us(shared), std::nullopt, Unit::kUs});
+  rows->push_back({"local_params_rewrite_320KiB", us(own), std::nullopt, Unit::kUs});
+}
+
 const BenchRow& Row(const std::vector<BenchRow>& rows, const std::string& name) {
   for (const BenchRow& row : rows) {
     if (row.name == name) return row;
@@ -129,6 +175,8 @@ std::vector<BenchRow> RunLearnerSuite(const BenchOptions& options) {
   rows.push_back({"threads_speedup_worker_update_b128",
                   Row(rows, "worker_update_b128_2threads").ours,
                   Row(rows, "worker_update_b128_1threads").ours, Unit::kPerS});
+  std::fprintf(stderr, "cher-bench learner: shared_params_rewrite_320KiB\n");
+  AddParamsRewriteRows(&rows);
   return rows;
 }
 
