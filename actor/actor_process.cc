@@ -14,7 +14,6 @@
 #include "common/util/process.h"
 
 namespace cher::actor {
-using rl::ToFloat;
 
 namespace t = cher::transport;
 
@@ -246,15 +245,8 @@ void ActorProcess::PublishEpisode(int64_t episode_index, int32_t length, double 
 }
 
 int ActorProcess::RunTraining() {
-  const envs::EnvSpec& spec = env_->spec();
-  envs::Observation obs = envs::Observation::For(spec);
-  envs::Observation next = envs::Observation::For(spec);
-  std::vector<float> obs_f, ctx_f, next_f, next_ctx_f, action_f(task_.shape.action_dim);
-  std::vector<double> action_d(action_f.size());
-  env_->Reset(rng_.NextU64(), &obs);
-  policy_.BeginEpisode();
-  int32_t episode_step = 0;
-  double episode_return = 0.0;
+  rl::TrainingRollout rollout(env_.get(), &policy_, builder_.get());
+  rollout.Start(rng_);
   for (;;) {
     Poll(0);
     if (auto code = CheckLearner()) {
@@ -276,52 +268,17 @@ int ActorProcess::RunTraining() {
     }
     MaybeHeartbeat("running");
 
-    ToFloat(obs.worker, &obs_f);
-    ToFloat(obs.context, &ctx_f);
     const bool random = !weights_ || control_->learner_steps < config_.exploration.random_steps;
-    const bool period_start =
-        policy_.Act(obs_f.data(), ctx_f.data(), random ? rl::ActMode::kRandom : rl::ActMode::kNoisy,
-                    rng_, action_f.data(), obs.image.data());
-    std::copy(action_f.begin(), action_f.end(), action_d.begin());
-    const envs::StepOutcome out = env_->Step(action_d, &next);
-    ToFloat(next.worker, &next_f);
-    ToFloat(next.context, &next_ctx_f);
-    episode_return += out.reward;
-
-    rl::StepRecord record;
-    record.obs = obs_f.data();
-    record.next_obs = next_f.data();
-    record.context = ctx_f.data();
-    record.next_context = next_ctx_f.data();
-    record.goal = policy_.goal().data();
-    record.action = action_f.data();
-    record.reward = static_cast<float>(out.reward);
-    record.episode_step = episode_step;
-    record.episode_index = episodes_;
-    record.period_start = period_start;
-    record.subgoal_tested = policy_.subgoal_tested();
-    record.done = out.done;
-    record.truncated = out.truncated;
-    record.info = env_->info().data();
-    record.image = obs.image.data();
-    record.next_image = next.image.data();
-    if (builder_->Add(record)) PublishChunk();
-    policy_.Advance(obs_f.data(), next_f.data());
-    ++episode_step;
-
-    if (out.done || out.truncated) {
-      if (out.truncated && out.truncation_reason != "horizon") {
-        Log("episode " + std::to_string(episodes_) + " truncated: " + out.truncation_reason);
-      }
-      PublishEpisode(episodes_, episode_step, episode_return, out.truncated, -1, false);
-      ++episodes_;
-      episode_step = 0;
-      episode_return = 0.0;
-      env_->Reset(rng_.NextU64(), &obs);
-      policy_.BeginEpisode();
-    } else {
-      std::swap(obs, next);
+    const rl::TrainingStep step =
+        rollout.Step(random ? rl::ActMode::kRandom : rl::ActMode::kNoisy, rng_);
+    if (step.chunk_full) PublishChunk();
+    if (!step.episode_ended) continue;
+    if (step.episode.truncated && step.truncation_reason != "horizon") {
+      Log("episode " + std::to_string(step.episode_index) +
+          " truncated: " + step.truncation_reason);
     }
+    PublishEpisode(step.episode_index, step.episode.length, step.episode.ret,
+                   step.episode.truncated, -1, false);
   }
 }
 
@@ -329,7 +286,6 @@ void ActorProcess::Evaluate(const WeightsVersion& weights) {
   const envs::EnvSpec& spec = env_->spec();
   rl::ActingPolicy policy(config_.algo, task_, config_.exploration);
   policy.SetWeights(weights);
-  rl::EvaluationRollout rollout(env_.get(), &policy);
   const int targets = std::max<int>(1, static_cast<int>(spec.eval_targets.size()));
   // Evaluation k (the one at k·every steps) acts on the stream's k-th block of episodes, whatever
   // this process evaluated before: an eval actor started for a resumed run skips the blocks the
@@ -342,28 +298,21 @@ void ActorProcess::Evaluate(const WeightsVersion& weights) {
     ++eval_seeds_drawn_;
   }
   const int64_t first_draw = eval_seeds_drawn_;
-  double success = 0.0;
-  for (int target = 0; target < targets; ++target) {
-    env_->SetEvalTarget(spec.eval_targets.empty() ? -1 : target);
-    for (int e = 0; e < config_.eval.episodes; ++e) {
-      ++eval_seeds_drawn_;
-      const rl::RolloutEpisode episode = rollout.Run(rng_.NextU64(), rng_);
-      // the summary names the pinned version, whatever arrived meanwhile
-      const std::optional<WeightsVersion> newest = weights_;
-      weights_ = weights;
-      PublishEpisode(episodes_++, episode.length, episode.ret, episode.truncated,
-                     spec.eval_targets.empty() ? -1 : target, true);
-      success += env_->info()[spec.info_index("success")];
-      weights_ = newest;
-      Poll(0);  // keep up with LCM between episodes
-      MaybeHeartbeat("running");
-    }
-  }
-  env_->SetEvalTarget(-1);
+  auto publish = [&](int target, const rl::RolloutEpisode& episode) {
+    ++eval_seeds_drawn_;
+    // the summary names the pinned version, whatever arrived meanwhile
+    const std::optional<WeightsVersion> newest = weights_;
+    weights_ = weights;
+    PublishEpisode(eval_episodes_++, episode.length, episode.ret, episode.truncated, target, true);
+    weights_ = newest;
+    Poll(0);  // keep up with LCM between episodes
+    MaybeHeartbeat("running");
+  };
+  const rl::EvaluationResult result =
+      rl::Evaluate(env_.get(), &policy, config_.eval.episodes, rng_, publish);
   Log("evaluated version " + std::to_string(weights.version) + " (step " +
-      std::to_string(weights.learner_steps) + "): success " +
-      std::to_string(success / (targets * config_.eval.episodes)) + ", episodes " +
-      std::to_string(first_draw) + ".." + std::to_string(eval_seeds_drawn_ - 1) +
+      std::to_string(weights.learner_steps) + "): success " + std::to_string(result.success_rate) +
+      ", episodes " + std::to_string(first_draw) + ".." + std::to_string(eval_seeds_drawn_ - 1) +
       " of the evaluation stream");
 }
 

@@ -68,7 +68,7 @@ class ActorProcess {
   Clock::time_point last_control_time_, last_heartbeat_;
   std::unique_ptr<rl::ChunkBuilder> builder_;
   Rng rng_;
-  int64_t episodes_ = 0;
+  int64_t eval_episodes_ = 0;     // evaluation episodes published (the eval actor)
   int64_t eval_seeds_drawn_ = 0;  // episode seeds the eval actor has taken from rng_
   int64_t rejected_messages_ = 0;
   static std::atomic<bool> stop_requested_;

@@ -5,7 +5,7 @@ cher_add_library(bench_runs SOURCES bench_runs.cc child_process.cc
   PUBLIC_DEPS cher::util PRIVATE_DEPS cher::coordinator)
 add_executable(cher-bench main.cc nn_suite.cc learner_suite.cc mujoco_suite.cc traffic_suite.cc
   transport_suite.cc e2e_suite.cc)
-target_link_libraries(cher-bench PRIVATE cher::bench_row cher::bench_runs cher::nn cher::rl
+target_link_libraries(cher-bench PRIVATE cher::bench_row cher::bench_runs cher::nn cher::rl cher::support
   cher::util cher::envs cher::envs_mujoco cher::envs_mujoco_render cher::envs_traffic cher::sumo mujoco::mujoco
   cher::config cher::transport cher::learner_core_process cher::coordinator)
 # the Ring Road's reference policies on a run's evaluation episodes (docs/RESULTS.md)

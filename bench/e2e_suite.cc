@@ -1,10 +1,10 @@
 // cher-bench e2e: whole runs of real processes over LCM. For point-maze and ant-maze, CHER runs of
 // `cher-coordinator train` (learner, 1, 2 or 4 actors, and the eval actor: the run's evaluation
-// budget is part of the figure) beside the same work done in one process by rl::InProcessDriver
-// on the run's own resolved config, and beside the learner alone: the run's journal replayed
-// (the same chunks, the same updates, checked record by record, no actors). Those runs use one
-// learner thread; ring, point-maze and ant-maze with 2 actors then run at 2 learner threads
-// beside the same run at 1.
+// budget is part of the figure) beside the same work done in one process by
+// support::InProcessDriver on the run's own resolved config, and beside the learner alone: the
+// run's journal replayed (the same chunks, the same updates, checked record by record, no actors).
+// Those runs use one learner thread; ring, point-maze and ant-maze with 2 actors then run at 2
+// learner threads beside the same run at 1.
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -16,9 +16,9 @@
 #include "bench/suites.h"
 #include "common/config/run_config.h"
 #include "common/envs/registry.h"
-#include "common/rl/inprocess_driver.h"
 #include "common/util/thread_pool.h"
 #include "learner/replay.h"
+#include "support/inprocess_driver.h"
 
 namespace cher::bench {
 namespace {
@@ -40,15 +40,15 @@ RunRates InProcess(const fs::path& run_dir) {
   const auto train_env = envs::MakeEnvironment(config.run.env, config.env);
   const auto eval_env = envs::MakeEnvironment(config.run.env, config.env);
   rl::LearnerCore learner(config.algo, config::TaskOf(config));
-  rl::DriverConfig driver;
+  support::DriverConfig driver;
   driver.total_steps = config.run.steps - 1;
   driver.chunk_steps = config.actor.chunk_steps;
   driver.eval_every = config.eval.enabled ? config.eval.every_steps : 0;
   driver.eval_episodes = config.eval.episodes;
   driver.seed = config.run.seed;
   driver.exploration = config.exploration;
-  const rl::DriverResult result =
-      rl::InProcessDriver(train_env.get(), eval_env.get(), &learner, driver).Run();
+  const support::DriverResult result =
+      support::InProcessDriver(train_env.get(), eval_env.get(), &learner, driver).Run();
   return {result.steps / result.wall_s, result.updates / result.wall_s};
 }
 

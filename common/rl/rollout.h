@@ -1,7 +1,8 @@
 #pragma once
 /// @file
-/// One deterministic evaluation episode: the loop the evaluation actor, the in-process driver and
-/// `cher-actor --trace` share, with an optional look at every step.
+/// The acting loops, written once: training steps into a chunk builder, deterministic evaluation
+/// episodes and whole evaluations. `cher-actor` (training, `--eval`, `--trace`) and the
+/// in-process driver of the tests and benchmarks run these same loops.
 
 #include <cstdint>
 #include <functional>
@@ -10,6 +11,7 @@
 #include <vector>
 
 #include "common/envs/env.h"
+#include "common/rl/chunk_builder.h"
 #include "common/rl/policy.h"
 #include "common/util/rng.h"
 
@@ -53,6 +55,60 @@ class EvaluationRollout {
   envs::Observation obs_, next_;
   std::vector<float> obs_f_, ctx_f_, next_f_, action_f_;
   std::vector<double> action_d_;
+};
+
+/// How an evaluation went: every target's episodes together.
+struct EvaluationResult {
+  double success_rate = 0.0;  ///< mean of the environment's "success" at each episode's end
+  double average_return = 0.0;
+  int episodes = 0;
+};
+
+/// Runs `episodes_per_target` deterministic episodes of `policy` under each of the environment's
+/// evaluation targets (or of its training distribution when it has none), each from reset seed
+/// rng.NextU64() in order, then puts the training distribution back. `on_episode(target, episode)`
+/// sees each episode as it ends, the environment still showing its last step (target −1 without
+/// targets). @throws cher::Error when the environment reports no "success" value.
+EvaluationResult Evaluate(
+    envs::Environment* env, ActingPolicy* policy, int episodes_per_target, Rng& rng,
+    const std::function<void(int target, const RolloutEpisode&)>& on_episode = {});
+
+/// What one training step did.
+struct TrainingStep {
+  bool chunk_full = false;        ///< the builder's chunk is full: hand it over, then Clear it
+  bool episode_ended = false;     ///< this step ended an episode (the next one has been reset)
+  int64_t episode_index = 0;      ///< the episode this step belonged to
+  RolloutEpisode episode;         ///< when episode_ended: how it went
+  std::string truncation_reason;  ///< when episode_ended by truncation: the environment's reason
+};
+
+/// The training loop, one step at a time: act (random or with exploration noise), step the
+/// environment, record the transition into the chunk builder, and reset when the episode ends.
+/// The caller decides the mode and what to do with full chunks and ended episodes. `rng` gives,
+/// in order, each episode's reset seed and the policy's draws while acting.
+class TrainingRollout {
+ public:
+  /// All three must outlive the rollout; the policy acts with whatever weights are set on it.
+  TrainingRollout(envs::Environment* env, ActingPolicy* policy, ChunkBuilder* builder);
+
+  /// Resets the environment for the first episode, its seed drawn from `rng`.
+  void Start(Rng& rng);
+
+  /// One environment step. Allocates nothing, except a truncation reason's text.
+  TrainingStep Step(ActMode mode, Rng& rng);
+
+  int64_t episodes() const { return episodes_; }  ///< episodes ended so far
+
+ private:
+  envs::Environment* env_;
+  ActingPolicy* policy_;
+  ChunkBuilder* builder_;
+  envs::Observation obs_, next_;
+  std::vector<float> obs_f_, ctx_f_, next_f_, next_ctx_f_, action_f_;
+  std::vector<double> action_d_;
+  int64_t episodes_ = 0;
+  int32_t episode_step_ = 0;
+  double episode_return_ = 0.0;
 };
 
 }  // namespace cher::rl

@@ -13,13 +13,13 @@ set(coordinator_test_defs
 cher_add_test(coordinator_test
   SOURCES port_lock_test.cc run_setup_test.cc supervisor_test.cc
           report_test.cc paper_settings_test.cc statistics_test.cc
-  LIBS cher::coordinator cher::rl)
+  LIBS cher::coordinator cher::support)
 cher_add_test(coordinator_process_test
   SOURCES train_test.cc sweep_test.cc
-  LIBS cher::coordinator cher::rl nlohmann_json::nlohmann_json TIMEOUT 60)
-cher_add_test(coordinator_cli_test SOURCES cli_test.cc LIBS cher::rl)
+  LIBS cher::coordinator cher::support nlohmann_json::nlohmann_json TIMEOUT 60)
+cher_add_test(coordinator_cli_test SOURCES cli_test.cc LIBS cher::support)
 cher_add_test(coordinator_e2e_test SOURCES e2e_test.cc
-  LIBS cher::coordinator nlohmann_json::nlohmann_json SERIAL TIMEOUT 600)
+  LIBS cher::coordinator cher::support nlohmann_json::nlohmann_json SERIAL TIMEOUT 600)
 foreach(t coordinator_test coordinator_process_test coordinator_cli_test coordinator_e2e_test)
   target_compile_definitions(${t} PRIVATE ${coordinator_test_defs})
   add_dependencies(${t} fake_runtime cher-coordinator)

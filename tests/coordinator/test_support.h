@@ -14,8 +14,8 @@
 #include <thread>
 
 #include "common/envs/env.h"
-#include "common/rl/point_task.h"
 #include "common/util/rng.h"
+#include "support/point_task.h"
 
 namespace cher::coordinator::testing {
 
@@ -40,7 +40,7 @@ class TempDir {
 /// The environments are built on other branches; the analytic point task stands in for the
 /// facts of "point-maze" (and any name asked for), so resolution runs for real.
 inline envs::EnvSpec PointSpec(const std::string& env, const envs::EnvOptions&) {
-  envs::EnvSpec spec = rl::PointTask().spec();
+  envs::EnvSpec spec = support::PointTask().spec();
   spec.name = env;
   return spec;
 }

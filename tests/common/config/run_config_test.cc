@@ -8,9 +8,9 @@
 
 #include <gtest/gtest.h>
 
-#include "common/rl/point_task.h"
 #include "common/util/check.h"
 #include "common/util/thread_pool.h"
+#include "support/point_task.h"
 
 namespace cher::config {
 namespace {
@@ -182,7 +182,7 @@ TEST(RunConfigTest, AutoOnAOneCpuAffinityMaskIsOneThread) {
 
 TEST(RunConfigTest, ResolveAppliesEnvironmentDefaultsAndTask) {
   RunConfig dut = ParseRunConfig("[run]\nenv = \"point-task\"\n", "x.toml");
-  rl::PointTask env;
+  support::PointTask env;
   envs::EnvSpec spec = env.spec();
   spec.default_lambda = 0.005;
   spec.reward_scale = 0.1;
@@ -203,7 +203,7 @@ TEST(RunConfigTest, ResolvedTomlRoundTripsExactly) {
       "[run]\nenv = \"point-task\"\nseed = 9\n[algo]\ndelta = -1.25\n"
       "[env.params]\nwall = 2.5\n",
       "z.toml");
-  rl::PointTask env;
+  support::PointTask env;
   Resolve(env.spec(), &dut);
   dut.run.run_id = MakeRunId(dut, 42);
   const std::string text = ToToml(dut);

@@ -1,4 +1,4 @@
-// Learning on the analytic point task (common/rl/point_task.h) through the in-process driver
+// Learning on the analytic point task (support/point_task.h) through the in-process driver
 // (common/rl/inprocess_driver.cc) for the paper's hierarchical baselines HIRO and HAC
 // (common/rl/hiro.cc, common/rl/hac.cc), seeded and bounded in steps.
 #include <gtest/gtest.h>

@@ -7,11 +7,12 @@
 
 #include "common/nn/threads.h"
 #include "common/rl/learner_core.h"
-#include "common/rl/point_task.h"
 #include "common/util/check.h"
+#include "support/point_task.h"
 #include "tests/common/rl/test_chunks.h"
 
 namespace cher::rl {
+using support::PointTask;
 namespace {
 
 std::vector<nn::Vector> AllParams(LearnerCore& core) {

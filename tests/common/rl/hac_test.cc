@@ -9,10 +9,11 @@
 #include <gtest/gtest.h>
 
 #include "common/rl/learner_core.h"
-#include "common/rl/point_task.h"
 #include "common/rl/policy.h"
+#include "support/point_task.h"
 
 namespace cher::rl {
+using support::PointTask;
 namespace {
 
 const GoalSpace kGoals({0, 1}, {-1.f, -1.f}, {1.f, 1.f}, envs::GoalMode::kRelative);

@@ -8,9 +8,10 @@
 #include <gtest/gtest.h>
 
 #include "common/rl/learner_core.h"
-#include "common/rl/point_task.h"
+#include "support/point_task.h"
 
 namespace cher::rl {
+using support::PointTask;
 namespace {
 
 // A one-column manager batch of one period (obs_dim 1 or more, relative goals on index 0..).

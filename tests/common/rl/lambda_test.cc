@@ -4,10 +4,11 @@
 #include <gtest/gtest.h>
 
 #include "common/rl/learner_core.h"
-#include "common/rl/point_task.h"
+#include "support/point_task.h"
 #include "tests/common/rl/test_chunks.h"
 
 namespace cher::rl {
+using support::PointTask;
 namespace {
 
 LearnerCore DynamicCore(double delta) {

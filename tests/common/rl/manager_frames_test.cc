@@ -10,11 +10,12 @@
 
 #include "common/rl/learner_core.h"
 #include "common/rl/manager_input.h"
-#include "common/rl/point_task.h"
 #include "common/rl/policy.h"
+#include "support/point_task.h"
 #include "tests/common/rl/test_chunks.h"
 
 namespace cher::rl {
+using support::PointTask;
 namespace {
 
 constexpr nn::ImageShape kFrame{16, 16, 3};

@@ -7,10 +7,11 @@
 
 #include <gtest/gtest.h>
 
-#include "common/rl/point_task.h"
+#include "support/point_task.h"
 #include "tests/common/rl/test_chunks.h"
 
 namespace cher::rl {
+using support::PointTask;
 namespace {
 
 using testing::PointChunks;

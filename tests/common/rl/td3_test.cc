@@ -8,10 +8,11 @@
 #include <gtest/gtest.h>
 
 #include "common/rl/learner_core.h"
-#include "common/rl/point_task.h"
 #include "common/util/check.h"
+#include "support/point_task.h"
 
 namespace cher::rl {
+using support::PointTask;
 namespace {
 
 // A hand evaluation of an MLP from its flat parameters (layout documented in mlp.h: per layer

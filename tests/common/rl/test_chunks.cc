@@ -5,11 +5,16 @@
 #include <cstdio>
 
 #include "common/rl/chunk_builder.h"
-#include "common/rl/inprocess_driver.h"
-#include "common/rl/point_task.h"
 #include "common/rl/policy.h"
+#include "support/inprocess_driver.h"
+#include "support/point_task.h"
 
 namespace cher::rl::testing {
+using support::DriverConfig;
+using support::DriverResult;
+using support::EvalPoint;
+using support::InProcessDriver;
+using support::PointTask;
 
 double TrainOnPointTask(Algo algo, int64_t steps) {
   RlConfig config;

@@ -9,10 +9,11 @@
 
 #include "common/envs/registry.h"
 #include "common/rl/learner_core.h"
-#include "common/rl/point_task.h"
+#include "support/point_task.h"
 #include "tests/common/rl/test_chunks.h"
 
 namespace cher::rl {
+using support::PointTask;
 namespace {
 
 std::vector<float> Params(const nn::Mlp& net) {

@@ -7,7 +7,7 @@
 
 #include "common/envs/env.h"
 
-namespace cher::rl {
+namespace cher::support {
 
 /// Options of PointTask.
 struct PointTaskConfig {
@@ -46,4 +46,4 @@ class PointTask final : public envs::Environment {
   int64_t clipped_ = 0;
 };
 
-}  // namespace cher::rl
+}  // namespace cher::support

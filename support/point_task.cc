@@ -1,4 +1,4 @@
-#include "common/rl/point_task.h"
+#include "support/point_task.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include "common/util/check.h"
 #include "common/util/rng.h"
 
-namespace cher::rl {
+namespace cher::support {
 
 PointTask::PointTask(const PointTaskConfig& config) : config_(config) {
   spec_.name = "point-task";
@@ -78,4 +78,4 @@ void PointTask::Observe(envs::Observation* obs) const {
   obs->context[1] = target_[1];
 }
 
-}  // namespace cher::rl
+}  // namespace cher::support

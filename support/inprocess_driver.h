@@ -1,7 +1,8 @@
 #pragma once
 /// @file
-/// Runs acting and learning in one process (environment, policy, chunking, learner core), the
-/// way actors and learner do over LCM. Used only by tests and benchmarks.
+/// Runs acting and learning in one process: cher-actor's acting loop (rl::TrainingRollout,
+/// rl::Evaluate) feeding the learner core chunk by chunk, the way actors and learner do over LCM.
+/// Used only by tests and benchmarks.
 
 #include <functional>
 #include <vector>
@@ -10,7 +11,7 @@
 #include "common/rl/learner_core.h"
 #include "common/rl/policy.h"
 
-namespace cher::rl {
+namespace cher::support {
 
 /// Options of the in-process driver.
 struct DriverConfig {
@@ -19,7 +20,7 @@ struct DriverConfig {
   int64_t eval_every = 2000;    ///< steps between evaluations (0: none)
   int eval_episodes = 10;       ///< deterministic episodes per evaluation target
   uint64_t seed = 1;            ///< acting seed (episode seeds, exploration noise)
-  ExplorationConfig exploration;
+  rl::ExplorationConfig exploration;
 };
 
 /// One evaluation.
@@ -42,8 +43,8 @@ struct DriverResult {
 /// evaluates in `eval_env`.
 class InProcessDriver {
  public:
-  InProcessDriver(envs::Environment* train_env, envs::Environment* eval_env, LearnerCore* learner,
-                  const DriverConfig& config);
+  InProcessDriver(envs::Environment* train_env, envs::Environment* eval_env,
+                  rl::LearnerCore* learner, const DriverConfig& config);
 
   /// Runs config.total_steps steps; `on_eval` sees each evaluation as it happens.
   DriverResult Run(const std::function<void(const EvalPoint&)>& on_eval = {});
@@ -55,9 +56,9 @@ class InProcessDriver {
  private:
   envs::Environment* train_env_;
   envs::Environment* eval_env_;
-  LearnerCore* learner_;
+  rl::LearnerCore* learner_;
   DriverConfig config_;
   Rng rng_;
 };
 
-}  // namespace cher::rl
+}  // namespace cher::support
