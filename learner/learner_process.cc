@@ -26,27 +26,6 @@ std::atomic<bool> LearnerProcess::stop_requested_{false};
 
 namespace {
 
-const std::vector<std::string> kProgressColumns = {"steps",
-                                                   "episodes",
-                                                   "steps_per_s",
-                                                   "updates_worker",
-                                                   "updates_manager",
-                                                   "return_mean100",
-                                                   "eval_success",
-                                                   "lambda",
-                                                   "lambda_loss",
-                                                   "q_worker",
-                                                   "critic_loss_worker",
-                                                   "critic_loss_manager",
-                                                   "actor_loss_worker",
-                                                   "actor_loss_manager",
-                                                   "rss_mb",
-                                                   "wall_s",
-                                                   "weights_version",
-                                                   "replay_size",
-                                                   "updates_per_s",
-                                                   "eval_return"};
-
 t::ExpectedDims DimsOf(const rl::TaskSpec& task) {
   const rl::TaskShape& s = task.shape;
   return {s.obs_dim, s.context_dim, s.goal_dim, s.action_dim,
@@ -66,9 +45,7 @@ LearnerProcess::LearnerProcess(const config::RunConfig& config, const std::strin
                                      DimsOf(config::TaskOf(config)), config.learner.ingest_queue)),
       core_(config.algo, config::TaskOf(config)),
       actors_(config_, config_hash_),
-      progress_(run_dir + "/progress.csv", kProgressColumns),
-      episodes_(run_dir + "/episodes.csv", EpisodeColumns(config.task)),
-      eval_(run_dir + "/eval.csv", EvalColumns(config.task)),
+      recorder_(run_dir, config.task, config.eval.episodes),
       journal_(run_dir + "/journal.lcm") {
   fs::create_directories(run_dir + "/checkpoints");
   next_checkpoint_at_ = config.learner.checkpoint_every_steps;
@@ -82,10 +59,8 @@ LearnerProcess::LearnerProcess(const config::RunConfig& config, const std::strin
     SupersedeRowsAfterCheckpoint();
     actors_.JoinStreamsMidway();
   }
-  start_ = last_control_ = last_heartbeat_ = last_config_ = last_log_ = last_weights_send_ =
-      time_at_last_log_ = Clock::now();
-  steps_at_last_log_ = core_.metrics().steps;
-  updates_at_last_log_ = core_.metrics().updates_worker;
+  last_control_ = last_heartbeat_ = last_config_ = last_log_ = last_weights_send_ = Clock::now();
+  recorder_.StartClock(core_.metrics().steps, core_.metrics().updates_worker);
   for (const std::string& note : config::PaperRangeNotes(config_)) Log("note: " + note);
   Log("incarnation " + std::to_string(incarnation_) + " on " + transport_->url() + ", run " +
       config.run.run_id +
@@ -165,7 +140,9 @@ void LearnerProcess::HandleChunk(ReceivedChunk& received) {
   const int64_t updates_before = core_.metrics().updates_worker;
   journal_.Write(t::ChannelName(config_.run.run_id, t::Stream::kTransitions),
                  received.received_utime, received.bytes);
-  if (core_.Ingest(chunk) == rl::IngestStatus::kAccepted) TrackEpisodes(chunk);
+  if (core_.Ingest(chunk) == rl::IngestStatus::kAccepted) {
+    recorder_.TrackEpisodes(chunk, core_.metrics().steps);
+  }
   chunks_since_control_ = true;
   core_.RunDueUpdates();
 
@@ -213,90 +190,22 @@ void LearnerProcess::JournalStartRecord() {
                  t::Encode(record));
 }
 
-void LearnerProcess::TrackEpisodes(const TransitionChunk& c) {
-  const size_t num_info = c.info_names.size();
-  int success_index = -1;
-  for (size_t i = 0; i < num_info; ++i) {
-    if (c.info_names[i] == "success") success_index = static_cast<int>(i);
-  }
-  EpisodeSum& open = open_episodes_[{c.actor_id, c.actor_incarnation}];
-  for (int t = 0; t < c.num_steps; ++t) {
-    open.ret += c.reward[t];
-    ++open.length;
-    if (!c.done[t] && !c.truncated[t]) continue;
-    const float* info = c.info.data() + static_cast<size_t>(t) * num_info;
-    std::vector<std::string> row = {
-        Cell(int64_t{c.actor_id}),   Cell(c.actor_incarnation),
-        Cell(core_.metrics().steps), Cell(open.ret),
-        Cell(int64_t{open.length}),  success_index >= 0 ? Cell(double{info[success_index]}) : "0"};
-    for (const auto& name : config_.task.info_names) {
-      if (name == "success") continue;
-      const auto it = std::find(c.info_names.begin(), c.info_names.end(), name);
-      row.push_back(it == c.info_names.end() ? "" : Cell(double{info[it - c.info_names.begin()]}));
-    }
-    episodes_.Row(row);
-    recent_returns_.push_back(open.ret);
-    if (recent_returns_.size() > 100) recent_returns_.pop_front();
-    ++episodes_count_;
-    open = EpisodeSum{};
-  }
-}
-
 void LearnerProcess::HandleEpisode(const EpisodeSummary& episode) {
   if (!episode.is_eval || episode.learner_incarnation != incarnation_) return;
-  const size_t targets = std::max<size_t>(1, config_.task.eval_targets.size());
-  EvalSum& e = evals_[episode.weights_version];
-  if (e.target_success.empty()) {
-    e.target_success.assign(targets, 0.0);
-    e.target_episodes.assign(targets, 0);
-    e.extras.assign(config_.task.eval_extras.size(), 0.0);
+  const std::optional<Evaluation> evaluation = recorder_.AddEvalEpisode(episode);
+  if (!evaluation) return;
+  std::string measures =
+      config_.task.has_success ? "success " + Cell(evaluation->success) + ", " : "";
+  measures += "return " + Cell(evaluation->ret);
+  for (size_t k = 0; k < evaluation->extras.size(); ++k) {
+    measures += ", " + config_.task.eval_extras[k] + " " + Cell(evaluation->extras[k]);
   }
-  for (size_t k = 0; k < e.extras.size(); ++k) {
-    const auto& names = episode.info_names;
-    const auto at = std::find(names.begin(), names.end(), config_.task.eval_extras[k]);
-    // an episode without the value counts as NaN: the mean then says it is missing
-    e.extras[k] += at == names.end() ? std::numeric_limits<double>::quiet_NaN()
-                                     : episode.info[static_cast<size_t>(at - names.begin())];
-  }
-  e.learner_steps = episode.learner_steps;
-  ++e.episodes;
-  e.success += episode.success;
-  e.ret += episode.episode_return;
-  const size_t target = episode.target_index >= 0 ? static_cast<size_t>(episode.target_index) : 0;
-  if (target < targets) {
-    e.target_success[target] += episode.success;
-    ++e.target_episodes[target];
-  }
-  if (e.episodes < config_.eval.episodes * static_cast<int>(targets)) return;
-
-  // a whole evaluation: one eval.csv row
-  const bool has_success = config_.task.has_success;
-  last_eval_success_ =
-      has_success ? e.success / e.episodes : std::numeric_limits<double>::quiet_NaN();
-  last_eval_return_ = e.ret / e.episodes;
-  last_eval_version_ = episode.weights_version;
-  std::vector<std::string> row = {Cell(e.learner_steps), Cell(episode.weights_version),
-                                  Cell(int64_t{e.episodes})};
-  if (has_success) row.push_back(Cell(last_eval_success_));
-  row.push_back(Cell(last_eval_return_));
-  for (size_t i = 0; has_success && i < config_.task.eval_targets.size(); ++i) {
-    row.push_back(Cell(e.target_episodes[i] ? e.target_success[i] / e.target_episodes[i] : 0.0));
-  }
-  for (double sum : e.extras) row.push_back(Cell(sum / e.episodes));
-  eval_.Row(row);
-  eval_.Flush();
-  std::string measures = has_success ? "success " + Cell(last_eval_success_) + ", " : "";
-  measures += "return " + Cell(last_eval_return_);
-  for (size_t k = 0; k < e.extras.size(); ++k) {
-    measures += ", " + config_.task.eval_extras[k] + " " + Cell(e.extras[k] / e.episodes);
-  }
-  Log("evaluation of version " + std::to_string(episode.weights_version) + " at step " +
-      std::to_string(e.learner_steps) + ": " + measures);
-  evals_.erase(episode.weights_version);
-  if (finishing_ && episode.weights_version == version_) {
+  Log("evaluation of version " + std::to_string(evaluation->weights_version) + " at step " +
+      std::to_string(evaluation->learner_steps) + ": " + measures);
+  if (finishing_ && evaluation->weights_version == version_) {
     FinishRun("step budget reached and evaluated");
-  } else if (config_.eval.stop_success > 0 && last_eval_success_ >= config_.eval.stop_success) {
-    FinishRun("evaluation success " + Cell(last_eval_success_) + " reached eval.stop_success");
+  } else if (config_.eval.stop_success > 0 && evaluation->success >= config_.eval.stop_success) {
+    FinishRun("evaluation success " + Cell(evaluation->success) + " reached eval.stop_success");
   }
 }
 
@@ -398,43 +307,9 @@ void LearnerProcess::PublishConfig() {
 }
 
 void LearnerProcess::WriteProgress() {
-  const auto now = Clock::now();
   const rl::LearnerMetrics& m = core_.metrics();
-  const double interval_s = std::chrono::duration<double>(now - time_at_last_log_).count();
-  const double steps_per_s = interval_s > 0 ? (m.steps - steps_at_last_log_) / interval_s : 0.0;
-  const double updates_per_s =
-      interval_s > 0 ? (m.updates_worker - updates_at_last_log_) / interval_s : 0.0;
-  time_at_last_log_ = now;
-  steps_at_last_log_ = m.steps;
-  updates_at_last_log_ = m.updates_worker;
-  double return_mean = 0.0;
-  for (double r : recent_returns_) return_mean += r;
-  if (!recent_returns_.empty()) return_mean /= static_cast<double>(recent_returns_.size());
-  const double rss = ResidentMb();
-  const double wall_s = std::chrono::duration<double>(now - start_).count();
-  progress_.Row({Cell(m.steps),
-                 Cell(episodes_count_),
-                 Cell(steps_per_s),
-                 Cell(m.updates_worker),
-                 Cell(m.updates_manager),
-                 Cell(return_mean),
-                 Cell(config_.task.has_success ? last_eval_success_
-                                               : std::numeric_limits<double>::quiet_NaN()),
-                 Cell(m.lambda),
-                 Cell(m.lambda_loss),
-                 Cell(m.q_worker),
-                 Cell(m.critic_loss_worker),
-                 Cell(m.critic_loss_manager),
-                 Cell(m.actor_loss_worker),
-                 Cell(m.actor_loss_manager),
-                 Cell(rss),
-                 Cell(wall_s),
-                 Cell(version_),
-                 Cell(core_.replay().size_transitions()),
-                 Cell(updates_per_s),
-                 Cell(last_eval_return_)});
-  progress_.Flush();
-  episodes_.Flush();
+  const ProgressFigures figures =
+      recorder_.WriteProgress(m, version_, core_.replay().size_transitions());
   journal_.Flush();
 
   Metrics metrics;
@@ -442,37 +317,30 @@ void LearnerProcess::WriteProgress() {
   metrics.run_id = config_.run.run_id;
   metrics.learner_incarnation = incarnation_;
   metrics.steps = m.steps;
-  metrics.episodes = episodes_count_;
+  metrics.episodes = recorder_.episodes();
   metrics.updates_worker = m.updates_worker;
   metrics.updates_manager = m.updates_manager;
   metrics.weights_version = version_;
-  metrics.steps_per_s = steps_per_s;
-  metrics.updates_per_s = updates_per_s;
+  metrics.steps_per_s = figures.steps_per_s;
+  metrics.updates_per_s = figures.updates_per_s;
   metrics.replay_size = core_.replay().size_transitions();
   metrics.lambda = m.lambda;
   metrics.q_worker = m.q_worker;
   metrics.names = {"critic_loss_worker", "critic_loss_manager", "actor_loss_worker",
                    "actor_loss_manager", "lambda_loss",         "return_mean100"};
   metrics.values = {m.critic_loss_worker, m.critic_loss_manager, m.actor_loss_worker,
-                    m.actor_loss_manager, m.lambda_loss,         return_mean};
+                    m.actor_loss_manager, m.lambda_loss,         figures.return_mean100};
   if (config_.task.has_success) {  // a task without success has no eval_success to report
     metrics.names.push_back("eval_success");
-    metrics.values.push_back(last_eval_success_);
+    metrics.values.push_back(recorder_.last_eval_success());
   }
   metrics.names.insert(metrics.names.end(), {"rss_mb", "inbox_pending"});
-  metrics.values.insert(metrics.values.end(), {rss, double(inbox_->pending())});
+  metrics.values.insert(metrics.values.end(), {figures.rss_mb, double(inbox_->pending())});
   Publish(t::Stream::kMetrics, metrics);
 }
 
 void LearnerProcess::WriteTransport() {
-  std::string text;
-  auto add_line = [&text](const std::vector<std::string>& cells) {
-    for (size_t i = 0; i < cells.size(); ++i) text += (i ? "," : "") + cells[i];
-    text += "\n";
-  };
-  add_line(ActorTable::Columns());
-  for (const auto& row : actors_.Rows(inbox_->counters())) add_line(row);
-  WriteFileAtomically(run_dir_ + "/transport.csv", text);
+  recorder_.WriteTransport(ActorTable::Columns(), actors_.Rows(inbox_->counters()));
 }
 
 void LearnerProcess::Checkpoint() {
@@ -481,18 +349,9 @@ void LearnerProcess::Checkpoint() {
   std::ostringstream process;
   BinaryWriter writer(&process);
   writer.WriteTag("learner-process");
-  writer.Write(episodes_count_);
-  writer.WriteVector(std::vector<double>(recent_returns_.begin(), recent_returns_.end()));
-  writer.Write(last_eval_success_);
-  writer.Write(last_eval_return_);
+  recorder_.SaveTotals(writer);
   writer.Write(next_checkpoint_at_);
-  writer.Write<int64_t>(static_cast<int64_t>(open_episodes_.size()));
-  for (const auto& [key, sum] : open_episodes_) {
-    writer.Write(key.actor_id);
-    writer.Write(key.incarnation);
-    writer.Write(sum.ret);
-    writer.Write(sum.length);
-  }
+  recorder_.SaveOpenEpisodes(writer);
   writer.WriteTag("end");
   writer.Check();
   const std::string bytes = rl::EncodeCheckpoint(core.str(), process.str());
@@ -533,23 +392,9 @@ void LearnerProcess::Restore() {
 void LearnerProcess::RestoreProcessPart(std::istream& in) {
   BinaryReader reader(&in);
   reader.ExpectTag("learner-process");
-  episodes_count_ = reader.Read<int64_t>();
-  const auto returns = reader.ReadVector<double>();
-  recent_returns_.assign(returns.begin(), returns.end());
-  last_eval_success_ = reader.Read<double>();
-  last_eval_return_ = reader.Read<double>();
+  recorder_.LoadTotals(reader);
   next_checkpoint_at_ = reader.Read<int64_t>();
-  const auto open = reader.Read<int64_t>();
-  CHER_THROW_UNLESS(open >= 0 && open < 100000, "checkpoint holds ", open, " open episodes");
-  for (int64_t i = 0; i < open; ++i) {
-    ActorKey key;
-    key.actor_id = reader.Read<int32_t>();
-    key.incarnation = reader.Read<int64_t>();
-    EpisodeSum sum;
-    sum.ret = reader.Read<double>();
-    sum.length = reader.Read<int32_t>();
-    open_episodes_[key] = sum;
-  }
+  recorder_.LoadOpenEpisodes(reader);
   reader.ExpectTag("end");
 }
 
@@ -557,10 +402,7 @@ void LearnerProcess::SupersedeRowsAfterCheckpoint() {
   // what the killed incarnation wrote after its last checkpoint is not part of the run this
   // one continues: moved aside, so no step is counted twice and no file's steps go back
   const int64_t steps = core_.metrics().steps;
-  int64_t moved = 0;
-  moved += progress_.Supersede("steps", steps, run_dir_ + "/progress.superseded.csv");
-  moved += episodes_.Supersede("steps", steps, run_dir_ + "/episodes.superseded.csv");
-  moved += eval_.Supersede("steps", steps, run_dir_ + "/eval.superseded.csv");
+  const int64_t moved = recorder_.SupersedeAfter(steps);
   if (moved > 0) {
     Log(std::to_string(moved) + " rows written after step " + std::to_string(steps) +
         " by the previous incarnation moved to the *.superseded.csv files");
@@ -574,9 +416,7 @@ void LearnerProcess::FinishRun(const std::string& why) {
   Checkpoint();
   WriteProgress();
   WriteTransport();
-  progress_.Flush();
-  episodes_.Flush();
-  eval_.Flush();
+  recorder_.Flush();
   journal_.Flush();
   // several stops, in case one is lost
   for (int i = 0; i < 5; ++i) {

@@ -5,8 +5,6 @@
 
 #include <atomic>
 #include <chrono>
-#include <deque>
-#include <map>
 #include <memory>
 #include <string>
 
@@ -16,6 +14,7 @@
 #include "common/transport/lcm_transport.h"
 #include "learner/actor_table.h"
 #include "learner/inbox.h"
+#include "learner/recorder.h"
 #include "learner/run_files.h"
 
 namespace cher::learner {
@@ -44,7 +43,6 @@ class LearnerProcess {
   void HandleChunk(ReceivedChunk& received);
   void HandleEpisode(const EpisodeSummary& episode);
   void HandleHeartbeat(const Heartbeat& heartbeat);
-  void TrackEpisodes(const TransitionChunk& chunk);
   void JournalStartRecord();
   /// An ingest record of this incarnation, numbered next, with the core's counters now.
   IngestRecord NextIngestRecord();
@@ -72,42 +70,20 @@ class LearnerProcess {
   std::unique_ptr<Inbox> inbox_;
   rl::LearnerCore core_;
   ActorTable actors_;
-  CsvAppender progress_, episodes_, eval_;
+  Recorder recorder_;
   Journal journal_;
 
   int64_t version_ = 0;  // newest published weights version (this incarnation)
   int64_t updates_at_last_weights_ = 0;
   int64_t ingest_record_index_ = 0;
   int64_t next_checkpoint_at_ = 0;
-  int64_t episodes_count_ = 0;
   bool config_journaled_ = false;
   bool done_ = false;
-  std::deque<double> recent_returns_;  // last 100 training episode returns
-  double last_eval_success_ = 0.0;
-  double last_eval_return_ = 0.0;
-  int64_t last_eval_version_ = 0;
   bool finishing_ = false;
   bool chunks_since_control_ = false;  // ingested chunks whose credit no CONTROL has returned yet
   static constexpr double kControlPeriodS = 0.1;         // CONTROL cadence when no chunks arrive
   static constexpr double kControlAfterChunksS = 0.005;  // and soonest after chunks arrive
-  struct EpisodeSum {
-    double ret = 0.0;
-    int32_t length = 0;
-  };
-  std::map<ActorKey, EpisodeSum> open_episodes_;
-  struct EvalSum {
-    int64_t learner_steps = 0;
-    int episodes = 0;
-    double success = 0.0, ret = 0.0;
-    std::vector<double> target_success;
-    std::vector<int> target_episodes;
-    std::vector<double> extras;  // sums of the task's eval_extras, in its order
-  };
-  std::map<int64_t, EvalSum> evals_;  // by weights version
-  Clock::time_point start_, last_control_, last_heartbeat_, last_config_, last_log_,
-      last_weights_send_;
-  int64_t steps_at_last_log_ = 0, updates_at_last_log_ = 0;
-  Clock::time_point time_at_last_log_;
+  Clock::time_point last_control_, last_heartbeat_, last_config_, last_log_, last_weights_send_;
   std::vector<WeightsFragment> last_fragments_;
   static std::atomic<bool> stop_requested_;
 };

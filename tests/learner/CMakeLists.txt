@@ -1,3 +1,7 @@
-# The learner's run files, without starting a process.
+# The learner's run files and parts, without starting a process.
 cher_add_test(learner_run_files_test SOURCES run_files_test.cc LIBS cher::learner_core_process cher::envs)
 cher_add_test(learner_journal_test SOURCES journal_test.cc LIBS cher::learner_core_process)
+cher_add_test(learner_recorder_test SOURCES recorder_test.cc
+  LIBS cher::learner_core_process cher::support)
+cher_add_test(learner_actor_table_test SOURCES actor_table_test.cc
+  LIBS cher::learner_core_process cher::support)

@@ -1,0 +1,123 @@
+#pragma once
+/// @file
+/// The learner's record of a run (DESIGN.md §5): episodes.csv from the episode ends in the chunks
+/// it ingests, eval.csv from the evaluation actor's episode summaries, progress.csv from the
+/// learning core's counters, and transport.csv from the actor table. Knows nothing of LCM: the
+/// learner process hands it what arrived and publishes what it returns.
+
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/envs/env.h"
+#include "common/rl/learner_core.h"
+#include "common/transport/messages.h"
+#include "common/util/binary_io.h"
+#include "learner/inbox.h"
+#include "learner/run_files.h"
+
+namespace cher::learner {
+
+/// progress.csv's columns, in order.
+const std::vector<std::string>& ProgressColumns();
+
+/// One whole evaluation: every target's episodes of one weights version.
+struct Evaluation {
+  int64_t weights_version = 0;
+  int64_t learner_steps = 0;
+  int episodes = 0;
+  double success = 0.0;  ///< NaN for a task without success
+  double ret = 0.0;
+  std::vector<double> extras;  ///< the task's eval_extras' means, in its order
+};
+
+/// What a progress row measured, for the METRICS message.
+struct ProgressFigures {
+  double steps_per_s = 0.0;  ///< since the previous row
+  double updates_per_s = 0.0;
+  double return_mean100 = 0.0;  ///< mean return of the last 100 training episodes
+  double rss_mb = 0.0;
+};
+
+/// The run files a learner writes while it trains.
+class Recorder {
+ public:
+  /// Opens (or creates) the tables in `run_dir` for `task`, whose evaluations have
+  /// `eval_episodes` episodes per target. @throws cher::Error when a file cannot be opened.
+  Recorder(const std::string& run_dir, const envs::EnvSpec& task, int eval_episodes);
+
+  /// Moves the rows a killed incarnation wrote after `steps` to the *.superseded.csv files.
+  /// @returns the rows moved.
+  int64_t SupersedeAfter(int64_t steps);
+
+  /// Adds an ingested chunk's steps to its actor's open episode; every episode it ends is one
+  /// row of episodes.csv at `learner_steps`.
+  void TrackEpisodes(const TransitionChunk& chunk, int64_t learner_steps);
+
+  /// Adds one evaluation episode; when it completes its version's evaluation, writes the eval.csv
+  /// row and returns that evaluation.
+  std::optional<Evaluation> AddEvalEpisode(const EpisodeSummary& episode);
+
+  /// Starts the clocks of progress.csv (its wall_s and rates) at the core's counters now.
+  void StartClock(int64_t steps, int64_t updates_worker);
+
+  /// Writes one progress.csv row and flushes the tables; the rates are since the row before
+  /// (or the clock's start).
+  ProgressFigures WriteProgress(const rl::LearnerMetrics& metrics, int64_t weights_version,
+                                int64_t replay_size);
+
+  /// Rewrites transport.csv (atomically) from the actor table's rows.
+  void WriteTransport(const std::vector<std::string>& columns,
+                      const std::vector<std::vector<std::string>>& rows) const;
+
+  /// Flushes every table.
+  void Flush();
+
+  int64_t episodes() const { return episodes_count_; }
+  /// The last evaluation's success (0 before one, NaN for a task without success) and return.
+  double last_eval_success() const { return last_eval_success_; }
+  double last_eval_return() const { return last_eval_return_; }
+
+  /// The checkpoint's process part holds the totals, then a field of the learner's own, then
+  /// the open episodes: the layout of checkpoints written before the recorder was a part.
+  void SaveTotals(BinaryWriter& out) const;
+  void SaveOpenEpisodes(BinaryWriter& out) const;
+  void LoadTotals(BinaryReader& in);
+  /// @throws cher::Error for an implausible count.
+  void LoadOpenEpisodes(BinaryReader& in);
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  struct EpisodeSum {
+    double ret = 0.0;
+    int32_t length = 0;
+  };
+  struct EvalSum {
+    int64_t learner_steps = 0;
+    int episodes = 0;
+    double success = 0.0, ret = 0.0;
+    std::vector<double> target_success;
+    std::vector<int> target_episodes;
+    std::vector<double> extras;  // sums of the task's eval_extras, in its order
+  };
+  void WriteEvalRow(const Evaluation& evaluation, const EvalSum& sum);
+
+  std::string run_dir_;
+  envs::EnvSpec task_;
+  int eval_episodes_;
+  CsvAppender progress_, episodes_, eval_;
+  int64_t episodes_count_ = 0;
+  std::deque<double> recent_returns_;  // last 100 training episode returns
+  double last_eval_success_ = 0.0;
+  double last_eval_return_ = 0.0;
+  std::map<ActorKey, EpisodeSum> open_episodes_;
+  std::map<int64_t, EvalSum> evals_;  // by weights version
+  Clock::time_point start_, time_at_last_row_;
+  int64_t steps_at_last_row_ = 0, updates_at_last_row_ = 0;
+};
+
+}  // namespace cher::learner

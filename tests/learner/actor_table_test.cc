@@ -1,0 +1,139 @@
+// Tests learner/actor_table.cc: the learner's view of its actors' chunk streams, from synthetic
+// chunks and heartbeats, without a process or LCM.
+#include "learner/actor_table.h"
+
+#include <gtest/gtest.h>
+
+#include "support/point_task.h"
+
+namespace cher::learner {
+namespace {
+
+config::RunConfig PointTaskConfig() {
+  config::RunConfig config;
+  config.run.env = "point-task";
+  config::Resolve(support::PointTask().spec(), &config);
+  return config;
+}
+
+class ActorTableTest : public ::testing::Test {
+ protected:
+  // a chunk of 10 steps from `actor`, its actor step counter at `actor_steps`
+  TransitionChunk Chunk(int32_t actor, int64_t incarnation, int64_t seq,
+                        int64_t actor_steps = 0) const {
+    const rl::TaskShape shape = config::TaskOf(config_).shape;
+    TransitionChunk chunk;
+    chunk.env_name = config_.run.env;
+    chunk.config_hash = hash_;
+    chunk.obs_dim = shape.obs_dim;
+    chunk.context_dim = shape.context_dim;
+    chunk.goal_dim = shape.goal_dim;
+    chunk.action_dim = shape.action_dim;
+    chunk.actor_id = actor;
+    chunk.actor_incarnation = incarnation;
+    chunk.seq = seq;
+    chunk.actor_steps = actor_steps;
+    chunk.weights_version = 1;
+    chunk.Resize(10, 0);
+    return chunk;
+  }
+  ChunkVerdict Offer(const TransitionChunk& chunk) {
+    line_.clear();
+    return dut_.OnChunk(chunk, /*newest_version=*/3, &line_);
+  }
+  // the transport.csv row of (actor, incarnation): column name → cell
+  std::map<std::string, std::string> RowOf(int32_t actor, int64_t incarnation) const {
+    const std::vector<std::string> columns = ActorTable::Columns();
+    for (const auto& row : dut_.Rows(InboxCounters{})) {
+      if (row[0] != std::to_string(actor) || row[1] != std::to_string(incarnation)) continue;
+      std::map<std::string, std::string> cells;
+      for (size_t i = 0; i < columns.size(); ++i) cells[columns[i]] = row[i];
+      return cells;
+    }
+    ADD_FAILURE() << "no row for actor " << actor << " incarnation " << incarnation;
+    return {};
+  }
+
+  const config::RunConfig config_ = PointTaskConfig();
+  const int64_t hash_ = config::ConfigHash(config_);
+  ActorTable dut_{config_, hash_};
+  std::string line_;
+};
+
+TEST_F(ActorTableTest, GapsAreLostUntilTheirChunkComesLateAndRepeatsAreDuplicates) {
+  EXPECT_EQ(Offer(Chunk(0, 7, 0)), ChunkVerdict::kIngest);
+  EXPECT_EQ(Offer(Chunk(0, 7, 1)), ChunkVerdict::kIngest);
+  EXPECT_EQ(Offer(Chunk(0, 7, 4)), ChunkVerdict::kIngest);  // 2 and 3 missing
+  EXPECT_EQ(dut_.total_lost(), 2);
+  EXPECT_EQ(Offer(Chunk(0, 7, 2)), ChunkVerdict::kLate);  // fills a gap, too late to ingest
+  EXPECT_EQ(Offer(Chunk(0, 7, 1)), ChunkVerdict::kDuplicate);
+  EXPECT_EQ(dut_.total_lost(), 1);
+  const auto row = RowOf(0, 7);
+  EXPECT_EQ(row.at("chunks"), "3");
+  EXPECT_EQ(row.at("steps"), "30");
+  EXPECT_EQ(row.at("lost"), "1");
+  EXPECT_EQ(row.at("late"), "1");
+  EXPECT_EQ(row.at("duplicates"), "1");
+  EXPECT_EQ(row.at("staleness"), "2");  // version 1 acted, 3 was the newest
+}
+
+TEST_F(ActorTableTest, ARestartedActorIsANewStreamAndItsFormerIncarnationsChunksAreLate) {
+  EXPECT_EQ(Offer(Chunk(1, 10, 0)), ChunkVerdict::kIngest);
+  EXPECT_EQ(Offer(Chunk(1, 11, 0)), ChunkVerdict::kIngest);
+  EXPECT_NE(line_.find("actor 1 restarted: incarnation 10 -> 11"), std::string::npos) << line_;
+  EXPECT_EQ(dut_.restarts(), 1);
+  EXPECT_EQ(Offer(Chunk(1, 10, 1)), ChunkVerdict::kLate);
+  EXPECT_EQ(RowOf(1, 10).at("late"), "1");
+  // CONTROL names the current incarnation only
+  Control control;
+  dut_.FillControl(500, &control);
+  ASSERT_EQ(control.actor_ids.size(), 1u);
+  EXPECT_EQ(control.actor_incarnations[0], 11);
+}
+
+TEST_F(ActorTableTest, CreditIsTheActorsStepsAtItsLatestChunkPlusTheWindow) {
+  Heartbeat heartbeat;
+  heartbeat.role = "actor";
+  heartbeat.actor_id = 2;
+  heartbeat.incarnation = 20;
+  heartbeat.env_name = config_.run.env;
+  heartbeat.config_hash = hash_;
+  const rl::TaskShape shape = config::TaskOf(config_).shape;
+  heartbeat.obs_dim = shape.obs_dim;
+  heartbeat.context_dim = shape.context_dim;
+  heartbeat.goal_dim = shape.goal_dim;
+  heartbeat.action_dim = shape.action_dim;
+  heartbeat.steps = 40;  // a resumed learner hears the actor's own counter first
+  EXPECT_FALSE(dut_.OnHeartbeat(heartbeat).has_value());
+  Control control;
+  dut_.FillControl(500, &control);
+  ASSERT_EQ(control.credit_steps.size(), 1u);
+  EXPECT_EQ(control.credit_steps[0], 540);
+  EXPECT_EQ(Offer(Chunk(2, 20, 0, /*actor_steps=*/100)), ChunkVerdict::kIngest);
+  dut_.FillControl(500, &control);
+  EXPECT_EQ(control.credit_steps[0], 100 + 10 + 500);
+  EXPECT_EQ(control.actor_ingested_steps[0], 10);
+}
+
+TEST_F(ActorTableTest, AnActorOfAnotherConfigIsRejectedNamingTheDifference) {
+  TransitionChunk chunk = Chunk(3, 30, 0);
+  chunk.obs_dim += 1;
+  EXPECT_EQ(Offer(chunk), ChunkVerdict::kRejected);
+  EXPECT_NE(line_.find("obs_dim"), std::string::npos) << line_;
+  EXPECT_EQ(Offer(Chunk(3, 30, 1)), ChunkVerdict::kRejected);  // rejected stays rejected
+  Control control;
+  dut_.FillControl(500, &control);
+  ASSERT_EQ(control.credit_steps.size(), 1u);
+  EXPECT_EQ(control.credit_steps[0], -1);
+  EXPECT_EQ(RowOf(3, 30).at("rejected_config"), "2");
+}
+
+TEST_F(ActorTableTest, AResumedLearnerCountsNoLossBeforeTheFirstChunkItHears) {
+  dut_.JoinStreamsMidway();
+  EXPECT_EQ(Offer(Chunk(4, 40, 57)), ChunkVerdict::kIngest);
+  EXPECT_EQ(Offer(Chunk(4, 40, 59)), ChunkVerdict::kIngest);
+  EXPECT_EQ(dut_.total_lost(), 1);  // 58 only
+}
+
+}  // namespace
+}  // namespace cher::learner

@@ -1,0 +1,182 @@
+// Tests learner/recorder.cc: the run files a learner writes, from synthetic chunks, evaluation
+// episodes and counters, without a process or LCM.
+#include "learner/recorder.h"
+
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+#include "common/util/csv.h"
+#include "support/point_task.h"
+
+namespace cher::learner {
+namespace {
+
+namespace fs = std::filesystem;
+
+class RecorderTest : public ::testing::Test {
+ protected:
+  RecorderTest() {
+    char pattern[] = "/tmp/cher-recorder-test-XXXXXX";
+    dir_ = ::mkdtemp(pattern);
+  }
+  ~RecorderTest() override {
+    std::error_code ignored;
+    fs::remove_all(dir_, ignored);
+  }
+  std::string File(const char* name) const { return (dir_ / name).string(); }
+
+  // the point task: success (its only info value) and three evaluation targets
+  const envs::EnvSpec task_ = support::PointTask().spec();
+  fs::path dir_;
+};
+
+// `rewards.size()` steps of one actor, the episode ending (truncated) after the steps in `ends`
+TransitionChunk Chunk(int32_t actor, const std::vector<float>& rewards,
+                      const std::vector<int>& ends, float success) {
+  TransitionChunk chunk;
+  chunk.actor_id = actor;
+  chunk.actor_incarnation = 100 + actor;
+  chunk.info_names = {"success"};
+  chunk.Resize(static_cast<int32_t>(rewards.size()), 1);
+  for (size_t t = 0; t < rewards.size(); ++t) {
+    chunk.reward[t] = rewards[t];
+    chunk.info[t] = success;
+  }
+  for (int end : ends) chunk.truncated[static_cast<size_t>(end)] = 1;
+  return chunk;
+}
+
+EpisodeSummary EvalEpisode(int64_t version, int target, bool success, double ret) {
+  EpisodeSummary episode;
+  episode.is_eval = true;
+  episode.weights_version = version;
+  episode.learner_steps = 5000;
+  episode.target_index = target;
+  episode.success = success;
+  episode.episode_return = ret;
+  return episode;
+}
+
+TEST_F(RecorderTest, AnEpisodeSpanningChunksIsOneRowWithItsWholeReturnAndLength) {
+  Recorder dut(dir_.string(), task_, 2);
+  // actor 0: an episode of 2 + 3 steps across two chunks, actor 1's chunk in between
+  dut.TrackEpisodes(Chunk(0, {1, 2}, {}, 0), 10);
+  dut.TrackEpisodes(Chunk(1, {-1, -1}, {1}, 1), 12);
+  dut.TrackEpisodes(Chunk(0, {3, 4, 5}, {2}, 0), 15);
+  dut.Flush();
+  const CsvTable table = CsvTable::Read(File("episodes.csv"));
+  ASSERT_EQ(table.rows().size(), 2u);
+  EXPECT_EQ(table.rows()[0], (std::vector<std::string>{"1", "101", "12", "-2", "2", "1"}));
+  EXPECT_EQ(table.rows()[1], (std::vector<std::string>{"0", "100", "15", "15", "5", "0"}));
+  EXPECT_EQ(dut.episodes(), 2);
+}
+
+TEST_F(RecorderTest, AnEvaluationIsWrittenOnceEveryTargetHasItsEpisodes) {
+  Recorder dut(dir_.string(), task_, 2);
+  // version 7: targets 0, 1, 2 with two episodes each; success 2/2, 1/2, 0/2
+  const bool successes[3][2] = {{true, true}, {true, false}, {false, false}};
+  for (int target = 0; target < 3; ++target) {
+    for (int e = 0; e < 2; ++e) {
+      const bool last = target == 2 && e == 1;
+      const std::optional<Evaluation> evaluation =
+          dut.AddEvalEpisode(EvalEpisode(7, target, successes[target][e], -10.0 * (e + 1)));
+      ASSERT_EQ(evaluation.has_value(), last) << target << " " << e;
+      if (!last) continue;
+      EXPECT_EQ(evaluation->weights_version, 7);
+      EXPECT_EQ(evaluation->learner_steps, 5000);
+      EXPECT_EQ(evaluation->episodes, 6);
+      EXPECT_DOUBLE_EQ(evaluation->success, 0.5);
+      EXPECT_DOUBLE_EQ(evaluation->ret, -15.0);
+    }
+  }
+  const CsvTable table = CsvTable::Read(File("eval.csv"));
+  ASSERT_EQ(table.rows().size(), 1u);
+  EXPECT_EQ(table.Last("success_rate"), 0.5);
+  EXPECT_EQ(table.Last("success_t0"), 1.0);
+  EXPECT_EQ(table.Last("success_t1"), 0.5);
+  EXPECT_EQ(table.Last("success_t2"), 0.0);
+  EXPECT_EQ(table.Last("average_return"), -15.0);
+  EXPECT_DOUBLE_EQ(dut.last_eval_success(), 0.5);
+}
+
+TEST_F(RecorderTest, AProgressRowCarriesTheCountersTheEpisodesAndTheLastEvaluation) {
+  Recorder dut(dir_.string(), task_, 1);
+  dut.StartClock(0, 0);
+  dut.TrackEpisodes(Chunk(0, {-4, -2}, {1}, 0), 2);
+  for (int target = 0; target < 3; ++target) dut.AddEvalEpisode(EvalEpisode(3, target, true, -1));
+  rl::LearnerMetrics metrics;
+  metrics.steps = 2000;
+  metrics.updates_worker = 1500;
+  metrics.lambda = 0.25;
+  const ProgressFigures figures = dut.WriteProgress(metrics, 3, 1800);
+  EXPECT_DOUBLE_EQ(figures.return_mean100, -6.0);
+  EXPECT_GT(figures.steps_per_s, 0.0);
+  const CsvTable table = CsvTable::Read(File("progress.csv"));
+  ASSERT_EQ(table.rows().size(), 1u);
+  EXPECT_EQ(table.header(), ProgressColumns());
+  EXPECT_EQ(table.Last("steps"), 2000);
+  EXPECT_EQ(table.Last("episodes"), 1);
+  EXPECT_EQ(table.Last("updates_worker"), 1500);
+  EXPECT_EQ(table.Last("return_mean100"), -6.0);
+  EXPECT_EQ(table.Last("eval_success"), 1.0);
+  EXPECT_EQ(table.Last("lambda"), 0.25);
+  EXPECT_EQ(table.Last("weights_version"), 3);
+  EXPECT_EQ(table.Last("replay_size"), 1800);
+}
+
+TEST_F(RecorderTest, ACheckpointedRecorderContinuesItsOpenEpisodes) {
+  std::stringstream saved;
+  {
+    Recorder dut(dir_.string(), task_, 1);
+    dut.TrackEpisodes(Chunk(0, {1, 1}, {1}, 0), 2);    // one whole episode
+    dut.TrackEpisodes(Chunk(0, {2, 2, 2}, {}, 0), 5);  // and one open
+    BinaryWriter writer(&saved);
+    dut.SaveTotals(writer);
+    writer.Write<int64_t>(42);  // the learner's own field between the two parts
+    dut.SaveOpenEpisodes(writer);
+    writer.Check();
+  }
+  Recorder resumed(dir_.string(), task_, 1);
+  BinaryReader reader(&saved);
+  resumed.LoadTotals(reader);
+  EXPECT_EQ(reader.Read<int64_t>(), 42);
+  resumed.LoadOpenEpisodes(reader);
+  EXPECT_EQ(resumed.episodes(), 1);
+  resumed.TrackEpisodes(Chunk(0, {2}, {0}, 0), 6);  // the open episode ends: 4 steps, return 8
+  resumed.Flush();
+  const CsvTable table = CsvTable::Read(File("episodes.csv"));
+  ASSERT_EQ(table.rows().size(), 2u);
+  EXPECT_EQ(table.Last("return"), 8.0);
+  EXPECT_EQ(table.Last("length"), 4.0);
+  EXPECT_EQ(resumed.episodes(), 2);
+}
+
+TEST_F(RecorderTest, RowsAfterTheCheckpointsStepAreMovedAside) {
+  {
+    Recorder dut(dir_.string(), task_, 1);
+    dut.TrackEpisodes(Chunk(0, {1}, {0}, 0), 100);
+    dut.TrackEpisodes(Chunk(0, {1}, {0}, 0), 300);
+    dut.Flush();
+  }
+  Recorder resumed(dir_.string(), task_, 1);
+  EXPECT_EQ(resumed.SupersedeAfter(200), 1);
+  EXPECT_EQ(CsvTable::Read(File("episodes.csv")).rows().size(), 1u);
+  EXPECT_EQ(CsvTable::Read(File("episodes.superseded.csv")).Last("steps"), 300);
+}
+
+TEST_F(RecorderTest, TransportCsvIsTheActorTablesRows) {
+  Recorder dut(dir_.string(), task_, 1);
+  dut.WriteTransport({"actor", "chunks"}, {{"0", "12"}, {"1", "7"}});
+  const CsvTable table = CsvTable::Read(File("transport.csv"));
+  EXPECT_EQ(table.header(), (std::vector<std::string>{"actor", "chunks"}));
+  ASSERT_EQ(table.rows().size(), 2u);
+  EXPECT_EQ(table.rows()[1], (std::vector<std::string>{"1", "7"}));
+}
+
+}  // namespace
+}  // namespace cher::learner
