@@ -35,7 +35,8 @@ void CheckTask(const envs::EnvSpec& env, const envs::EnvSpec& task) {
 
 }  // namespace
 
-ActorProcess::ActorProcess(const config::RunConfig& config, int actor_id, bool eval)
+ActorProcess::ActorProcess(const config::RunConfig& config, int actor_id, bool eval,
+                           t::Transport* transport)
     : config_(config),
       actor_id_(eval ? -1 : actor_id),
       eval_(eval),
@@ -43,7 +44,7 @@ ActorProcess::ActorProcess(const config::RunConfig& config, int actor_id, bool e
       config_hash_(config::ConfigHash(config)),
       env_(envs::MakeEnvironment(config.run.env, config.env)),
       task_(config::TaskOf(config)),
-      transport_(std::make_unique<t::LcmTransport>(config.run.lcm_url)),
+      transport_(transport),
       reassembler_(t::WeightsReassembler::Options{}),
       policy_(config.algo, task_, config.exploration),
       rng_(config.run.seed, eval ? rl::kEvalStream : static_cast<uint64_t>(actor_id) + 1) {
@@ -154,8 +155,8 @@ int64_t ActorProcess::CreditLimit() const {
 }
 
 std::optional<int> ActorProcess::CheckLearner() {
-  if (stop_requested_) {
-    Log("stopping on signal");
+  if (stop_requested_ || stop_) {
+    Log("stopping on request");
     return 0;
   }
   if (Clock::now() - last_control_time_ >
@@ -179,7 +180,7 @@ std::optional<int> ActorProcess::CheckLearner() {
 bool ActorProcess::WaitForLearner() {
   // publish nothing until a learner of this run answers
   while (!control_) {
-    if (stop_requested_) return false;
+    if (stop_requested_ || stop_) return false;
     if (Clock::now() - last_control_time_ >
         std::chrono::duration<double>(config_.actor.learner_timeout_s)) {
       Log("no learner answered within " + std::to_string(config_.actor.learner_timeout_s) + " s");
@@ -193,7 +194,7 @@ bool ActorProcess::WaitForLearner() {
 
 int ActorProcess::Run() {
   MaybeHeartbeat("starting", true);
-  if (!WaitForLearner()) return stop_requested_ ? 0 : 1;
+  if (!WaitForLearner()) return stop_requested_ || stop_ ? 0 : 1;
   const int code = eval_ ? RunEval() : RunTraining();
   const t::ReassemblyStats& w = reassembler_.stats();
   Log("exit " + std::to_string(code) + ": " + std::to_string(builder_->actor_steps()) +

@@ -13,7 +13,7 @@
 #include "common/envs/env.h"
 #include "common/rl/chunk_builder.h"
 #include "common/rl/policy.h"
-#include "common/transport/lcm_transport.h"
+#include "common/transport/transport.h"
 #include "common/transport/weights.h"
 
 namespace cher::actor {
@@ -21,16 +21,21 @@ namespace cher::actor {
 /// One actor process.
 class ActorProcess {
  public:
-  /// Builds the environment and opens LCM. @throws cher::Error when the environment's facts
-  /// differ from the config's [task] (naming the difference) or LCM cannot start.
-  ActorProcess(const config::RunConfig& config, int actor_id, bool eval);
+  /// Builds the environment and subscribes on `transport`, which this actor's Run alone then
+  /// handles. @pre `transport` outlives the actor.
+  /// @throws cher::Error when the environment's facts differ from the config's [task] (naming
+  /// the difference).
+  ActorProcess(const config::RunConfig& config, int actor_id, bool eval,
+               transport::Transport* transport);
 
   /// Acts until the learner says stop (0), the learner is silent too long (1), or the learner
   /// rejects this actor (2). Returns the exit code.
   int Run();
 
-  /// Asks Run to finish (from a signal handler: only sets a flag).
+  /// Asks every actor's Run in this process to finish (from a signal handler: only sets a flag).
   static void RequestStop() { stop_requested_ = true; }
+  /// Asks this actor's Run to finish, as a signal would (from any thread).
+  void Stop() { stop_ = true; }
 
  private:
   using Clock = std::chrono::steady_clock;
@@ -59,7 +64,7 @@ class ActorProcess {
   int64_t config_hash_;
   std::unique_ptr<envs::Environment> env_;
   rl::TaskSpec task_;
-  std::unique_ptr<transport::LcmTransport> transport_;
+  transport::Transport* transport_;
   transport::WeightsReassembler reassembler_;
   rl::ActingPolicy policy_;
   std::optional<WeightsVersion> weights_;  // newest complete version
@@ -71,6 +76,7 @@ class ActorProcess {
   int64_t eval_episodes_ = 0;     // evaluation episodes published (the eval actor)
   int64_t eval_seeds_drawn_ = 0;  // episode seeds the eval actor has taken from rng_
   int64_t rejected_messages_ = 0;
+  std::atomic<bool> stop_{false};
   static std::atomic<bool> stop_requested_;
 };
 

@@ -8,6 +8,7 @@
 #include "actor/trace.h"
 #include "actor/video.h"
 #include "common/config/run_config.h"
+#include "common/transport/lcm_transport.h"
 #include "common/util/process.h"
 
 namespace {
@@ -96,7 +97,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    cher::actor::ActorProcess actor(config, actor_id, eval);
+    cher::transport::LcmTransport transport(config.run.lcm_url);
+    cher::actor::ActorProcess actor(config, actor_id, eval, &transport);
     return actor.Run();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "cher-actor: %s\n", e.what());

@@ -35,14 +35,14 @@ t::ExpectedDims DimsOf(const rl::TaskSpec& task) {
 }  // namespace
 
 LearnerProcess::LearnerProcess(const config::RunConfig& config, const std::string& run_dir,
-                               bool resume)
+                               bool resume, t::Transport* transport)
     : config_(config),
       run_dir_(run_dir),
       config_hash_(config::ConfigHash(config)),
       incarnation_(NewIncarnation()),
-      transport_(std::make_unique<t::LcmTransport>(config.run.lcm_url)),
-      inbox_(std::make_unique<Inbox>(transport_.get(), config.run.run_id,
-                                     DimsOf(config::TaskOf(config)), config.learner.ingest_queue)),
+      transport_(transport),
+      inbox_(std::make_unique<Inbox>(transport_, config.run.run_id, DimsOf(config::TaskOf(config)),
+                                     config.learner.ingest_queue)),
       core_(config.algo, config::TaskOf(config)),
       actors_(config_, config_hash_),
       recorder_(run_dir, config.task, config.eval.episodes),

@@ -11,7 +11,7 @@
 #include "common/config/run_config.h"
 #include "common/rl/learner_core.h"
 #include "common/transport/channels.h"
-#include "common/transport/lcm_transport.h"
+#include "common/transport/transport.h"
 #include "learner/actor_table.h"
 #include "learner/inbox.h"
 #include "learner/recorder.h"
@@ -22,12 +22,13 @@ namespace cher::learner {
 /// One run's learner.
 class LearnerProcess {
  public:
-  /// Opens LCM and the run files in `run_dir`; with `resume`, restores checkpoints/latest.ckpt
-  /// (or, when it fails its checksums, previous.ckpt) and moves the rows written after it to
-  /// the *.superseded.csv files.
-  /// @throws cher::Error when LCM cannot start, the run directory is unusable, or no checkpoint
-  /// is good.
-  LearnerProcess(const config::RunConfig& config, const std::string& run_dir, bool resume);
+  /// Opens the run files in `run_dir` and talks on `transport` (its receiving side handled by
+  /// the inbox's thread from Run on); with `resume`, restores checkpoints/latest.ckpt (or, when
+  /// it fails its checksums, previous.ckpt) and moves the rows written after it to the
+  /// *.superseded.csv files. @pre `transport` outlives the learner.
+  /// @throws cher::Error when the run directory is unusable or no checkpoint is good.
+  LearnerProcess(const config::RunConfig& config, const std::string& run_dir, bool resume,
+                 transport::Transport* transport);
   ~LearnerProcess();
 
   /// Trains until run.steps (or eval.stop_success) is reached or a stop is requested, then
@@ -66,7 +67,7 @@ class LearnerProcess {
   std::string run_dir_;
   int64_t config_hash_;
   int64_t incarnation_;
-  std::unique_ptr<transport::LcmTransport> transport_;
+  transport::Transport* transport_;
   std::unique_ptr<Inbox> inbox_;
   rl::LearnerCore core_;
   ActorTable actors_;

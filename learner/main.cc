@@ -9,6 +9,7 @@
 
 #include "common/config/run_config.h"
 #include "common/nn/threads.h"
+#include "common/transport/lcm_transport.h"
 #include "common/util/atomic_file.h"
 #include "common/util/check.h"
 #include "common/util/dir_lock.h"
@@ -84,6 +85,7 @@ int main(int argc, char** argv) {
   // a start that fails fails again on a restart (exit 3: not retried); a failure while running
   // may not (exit 1)
   std::optional<cher::DirectoryLock> lock;
+  std::optional<cher::transport::LcmTransport> transport;
   std::optional<cher::learner::LearnerProcess> learner;
   try {
     const std::string lock_path = run_dir + "/run.lock";
@@ -100,7 +102,8 @@ int main(int argc, char** argv) {
     cher::config::CheckLearnerThreads(config);
     cher::nn::SetThreads(config.learner.threads > 0 ? config.learner.threads
                                                     : cher::config::AutoLearnerThreads());
-    learner.emplace(config, run_dir, resume);
+    transport.emplace(config.run.lcm_url);
+    learner.emplace(config, run_dir, resume, &*transport);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "cher-learner: %s\n", e.what());
     return cher::kExitWillRecur;

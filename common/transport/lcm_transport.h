@@ -42,7 +42,7 @@ class LcmTransport final : public Transport {
   LcmTransport& operator=(const LcmTransport&) = delete;
 
   /// The URL LCM was opened with, after NormalizeLcmUrl.
-  const std::string& url() const { return url_; }
+  const std::string& url() const override { return url_; }
 
   /// @copydoc Transport::Publish
   void Publish(const std::string& channel, std::span<const uint8_t> bytes) override;

@@ -44,6 +44,9 @@ class Transport {
     return DoSubscribe(channel_regex, std::move(handler), options);
   }
 
+  /// Where this transport talks (an LCM URL), for logs and the CONFIG message.
+  virtual const std::string& url() const = 0;
+
   /// Ends a subscription; its handler is never called again. Unknown ids are ignored.
   virtual void Unsubscribe(SubscriptionId id) = 0;
 

@@ -5,3 +5,6 @@ cher_add_test(learner_recorder_test SOURCES recorder_test.cc
   LIBS cher::learner_core_process cher::support)
 cher_add_test(learner_actor_table_test SOURCES actor_table_test.cc
   LIBS cher::learner_core_process cher::support)
+# a learner and its actors in one process over memq://
+cher_add_test(learner_in_process_test SOURCES in_process_run_test.cc
+  LIBS cher::learner_core_process cher::actor_process cher::support cher::envs TIMEOUT 120)
