@@ -45,6 +45,7 @@ LearnerProcess::LearnerProcess(const config::RunConfig& config, const std::strin
                                      config.learner.ingest_queue)),
       core_(config.algo, config::TaskOf(config)),
       actors_(config_, config_hash_),
+      broadcaster_(config_, incarnation_, config_hash_, transport_),
       recorder_(run_dir, config.task, config.eval.episodes),
       journal_(run_dir + "/journal.lcm") {
   fs::create_directories(run_dir + "/checkpoints");
@@ -73,12 +74,6 @@ LearnerProcess::~LearnerProcess() {
 
 void LearnerProcess::Log(const std::string& line) const {
   std::fprintf(stderr, "[learner] %s\n", line.c_str());
-}
-
-template <typename Plain>
-void LearnerProcess::Publish(t::Stream stream, const Plain& message) {
-  const std::vector<uint8_t> bytes = t::Encode(message);
-  transport_->Publish(t::ChannelName(config_.run.run_id, stream), bytes);
 }
 
 int LearnerProcess::Run() {
@@ -118,7 +113,8 @@ int LearnerProcess::Run() {
       PublishWeights();
       PublishControl(ControlCommand::kPause, "final evaluation");
       Log("step budget reached at " + std::to_string(core_.metrics().steps) +
-          "; waiting for the final evaluation of version " + std::to_string(version_));
+          "; waiting for the final evaluation of version " +
+          std::to_string(broadcaster_.version()));
     }
     if (finishing_ && Clock::now() - final_started >
                           std::chrono::duration<double>(config_.eval.final_timeout_s)) {
@@ -133,7 +129,7 @@ void LearnerProcess::HandleChunk(ReceivedChunk& received) {
   if (finishing_) return;  // the budget is spent: later steps are not trained on
   const TransitionChunk& chunk = received.chunk;
   std::string line;
-  const ChunkVerdict verdict = actors_.OnChunk(chunk, version_, &line);
+  const ChunkVerdict verdict = actors_.OnChunk(chunk, broadcaster_.version(), &line);
   if (!line.empty()) Log(line);
   if (verdict != ChunkVerdict::kIngest) return;
 
@@ -151,10 +147,8 @@ void LearnerProcess::HandleChunk(ReceivedChunk& received) {
   record.actor_ids = {chunk.actor_id};
   record.actor_incarnations = {chunk.actor_incarnation};
   record.seqs = {chunk.seq};
-  const std::vector<uint8_t> bytes = t::Encode(record);
-  const std::string channel = t::ChannelName(config_.run.run_id, t::Stream::kIngest);
-  journal_.Write(channel, record.utime, bytes);
-  transport_->Publish(channel, bytes);
+  const std::vector<uint8_t> bytes = broadcaster_.Publish(t::Stream::kIngest, record);
+  journal_.Write(t::ChannelName(config_.run.run_id, t::Stream::kIngest), record.utime, bytes);
 
   if (core_.metrics().updates_worker - updates_at_last_weights_ >=
       config_.learner.weights_every_updates) {
@@ -202,7 +196,7 @@ void LearnerProcess::HandleEpisode(const EpisodeSummary& episode) {
   }
   Log("evaluation of version " + std::to_string(evaluation->weights_version) + " at step " +
       std::to_string(evaluation->learner_steps) + ": " + measures);
-  if (finishing_ && evaluation->weights_version == version_) {
+  if (finishing_ && evaluation->weights_version == broadcaster_.version()) {
     FinishRun("step budget reached and evaluated");
   } else if (config_.eval.stop_success > 0 && evaluation->success >= config_.eval.stop_success) {
     FinishRun("evaluation success " + Cell(evaluation->success) + " reached eval.stop_success");
@@ -228,9 +222,7 @@ void LearnerProcess::Periodic(bool force) {
   if (due(last_heartbeat_, 1.0)) PublishHeartbeat(finishing_ ? "stopping" : "running");
   if (due(last_config_, 5.0)) PublishConfig();
   if (due(last_weights_send_, config_.learner.weights_resend_s)) {
-    // a lost fragment costs only this version's delivery until the re-send
-    t::PublishFragments(*transport_, t::ChannelName(config_.run.run_id, t::Stream::kWeights),
-                        last_fragments_);
+    broadcaster_.ResendWeights();
   }
   if (due(last_log_, config_.learner.log_interval_s)) {
     WriteProgress();
@@ -239,77 +231,33 @@ void LearnerProcess::Periodic(bool force) {
 }
 
 void LearnerProcess::PublishWeights() {
-  WeightsVersion weights = core_.PolicyWeights();
-  weights.learner_incarnation = incarnation_;
-  weights.version = ++version_;
-  weights.learner_steps = core_.metrics().steps;
-  weights.config_hash = config_hash_;
-  last_fragments_ = t::SplitWeights(weights, config_.run.run_id, NowUtime());
-  // paced, so a version never floods a receive buffer
-  t::PublishFragments(*transport_, t::ChannelName(config_.run.run_id, t::Stream::kWeights),
-                      last_fragments_);
+  broadcaster_.PublishWeights(core_.PolicyWeights(), core_.metrics().steps);
   updates_at_last_weights_ = core_.metrics().updates_worker;
   last_weights_send_ = Clock::now();
 }
 
 void LearnerProcess::PublishControl(ControlCommand command, const std::string& reason) {
-  Control control;
-  control.utime = NowUtime();
-  control.run_id = config_.run.run_id;
-  control.learner_incarnation = incarnation_;
-  control.command = command;
-  control.reason = reason;
-  control.learner_steps = core_.metrics().steps;
-  control.step_limit = config_.run.steps;
-  actors_.FillControl(config_.learner.credit_steps, &control);
-  Publish(t::Stream::kControl, control);
+  broadcaster_.PublishControl(command, reason, core_.metrics().steps, actors_);
   chunks_since_control_ = false;
 }
 
 void LearnerProcess::PublishHeartbeat(const char* state) {
-  Heartbeat hb;
-  hb.utime = NowUtime();
-  hb.run_id = config_.run.run_id;
-  hb.role = "learner";
-  hb.actor_id = -1;
-  hb.incarnation = incarnation_;
-  hb.pid = static_cast<int32_t>(::getpid());
-  hb.hostname = HostName();
-  hb.state = state;
-  hb.env_name = config_.run.env;
-  hb.config_hash = config_hash_;
-  const rl::TaskShape& s = core_.task().shape;
-  hb.obs_dim = s.obs_dim;
-  hb.context_dim = s.context_dim;
-  hb.goal_dim = s.goal_dim;
-  hb.action_dim = s.action_dim;
-  hb.steps = core_.metrics().steps;
-  hb.weights_version = version_;
-  hb.rss_mb = ResidentMb();
-  Publish(t::Stream::kHeartbeat, hb);
+  broadcaster_.PublishHeartbeat(state, core_.task().shape, core_.metrics().steps);
 }
 
 void LearnerProcess::PublishConfig() {
-  ConfigMessage message;
-  message.utime = NowUtime();
-  message.run_id = config_.run.run_id;
-  message.learner_incarnation = incarnation_;
-  message.config_hash = config_hash_;
-  message.lcm_url = transport_->url();
-  message.config_toml = config::ToToml(config_);
-  const std::vector<uint8_t> bytes = t::Encode(message);
-  const std::string channel = t::ChannelName(config_.run.run_id, t::Stream::kConfig);
+  int64_t utime = 0;
+  const std::vector<uint8_t> bytes = broadcaster_.PublishConfig(&utime);
   if (!config_journaled_) {
-    journal_.Write(channel, message.utime, bytes);
+    journal_.Write(t::ChannelName(config_.run.run_id, t::Stream::kConfig), utime, bytes);
     config_journaled_ = true;
   }
-  transport_->Publish(channel, bytes);
 }
 
 void LearnerProcess::WriteProgress() {
   const rl::LearnerMetrics& m = core_.metrics();
   const ProgressFigures figures =
-      recorder_.WriteProgress(m, version_, core_.replay().size_transitions());
+      recorder_.WriteProgress(m, broadcaster_.version(), core_.replay().size_transitions());
   journal_.Flush();
 
   Metrics metrics;
@@ -320,7 +268,7 @@ void LearnerProcess::WriteProgress() {
   metrics.episodes = recorder_.episodes();
   metrics.updates_worker = m.updates_worker;
   metrics.updates_manager = m.updates_manager;
-  metrics.weights_version = version_;
+  metrics.weights_version = broadcaster_.version();
   metrics.steps_per_s = figures.steps_per_s;
   metrics.updates_per_s = figures.updates_per_s;
   metrics.replay_size = core_.replay().size_transitions();
@@ -336,7 +284,7 @@ void LearnerProcess::WriteProgress() {
   }
   metrics.names.insert(metrics.names.end(), {"rss_mb", "inbox_pending"});
   metrics.values.insert(metrics.values.end(), {figures.rss_mb, double(inbox_->pending())});
-  Publish(t::Stream::kMetrics, metrics);
+  broadcaster_.Publish(t::Stream::kMetrics, metrics);
 }
 
 void LearnerProcess::WriteTransport() {

@@ -13,6 +13,7 @@
 #include "common/transport/channels.h"
 #include "common/transport/transport.h"
 #include "learner/actor_table.h"
+#include "learner/broadcaster.h"
 #include "learner/inbox.h"
 #include "learner/recorder.h"
 #include "learner/run_files.h"
@@ -60,8 +61,6 @@ class LearnerProcess {
   void SupersedeRowsAfterCheckpoint();
   void FinishRun(const std::string& why);
   void Log(const std::string& line) const;
-  template <typename Plain>
-  void Publish(transport::Stream stream, const Plain& message);
 
   config::RunConfig config_;
   std::string run_dir_;
@@ -71,10 +70,10 @@ class LearnerProcess {
   std::unique_ptr<Inbox> inbox_;
   rl::LearnerCore core_;
   ActorTable actors_;
+  Broadcaster broadcaster_;
   Recorder recorder_;
   Journal journal_;
 
-  int64_t version_ = 0;  // newest published weights version (this incarnation)
   int64_t updates_at_last_weights_ = 0;
   int64_t ingest_record_index_ = 0;
   int64_t next_checkpoint_at_ = 0;
@@ -85,7 +84,6 @@ class LearnerProcess {
   static constexpr double kControlPeriodS = 0.1;         // CONTROL cadence when no chunks arrive
   static constexpr double kControlAfterChunksS = 0.005;  // and soonest after chunks arrive
   Clock::time_point last_control_, last_heartbeat_, last_config_, last_log_, last_weights_send_;
-  std::vector<WeightsFragment> last_fragments_;
   static std::atomic<bool> stop_requested_;
 };
 

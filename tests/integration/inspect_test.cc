@@ -36,7 +36,8 @@ std::string Config(int64_t steps) {
     text.replace(text.find(net), std::string(net).size(), wide);
   }
   const int threads = std::min(2, AvailableCpus());
-  text.replace(text.find("[learner]\n"), 10,
+  const std::string one_thread = "[learner]\nthreads = 1\n";
+  text.replace(text.find(one_thread), one_thread.size(),
                "[learner]\nthreads = " + std::to_string(threads) + "\n");
   return text;
 }

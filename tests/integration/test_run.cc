@@ -40,6 +40,7 @@ hidden = [64, 64]
 [exploration]
 random_steps = 500
 [learner]
+threads = 1
 weights_every_updates = 100
 checkpoint_every_steps = 1000
 log_interval_s = 0.5

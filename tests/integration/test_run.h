@@ -16,7 +16,9 @@ namespace cher::testing {
 using CsvRows = std::vector<std::map<std::string, std::string>>;
 
 /// A small, fast point-maze config for integration tests: (64, 64) networks, short warm-ups,
-/// frequent checkpoints, logs and evaluations. `extra` TOML is appended.
+/// frequent checkpoints, logs and evaluations, one learner thread. `extra` TOML is appended.
+/// One thread because these runs last about a second on 2 CPUs: a 2-thread learner there takes
+/// both from the actors still starting, and one of them joined 0.45 s late (8 chunks of 60).
 std::string SmallPointMazeConfig(int64_t steps, uint64_t seed = 1, const std::string& extra = "");
 
 /// Reads a CSV file with a header line; missing file → no rows.

@@ -8,3 +8,5 @@ cher_add_test(learner_actor_table_test SOURCES actor_table_test.cc
 # a learner and its actors in one process over memq://
 cher_add_test(learner_in_process_test SOURCES in_process_run_test.cc
   LIBS cher::learner_core_process cher::actor_process cher::support cher::envs TIMEOUT 120)
+cher_add_test(learner_broadcaster_test SOURCES broadcaster_test.cc
+  LIBS cher::learner_core_process cher::support)

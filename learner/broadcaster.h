@@ -1,0 +1,63 @@
+#pragma once
+/// @file
+/// What a learner says on LCM (DESIGN.md §4): its weights versions (split into fragments and
+/// re-sent), CONTROL (the command and each actor's credit), its HEARTBEAT, CONFIG and METRICS,
+/// and each ingest record. It knows the run's identity; the learner decides what and when.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "common/config/run_config.h"
+#include "common/transport/channels.h"
+#include "common/transport/codec.h"
+#include "common/transport/messages.h"
+#include "common/transport/transport.h"
+#include "learner/actor_table.h"
+
+namespace cher::learner {
+
+/// The learner's publishing side.
+class Broadcaster {
+ public:
+  /// Publishes on `transport` for the run of `config`, as learner `incarnation`.
+  /// @pre `config` and `transport` outlive the broadcaster.
+  Broadcaster(const config::RunConfig& config, int64_t incarnation, int64_t config_hash,
+              transport::Transport* transport);
+
+  /// Publishes `weights` (the policies' parameters) as the next version, made at
+  /// `learner_steps`, its fragments paced so that none floods a receive buffer.
+  /// @returns that version's number.
+  int64_t PublishWeights(WeightsVersion weights, int64_t learner_steps);
+  /// Sends the newest version's fragments again: a lost fragment costs only until then.
+  void ResendWeights();
+  /// The newest version published (0 before the first).
+  int64_t version() const { return version_; }
+
+  /// CONTROL: `command` and, from `actors`, every current actor's credit.
+  void PublishControl(ControlCommand command, const std::string& reason, int64_t learner_steps,
+                      const ActorTable& actors);
+  /// The learner's HEARTBEAT in `state` ("running", "stopping").
+  void PublishHeartbeat(const char* state, const rl::TaskShape& shape, int64_t learner_steps);
+  /// CONFIG: the resolved config as TOML. @returns the message's bytes (the journal's first
+  /// event) and fills `utime` with its time.
+  std::vector<uint8_t> PublishConfig(int64_t* utime);
+
+  /// Any other message of the run on its stream's channel; @returns the bytes sent.
+  template <typename Plain>
+  std::vector<uint8_t> Publish(transport::Stream stream, const Plain& message) {
+    std::vector<uint8_t> bytes = transport::Encode(message);
+    transport_->Publish(transport::ChannelName(config_.run.run_id, stream), bytes);
+    return bytes;
+  }
+
+ private:
+  const config::RunConfig& config_;
+  int64_t incarnation_;
+  int64_t config_hash_;
+  transport::Transport* transport_;
+  int64_t version_ = 0;
+  std::vector<WeightsFragment> last_fragments_;
+};
+
+}  // namespace cher::learner

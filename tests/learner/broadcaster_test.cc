@@ -1,0 +1,141 @@
+// Tests learner/broadcaster.cc: what the learner publishes, received over memq:// by a listener
+// and decoded as an actor or an observer would.
+#include "learner/broadcaster.h"
+
+#include <map>
+
+#include <gtest/gtest.h>
+
+#include "common/transport/weights.h"
+#include "support/memq_bus.h"
+#include "support/point_task.h"
+
+namespace cher::learner {
+namespace {
+
+namespace t = cher::transport;
+
+class BroadcasterTest : public ::testing::Test {
+ protected:
+  BroadcasterTest() {
+    config_.run.env = "point-task";
+    config_.run.run_id = "broadcast-test";
+    config_.run.lcm_url = "memq://";
+    config::Resolve(support::PointTask().spec(), &config_);
+    listener_->Subscribe(".*", [this](const std::string& channel, std::span<const uint8_t> bytes) {
+      received_[channel].emplace_back(bytes.begin(), bytes.end());
+    });
+  }
+  // what the listener has on `stream`, once `count` messages are there (or 2 s have passed)
+  const std::vector<std::vector<uint8_t>>& Received(t::Stream stream, size_t count) {
+    const std::string channel = t::ChannelName(config_.run.run_id, stream);
+    for (int i = 0; i < 200 && received_[channel].size() < count; ++i) listener_->HandleTimeout(10);
+    return received_[channel];
+  }
+  template <typename Plain>
+  Plain DecodeOne(t::Stream stream) {
+    const auto& messages = Received(stream, 1);
+    EXPECT_EQ(messages.size(), 1u);
+    t::Expectations expect;
+    expect.run_id = config_.run.run_id;
+    auto decoded = t::Decode<Plain>(messages.at(0), expect);
+    EXPECT_TRUE(decoded.ok()) << decoded.error().message;
+    return std::move(decoded).value();
+  }
+
+  config::RunConfig config_;
+  support::MemqBus bus_;
+  std::unique_ptr<t::Transport> learner_side_ = bus_.NewEndpoint();
+  std::unique_ptr<t::Transport> listener_ = bus_.NewEndpoint();
+  std::map<std::string, std::vector<std::vector<uint8_t>>> received_;
+};
+
+TEST_F(BroadcasterTest, AWeightsVersionArrivesWholeNumberedAndStampedAndIsResent) {
+  const int64_t hash = config::ConfigHash(config_);
+  Broadcaster dut(config_, /*incarnation=*/77, hash, learner_side_.get());
+  WeightsVersion weights;
+  weights.net_names = {"worker_actor"};
+  weights.net_params = {std::vector<float>(40000)};  // several fragments
+  for (size_t i = 0; i < weights.net_params[0].size(); ++i) weights.net_params[0][i] = 0.5f * i;
+  EXPECT_EQ(dut.PublishWeights(weights, /*learner_steps=*/123), 1);
+  WeightsVersion numbered = weights;
+  numbered.version = 1;
+  const size_t fragments = t::SplitWeights(numbered, config_.run.run_id, 0).size();
+  ASSERT_GT(fragments, 1u);
+
+  t::WeightsReassembler reassembler(t::WeightsReassembler::Options{});
+  std::optional<WeightsVersion> whole;
+  t::Expectations expect;
+  expect.run_id = config_.run.run_id;
+  for (const auto& bytes : Received(t::Stream::kWeights, fragments)) {
+    auto fragment = t::Decode<WeightsFragment>(bytes, expect);
+    ASSERT_TRUE(fragment.ok()) << fragment.error().message;
+    if (auto version = reassembler.Add(fragment.value())) whole = std::move(version);
+  }
+  ASSERT_TRUE(whole.has_value());
+  EXPECT_EQ(whole->version, 1);
+  EXPECT_EQ(whole->learner_incarnation, 77);
+  EXPECT_EQ(whole->learner_steps, 123);
+  EXPECT_EQ(whole->config_hash, hash);
+  EXPECT_EQ(whole->net_params, weights.net_params);
+
+  dut.ResendWeights();
+  EXPECT_EQ(Received(t::Stream::kWeights, 2 * fragments).size(), 2 * fragments);
+  EXPECT_EQ(dut.PublishWeights(weights, 200), 2);
+  EXPECT_EQ(dut.version(), 2);
+}
+
+TEST_F(BroadcasterTest, ControlCarriesTheCommandAndEachActorsCredit) {
+  const int64_t hash = config::ConfigHash(config_);
+  ActorTable actors(config_, hash);
+  TransitionChunk chunk;
+  chunk.env_name = config_.run.env;
+  chunk.config_hash = hash;
+  const rl::TaskShape shape = config::TaskOf(config_).shape;
+  chunk.obs_dim = shape.obs_dim;
+  chunk.context_dim = shape.context_dim;
+  chunk.goal_dim = shape.goal_dim;
+  chunk.action_dim = shape.action_dim;
+  chunk.actor_id = 3;
+  chunk.actor_incarnation = 30;
+  chunk.actor_steps = 100;
+  chunk.Resize(10, 0);
+  std::string line;
+  ASSERT_EQ(actors.OnChunk(chunk, 0, &line), ChunkVerdict::kIngest);
+
+  Broadcaster dut(config_, 77, hash, learner_side_.get());
+  dut.PublishControl(ControlCommand::kPause, "final evaluation", 4000, actors);
+  const Control control = DecodeOne<Control>(t::Stream::kControl);
+  EXPECT_EQ(control.command, ControlCommand::kPause);
+  EXPECT_EQ(control.reason, "final evaluation");
+  EXPECT_EQ(control.learner_incarnation, 77);
+  EXPECT_EQ(control.learner_steps, 4000);
+  EXPECT_EQ(control.step_limit, config_.run.steps);
+  ASSERT_EQ(control.actor_ids, std::vector<int32_t>{3});
+  EXPECT_EQ(control.credit_steps, std::vector<int64_t>{110 + config_.learner.credit_steps});
+}
+
+TEST_F(BroadcasterTest, ConfigAndHeartbeatSayWhoTheLearnerIs) {
+  const int64_t hash = config::ConfigHash(config_);
+  Broadcaster dut(config_, 77, hash, learner_side_.get());
+  int64_t utime = 0;
+  const std::vector<uint8_t> journaled = dut.PublishConfig(&utime);
+  const ConfigMessage message = DecodeOne<ConfigMessage>(t::Stream::kConfig);
+  EXPECT_EQ(Received(t::Stream::kConfig, 1).at(0), journaled);  // the journal gets what was sent
+  EXPECT_EQ(message.utime, utime);
+  EXPECT_EQ(message.lcm_url, "memq://");
+  EXPECT_EQ(message.config_hash, hash);
+  EXPECT_EQ(config::ConfigHash(config::ParseRunConfig(message.config_toml, "CONFIG")), hash);
+
+  dut.PublishHeartbeat("running", config::TaskOf(config_).shape, 55);
+  const Heartbeat heartbeat = DecodeOne<Heartbeat>(t::Stream::kHeartbeat);
+  EXPECT_EQ(heartbeat.role, "learner");
+  EXPECT_EQ(heartbeat.state, "running");
+  EXPECT_EQ(heartbeat.incarnation, 77);
+  EXPECT_EQ(heartbeat.steps, 55);
+  EXPECT_EQ(heartbeat.weights_version, 0);
+  EXPECT_EQ(heartbeat.env_name, "point-task");
+}
+
+}  // namespace
+}  // namespace cher::learner
