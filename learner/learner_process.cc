@@ -1,26 +1,15 @@
 #include "learner/learner_process.h"
 
-#include <algorithm>
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
-#include <limits>
 #include <optional>
-#include <sstream>
 #include <thread>
 
-#include "common/rl/checkpoint_file.h"
 #include "common/transport/channels.h"
-#include "common/transport/codec.h"
-#include "common/transport/weights.h"
-#include "common/util/binary_io.h"
 #include "common/util/check.h"
-#include "common/util/checked_file.h"
 
 namespace cher::learner {
 
 namespace t = cher::transport;
-namespace fs = std::filesystem;
 
 std::atomic<bool> LearnerProcess::stop_requested_{false};
 
@@ -47,14 +36,15 @@ LearnerProcess::LearnerProcess(const config::RunConfig& config, const std::strin
       actors_(config_, config_hash_),
       broadcaster_(config_, incarnation_, config_hash_, transport_),
       recorder_(run_dir, config.task, config.eval.episodes),
+      checkpointing_(run_dir, config.learner.checkpoint_every_steps,
+                     config.learner.checkpoint_replay,
+                     [this](const std::string& line) { Log(line); }),
       journal_(run_dir + "/journal.lcm") {
-  fs::create_directories(run_dir + "/checkpoints");
-  next_checkpoint_at_ = config.learner.checkpoint_every_steps;
   if (journal_.cut_bytes() > 0) {
     Log("journal: cut a torn tail of " + std::to_string(journal_.cut_bytes()) + " bytes after " +
         std::to_string(journal_.events_found()) + " complete events");
   }
-  if (resume) Restore();
+  if (resume) checkpointing_.Restore(&core_, &recorder_);
   if (resume || journal_.events_found() > 0) {
     // a run this learner continues, from a checkpoint or (killed before its first) afresh
     SupersedeRowsAfterCheckpoint();
@@ -154,14 +144,7 @@ void LearnerProcess::HandleChunk(ReceivedChunk& received) {
       config_.learner.weights_every_updates) {
     PublishWeights();
   }
-  if (core_.metrics().steps >= next_checkpoint_at_) {
-    // advanced first, so the checkpoint holds the next one's step: a learner resumed from it
-    // does not checkpoint again at once
-    while (next_checkpoint_at_ <= core_.metrics().steps) {
-      next_checkpoint_at_ += config_.learner.checkpoint_every_steps;
-    }
-    Checkpoint();
-  }
+  if (checkpointing_.DueAt(core_.metrics().steps)) checkpointing_.Write(core_, recorder_);
 }
 
 IngestRecord LearnerProcess::NextIngestRecord() {
@@ -291,61 +274,6 @@ void LearnerProcess::WriteTransport() {
   recorder_.WriteTransport(ActorTable::Columns(), actors_.Rows(inbox_->counters()));
 }
 
-void LearnerProcess::Checkpoint() {
-  std::ostringstream core;
-  core_.Save(core, config_.learner.checkpoint_replay);
-  std::ostringstream process;
-  BinaryWriter writer(&process);
-  writer.WriteTag("learner-process");
-  recorder_.SaveTotals(writer);
-  writer.Write(next_checkpoint_at_);
-  recorder_.SaveOpenEpisodes(writer);
-  writer.WriteTag("end");
-  writer.Check();
-  const std::string bytes = rl::EncodeCheckpoint(core.str(), process.str());
-  WriteCheckpointKeepingPrevious(CheckpointPaths(run_dir_), bytes);
-  Log("checkpoint at step " + std::to_string(core_.metrics().steps) + " (" +
-      Cell(static_cast<double>(bytes.size()) / (1 << 20)) + " MiB)");
-}
-
-void LearnerProcess::Restore() {
-  const CheckpointPaths paths(run_dir_);
-  std::string refusals;
-  for (const std::string& path : {paths.latest, paths.previous}) {
-    if (!fs::exists(path)) continue;
-    std::optional<rl::CheckpointFile> file;
-    try {
-      file = rl::CheckpointFile::Read(path);
-    } catch (const Error& e) {
-      // kept for a look, out of the way of the next checkpoint's rotation
-      const std::string aside = path + ".damaged";
-      std::error_code ignored;
-      fs::rename(path, aside, ignored);
-      Log(std::string("checkpoint refused: ") + e.what() + "; moved to " + aside);
-      refusals += std::string("\n  ") + e.what();
-      continue;
-    }
-    if (path != paths.latest) Log("resuming from the previous checkpoint, " + path);
-    ViewStream in(file->core());
-    core_.Load(in);
-    // a checkpoint written before sections holds the process part right after the core's
-    ViewStream process_part(file->process());
-    RestoreProcessPart(file->checked() ? process_part : in);
-    return;
-  }
-  CHER_THROW_UNLESS(false, "--resume: no usable checkpoint in ", run_dir_, "/checkpoints",
-                    refusals.empty() ? " (none written)" : refusals);
-}
-
-void LearnerProcess::RestoreProcessPart(std::istream& in) {
-  BinaryReader reader(&in);
-  reader.ExpectTag("learner-process");
-  recorder_.LoadTotals(reader);
-  next_checkpoint_at_ = reader.Read<int64_t>();
-  recorder_.LoadOpenEpisodes(reader);
-  reader.ExpectTag("end");
-}
-
 void LearnerProcess::SupersedeRowsAfterCheckpoint() {
   // what the killed incarnation wrote after its last checkpoint is not part of the run this
   // one continues: moved aside, so no step is counted twice and no file's steps go back
@@ -361,7 +289,7 @@ void LearnerProcess::FinishRun(const std::string& why) {
   if (done_) return;
   done_ = true;
   Log("finishing: " + why);
-  Checkpoint();
+  checkpointing_.Write(core_, recorder_);
   WriteProgress();
   WriteTransport();
   recorder_.Flush();

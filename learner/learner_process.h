@@ -14,6 +14,7 @@
 #include "common/transport/transport.h"
 #include "learner/actor_table.h"
 #include "learner/broadcaster.h"
+#include "learner/checkpointing.h"
 #include "learner/inbox.h"
 #include "learner/recorder.h"
 #include "learner/run_files.h"
@@ -24,9 +25,9 @@ namespace cher::learner {
 class LearnerProcess {
  public:
   /// Opens the run files in `run_dir` and talks on `transport` (its receiving side handled by
-  /// the inbox's thread from Run on); with `resume`, restores checkpoints/latest.ckpt (or, when
-  /// it fails its checksums, previous.ckpt) and moves the rows written after it to the
-  /// *.superseded.csv files. @pre `transport` outlives the learner.
+  /// the inbox's thread from Run on); with `resume`, restores the newest good checkpoint
+  /// (Checkpointing::Restore) and moves the rows written after it to the *.superseded.csv files.
+  /// @pre `transport` outlives the learner.
   /// @throws cher::Error when the run directory is unusable or no checkpoint is good.
   LearnerProcess(const config::RunConfig& config, const std::string& run_dir, bool resume,
                  transport::Transport* transport);
@@ -55,9 +56,6 @@ class LearnerProcess {
   void PublishConfig();
   void WriteProgress();
   void WriteTransport();
-  void Checkpoint();
-  void Restore();
-  void RestoreProcessPart(std::istream& in);
   void SupersedeRowsAfterCheckpoint();
   void FinishRun(const std::string& why);
   void Log(const std::string& line) const;
@@ -72,11 +70,11 @@ class LearnerProcess {
   ActorTable actors_;
   Broadcaster broadcaster_;
   Recorder recorder_;
+  Checkpointing checkpointing_;
   Journal journal_;
 
   int64_t updates_at_last_weights_ = 0;
   int64_t ingest_record_index_ = 0;
-  int64_t next_checkpoint_at_ = 0;
   bool config_journaled_ = false;
   bool done_ = false;
   bool finishing_ = false;

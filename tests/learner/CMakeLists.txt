@@ -10,3 +10,5 @@ cher_add_test(learner_in_process_test SOURCES in_process_run_test.cc
   LIBS cher::learner_core_process cher::actor_process cher::support cher::envs TIMEOUT 120)
 cher_add_test(learner_broadcaster_test SOURCES broadcaster_test.cc
   LIBS cher::learner_core_process cher::support)
+cher_add_test(learner_checkpointing_test SOURCES checkpointing_test.cc ../common/rl/test_chunks.cc
+  LIBS cher::learner_core_process cher::support)
