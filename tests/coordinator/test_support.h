@@ -16,26 +16,11 @@
 #include "common/envs/env.h"
 #include "common/util/rng.h"
 #include "support/point_task.h"
+#include "tests/common/util/temp_dir.h"
 
 namespace cher::coordinator::testing {
 
-/// A fresh directory under /tmp, removed at the end of the test.
-class TempDir {
- public:
-  TempDir() {
-    char pattern[] = "/tmp/cher-coord-test-XXXXXX";
-    path_ = ::mkdtemp(pattern);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  const std::filesystem::path& path() const { return path_; }
-  std::string str() const { return path_.string(); }
-
- private:
-  std::filesystem::path path_;
-};
+using cher::testing::TempDir;
 
 /// The environments are built on other branches; the analytic point task stands in for the
 /// facts of "point-maze" (and any name asked for), so resolution runs for real.

@@ -2,8 +2,6 @@
 // process, a damaged one refused for the one before it, and none at all.
 #include "learner/checkpointing.h"
 
-#include <unistd.h>
-
 #include <filesystem>
 #include <fstream>
 
@@ -12,6 +10,7 @@
 #include "common/rl/params_hash.h"
 #include "support/point_task.h"
 #include "tests/common/rl/test_chunks.h"
+#include "tests/common/util/temp_dir.h"
 
 namespace cher::learner {
 namespace {
@@ -20,14 +19,6 @@ namespace fs = std::filesystem;
 
 class CheckpointingTest : public ::testing::Test {
  protected:
-  CheckpointingTest() {
-    char pattern[] = "/tmp/cher-checkpointing-test-XXXXXX";
-    dir_ = ::mkdtemp(pattern);
-  }
-  ~CheckpointingTest() override {
-    std::error_code ignored;
-    fs::remove_all(dir_, ignored);
-  }
   Checkpointing Make() {
     return Checkpointing(dir_.string(), 1000, /*with_replay=*/true,
                          [this](const std::string& line) { log_ += line + "\n"; });
@@ -43,7 +34,8 @@ class CheckpointingTest : public ::testing::Test {
 
   const envs::EnvSpec task_ = support::PointTask().spec();
   const rl::RlConfig config_ = rl::testing::SmallConfig(rl::Algo::kCher);
-  fs::path dir_;
+  testing::TempDir temp_;
+  const fs::path& dir_ = temp_.path();
   std::string log_;
 };
 

@@ -2,8 +2,6 @@
 // episodes and counters, without a process or LCM.
 #include "learner/recorder.h"
 
-#include <unistd.h>
-
 #include <cmath>
 #include <filesystem>
 #include <sstream>
@@ -12,6 +10,7 @@
 
 #include "common/util/csv.h"
 #include "support/point_task.h"
+#include "tests/common/util/temp_dir.h"
 
 namespace cher::learner {
 namespace {
@@ -20,19 +19,12 @@ namespace fs = std::filesystem;
 
 class RecorderTest : public ::testing::Test {
  protected:
-  RecorderTest() {
-    char pattern[] = "/tmp/cher-recorder-test-XXXXXX";
-    dir_ = ::mkdtemp(pattern);
-  }
-  ~RecorderTest() override {
-    std::error_code ignored;
-    fs::remove_all(dir_, ignored);
-  }
-  std::string File(const char* name) const { return (dir_ / name).string(); }
+  std::string File(const char* name) const { return (temp_.path() / name).string(); }
 
   // the point task: success (its only info value) and three evaluation targets
   const envs::EnvSpec task_ = support::PointTask().spec();
-  fs::path dir_;
+  testing::TempDir temp_;
+  const fs::path& dir_ = temp_.path();
 };
 
 // `rewards.size()` steps of one actor, the episode ending (truncated) after the steps in `ends`
