@@ -38,6 +38,7 @@ enable_testing()
 
 # Components, in dependency order; each has its tests under tests/ mirroring the source tree.
 cher_component(common/util)
+cher_component(common/messages)
 cher_component(lcmtypes)
 cher_component(common/nn)
 cher_component(common/transport)

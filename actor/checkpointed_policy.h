@@ -7,7 +7,7 @@
 #include <string>
 
 #include "common/config/run_config.h"
-#include "common/transport/messages.h"
+#include "common/messages/messages.h"
 
 namespace cher::actor {
 

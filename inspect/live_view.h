@@ -11,7 +11,7 @@
 #include <span>
 #include <string>
 
-#include "common/transport/messages.h"
+#include "common/messages/messages.h"
 #include "common/transport/validation.h"
 
 namespace cher::inspect {

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "common/config/run_config.h"
-#include "common/transport/messages.h"
+#include "common/messages/messages.h"
 #include "learner/inbox.h"
 
 namespace cher::learner {

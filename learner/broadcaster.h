@@ -9,9 +9,9 @@
 #include <vector>
 
 #include "common/config/run_config.h"
+#include "common/messages/messages.h"
 #include "common/transport/channels.h"
 #include "common/transport/codec.h"
-#include "common/transport/messages.h"
 #include "common/transport/transport.h"
 #include "learner/actor_table.h"
 

@@ -15,7 +15,7 @@
 #include <variant>
 #include <vector>
 
-#include "common/transport/messages.h"
+#include "common/messages/messages.h"
 #include "common/transport/transport.h"
 #include "common/transport/validation.h"
 

@@ -14,8 +14,8 @@
 #include <vector>
 
 #include "common/envs/env.h"
+#include "common/messages/messages.h"
 #include "common/rl/learner_core.h"
-#include "common/transport/messages.h"
 #include "common/util/binary_io.h"
 #include "learner/inbox.h"
 #include "learner/run_files.h"

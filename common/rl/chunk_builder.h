@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "common/transport/messages.h"
+#include "common/messages/messages.h"
 
 namespace cher::rl {
 

@@ -9,11 +9,11 @@
 #include <string>
 #include <vector>
 
+#include "common/messages/messages.h"
 #include "common/rl/config.h"
 #include "common/rl/hiro.h"
 #include "common/rl/replay.h"
 #include "common/rl/td3.h"
-#include "common/transport/messages.h"
 
 namespace cher::rl {
 

@@ -8,10 +8,10 @@
 #include <optional>
 #include <vector>
 
+#include "common/messages/messages.h"
 #include "common/nn/mlp.h"
 #include "common/rl/config.h"
 #include "common/rl/learner_core.h"
-#include "common/transport/messages.h"
 #include "common/util/rng.h"
 
 namespace cher::rl {

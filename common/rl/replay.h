@@ -8,9 +8,9 @@
 #include <string>
 #include <vector>
 
+#include "common/messages/messages.h"
 #include "common/nn/mlp.h"
 #include "common/rl/goals.h"
-#include "common/transport/messages.h"
 #include "common/util/binary_io.h"
 #include "common/util/rng.h"
 

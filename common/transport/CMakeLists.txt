@@ -1,6 +1,3 @@
-# Plain message structs (no LCM), shared with common/rl.
-cher_add_library(messages SOURCES messages.cc)
-
 # LCM codecs, safe decoding, weights fragmentation, the transport seam over real LCM, and the
 # eventlog reader with the journal's seals.
 cher_add_library(transport

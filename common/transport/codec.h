@@ -17,7 +17,7 @@
 #include "cher/lcmt_metrics.hpp"
 #include "cher/lcmt_transition_chunk.hpp"
 #include "cher/lcmt_weights_fragment.hpp"
-#include "common/transport/messages.h"
+#include "common/messages/messages.h"
 #include "common/transport/validation.h"
 
 namespace cher::transport {

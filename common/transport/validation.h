@@ -19,7 +19,7 @@
 #include <variant>
 #include <vector>
 
-#include "common/transport/messages.h"
+#include "common/messages/messages.h"
 
 namespace cher::transport {
 

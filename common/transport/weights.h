@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "common/transport/messages.h"
+#include "common/messages/messages.h"
 #include "common/transport/transport.h"
 #include "common/transport/validation.h"
 

@@ -6,8 +6,8 @@
 #include <vector>
 
 #include "common/envs/env.h"
+#include "common/messages/messages.h"
 #include "common/rl/learner_core.h"
-#include "common/transport/messages.h"
 
 namespace cher::rl::testing {
 

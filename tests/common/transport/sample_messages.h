@@ -4,7 +4,7 @@
 
 #include <string>
 
-#include "common/transport/messages.h"
+#include "common/messages/messages.h"
 #include "common/transport/validation.h"
 #include "common/util/rng.h"
 

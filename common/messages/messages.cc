@@ -1,4 +1,4 @@
-#include "common/transport/messages.h"
+#include "common/messages/messages.h"
 
 namespace cher {
 
