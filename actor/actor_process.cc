@@ -247,7 +247,6 @@ void ActorProcess::PublishEpisode(int64_t episode_index, int32_t length, double 
 
 int ActorProcess::RunTraining() {
   rl::TrainingRollout rollout(env_.get(), &policy_, builder_.get());
-  rollout.Start(rng_);
   for (;;) {
     Poll(0);
     if (auto code = CheckLearner()) {
@@ -274,6 +273,7 @@ int ActorProcess::RunTraining() {
         rollout.Step(random ? rl::ActMode::kRandom : rl::ActMode::kNoisy, rng_);
     if (step.chunk_full) PublishChunk();
     if (!step.episode_ended) continue;
+    // the environment still shows the episode's last step: the summary reads its info
     if (step.episode.truncated && step.truncation_reason != "horizon") {
       Log("episode " + std::to_string(step.episode_index) +
           " truncated: " + step.truncation_reason);

@@ -41,7 +41,6 @@ DriverResult InProcessDriver::Run(const std::function<void(const EvalPoint&)>& o
   };
 
   rl::TrainingRollout rollout(train_env_, &policy, &builder);
-  rollout.Start(rng_);
   for (int64_t step = 0; step < config_.total_steps; ++step) {
     const rl::ActMode mode =
         step < config_.exploration.random_steps ? rl::ActMode::kRandom : rl::ActMode::kNoisy;

@@ -91,14 +91,14 @@ TrainingRollout::TrainingRollout(envs::Environment* env, ActingPolicy* policy,
       action_f_(env->spec().action_dim()),
       action_d_(env->spec().action_dim()) {}
 
-void TrainingRollout::Start(Rng& rng) {
-  env_->Reset(rng.NextU64(), &obs_);
-  policy_->BeginEpisode();
-  episode_step_ = 0;
-  episode_return_ = 0.0;
-}
-
 TrainingStep TrainingRollout::Step(ActMode mode, Rng& rng) {
+  if (needs_reset_) {
+    env_->Reset(rng.NextU64(), &obs_);
+    policy_->BeginEpisode();
+    episode_step_ = 0;
+    episode_return_ = 0.0;
+    needs_reset_ = false;
+  }
   ToFloat(obs_.worker, &obs_f_);
   ToFloat(obs_.context, &ctx_f_);
   const bool period_start =
@@ -141,7 +141,7 @@ TrainingStep TrainingRollout::Step(ActMode mode, Rng& rng) {
   step.episode.truncated = out.truncated;
   if (out.truncated) step.truncation_reason = out.truncation_reason;
   ++episodes_;
-  Start(rng);
+  needs_reset_ = true;
   return step;
 }
 

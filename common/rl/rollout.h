@@ -83,18 +83,19 @@ struct TrainingStep {
 };
 
 /// The training loop, one step at a time: act (random or with exploration noise), step the
-/// environment, record the transition into the chunk builder, and reset when the episode ends.
-/// The caller decides the mode and what to do with full chunks and ended episodes. `rng` gives,
-/// in order, each episode's reset seed and the policy's draws while acting.
+/// environment, record the transition into the chunk builder; an episode that ended is reset at
+/// the next step, so that when Step returns the environment still shows the step it made (its
+/// info() is the episode's end). The caller decides the mode and what to do with full chunks and
+/// ended episodes. `rng` gives, in order, each episode's reset seed and the policy's draws while
+/// acting.
 class TrainingRollout {
  public:
   /// All three must outlive the rollout; the policy acts with whatever weights are set on it.
   TrainingRollout(envs::Environment* env, ActingPolicy* policy, ChunkBuilder* builder);
 
-  /// Resets the environment for the first episode, its seed drawn from `rng`.
-  void Start(Rng& rng);
-
-  /// One environment step. Allocates nothing, except a truncation reason's text.
+  /// One environment step, after resetting the environment (seed drawn from `rng`) when no
+  /// episode is under way: at the first step and after each episode's end. Allocates nothing,
+  /// except a truncation reason's text.
   TrainingStep Step(ActMode mode, Rng& rng);
 
   int64_t episodes() const { return episodes_; }  ///< episodes ended so far
@@ -106,6 +107,7 @@ class TrainingRollout {
   envs::Observation obs_, next_;
   std::vector<float> obs_f_, ctx_f_, next_f_, next_ctx_f_, action_f_;
   std::vector<double> action_d_;
+  bool needs_reset_ = true;
   int64_t episodes_ = 0;
   int32_t episode_step_ = 0;
   double episode_return_ = 0.0;

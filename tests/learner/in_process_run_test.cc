@@ -3,6 +3,7 @@
 // simulations, real messages, and the run directory they write. No process is started.
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <map>
 #include <thread>
@@ -12,6 +13,8 @@
 #include "actor/actor_process.h"
 #include "common/config/run_config.h"
 #include "common/envs/registry.h"
+#include "common/transport/channels.h"
+#include "common/transport/codec.h"
 #include "common/util/csv.h"
 #include "learner/learner_process.h"
 #include "support/memq_bus.h"
@@ -81,6 +84,21 @@ struct ActorThread {
 };
 
 TEST_F(InProcessRunTest, TwoActorsFeedTheLearnerAndActOnItsNewerWeightsUntilItStopsThem) {
+  // the actors' episode summaries, as any observer hears them
+  auto listener = bus_.NewEndpoint();
+  std::map<int32_t, std::vector<double>> summary_distance;  // by actor, in order
+  listener->Subscribe(transport::ChannelName(config_.run.run_id, transport::Stream::kEpisodes),
+                      [&](const std::string&, std::span<const uint8_t> bytes) {
+                        auto summary = transport::Decode<EpisodeSummary>(bytes, {});
+                        ASSERT_TRUE(summary.ok()) << summary.error().message;
+                        const EpisodeSummary& e = summary.value();
+                        if (e.is_eval) return;
+                        const auto at =
+                            std::find(e.info_names.begin(), e.info_names.end(), "distance");
+                        ASSERT_NE(at, e.info_names.end());
+                        summary_distance[e.actor_id].push_back(e.info[at - e.info_names.begin()]);
+                      },
+                      {/*queue_capacity=*/0});
   auto transport = bus_.NewEndpoint();
   LearnerProcess learner(config_, run_dir_.string(), /*resume=*/false, transport.get());
   int learner_code = -1;
@@ -109,8 +127,24 @@ TEST_F(InProcessRunTest, TwoActorsFeedTheLearnerAndActOnItsNewerWeightsUntilItSt
   const CsvTable progress = CsvTable::Read((run_dir_ / "progress.csv").string());
   EXPECT_GE(progress.Last("steps").value_or(0), config_.run.steps);
   EXPECT_GT(progress.Last("updates_worker").value_or(0), 0);
-  EXPECT_FALSE(CsvTable::Read((run_dir_ / "episodes.csv").string()).empty());
   EXPECT_GT(bus_.delivered(), 0);
+
+  // each training episode's summary reports its last step (the learner's episodes.csv row of the
+  // same episode, from the chunk), not the next episode's reset
+  while (listener->HandleTimeout(0)) {
+  }
+  const CsvTable episodes = CsvTable::Read((run_dir_ / "episodes.csv").string());
+  ASSERT_FALSE(episodes.empty());
+  const std::vector<double> actor = episodes.Numbers("actor");
+  const std::vector<double> distance = episodes.Numbers("distance");
+  std::map<int32_t, size_t> seen;
+  for (size_t i = 0; i < episodes.rows().size(); ++i) {
+    const auto id = static_cast<int32_t>(actor[i]);
+    const std::vector<double>& summaries = summary_distance[id];
+    const size_t k = seen[id]++;
+    ASSERT_LT(k, summaries.size()) << "actor " << id;
+    EXPECT_NEAR(summaries[k], distance[i], 1e-5 * (1 + distance[i])) << "actor " << id << " #" << k;
+  }
 }
 
 TEST_F(InProcessRunTest, ARestartedActorIsANewIncarnationTheLearnerCreditsAfresh) {

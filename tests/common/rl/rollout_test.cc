@@ -9,6 +9,28 @@
 namespace cher::rl {
 namespace {
 
+// The point task, counting its resets.
+class CountingPointTask final : public envs::Environment {
+ public:
+  const envs::EnvSpec& spec() const override { return task_.spec(); }
+  void Reset(uint64_t seed, envs::Observation* obs) override {
+    ++resets;
+    task_.Reset(seed, obs);
+  }
+  envs::StepOutcome Step(std::span<const double> action, envs::Observation* obs) override {
+    return task_.Step(action, obs);
+  }
+  std::span<const double> info() const override { return task_.info(); }
+  void SetEvalTarget(int index) override { task_.SetEvalTarget(index); }
+  int64_t clipped_actions() const override { return task_.clipped_actions(); }
+  int64_t simulator_faults() const override { return task_.simulator_faults(); }
+
+  int resets = 0;
+
+ private:
+  support::PointTask task_;
+};
+
 RlConfig CherConfig() {
   RlConfig config;
   config.algo = Algo::kCher;
@@ -17,7 +39,7 @@ RlConfig CherConfig() {
 
 // A point task, CHER's acting policy at its initial weights, and chunks of 20 steps.
 struct Fixture {
-  support::PointTask env;
+  CountingPointTask env;
   RlConfig config = CherConfig();
   TaskSpec task = TaskFromSpec(env.spec(), Algo::kCher);
   ActingPolicy policy{config, task, ExplorationConfig{}};
@@ -40,10 +62,12 @@ TEST(TrainingRolloutTest, ChunksAndEpisodesComeOutWhereTheirSizesSay) {
   Fixture f;
   TrainingRollout dut(&f.env, &f.policy, &f.builder);
   Rng rng(3);
-  dut.Start(rng);
   int chunks = 0, ended = 0;
   for (int step = 1; step <= 120; ++step) {
     const TrainingStep s = dut.Step(ActMode::kRandom, rng);
+    // reset at the first step and at the step after each episode's end, never right at the end:
+    // the environment still shows the step that ended the episode
+    EXPECT_EQ(f.env.resets, 1 + (step - 1) / 50) << step;
     // 20 steps a chunk, 50 a point-task episode (truncated at its horizon)
     EXPECT_EQ(s.chunk_full, step % 20 == 0) << step;
     EXPECT_EQ(s.episode_ended, step % 50 == 0) << step;
@@ -72,8 +96,6 @@ TEST(TrainingRolloutTest, TheSameSeedActsTheSameSteps) {
   Fixture a, b;
   TrainingRollout first(&a.env, &a.policy, &a.builder), second(&b.env, &b.policy, &b.builder);
   Rng rng_a(9), rng_b(9);
-  first.Start(rng_a);
-  second.Start(rng_b);
   for (int step = 0; step < 20; ++step) {
     first.Step(ActMode::kNoisy, rng_a);
     second.Step(ActMode::kNoisy, rng_b);
