@@ -206,7 +206,10 @@ TEST(InspectTest, LoggedRunIsSummarisedWatchedAndReplayed) {
       << header;
   int64_t rows = 0;
   for (std::string line; std::getline(csv_lines, line);) {
-    EXPECT_NE(line.find("," + std::to_string(rows) + ","), std::string::npos) << line;
+    std::string index = ",";  // appended, not `"," + to_string(…)`: GCC 12's false -Wrestrict
+    index += std::to_string(rows);
+    index += ",";
+    EXPECT_NE(line.find(index), std::string::npos) << line;
     ++rows;
   }
   EXPECT_EQ(rows, journal_chunks + 1);
