@@ -4,38 +4,16 @@
 
 #include <gtest/gtest.h>
 
-#include "support/point_task.h"
+#include "tests/learner/test_chunk.h"
 
 namespace cher::learner {
 namespace {
 
-config::RunConfig PointTaskConfig() {
-  config::RunConfig config;
-  config.run.env = "point-task";
-  config::Resolve(support::PointTask().spec(), &config);
-  return config;
-}
-
 class ActorTableTest : public ::testing::Test {
  protected:
-  // a chunk of 10 steps from `actor`, its actor step counter at `actor_steps`
   TransitionChunk Chunk(int32_t actor, int64_t incarnation, int64_t seq,
                         int64_t actor_steps = 0) const {
-    const rl::TaskShape shape = config::TaskOf(config_).shape;
-    TransitionChunk chunk;
-    chunk.env_name = config_.run.env;
-    chunk.config_hash = hash_;
-    chunk.obs_dim = shape.obs_dim;
-    chunk.context_dim = shape.context_dim;
-    chunk.goal_dim = shape.goal_dim;
-    chunk.action_dim = shape.action_dim;
-    chunk.actor_id = actor;
-    chunk.actor_incarnation = incarnation;
-    chunk.seq = seq;
-    chunk.actor_steps = actor_steps;
-    chunk.weights_version = 1;
-    chunk.Resize(10, 0);
-    return chunk;
+    return testing::ChunkFor(config_, actor, incarnation, seq, actor_steps);
   }
   ChunkVerdict Offer(const TransitionChunk& chunk) {
     line_.clear();
@@ -54,7 +32,7 @@ class ActorTableTest : public ::testing::Test {
     return {};
   }
 
-  const config::RunConfig config_ = PointTaskConfig();
+  const config::RunConfig config_ = testing::PointTaskConfig();
   const int64_t hash_ = config::ConfigHash(config_);
   ActorTable dut_{config_, hash_};
   std::string line_;

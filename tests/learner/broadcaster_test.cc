@@ -8,7 +8,7 @@
 
 #include "common/transport/weights.h"
 #include "support/memq_bus.h"
-#include "support/point_task.h"
+#include "tests/learner/test_chunk.h"
 
 namespace cher::learner {
 namespace {
@@ -18,10 +18,6 @@ namespace t = cher::transport;
 class BroadcasterTest : public ::testing::Test {
  protected:
   BroadcasterTest() {
-    config_.run.env = "point-task";
-    config_.run.run_id = "broadcast-test";
-    config_.run.lcm_url = "memq://";
-    config::Resolve(support::PointTask().spec(), &config_);
     listener_->Subscribe(".*", [this](const std::string& channel, std::span<const uint8_t> bytes) {
       received_[channel].emplace_back(bytes.begin(), bytes.end());
     });
@@ -43,7 +39,7 @@ class BroadcasterTest : public ::testing::Test {
     return std::move(decoded).value();
   }
 
-  config::RunConfig config_;
+  const config::RunConfig config_ = testing::PointTaskConfig();
   support::MemqBus bus_;
   std::unique_ptr<t::Transport> learner_side_ = bus_.NewEndpoint();
   std::unique_ptr<t::Transport> listener_ = bus_.NewEndpoint();
@@ -88,20 +84,9 @@ TEST_F(BroadcasterTest, AWeightsVersionArrivesWholeNumberedAndStampedAndIsResent
 TEST_F(BroadcasterTest, ControlCarriesTheCommandAndEachActorsCredit) {
   const int64_t hash = config::ConfigHash(config_);
   ActorTable actors(config_, hash);
-  TransitionChunk chunk;
-  chunk.env_name = config_.run.env;
-  chunk.config_hash = hash;
-  const rl::TaskShape shape = config::TaskOf(config_).shape;
-  chunk.obs_dim = shape.obs_dim;
-  chunk.context_dim = shape.context_dim;
-  chunk.goal_dim = shape.goal_dim;
-  chunk.action_dim = shape.action_dim;
-  chunk.actor_id = 3;
-  chunk.actor_incarnation = 30;
-  chunk.actor_steps = 100;
-  chunk.Resize(10, 0);
   std::string line;
-  ASSERT_EQ(actors.OnChunk(chunk, 0, &line), ChunkVerdict::kIngest);
+  ASSERT_EQ(actors.OnChunk(testing::ChunkFor(config_, 3, 30, 0, /*actor_steps=*/100), 0, &line),
+            ChunkVerdict::kIngest);
 
   Broadcaster dut(config_, 77, hash, learner_side_.get());
   dut.PublishControl(ControlCommand::kPause, "final evaluation", 4000, actors);
