@@ -8,36 +8,6 @@ namespace cher::learner {
 
 namespace t = cher::transport;
 
-namespace {
-
-// Validate the raw bytes (fingerprint, lengths, run, limits), decode, convert, then check the
-// decoded message; returns the message or the error with whoever it names.
-template <typename Plain, typename Lcm = t::LcmType<Plain>>
-std::variant<Plain, t::DecodeError> SafeDecode(std::span<const uint8_t> bytes,
-                                               const t::Expectations& header,
-                                               const t::Expectations& full, bool* attributable) {
-  *attributable = false;
-  if (auto error = t::ValidateWire<Plain>(bytes, header)) return *error;
-  Lcm msg;
-  if (msg.decode(bytes.data(), 0, static_cast<int>(bytes.size())) < 0) {
-    return t::DecodeError{t::RejectReason::kTruncated, "generated decoder refused the bytes"};
-  }
-  Plain plain = t::FromLcm(msg);
-  *attributable = true;
-  if (auto error = t::CheckMessage(plain, full)) return *error;
-  return plain;
-}
-
-// The chunk in bytes that SafeDecode already decoded once (so they decode).
-template <typename Lcm>
-TransitionChunk DecodedAgain(std::span<const uint8_t> bytes) {
-  Lcm msg;
-  msg.decode(bytes.data(), 0, static_cast<int>(bytes.size()));
-  return t::FromLcm(msg);
-}
-
-}  // namespace
-
 Inbox::Inbox(t::Transport* transport, const std::string& run_id, const t::ExpectedDims& dims,
              int capacity)
     : transport_(transport), run_id_(run_id), capacity_(static_cast<size_t>(capacity)) {
@@ -51,10 +21,13 @@ Inbox::Inbox(t::Transport* transport, const std::string& run_id, const t::Expect
       [this](const std::string&, std::span<const uint8_t> bytes) { OnChunk(bytes); }, unlimited);
   transport_->Subscribe(
       t::ChannelName(run_id, t::Stream::kEpisodes),
-      [this](const std::string&, std::span<const uint8_t> bytes) { OnEpisode(bytes); }, unlimited);
+      [this](const std::string&, std::span<const uint8_t> bytes) {
+        OnMessage<EpisodeSummary>(bytes);
+      },
+      unlimited);
   transport_->Subscribe(
       t::ChannelName(run_id, t::Stream::kHeartbeat),
-      [this](const std::string&, std::span<const uint8_t> bytes) { OnHeartbeat(bytes); },
+      [this](const std::string&, std::span<const uint8_t> bytes) { OnMessage<Heartbeat>(bytes); },
       unlimited);
 }
 
@@ -104,48 +77,32 @@ void Inbox::Push(Inbound item) {
 }
 
 void Inbox::OnChunk(std::span<const uint8_t> bytes) {
-  bool attributable = false;
-  const bool frames = t::IsImageChunk(bytes);
-  auto result =
-      frames ? SafeDecode<TransitionChunk, cher::lcmt_image_transition_chunk>(
-                   bytes, header_expect_, full_expect_, &attributable)
-             : SafeDecode<TransitionChunk>(bytes, header_expect_, full_expect_, &attributable);
-  if (auto* error = std::get_if<t::DecodeError>(&result)) {
-    std::optional<ActorKey> who;
-    if (attributable) {
-      // the header decoded: blame the actor it names
-      const TransitionChunk chunk = frames ? DecodedAgain<cher::lcmt_image_transition_chunk>(bytes)
-                                           : DecodedAgain<cher::lcmt_transition_chunk>(bytes);
-      who = ActorKey{chunk.actor_id, chunk.actor_incarnation};
-    }
-    Reject(*error, who);
+  // the raw walk (fingerprint, lengths, run, limits) first: until it passes nobody is named
+  t::Decoded<TransitionChunk> decoded = t::DecodeUnchecked<TransitionChunk>(bytes, header_expect_);
+  if (!decoded.ok()) {
+    Reject(decoded.error(), std::nullopt);
+    return;
+  }
+  // the chunk decoded: a failed check blames the actor it names
+  if (auto error = t::CheckMessage(decoded.value(), full_expect_)) {
+    Reject(*error, ActorKey{decoded.value().actor_id, decoded.value().actor_incarnation});
     return;
   }
   ReceivedChunk received;
-  received.chunk = std::move(std::get<TransitionChunk>(result));
+  received.chunk = std::move(decoded).value();
   received.bytes.assign(bytes.begin(), bytes.end());
   received.received_utime = NowUtime();
   Push(std::move(received));
 }
 
-void Inbox::OnEpisode(std::span<const uint8_t> bytes) {
-  bool attributable = false;
-  auto result = SafeDecode<EpisodeSummary>(bytes, header_expect_, full_expect_, &attributable);
-  if (auto* error = std::get_if<t::DecodeError>(&result)) {
-    Reject(*error, std::nullopt);
+template <typename Message>
+void Inbox::OnMessage(std::span<const uint8_t> bytes) {
+  t::Decoded<Message> decoded = t::Decode<Message>(bytes, full_expect_);
+  if (!decoded.ok()) {
+    Reject(decoded.error(), std::nullopt);  // episodes and heartbeats blame nobody
     return;
   }
-  Push(std::move(std::get<EpisodeSummary>(result)));
-}
-
-void Inbox::OnHeartbeat(std::span<const uint8_t> bytes) {
-  bool attributable = false;
-  auto result = SafeDecode<Heartbeat>(bytes, header_expect_, full_expect_, &attributable);
-  if (auto* error = std::get_if<t::DecodeError>(&result)) {
-    Reject(*error, std::nullopt);
-    return;
-  }
-  Push(std::move(std::get<Heartbeat>(result)));
+  Push(std::move(decoded).value());
 }
 
 std::optional<Inbound> Inbox::Pop(int wait_ms) {

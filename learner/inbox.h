@@ -77,8 +77,9 @@ class Inbox {
  private:
   void Run();
   void OnChunk(std::span<const uint8_t> bytes);
-  void OnEpisode(std::span<const uint8_t> bytes);
-  void OnHeartbeat(std::span<const uint8_t> bytes);
+  /// Decodes and queues an episode summary or a heartbeat.
+  template <typename Message>
+  void OnMessage(std::span<const uint8_t> bytes);
   void Push(Inbound item);
   void Reject(const transport::DecodeError& error, std::optional<ActorKey> who);
 

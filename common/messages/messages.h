@@ -1,8 +1,9 @@
 #pragma once
 /// @file
-/// Plain message structs shared by actor, learner and learning core. They mirror the LCM types in
-/// lcmtypes/ field for field but know nothing of LCM: common/transport converts between the two,
-/// and common/rl consumes these without linking LCM.
+/// Plain message structs shared by actor, learner and learning core. They hold the fields of the
+/// LCM types in lcmtypes/ but know nothing of LCM: message_fields.h describes which field of
+/// which type each member is, common/transport encodes and decodes them from that description,
+/// and common/rl consumes them without linking LCM. A 2-D LCM array is one flat row-major vector.
 
 #include <cstdint>
 #include <string>

@@ -1,12 +1,12 @@
 #pragma once
 /// @file
-/// Safe checking of received LCM bytes and of decoded messages. The generated `decode` resizes
-/// arrays to lengths read from the wire before checking them, so hostile or damaged bytes are
-/// walked here first: the fingerprint, then every length and dimension field against the bytes
-/// that remain, the receiver's expected dimensions and fixed limits. Only bytes that pass are
-/// handed to the generated decoder; the decoded message is then checked for its run, finite
-/// numbers and sane ranges. Every rejection carries a reason (for counting) and a message that
-/// says what was expected and what came.
+/// Safe checking of received LCM bytes and of decoded messages. A decoder resizes arrays to
+/// lengths read from the wire, so hostile or damaged bytes are walked here first: the
+/// fingerprint, then every length and dimension field against the bytes that remain, the
+/// receiver's expected dimensions and fixed limits. Only bytes that pass are decoded; the decoded
+/// message is then checked for its run, finite numbers and sane ranges. The walk and the checks
+/// follow each message's description (common/messages/message_fields.h). Every rejection carries
+/// a reason (for counting) and a message that says what was expected and what came.
 
 #include <array>
 #include <cstddef>
@@ -135,7 +135,7 @@ struct Expectations {
 /// Checks raw bytes of the LCM type that mirrors `Plain` (one of the structs in messages.h)
 /// without decoding them: the fingerprint, every length and dimension field against the
 /// remaining bytes, `expect.dims`, `expect.limits` and `expect.run_id`, and that no bytes trail.
-/// Returns the first problem found, or nothing when the generated decoder may safely run.
+/// Returns the first problem found, or nothing when the decoder may safely run.
 template <typename Plain>
 std::optional<DecodeError> ValidateWire(std::span<const uint8_t> bytes, const Expectations& expect);
 
@@ -143,24 +143,15 @@ std::optional<DecodeError> ValidateWire(std::span<const uint8_t> bytes, const Ex
 /// that carries frames (ValidateWire and Decode of TransitionChunk take both versions).
 bool IsImageChunk(std::span<const uint8_t> bytes);
 
-/// Checks a decoded chunk: run, dimensions, array sizes, finite values and ranges.
-std::optional<DecodeError> CheckMessage(const TransitionChunk& msg, const Expectations& expect);
-/// Checks a decoded weights fragment: run, index < count, payload and total sizes, net sizes.
-std::optional<DecodeError> CheckMessage(const WeightsFragment& msg, const Expectations& expect);
-/// Checks a decoded episode summary: run, finite values and ranges.
-std::optional<DecodeError> CheckMessage(const EpisodeSummary& msg, const Expectations& expect);
-/// Checks decoded metrics: run, finite values and ranges.
-std::optional<DecodeError> CheckMessage(const Metrics& msg, const Expectations& expect);
-/// Checks a decoded heartbeat: run, role, state, dimension ranges and other ranges. Its
+/// Checks a decoded (or locally built) message of one of the structs in messages.h: its run,
+/// its dimensions against `expect.dims` (a chunk's), every array's size against its counts, then
+/// each field's range, finiteness and allowed values as its description says, then the relations
+/// between fields (a fragment's index below its count and its nets adding up to its total, an
+/// ingest record's updates not going back, rates and memory not negative). A heartbeat's
 /// dimensions are not compared with `expect.dims`: a receiver compares them itself, to name a
 /// mismatched process rather than drop its heartbeat.
-std::optional<DecodeError> CheckMessage(const Heartbeat& msg, const Expectations& expect);
-/// Checks a decoded control message: run, command, per-actor array sizes and ranges.
-std::optional<DecodeError> CheckMessage(const Control& msg, const Expectations& expect);
-/// Checks a decoded ingest record: run, array sizes and ranges.
-std::optional<DecodeError> CheckMessage(const IngestRecord& msg, const Expectations& expect);
-/// Checks a decoded config message: run and sizes.
-std::optional<DecodeError> CheckMessage(const ConfigMessage& msg, const Expectations& expect);
+template <typename Plain>
+std::optional<DecodeError> CheckMessage(const Plain& msg, const Expectations& expect);
 
 /// What one field of an encoding is, for WireField.
 enum class WireKind {

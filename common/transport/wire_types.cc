@@ -1,16 +1,17 @@
 #include "common/transport/wire_types.h"
 
-#include "common/transport/codec.h"
+#include "common/messages/message_fields.h"
 
 namespace cher::transport {
 namespace t = cher::transport;
 
 namespace {
 
-template <typename Plain, typename Lcm = t::LcmType<Plain>>
+template <typename Plain, typename Message = cher::fields::FieldsOf<Plain>>
 WireType Make(const char* stream) {
-  return WireType{Lcm::getTypeName(), Lcm::getHash(), stream, &t::DescribeWire<Plain>,
-                  &t::ValidateWire<Plain>};
+  return WireType{Message::kLcmName.data(),
+                  static_cast<int64_t>(cher::fields::LcmFingerprint<Message>()), stream,
+                  &t::DescribeWire<Plain>, &t::ValidateWire<Plain>};
 }
 
 }  // namespace
@@ -21,7 +22,7 @@ const std::vector<WireType>& WireTypes() {
       Make<EpisodeSummary>("EPISODES"), Make<Metrics>("METRICS"), Make<Heartbeat>("HEARTBEAT"),
       Make<Control>("CONTROL"), Make<IngestRecord>("INGEST"), Make<ConfigMessage>("CONFIG"),
       // the chunk version with frames, on the same stream (the walks take either version)
-      Make<TransitionChunk, cher::lcmt_image_transition_chunk>("TRANSITIONS")};
+      Make<TransitionChunk, cher::fields::ImageTransitionChunkFields>("TRANSITIONS")};
   return types;
 }
 

@@ -17,8 +17,8 @@ namespace cher::transport {
 
 /// One cher LCM type.
 struct WireType {
-  const char* lcm_name;  ///< e.g. "cher.lcmt_metrics"
-  int64_t fingerprint;   ///< the generated getHash()
+  const char* lcm_name;  ///< e.g. "lcmt_metrics"
+  int64_t fingerprint;   ///< its LCM fingerprint (lcm-gen's getHash())
   const char* stream;    ///< the stream that carries it, e.g. "METRICS"
   /// transport::DescribeWire for this type.
   std::pair<std::vector<transport::WireField>, std::optional<transport::DecodeError>> (*describe)(

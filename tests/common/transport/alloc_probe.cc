@@ -9,6 +9,7 @@ namespace {
 bool g_active = false;
 size_t g_largest = 0;
 size_t g_total = 0;
+size_t g_count = 0;
 
 }  // namespace
 
@@ -16,6 +17,7 @@ void* operator new(size_t size) {
   if (g_active) {
     g_largest = size > g_largest ? size : g_largest;
     g_total += size;
+    ++g_count;
   }
   void* p = std::malloc(size == 0 ? 1 : size);
   if (p == nullptr) throw std::bad_alloc();
@@ -31,6 +33,7 @@ namespace cher::transport::testing {
 AllocProbe::AllocProbe() {
   g_largest = 0;
   g_total = 0;
+  g_count = 0;
   g_active = true;
 }
 
@@ -39,5 +42,7 @@ AllocProbe::~AllocProbe() { g_active = false; }
 size_t AllocProbe::largest() const { return g_largest; }
 
 size_t AllocProbe::total() const { return g_total; }
+
+size_t AllocProbe::count() const { return g_count; }
 
 }  // namespace cher::transport::testing

@@ -8,7 +8,7 @@
 
 namespace cher::transport::testing {
 
-/// While alive, records the largest single allocation and the sum of all allocations.
+/// While alive, records the largest single allocation, the sum of all allocations and their number.
 class AllocProbe {
  public:
   AllocProbe();
@@ -20,6 +20,8 @@ class AllocProbe {
   size_t largest() const;
   /// Sum of all allocations seen so far, in bytes.
   size_t total() const;
+  /// Number of allocations seen so far.
+  size_t count() const;
 };
 
 }  // namespace cher::transport::testing

@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include "cher/lcmt_heartbeat.hpp"
 #include "common/transport/codec.h"
 #include "tests/common/transport/alloc_probe.h"
 #include "tests/common/transport/sample_messages.h"
@@ -234,11 +235,9 @@ TEST(ValidationTest, RejectsOutOfRangeValues) {
   ExpectRejected<Heartbeat>(Encode(heartbeat), RejectReason::kRange,
                             "heartbeat role is 'pirate', expected one of learner");
 
-  // a flag byte of 2 would be lost converting to bool, so it is rejected on the LCM side
-  cher::lcmt_episode_summary episode = ToLcm(testing::RandomEpisode(rng));
-  episode.is_eval = 2;
-  std::vector<uint8_t> bytes(static_cast<size_t>(episode.getEncodedSize()));
-  episode.encode(bytes.data(), 0, static_cast<int>(bytes.size()));
+  // a flag byte of 2 would be lost converting to bool, so it is rejected on the wire
+  std::vector<uint8_t> bytes = Encode(testing::RandomEpisode(rng));
+  bytes[FieldOf<EpisodeSummary>(bytes, "is_eval").offset] = 2;
   ExpectRejected<EpisodeSummary>(bytes, RejectReason::kRange, "episode summary is_eval is 2");
 
   IngestRecord ingest = testing::RandomIngest(rng);
