@@ -5,6 +5,7 @@
 /// bytes, the checks of a decoded message, the encoder and the decoder. Arrays go straight
 /// between the bytes and the plain struct's flat vectors, with no copy in between.
 
+#include <algorithm>
 #include <array>
 #include <bit>
 #include <cmath>
@@ -220,6 +221,35 @@ void CheckValue(Checker& c, const char* name, const fd::Checks& k, T raw, const 
   }
 }
 
+/// The index of the first element of `values` that fails `k`, if any: one tight loop per check,
+/// so that checking a chunk's arrays costs little beside decoding them.
+template <typename T>
+std::optional<size_t> FirstFailing(const fd::Checks& k, const std::vector<T>& values,
+                                   const Limits& limits) {
+  if constexpr (std::is_floating_point_v<T>) {
+    if (!k.finite) return std::nullopt;
+    for (size_t i = 0; i < values.size(); ++i) {
+      if (!std::isfinite(values[i])) return i;
+    }
+  } else if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
+    int64_t lo = k.min == fd::kUnbounded ? std::numeric_limits<int64_t>::min() : k.min;
+    int64_t hi = k.max == fd::kUnbounded ? std::numeric_limits<int64_t>::max() : k.max;
+    if (k.max_limit != fd::Limit::kNone) hi = LimitValue(limits, k.max_limit) + k.max_offset;
+    if (k.flag) {
+      lo = std::max<int64_t>(lo, 0);
+      hi = std::min<int64_t>(hi, 1);
+    }
+    if (lo == std::numeric_limits<int64_t>::min() && hi == std::numeric_limits<int64_t>::max()) {
+      return std::nullopt;
+    }
+    for (size_t i = 0; i < values.size(); ++i) {
+      const auto value = static_cast<int64_t>(values[i]);
+      if (value < lo || value > hi) return i;
+    }
+  }
+  return std::nullopt;
+}
+
 /// Checks a string field: its length against its limit, then emptiness and allowed values.
 void CheckText(Checker& c, const char* name, const fd::Checks& k, const std::string& text,
                int64_t max_chars);
@@ -279,9 +309,8 @@ void CheckFields(Checker& c, const typename Message::Plain& m, const Expectation
     } else if constexpr (requires { (m.*field.member).size(); }) {
       if (field.role == fd::Role::kArray) {
         const auto& array = m.*field.member;
-        for (size_t i = 0; i < array.size() && !c.failed(); ++i) {
-          CheckValue(c, field.name, field.checks, array[i], limits, i);
-        }
+        const std::optional<size_t> bad = FirstFailing(field.checks, array, limits);
+        if (bad) CheckValue(c, field.name, field.checks, array[*bad], limits, *bad);
       }
     } else if (field.role == fd::Role::kValue) {
       CheckValue(c, field.name, field.checks, m.*field.member, limits);
@@ -295,24 +324,64 @@ void CheckFields(Checker& c, const typename Message::Plain& m, const Expectation
   ForEachField<Message>(values);
 }
 
+/// The bits of a plain value as the unsigned integer of its wire size (bools and enums: int8).
+template <typename T>
+auto WireBits(T value) {
+  if constexpr (std::is_same_v<T, bool>) {
+    return static_cast<uint8_t>(value ? 1 : 0);
+  } else if constexpr (std::is_enum_v<T>) {
+    return static_cast<uint8_t>(static_cast<std::underlying_type_t<T>>(value));
+  } else {
+    using U = std::conditional_t<sizeof(T) == 1, uint8_t,
+                                 std::conditional_t<sizeof(T) == 4, uint32_t, uint64_t>>;
+    return std::bit_cast<U>(value);
+  }
+}
+
+/// The plain value of `T` whose wire bits are `bits`.
+template <typename T, typename U>
+T FromWireBits(U bits) {
+  if constexpr (std::is_same_v<T, bool>) {
+    return bits != 0;
+  } else if constexpr (std::is_enum_v<T>) {
+    return static_cast<T>(static_cast<std::underlying_type_t<T>>(bits));
+  } else {
+    return std::bit_cast<T>(bits);
+  }
+}
+
+/// Swaps an unsigned integer between big-endian and this machine's (little-endian) order.
+template <typename U>
+U SwapBytes(U bits) {
+  if constexpr (sizeof(U) == 1) {
+    return bits;
+  } else if constexpr (sizeof(U) == 4) {
+    return __builtin_bswap32(bits);
+  } else {
+    return __builtin_bswap64(bits);
+  }
+}
+
+static_assert(std::endian::native == std::endian::little, "the coder swaps to big-endian");
+
 /// Big-endian writes into a buffer sized beforehand.
 class ByteWriter {
  public:
   explicit ByteWriter(uint8_t* out) : out_(out) {}
   template <typename T>
   void Put(T value) {
-    if constexpr (std::is_same_v<T, bool>) {
-      *out_++ = value ? 1 : 0;
-    } else if constexpr (std::is_enum_v<T>) {
-      Put(static_cast<std::underlying_type_t<T>>(value));
-    } else if constexpr (std::is_floating_point_v<T>) {
-      using U = std::conditional_t<sizeof(T) == 4, uint32_t, uint64_t>;
-      Put(std::bit_cast<U>(value));
+    const auto bits = SwapBytes(WireBits(value));
+    std::memcpy(out_, &bits, sizeof(bits));
+    out_ += sizeof(bits);
+  }
+  /// Writes every element of an array, one memcpy for 1-byte types.
+  template <typename T>
+  void PutArray(const std::vector<T>& values) {
+    if constexpr (sizeof(T) == 1 && !std::is_same_v<T, bool>) {
+      if (!values.empty()) std::memcpy(out_, values.data(), values.size());
+      out_ += values.size();
     } else {
-      using U = std::make_unsigned_t<T>;
-      const auto bits = static_cast<U>(value);
-      for (size_t i = 0; i < sizeof(T); ++i)
-        *out_++ = static_cast<uint8_t>(bits >> (8 * (sizeof(T) - 1 - i)));
+      for (const T value : values) Put(value);
     }
   }
   void PutString(const std::string& text) {
@@ -333,18 +402,19 @@ class ByteReader {
   explicit ByteReader(const uint8_t* in) : in_(in) {}
   template <typename T>
   T Get() {
-    if constexpr (std::is_same_v<T, bool>) {
-      return *in_++ != 0;
-    } else if constexpr (std::is_enum_v<T>) {
-      return static_cast<T>(Get<std::underlying_type_t<T>>());
-    } else if constexpr (std::is_floating_point_v<T>) {
-      using U = std::conditional_t<sizeof(T) == 4, uint32_t, uint64_t>;
-      return std::bit_cast<T>(Get<U>());
+    decltype(WireBits(T{})) bits;
+    std::memcpy(&bits, in_, sizeof(bits));
+    in_ += sizeof(bits);
+    return FromWireBits<T>(SwapBytes(bits));
+  }
+  /// Reads every element of an array already sized, one memcpy for 1-byte types.
+  template <typename T>
+  void GetArray(std::vector<T>* values) {
+    if constexpr (sizeof(T) == 1 && !std::is_same_v<T, bool>) {
+      if (!values->empty()) std::memcpy(values->data(), in_, values->size());
+      in_ += values->size();
     } else {
-      using U = std::make_unsigned_t<T>;
-      U bits = 0;
-      for (size_t i = 0; i < sizeof(T); ++i) bits = static_cast<U>((bits << 8) | *in_++);
-      return static_cast<T>(bits);
+      for (T& value : *values) value = Get<T>();
     }
   }
   void GetString(std::string* text) {
@@ -429,7 +499,7 @@ std::vector<uint8_t> EncodeFields(const typename Message::Plain& m) {
       } else if constexpr (std::is_same_v<M, std::vector<std::string>>) {
         for (const std::string& text : member) w.PutString(text);
       } else {
-        for (const auto value : member) w.Put(value);
+        w.PutArray(member);
       }
     } else {
       w.Put(member);
@@ -460,7 +530,7 @@ void DecodeFields(std::span<const uint8_t> bytes, typename Message::Plain* out) 
       if constexpr (std::is_same_v<M, std::vector<std::string>>) {
         for (std::string& text : member) r.GetString(&text);
       } else {
-        for (auto& value : member) value = r.Get<ElementTypeOf<decltype(field)>>();
+        r.GetArray(&member);
       }
     } else {
       member = r.Get<M>();

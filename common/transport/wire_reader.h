@@ -13,6 +13,7 @@
 #include <sstream>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <vector>
 
 #include "common/transport/validation.h"
@@ -115,12 +116,19 @@ class WireReader {
   }
 
   /// Reads a string: int32 length including the NUL, the characters, the NUL.
-  bool String(const std::string& name, int64_t max_chars, std::string_view* out = nullptr) {
+  bool String(const char* name, int64_t max_chars, std::string_view* out = nullptr) {
+    return String(name, -1, max_chars, out);
+  }
+
+  /// Reads a string named `base`, or `base[index]` for an index >= 0 (the name is written out
+  /// only for a rejection or a layout, so walking a valid message formats nothing).
+  bool String(const char* base, int64_t index, int64_t max_chars, std::string_view* out) {
+    auto name = [&] { return index < 0 ? std::string(base) : Cat(base, "[", index, "]"); };
     uint64_t raw = 0;
-    if (!Read((name + " length").c_str(), WireKind::kStringLength, &raw)) return false;
+    if (!Read([&] { return name() + " length"; }, WireKind::kStringLength, &raw)) return false;
     const auto length = static_cast<int32_t>(static_cast<uint32_t>(raw));
     if (length < 1 || length - 1 > max_chars) {
-      return Fail(RejectReason::kLength, Cat(name, " length is ", length, ", expected 1..",
+      return Fail(RejectReason::kLength, Cat(name(), " length is ", length, ", expected 1..",
                                              max_chars + 1, " (characters plus NUL)"));
     }
     const size_t start = pos_;
@@ -128,11 +136,12 @@ class WireReader {
     const auto* chars = reinterpret_cast<const char*>(bytes_.data() + start);
     const std::string_view text(chars, static_cast<size_t>(length - 1));
     if (chars[length - 1] != '\0') {
-      return Fail(RejectReason::kLength, Cat(name, " (", length, " bytes) is not NUL-terminated"));
+      return Fail(RejectReason::kLength,
+                  Cat(name(), " (", length, " bytes) is not NUL-terminated"));
     }
     if (const size_t nul = text.find('\0'); nul != std::string_view::npos) {
       return Fail(RejectReason::kLength,
-                  Cat(name, " holds a NUL at character ", nul, " of ", length - 1));
+                  Cat(name(), " holds a NUL at character ", nul, " of ", length - 1));
     }
     Record(name, WireKind::kStringBytes, start, static_cast<size_t>(length), 1);
     pos_ += static_cast<size_t>(length);
@@ -165,7 +174,7 @@ class WireReader {
   /// Reads `count` strings of at most `max_chars` characters each.
   bool Strings(const char* name, int64_t count, int64_t max_chars) {
     for (int64_t i = 0; i < count; ++i) {
-      if (!String(Cat(name, "[", i, "]"), max_chars)) return false;
+      if (!String(name, i, max_chars, nullptr)) return false;
     }
     return true;
   }
@@ -180,19 +189,31 @@ class WireReader {
   }
 
  private:
-  bool Need(std::string_view name, uint64_t size) {
+  // a field's name: text, or a function that writes it (called only when it is needed)
+  template <typename Name>
+  static std::string NameOf(const Name& name) {
+    if constexpr (std::is_invocable_v<Name>) {
+      return name();
+    } else {
+      return std::string(name);
+    }
+  }
+
+  template <typename Name>
+  bool Need(const Name& name, uint64_t size) {
     if (error_) return false;
     const size_t remaining = bytes_.size() - pos_;
     if (size > remaining) {
       return Fail(RejectReason::kTruncated,
-                  Cat(name, " needs ", size, " bytes at byte ", pos_, " but only ", remaining,
-                      " remain of ", bytes_.size(), ": message truncated"));
+                  Cat(NameOf(name), " needs ", size, " bytes at byte ", pos_, " but only ",
+                      remaining, " remain of ", bytes_.size(), ": message truncated"));
     }
     return true;
   }
 
   /// Reads one big-endian scalar of `kind` into the low bits of `out`.
-  bool Read(const char* name, WireKind kind, uint64_t* out) {
+  template <typename Name>
+  bool Read(const Name& name, WireKind kind, uint64_t* out) {
     const size_t size = ElementSize(kind);
     if (!Need(name, size)) return false;
     uint64_t value = 0;
@@ -203,8 +224,9 @@ class WireReader {
     return true;
   }
 
-  void Record(std::string_view name, WireKind kind, size_t offset, size_t size, size_t element) {
-    if (layout_ != nullptr) layout_->push_back({std::string(name), kind, offset, size, element});
+  template <typename Name>
+  void Record(const Name& name, WireKind kind, size_t offset, size_t size, size_t element) {
+    if (layout_ != nullptr) layout_->push_back({NameOf(name), kind, offset, size, element});
   }
 
   std::span<const uint8_t> bytes_;
