@@ -24,9 +24,9 @@ struct Suite {
 
 // Every suite, in the order `all` runs them. Adding a suite: one line here.
 constexpr Suite kSuites[] = {
-    {"nn", &RunNnSuite},     {"learner", &RunLearnerSuite},
-    {"envs", &RunEnvsSuite}, {"transport", &RunTransportSuite},
-    {"e2e", &RunE2eSuite},
+    {"nn", &RunNnSuite},       {"learner", &RunLearnerSuite},
+    {"envs", &RunEnvsSuite},   {"transport", &RunTransportSuite},
+    {"codec", &RunCodecSuite}, {"e2e", &RunE2eSuite},
 };
 
 void Usage(std::FILE* out) {

@@ -26,6 +26,10 @@ std::vector<BenchRow> RunTrafficSuite(const BenchOptions& options);
 /// and weights broadcast latency (bench/transport_suite.cc). Needs a multicast route.
 std::vector<BenchRow> RunTransportSuite(const BenchOptions& options);
 
+/// Encoding and safely decoding an Ant Maze chunk and a weights fragment, beside lcm-gen's
+/// generated coder on the same bytes (bench/codec_suite.cc).
+std::vector<BenchRow> RunCodecSuite(const BenchOptions& options);
+
 /// Whole runs of real processes beside the in-process driver and the learner alone, and one actor
 /// beside the bare environment loop (bench/e2e_suite.cc). Needs a multicast route.
 std::vector<BenchRow> RunE2eSuite(const BenchOptions& options);

@@ -18,6 +18,7 @@
 #include <thread>
 #include <vector>
 
+#include "bench/ant_maze_messages.h"
 #include "bench/bench_runs.h"
 #include "bench/child_process.h"
 #include "bench/suites.h"
@@ -46,42 +47,6 @@ constexpr char kRunId[] = "bench-transport-s0-000000";
 constexpr double kPublishSeconds = 2.0;
 constexpr int kWeightsVersions = 200;
 constexpr std::chrono::milliseconds kWeightsPeriod{25};
-
-// The shipped Ant Maze CHER run, resolved against the real environment: its dimensions, chunk
-// size and networks are the ones a real run sends.
-config::RunConfig AntMazeConfig() {
-  config::RunConfig config =
-      config::ParseRunConfig("[run]\nenv = \"ant-maze\"\nalgo = \"cher\"\n", "cher-bench");
-  config.run.run_id = kRunId;
-  const auto env = envs::MakeEnvironment(config.run.env, config.env);
-  config::Resolve(env->spec(), &config);
-  return config;
-}
-
-// A chunk of the run's shape: chunk_steps steps of every field, the environment's info names.
-TransitionChunk PrototypeChunk(const config::RunConfig& config) {
-  const rl::TaskShape shape = config::TaskOf(config).shape;
-  TransitionChunk chunk;
-  chunk.run_id = config.run.run_id;
-  chunk.env_name = config.run.env;
-  chunk.config_hash = config::ConfigHash(config);
-  chunk.obs_dim = shape.obs_dim;
-  chunk.context_dim = shape.context_dim;
-  chunk.goal_dim = shape.goal_dim;
-  chunk.action_dim = shape.action_dim;
-  chunk.info_names = config.task.info_names;
-  chunk.Resize(config.actor.chunk_steps, static_cast<int32_t>(chunk.info_names.size()));
-  Rng rng(7);
-  for (auto* v : {&chunk.obs, &chunk.next_obs, &chunk.context, &chunk.next_context, &chunk.goal,
-                  &chunk.action, &chunk.reward, &chunk.info}) {
-    for (float& x : *v) x = static_cast<float>(rng.Uniform(-1, 1));
-  }
-  for (int i = 0; i < chunk.num_steps; ++i) {
-    chunk.episode_step[i] = i;
-    chunk.period_start[i] = i % 10 == 0;
-  }
-  return chunk;
-}
 
 // Child: publishes chunks as actor `actor_id` as fast as it can for kPublishSeconds once told to
 // go, encoding each one as cher-actor does, then reports how many it sent.
@@ -297,7 +262,7 @@ void FullSpeedActors(const std::string& env, int64_t steps_per_actor, const Benc
 }  // namespace
 
 std::vector<BenchRow> RunTransportSuite(const BenchOptions& options) {
-  const config::RunConfig config = AntMazeConfig();
+  const config::RunConfig config = AntMazeConfig(kRunId);
   const TransitionChunk prototype = PrototypeChunk(config);
   const size_t chunk_bytes = t::Encode(prototype).size();
   std::vector<BenchRow> rows;
