@@ -63,7 +63,10 @@ TEST(RuntimeTest, TwoActorsAndEvalOnPointMaze) {
   ASSERT_EQ(actors.size(), 2u) << run.Log("learner");
   int64_t steps = 0;
   for (const auto& row : actors) {
-    EXPECT_GT(Int(row, "chunks"), 10);
+    // says, when it fails, how the budget was shared and when each process started
+    EXPECT_GT(Int(row, "chunks"), 10)
+        << "actor " << row.at("actor") << " sent " << Int(row, "steps") << " steps; learner log:\n"
+        << run.Log("learner");
     EXPECT_EQ(Int(row, "lost"), 0);
     EXPECT_EQ(Int(row, "duplicates"), 0);
     EXPECT_EQ(Int(row, "late"), 0);
