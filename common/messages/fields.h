@@ -109,6 +109,7 @@ struct Field {
     f.checks.non_empty = true;
     return f;
   }
+  /// Demands lo <= value <= hi, or <= `bound` + offset when a bound is named (Range's body).
   constexpr Field Bounded(int64_t lo, int64_t hi, Limit bound, int64_t offset) const {
     Field f = AtLeast(lo);
     f.checks.max = hi;
