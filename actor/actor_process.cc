@@ -57,16 +57,9 @@ ActorProcess::ActorProcess(const config::RunConfig& config, int actor_id, bool e
   transport_->Subscribe(
       t::ChannelName(config.run.run_id, t::Stream::kControl),
       [this](const std::string&, std::span<const uint8_t> bytes) { OnControl(bytes); }, options);
-  TransitionChunk header;
-  header.run_id = config.run.run_id;
+  TransitionChunk header = config::ChunkHeaderOf(config);
   header.actor_id = actor_id_;
   header.actor_incarnation = incarnation_;
-  header.env_name = config.run.env;
-  header.config_hash = config_hash_;
-  header.obs_dim = task_.shape.obs_dim;
-  header.context_dim = task_.shape.context_dim;
-  header.goal_dim = task_.shape.goal_dim;
-  header.action_dim = task_.shape.action_dim;
   header.image_bytes = env_->spec().image_bytes();
   builder_ =
       std::make_unique<rl::ChunkBuilder>(header, env_->spec().info_names, config.actor.chunk_steps);

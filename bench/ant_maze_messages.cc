@@ -1,7 +1,6 @@
 #include "bench/ant_maze_messages.h"
 
 #include "common/envs/registry.h"
-#include "common/rl/learner_core.h"
 #include "common/util/rng.h"
 
 namespace cher::bench {
@@ -16,15 +15,7 @@ config::RunConfig AntMazeConfig(const std::string& run_id) {
 }
 
 TransitionChunk PrototypeChunk(const config::RunConfig& config) {
-  const rl::TaskShape shape = config::TaskOf(config).shape;
-  TransitionChunk chunk;
-  chunk.run_id = config.run.run_id;
-  chunk.env_name = config.run.env;
-  chunk.config_hash = config::ConfigHash(config);
-  chunk.obs_dim = shape.obs_dim;
-  chunk.context_dim = shape.context_dim;
-  chunk.goal_dim = shape.goal_dim;
-  chunk.action_dim = shape.action_dim;
+  TransitionChunk chunk = config::ChunkHeaderOf(config);
   chunk.info_names = config.task.info_names;
   chunk.Resize(config.actor.chunk_steps, static_cast<int32_t>(chunk.info_names.size()));
   Rng rng(7);

@@ -414,6 +414,19 @@ void Resolve(const envs::EnvSpec& spec, RunConfig* c) {
   Validate(*c, "resolved config");
 }
 
+TransitionChunk ChunkHeaderOf(const RunConfig& config) {
+  const rl::TaskShape shape = TaskOf(config).shape;
+  TransitionChunk header;
+  header.run_id = config.run.run_id;
+  header.env_name = config.run.env;
+  header.config_hash = ConfigHash(config);
+  header.obs_dim = shape.obs_dim;
+  header.context_dim = shape.context_dim;
+  header.goal_dim = shape.goal_dim;
+  header.action_dim = shape.action_dim;
+  return header;
+}
+
 rl::TaskSpec TaskOf(const RunConfig& config) {
   CHER_THROW_UNLESS(!config.task.name.empty(),
                     "the config has no [task] section: resolve it against its environment first");

@@ -112,6 +112,10 @@ int64_t ConfigHash(const RunConfig& config);
 /// The learning core's view of the task in `config` (from [task]).
 rl::TaskSpec TaskOf(const RunConfig& config);
 
+/// An empty chunk of this run as its actors send one: run id, env name, config hash and the
+/// task's four dimensions set; the actor, sequence, frames and steps are the caller's.
+TransitionChunk ChunkHeaderOf(const RunConfig& config);
+
 /// A fresh run id: <env>-<algo>-s<seed>-<6 random hex>.
 std::string MakeRunId(const RunConfig& config, uint64_t random);
 

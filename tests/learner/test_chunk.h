@@ -19,18 +19,11 @@ inline config::RunConfig PointTaskConfig() {
   return config;
 }
 
-/// A chunk of 10 steps from (`actor`, `incarnation`) with `config`'s env, hash and dimensions,
+/// A chunk of 10 steps from (`actor`, `incarnation`) with `config`'s run, env, hash and dimensions,
 /// sequence number `seq`, the actor's step counter at `actor_steps`, acted by weights version 1.
 inline TransitionChunk ChunkFor(const config::RunConfig& config, int32_t actor, int64_t incarnation,
                                 int64_t seq, int64_t actor_steps = 0) {
-  const rl::TaskShape shape = config::TaskOf(config).shape;
-  TransitionChunk chunk;
-  chunk.env_name = config.run.env;
-  chunk.config_hash = config::ConfigHash(config);
-  chunk.obs_dim = shape.obs_dim;
-  chunk.context_dim = shape.context_dim;
-  chunk.goal_dim = shape.goal_dim;
-  chunk.action_dim = shape.action_dim;
+  TransitionChunk chunk = config::ChunkHeaderOf(config);
   chunk.actor_id = actor;
   chunk.actor_incarnation = incarnation;
   chunk.seq = seq;
