@@ -25,6 +25,11 @@ else()
   message(FATAL_ERROR "CHER_ARCH must be x86-64-v3, native or portable, not '${CHER_ARCH}'")
 endif()
 add_compile_options(-Wall -Wextra -Wpedantic ${CHER_ARCH_FLAGS})
+# Eigen's heap arrays start on a cache line (its default is the vector width, 32 bytes with AVX2):
+# where the learner's threads split a product or a parameter pass by rows, each thread then owns
+# whole lines of a 256-row column instead of sharing one with the other at every column's
+# boundary. Set for every target alike: Eigen needs one value across a program.
+add_compile_definitions(EIGEN_MAX_ALIGN_BYTES=64)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "common/nn/kernels.h"
 #include "common/util/check.h"
 
 namespace cher::nn {
@@ -27,14 +28,18 @@ void Adam::Step(const Eigen::Ref<const Vector>& grads, Eigen::Ref<Vector> params
   float* p = params.data();
   float* m = m_.data();
   float* v = v_.data();
-  const int64_t n = m_.size();
-  for (int64_t i = 0; i < n; ++i) {
-    const float mi = b1 * m[i] + (1.0f - b1) * g[i];
-    const float vi = b2 * v[i] + (1.0f - b2) * g[i] * g[i];
-    m[i] = mi;
-    v[i] = vi;
-    p[i] -= step * mi / (std::sqrt(vi * inv_bc2) + eps);
-  }
+  // elementwise: split across the nn threads where it pays, the same bits either way. Captured
+  // by value, so the compiler knows the stores below change none of them (and vectorises)
+  auto span = [=](int64_t begin, int64_t end) {
+    for (int64_t i = begin; i < end; ++i) {
+      const float mi = b1 * m[i] + (1.0f - b1) * g[i];
+      const float vi = b2 * v[i] + (1.0f - b2) * g[i] * g[i];
+      m[i] = mi;
+      v[i] = vi;
+      p[i] -= step * mi / (std::sqrt(vi * inv_bc2) + eps);
+    }
+  };
+  internal::SplitElementwise(m_.size(), span);
 }
 
 void Adam::set_state(const Vector& m, const Vector& v, int64_t step_count) {

@@ -222,6 +222,24 @@ inline const float* AuxAt(const float* aux, Epilogue epilogue, int first) {
 
 }  // namespace
 
+void RunParts(int parts, void (*part)(void* context, int t), void* context) {
+  CHER_DEMAND(parts >= 0 && parts <= Threads());
+  ThreadPool* pool = Pool().get();
+  if (pool == nullptr) {
+    for (int t = 0; t < parts; ++t) part(context, t);
+    return;
+  }
+  pool->Run(parts, part, context);
+}
+
+int ElementwiseParts(int64_t n) {
+  // below this an elementwise pass (≈ 0.4 ns a float for Adam) costs less than a wake-up
+  constexpr int64_t kMinSplitFloats = 16 * 1024;
+  const ThreadPool* pool = Pool().get();
+  if (pool == nullptr || pool->busy() || n < kMinSplitFloats) return 1;
+  return pool->threads();
+}
+
 void SetThreads(int threads) {
   CHER_THROW_UNLESS(threads >= 1, "nn threads must be at least 1, got ", threads);
   if (threads == Threads()) return;
@@ -254,9 +272,11 @@ void GemmTN(int m, int n, int k, const float* a, int lda, const float* b, int ld
 }
 
 void GemmNTAccumulate(int m, int n, int k, const float* a, int lda, const float* b, int ldb,
-                      float* c, int ldc) {
+                      float* c, int ldc, float* row_sums) {
   SplitRows(m, n, k, [&](int first, int rows) {
     Chosen().gemm_nt_accumulate(rows, n, k, a + first, lda, b, ldb, c + first, ldc);
+    // each row's sum runs down the batch in order whatever the split
+    if (row_sums != nullptr) AddRowSums(rows, k, a + first, lda, row_sums + first);
   });
 }
 

@@ -14,6 +14,8 @@
 #define CHER_NN_AVX2 0
 #endif
 
+#include <algorithm>
+#include <cstdint>
 #include <vector>
 
 namespace cher::nn::internal {
@@ -42,9 +44,11 @@ void GemmTN(int m, int n, int k, const float* a, int lda, const float* b, int ld
             int ldc, Epilogue epilogue, const float* aux, int ldaux);
 
 /// C (m×n, ldc) += A (m×k, lda) · Bᵀ, where B is n×k (ldb): the weight-gradient product
-/// dW += δ·aᵀ with the batch as k.
+/// dW += δ·aᵀ with the batch as k. With `row_sums` (m values), also row_sums += A's row sums
+/// (the bias gradient), each thread for the rows of C it computes, so no thread reads the rows
+/// of δ another wrote.
 void GemmNTAccumulate(int m, int n, int k, const float* a, int lda, const float* b, int ldb,
-                      float* c, int ldc);
+                      float* c, int ldc, float* row_sums = nullptr);
 
 /// y (m) = W (m×k, ldw) · x (k) + bias, then max(·, 0) when `relu`: single-sample inference.
 void Gemv(int m, int k, const float* w, int ldw, const float* x, const float* bias, bool relu,
@@ -57,6 +61,34 @@ void AddRowSums(int m, int n, const float* a, int lda, float* sums);
 void SetThreads(int threads);
 int Threads();
 
+/// Runs part(context, t) for every t in [0, parts) (parts ≤ Threads()) on the products' pool;
+/// one after another on the caller without a pool, or while the pool runs other work.
+void RunParts(int parts, void (*part)(void* context, int t), void* context);
+
+/// The pieces an elementwise pass over n floats should be split into now: Threads() when the
+/// pool runs nothing else and n is worth it, else 1.
+int ElementwiseParts(int64_t n);
+
+/// Runs span(begin, end) over [0, n) in ElementwiseParts(n) contiguous pieces of whole 64-byte
+/// lines (for arrays that start on one), so no line is written by two threads. For elementwise
+/// passes (Adam, Polyak), whose results do not depend on the split.
+template <typename Span>
+void SplitElementwise(int64_t n, Span& span) {
+  const int parts = ElementwiseParts(n);
+  if (parts == 1) {
+    span(int64_t{0}, n);
+    return;
+  }
+  constexpr int64_t kLine = 16;  // floats in a cache line
+  const int64_t per = ((n + parts - 1) / parts + kLine - 1) / kLine * kLine;
+  auto part = [&](int t) {
+    const int64_t begin = t * per;
+    if (begin < n) span(begin, std::min(n, begin + per));
+  };
+  RunParts(
+      parts, [](void* c, int t) { (*static_cast<decltype(part)*>(c))(t); }, &part);
+}
+
 /// The name of the kernel set in use ("avx2-fma", "avx512", "portable"), for reports.
 const char* KernelVariant();
 
@@ -65,7 +97,8 @@ struct KernelSet {
   const char* name;  ///< as KernelVariant() names it
   decltype(&GemmNN) gemm_nn;
   decltype(&GemmTN) gemm_tn;
-  decltype(&GemmNTAccumulate) gemm_nt_accumulate;
+  void (*gemm_nt_accumulate)(int m, int n, int k, const float* a, int lda, const float* b, int ldb,
+                             float* c, int ldc);
   decltype(&Gemv) gemv;
 };
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <vector>
 
 #include "common/nn/kernels.h"
@@ -198,10 +199,9 @@ const Matrix& Mlp::Backward(const Eigen::Ref<const Matrix>& grad_output, unsigne
     const float* w = params_.data() + layer.weight_offset;
     const float* delta = deltas_[l].data();
     if (want_params) {
-      internal::GemmNTAccumulate(layer.out, layer.in, batch, delta, layer.out,
-                                 activations_[l].data(), layer.in,
-                                 grads_.data() + layer.weight_offset, layer.out);
-      internal::AddRowSums(layer.out, batch, delta, layer.out, grads_.data() + layer.bias_offset);
+      internal::GemmNTAccumulate(
+          layer.out, layer.in, batch, delta, layer.out, activations_[l].data(), layer.in,
+          grads_.data() + layer.weight_offset, layer.out, grads_.data() + layer.bias_offset);
     }
     // the encoder below the first dense layer needs its gradient for its own parameters too
     const bool want_below = want_input || (encoder_ && want_params);
@@ -292,8 +292,24 @@ void PolyakUpdate(const Mlp& source, float tau, Mlp* target) {
   const float* s = source.params().data();
   float* t = target->params().data();
   const float keep = 1.0f - tau;
-  const int64_t n = source.num_params();
-  for (int64_t i = 0; i < n; ++i) t[i] = tau * s[i] + keep * t[i];
+  auto average = [=](int64_t begin, int64_t end) {  // by value: see Adam::Step
+    for (int64_t i = begin; i < end; ++i) t[i] = tau * s[i] + keep * t[i];
+  };
+  internal::SplitElementwise(source.num_params(), average);
+}
+
+bool AllFinite(const Eigen::Ref<const Vector>& values) {
+  // a float is finite unless its exponent bits are all set; an integer test the compiler
+  // vectorises, where Eigen's allFinite goes value by value
+  const float* x = values.data();
+  const int64_t n = values.size();
+  uint32_t non_finite = 0;
+  for (int64_t i = 0; i < n; ++i) {
+    uint32_t bits;
+    std::memcpy(&bits, x + i, sizeof bits);
+    non_finite |= static_cast<uint32_t>((bits & 0x7f800000u) == 0x7f800000u);
+  }
+  return non_finite == 0;
 }
 
 }  // namespace cher::nn

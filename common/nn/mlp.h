@@ -136,6 +136,9 @@ class Mlp {
   int max_width_ = 0;  // widest layer, for Infer's scratch
 };
 
+/// Whether every value is finite (no ±inf, no NaN).
+bool AllFinite(const Eigen::Ref<const Vector>& values);
+
 /// target ← τ·source + (1 − τ)·target, parameter by parameter.
 /// @throws cher::Error when the two networks differ in size.
 void PolyakUpdate(const Mlp& source, float tau, Mlp* target);

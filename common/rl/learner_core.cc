@@ -331,7 +331,7 @@ WeightsVersion LearnerCore::PolicyWeights() const {
   auto add = [&w](const char* name, const nn::Mlp& net) {
     // a NaN weight behind a ReLU can leave every loss finite; actors must never act on it
     CHER_THROW_UNLESS(
-        net.params().allFinite(), "the ", name,
+        nn::AllFinite(net.params()), "the ", name,
         " has non-finite parameters: the learning diverged; refusing to publish them");
     w.net_names.push_back(name);
     w.net_params.emplace_back(net.params().data(), net.params().data() + net.num_params());

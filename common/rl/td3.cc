@@ -165,7 +165,7 @@ void Td3::UpdateTargets() {
 }
 
 void Td3::CheckFinite(const nn::Mlp& net, const char* which) const {
-  CHER_THROW_UNLESS(net.grads().allFinite(), "the ", name_, " ", which,
+  CHER_THROW_UNLESS(nn::AllFinite(net.grads()), "the ", name_, " ", which,
                     " gradient is not finite: the loss diverged; the update was stopped before "
                     "writing non-finite weights");
 }

@@ -26,6 +26,9 @@ class ThreadPool {
 
   int threads() const { return static_cast<int>(workers_.size()) + 1; }
 
+  /// Whether a call is running now (a Run made now would run its parts on its caller alone).
+  bool busy() const { return busy_.load(std::memory_order_acquire); }
+
   /// Runs part(context, t) for every t in [0, parts) and returns when all have. Parts go to
   /// whichever thread claims them first, the caller included, which then takes every part no
   /// worker has claimed: a worker kept off its core by other processes delays only a part it

@@ -2,6 +2,7 @@
 #include "common/nn/mlp.h"
 
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -441,6 +442,32 @@ TEST(MlpTest, PolyakUpdateIsExact) {
   }
   PolyakUpdate(source, 1.0f, &dut);
   EXPECT_EQ(dut.params(), source.params());
+}
+
+TEST(MlpTest, AllFiniteFindsEveryInfinityAndNaNAndNothingElse) {
+  // lengths around the vector width, so a value is tried in the vectorised body and in the tail
+  const float non_finite[] = {
+      std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity(),
+      std::numeric_limits<float>::quiet_NaN(), -std::numeric_limits<float>::quiet_NaN(),
+      std::numeric_limits<float>::signaling_NaN()};
+  for (int n : {1, 7, 8, 9, 31, 100}) {
+    Vector x(n);
+    for (int i = 0; i < n; ++i) x[i] = static_cast<float>(i) - 3.5f;
+    // the largest, the smallest normal and subnormal values and both zeros are finite
+    x[0] = std::numeric_limits<float>::max();
+    x[n - 1] = -std::numeric_limits<float>::denorm_min();
+    if (n > 2) x[1] = std::numeric_limits<float>::min();
+    if (n > 3) x[2] = -0.0f;
+    EXPECT_TRUE(AllFinite(x)) << n;
+    for (int at = 0; at < n; ++at) {
+      for (float bad : non_finite) {
+        Vector y = x;
+        y[at] = bad;
+        EXPECT_FALSE(AllFinite(y)) << "length " << n << ", " << bad << " at " << at;
+      }
+    }
+  }
+  EXPECT_TRUE(AllFinite(Vector(0)));
 }
 
 TEST(MlpTest, BadShapesThrowClearErrors) {

@@ -59,12 +59,14 @@ MlpShape Critic(int in, std::vector<int> hidden) {
   return shape;
 }
 
-// The outputs, input gradients and parameters after `steps` Adam steps of an Mlp at `threads`.
+// The outputs, input gradients and parameters after `steps` Adam steps of an Mlp at `threads`,
+// and those of a Polyak-averaged copy of it (Adam and Polyak split across the threads too).
 std::vector<float> TrainedBits(const MlpShape& shape, int batch, int threads, int steps) {
   SetThreads(threads);
   Rng rng(21);
   Mlp net(shape);
   net.Initialize(rng);
+  Mlp target = net;
   Adam adam(net.num_params());
   std::vector<float> bits;
   for (int s = 0; s < steps; ++s) {
@@ -74,16 +76,20 @@ std::vector<float> TrainedBits(const MlpShape& shape, int batch, int threads, in
     net.ZeroGrad();
     const Matrix dx = net.Backward(y.array() - 1.0f, kParamGrads | kInputGrads);
     adam.Step(net.grads(), net.params());
+    PolyakUpdate(net, 0.3f, &target);
     bits.insert(bits.end(), y.data(), y.data() + y.size());
     bits.insert(bits.end(), dx.data(), dx.data() + dx.size());
   }
   bits.insert(bits.end(), net.params().data(), net.params().data() + net.params().size());
+  bits.insert(bits.end(), target.params().data(), target.params().data() + target.params().size());
   SetThreads(1);
   return bits;
 }
 
 TEST(NnThreadsTest, ProductsAreBitIdenticalAtOneTwoAndThreeThreads) {
-  // the TD3 width, and widths whose row blocks split unevenly (300 = 9 blocks of 32 + 12)
+  // the TD3 width, and widths whose row blocks split unevenly (300 = 9 blocks of 32 + 12); both
+  // have more parameters than an elementwise pass splits at (43 283 = an uneven third), so
+  // Adam and Polyak split too
   for (const MlpShape& shape : {Critic(60, {256, 256}), Critic(45, {300, 97})}) {
     const std::vector<float> one = TrainedBits(shape, 128, 1, 5);
     for (int threads : {2, 3}) {
