@@ -34,6 +34,14 @@ nn::MlpShape CriticShape(int state_dim, int action_dim, const std::vector<int>& 
   return shape;
 }
 
+// Which critic (0: critic 1) side-by-side task t updates. Critic 1 goes to task 1, which runs on
+// the pool's thread while the caller takes task 0: the actor step reads critic 1 split across
+// both threads, so its next Adam step and Polyak average cost more than critic 2's (the other
+// core's copies of its lines are taken back), and the caller already does the update's serial
+// work (sampling, target noise). Each task owns its critic's nets and buffers: the bits are the
+// same whichever thread runs it.
+int CriticOfTask(int t) { return 1 - t; }
+
 nn::Mlp Initialized(const nn::MlpShape& shape, Rng& rng) {
   nn::Mlp net(shape);
   net.Initialize(rng);
@@ -86,7 +94,8 @@ const nn::Matrix& Td3::TargetValues(const nn::Matrix& reward, const nn::Matrix& 
   // the twin targets side by side, each net's buffers its own
   const nn::Matrix* q[2] = {nullptr, nullptr};
   auto forward = [&](int t) {
-    q[t] = &(t == 0 ? critic1_target_ : critic2_target_).Forward(critic_in_);
+    const int c = CriticOfTask(t);
+    q[c] = &(c == 0 ? critic1_target_ : critic2_target_).Forward(critic_in_);
   };
   nn::RunSideBySide(2, forward);
   target_ = q[0]->cwiseMin(*q[1]);
@@ -105,7 +114,8 @@ CriticStats Td3::UpdateCritics(const nn::Matrix& state, const nn::Matrix& action
   // thread computes the same bits
   double loss[2] = {0.0, 0.0};
   float q_mean = 0.f;
-  auto update = [&](int t) {
+  auto update = [&](int task) {
+    const int t = CriticOfTask(task);
     nn::Mlp& net = t == 0 ? critic1_ : critic2_;
     nn::Matrix& grad_q = critic_grad_q_[t];
     const nn::Matrix& q = net.Forward(critic_in_);
@@ -152,16 +162,17 @@ void Td3::ApplyActorGrads() {
 }
 
 void Td3::UpdateTargets() {
-  // on the threads that updated each critic, where its parameters are in cache
+  // each critic on the thread that updated it, where its parameters are in cache; then the actor,
+  // which Adam updated in halves on both threads, split the same way
   auto polyak = [&](int t) {
-    if (t == 0) {
-      nn::PolyakUpdate(actor_, config_.tau, &actor_target_);
+    if (CriticOfTask(t) == 0) {
       nn::PolyakUpdate(critic1_, config_.tau, &critic1_target_);
     } else {
       nn::PolyakUpdate(critic2_, config_.tau, &critic2_target_);
     }
   };
   nn::RunSideBySide(2, polyak);
+  nn::PolyakUpdate(actor_, config_.tau, &actor_target_);
 }
 
 void Td3::CheckFinite(const nn::Mlp& net, const char* which) const {
