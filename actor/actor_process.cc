@@ -190,8 +190,17 @@ int ActorProcess::Run() {
   if (!WaitForLearner()) return stop_requested_ || stop_ ? 0 : 1;
   const int code = eval_ ? RunEval() : RunTraining();
   const t::ReassemblyStats& w = reassembler_.stats();
-  Log("exit " + std::to_string(code) + ": " + std::to_string(builder_->actor_steps()) +
-      " steps, weights versions completed " + std::to_string(w.versions_completed) + ", dropped " +
+  // the cost of a step while acting (policy, simulator, chunk), without the waits for credit: what
+  // the processes beside this one (a learner's threads) take from it shows here
+  const int64_t steps = builder_->actor_steps();
+  char acting[64] = "";
+  if (!eval_ && steps > 0) {
+    std::snprintf(
+        acting, sizeof acting, " (acting %.2f us a step)",
+        std::chrono::duration<double, std::micro>(acting_).count() / static_cast<double>(steps));
+  }
+  Log("exit " + std::to_string(code) + ": " + std::to_string(steps) + " steps" + acting +
+      ", weights versions completed " + std::to_string(w.versions_completed) + ", dropped " +
       std::to_string(w.versions_dropped) + ", stale fragments " +
       std::to_string(w.stale_fragments) + ", rejected fragments " +
       std::to_string(w.rejected_fragments) + ", rejected messages " +
@@ -262,8 +271,10 @@ int ActorProcess::RunTraining() {
     MaybeHeartbeat("running");
 
     const bool random = !weights_ || control_->learner_steps < config_.exploration.random_steps;
+    const Clock::time_point acting_from = Clock::now();
     const rl::TrainingStep step =
         rollout.Step(random ? rl::ActMode::kRandom : rl::ActMode::kNoisy, rng_);
+    acting_ += Clock::now() - acting_from;
     if (step.chunk_full) PublishChunk();
     if (!step.episode_ended) continue;
     // the environment still shows the episode's last step: the summary reads its info

@@ -76,6 +76,7 @@ class ActorProcess {
   int64_t eval_episodes_ = 0;     // evaluation episodes published (the eval actor)
   int64_t eval_seeds_drawn_ = 0;  // episode seeds the eval actor has taken from rng_
   int64_t rejected_messages_ = 0;
+  Clock::duration acting_{};  // time in the training loop's steps
   std::atomic<bool> stop_{false};
   static std::atomic<bool> stop_requested_;
 };

@@ -3,7 +3,10 @@
 #include <stdlib.h>
 
 #include <cmath>
+#include <fstream>
 #include <optional>
+#include <regex>
+#include <string>
 
 #include "bench/child_process.h"
 #include "common/util/check.h"
@@ -106,6 +109,28 @@ RunRates WindowRates(const fs::path& run_dir, int64_t budget, double from_fracti
   CHER_THROW_UNLESS(first, (run_dir / "progress.csv").string(), " never reaches ",
                     from_fraction * static_cast<double>(budget), " steps");
   return Between(p, first, last, run_dir);
+}
+
+double ActingUsPerStep(const fs::path& run_dir) {
+  const std::regex figure(R"(\(acting ([0-9.]+) us a step\))");
+  double sum = 0.0;
+  int actors = 0;
+  for (const auto& entry : fs::directory_iterator(run_dir / "logs")) {
+    if (entry.path().filename().string().rfind("actor-", 0) != 0) continue;
+    std::ifstream in(entry.path());
+    std::string line, last;
+    // the last incarnation's exit line
+    while (std::getline(in, line)) {
+      std::smatch match;
+      if (std::regex_search(line, match, figure)) last = match[1];
+    }
+    if (last.empty()) continue;
+    sum += std::stod(last);
+    ++actors;
+  }
+  CHER_THROW_UNLESS(actors > 0, "no actor log in ", (run_dir / "logs").string(),
+                    " says what acting cost");
+  return sum / actors;
 }
 
 ChunkCounts ChunkCountsOf(const fs::path& run_dir) {

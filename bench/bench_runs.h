@@ -47,6 +47,11 @@ RunRates WholeRunRates(const std::filesystem::path& run_dir, int64_t budget);
 /// @throws cher::Error on too few rows.
 RunRates WindowRates(const std::filesystem::path& run_dir, int64_t budget, double from_fraction);
 
+/// What a step cost the run's training actors while they acted (policy, simulator, chunk; not
+/// their waits for credit), in microseconds, averaged over the actors: the figure each logs at
+/// its exit (logs/actor-N.log). @throws cher::Error when no actor log has it.
+double ActingUsPerStep(const std::filesystem::path& run_dir);
+
 /// Chunks a run's learner received (transport.csv, every actor).
 struct ChunkCounts {
   int64_t received = 0;  ///< passed every check

@@ -4,7 +4,8 @@
 // support::InProcessDriver on the run's own resolved config, and beside the learner alone: the
 // run's journal replayed (the same chunks, the same updates, checked record by record, no actors).
 // Those runs use one learner thread; ring, point-maze and ant-maze with 2 actors then run at 2
-// learner threads beside the same run at 1.
+// learner threads beside the same run at 1: steps/s, chunk loss, and what a step cost the actors
+// while they acted.
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -76,8 +77,10 @@ std::vector<BenchRow> RunE2eSuite(const BenchOptions& options) {
   const int64_t steps = options.run_steps > 0 ? options.run_steps : kDefaultRunSteps;
   ScratchDir scratch;
   std::vector<BenchRow> rows;
-  // the 2-actor runs at one learner thread, the reference of the 2-thread rows below
+  // the 2-actor runs at one learner thread, the reference of the 2-thread rows below: their rates
+  // and what a step cost their actors while acting
   std::map<std::string, RunRates> two_actors_one_thread;
+  std::map<std::string, double> acting_one_thread;
   for (const std::string env : {"point-maze", "ant-maze"}) {
     std::optional<RunRates> in_process;
     for (int actors : {1, 2, 4}) {
@@ -86,7 +89,10 @@ std::vector<BenchRow> RunE2eSuite(const BenchOptions& options) {
                    static_cast<long long>(steps));
       const fs::path run = Train(scratch.path() / name, env, actors, steps, Sets(1));
       const RunRates rates = WholeRunRates(run, steps);
-      if (actors == 2) two_actors_one_thread[env] = rates;
+      if (actors == 2) {
+        two_actors_one_thread[env] = rates;
+        acting_one_thread[env] = ActingUsPerStep(run);
+      }
       if (!in_process) {
         std::fprintf(stderr, "cher-bench e2e: %s in one process\n", env.c_str());
         in_process = InProcess(run);
@@ -115,8 +121,9 @@ std::vector<BenchRow> RunE2eSuite(const BenchOptions& options) {
     const std::string name = "e2e_" + env + "_2actors";
     if (two_actors_one_thread.count(env) == 0) {
       std::fprintf(stderr, "cher-bench e2e: %s, 1 learner thread\n", name.c_str());
-      two_actors_one_thread[env] = WholeRunRates(
-          Train(scratch.path() / (name + "_1threads"), env, 2, steps, Sets(1)), steps);
+      const fs::path one = Train(scratch.path() / (name + "_1threads"), env, 2, steps, Sets(1));
+      two_actors_one_thread[env] = WholeRunRates(one, steps);
+      acting_one_thread[env] = ActingUsPerStep(one);
     }
     std::fprintf(stderr, "cher-bench e2e: %s, 2 learner threads\n", name.c_str());
     const fs::path run = Train(scratch.path() / (name + "_2threads"), env, 2, steps, Sets(2));
@@ -125,6 +132,10 @@ std::vector<BenchRow> RunE2eSuite(const BenchOptions& options) {
                     two_actors_one_thread[env].steps_per_s, Unit::kPerS});
     rows.push_back(
         {name + "_2threads_chunk_loss_pct", ChunkLossPct(run), std::nullopt, Unit::kPct});
+    // the actors beside a learner on 2 threads against beside one on 1, which leaves them the
+    // second core: a pool that spun on the actors' CPU would raise the first
+    rows.push_back({name + "_2threads_actor_us_per_step", ActingUsPerStep(run),
+                    acting_one_thread[env], Unit::kUs});
   }
   return rows;
 }
