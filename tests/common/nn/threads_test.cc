@@ -1,6 +1,11 @@
 // Tests common/util/thread_pool.cc and the nn products split across it (common/nn/kernels.cc):
 // every part runs once, and every result is bit-identical to one thread's.
+#include <sys/resource.h>
+#include <unistd.h>
+
 #include <atomic>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <vector>
 
@@ -44,6 +49,32 @@ TEST(ThreadPoolTest, ACallFromASecondThreadRunsAloneAndCompletely) {
   many();
   other.join();
   EXPECT_EQ(total.load(), 2 * 2000 * 2);
+}
+
+// Caps this process's address space just above what it uses, so a new thread's stack cannot be
+// mapped (a thread-count limit would not hold: CI runs as root), starts a pool of 2 and exits 0
+// when that fails with the error a learner's start would print.
+[[noreturn]] void StartAPoolWithNoRoomForAThread() {
+  long pages = 0;
+  std::FILE* statm = std::fopen("/proc/self/statm", "r");
+  if (statm == nullptr || std::fscanf(statm, "%ld", &pages) != 1) std::_Exit(3);
+  std::fclose(statm);
+  const rlim_t used = static_cast<rlim_t>(pages) * static_cast<rlim_t>(sysconf(_SC_PAGESIZE));
+  rlimit cap;
+  cap.rlim_cur = cap.rlim_max = used + (rlim_t{2} << 20);
+  if (setrlimit(RLIMIT_AS, &cap) != 0) std::_Exit(4);
+  try {
+    ThreadPool pool(2);
+  } catch (const Error& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    std::_Exit(std::strstr(e.what(), "cannot start learner thread 2 of 2: ") != nullptr ? 0 : 2);
+  }
+  std::_Exit(1);  // the pool started: the cap did not hold, or no error was raised
+}
+
+TEST(ThreadPoolTest, AThreadThatCannotBeCreatedIsAClearError) {
+  EXPECT_EXIT(StartAPoolWithNoRoomForAThread(), ::testing::ExitedWithCode(0),
+              "cannot start learner thread 2 of 2");
 }
 
 TEST(ThreadPoolTest, AvailableCpusIsTheAffinityMask) {
