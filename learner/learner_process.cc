@@ -144,7 +144,14 @@ void LearnerProcess::HandleChunk(ReceivedChunk& received) {
       config_.learner.weights_every_updates) {
     PublishWeights();
   }
-  if (checkpointing_.DueAt(core_.metrics().steps)) checkpointing_.Write(core_, recorder_);
+  if (checkpointing_.DueAt(core_.metrics().steps)) WriteCheckpoint();
+}
+
+void LearnerProcess::WriteCheckpoint() {
+  // the journal first: a checkpoint ahead of it (its last ingest records still in a buffer when
+  // a kill came) would be a state the replay of the journal never reaches
+  journal_.Sync();
+  checkpointing_.Write(core_, recorder_);
 }
 
 IngestRecord LearnerProcess::NextIngestRecord() {
@@ -289,7 +296,7 @@ void LearnerProcess::FinishRun(const std::string& why) {
   if (done_) return;
   done_ = true;
   Log("finishing: " + why);
-  checkpointing_.Write(core_, recorder_);
+  WriteCheckpoint();
   WriteProgress();
   WriteTransport();
   recorder_.Flush();

@@ -55,6 +55,7 @@ class LearnerProcess {
   void PublishHeartbeat(const char* state);
   void PublishConfig();
   void WriteProgress();
+  void WriteCheckpoint();
   void WriteTransport();
   void SupersedeRowsAfterCheckpoint();
   void FinishRun(const std::string& why);

@@ -90,6 +90,11 @@ void Journal::Flush() {
   if (std::fflush(log_->f) != 0) ThrowIoError("cannot write journal " + path_);
 }
 
+void Journal::Sync() {
+  Flush();
+  if (::fdatasync(::fileno(log_->f)) != 0) ThrowIoError("cannot sync journal " + path_);
+}
+
 void WriteCheckpointKeepingPrevious(const CheckpointPaths& paths, std::string_view bytes) {
   const std::string incoming = paths.latest + ".new";
   WriteFileAtomically(incoming, bytes);

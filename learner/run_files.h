@@ -53,6 +53,10 @@ class Journal {
   void Write(const std::string& channel, int64_t utime, std::span<const uint8_t> bytes);
   /// Hands what is buffered to the kernel. @throws cher::Error when that fails.
   void Flush();
+  /// Flush, then waits until the kernel has it on disk: before a checkpoint, so that no
+  /// checkpoint (itself synced) holds a state the journal cannot replay to, after a kill or a
+  /// crash. @throws cher::Error when either fails.
+  void Sync();
   int64_t events() const { return events_; }
   /// Bytes cut from a torn tail when the journal was opened (0 when it was whole), and the
   /// events found before it.
