@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <chrono>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -179,6 +180,51 @@ TEST(DurabilityTest, ALearnerKilledAtRandomPointsLosesNothingItCheckpointed) {
   EXPECT_EQ(run.Wait("learner", 30), 3) << run.Log("learner");
   EXPECT_NE(run.Log("learner").find("not at its tail"), std::string::npos);
   EXPECT_EQ(static_cast<int64_t>(fs::file_size(journal)), size);  // nothing cut, nothing added
+}
+
+TEST(DurabilityTest, KillsJustAfterCheckpointsLeaveAJournalThatReachesThem) {
+  // small chunks, so the journal's stdio buffer holds several of them and their ingest records:
+  // a learner killed the moment it logs a checkpoint must already have synced the journal up
+  // to it, or the resumed run's journal names a resume point no replay reaches
+  constexpr int kKills = 3;
+  TestRun run(SmallPointMazeConfig(kOpenEndedSteps, 5, "chunk_steps = 10\n"));
+  run.Start("learner");
+  run.Start("actor0");
+  run.Start("actor1");
+  for (int kill = 0; kill < kKills; ++kill) {
+    // watched every millisecond, so the kill lands before the learner has handled many more
+    // chunks (each a chance for the buffer to fill and go out)
+    const int checkpoints = Count(run.Log("learner"), "checkpoint at step ");
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    while (Count(run.Log("learner"), "checkpoint at step ") <= checkpoints) {
+      ASSERT_LT(std::chrono::steady_clock::now(), deadline) << run.Log("learner");
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    run.Signal("learner", SIGKILL);
+    ASSERT_EQ(run.Wait("learner", 10), 128 + SIGKILL);
+    const int incarnations = Count(run.Log("learner"), "] incarnation ");
+    run.Start("learner", {"--resume"});
+    ASSERT_TRUE(
+        run.WaitFor([&] { return Count(run.Log("learner"), "] incarnation ") > incarnations; }, 30))
+        << run.Log("learner");
+  }
+  const int64_t resumed_at = LastResumeStep(run.Log("learner"));
+  ASSERT_TRUE(run.WaitFor([&] { return LastSteps(run) >= resumed_at + 300; }, 120))
+      << run.Log("learner");
+  run.Signal("learner", SIGTERM);
+  ASSERT_EQ(run.Wait("learner", 30), 0) << run.Log("learner");
+  for (const char* name : {"actor0", "actor1"}) EXPECT_EQ(run.Wait(name, 30), 0) << run.Log(name);
+
+  int code = 0;
+  const std::string replay = RunCommand(Bin("cher-learner") + " --replay " + run.run_dir() +
+                                            "/journal.lcm --out " + run.run_dir() + "/replay",
+                                        &code);
+  ASSERT_EQ(code, 0) << replay;
+  EXPECT_NE(replay.find(std::to_string(kKills) + " resumes"), std::string::npos) << replay;
+  const std::string live = RunCommand(
+      Bin("cher-inspect") + " params " + run.run_dir() + "/checkpoints/latest.ckpt", &code);
+  ASSERT_EQ(code, 0) << live;
+  EXPECT_EQ(ParamsLine(replay), ParamsLine(live));
 }
 
 TEST(DurabilityTest, ASecondLearnerOnAHeldRunDirectoryIsRefusedAndTheFirstGoesOn) {
