@@ -77,6 +77,21 @@ std::string ParamsLine(const std::string& text) {
   return match.empty() ? "" : match.str(0);
 }
 
+// `cher-learner --replay` of the run's journal goes through its `resumes` resumes and ends at the
+// live learner's final weights, bit for bit (the params hash of its checkpoint and of latest.ckpt)
+void ExpectReplayReachesTheLiveWeights(TestRun& run, int resumes) {
+  int code = 0;
+  const std::string replay = RunCommand(Bin("cher-learner") + " --replay " + run.run_dir() +
+                                            "/journal.lcm --out " + run.run_dir() + "/replay",
+                                        &code);
+  ASSERT_EQ(code, 0) << replay;
+  EXPECT_NE(replay.find(std::to_string(resumes) + " resumes"), std::string::npos) << replay;
+  const std::string live = RunCommand(
+      Bin("cher-inspect") + " params " + run.run_dir() + "/checkpoints/latest.ckpt", &code);
+  ASSERT_EQ(code, 0) << live;
+  EXPECT_EQ(ParamsLine(replay), ParamsLine(live));
+}
+
 // checkpoints every 1000 steps (and the replay buffer in them, the default), so kills fall
 // between them
 std::string Config() { return SmallPointMazeConfig(kOpenEndedSteps, 3); }
@@ -134,14 +149,7 @@ TEST(DurabilityTest, ALearnerKilledAtRandomPointsLosesNothingItCheckpointed) {
   EXPECT_EQ(summary["learner_incarnations"].size(), static_cast<size_t>(kills + 1));
 
   // and replays, across every resume, to the live learner's final weights bit for bit
-  const std::string replay = RunCommand(
-      Bin("cher-learner") + " --replay " + journal + " --out " + run.run_dir() + "/replay", &code);
-  ASSERT_EQ(code, 0) << replay;
-  EXPECT_NE(replay.find(std::to_string(kills) + " resumes"), std::string::npos) << replay;
-  const std::string live = RunCommand(
-      Bin("cher-inspect") + " params " + run.run_dir() + "/checkpoints/latest.ckpt", &code);
-  ASSERT_EQ(code, 0) << live;
-  EXPECT_EQ(ParamsLine(replay), ParamsLine(live));
+  ASSERT_NO_FATAL_FAILURE(ExpectReplayReachesTheLiveWeights(run, kills));
 
   // the run's files never count a step twice nor go back
   for (const char* file : {"progress.csv", "episodes.csv"}) {
@@ -214,17 +222,7 @@ TEST(DurabilityTest, KillsJustAfterCheckpointsLeaveAJournalThatReachesThem) {
   run.Signal("learner", SIGTERM);
   ASSERT_EQ(run.Wait("learner", 30), 0) << run.Log("learner");
   for (const char* name : {"actor0", "actor1"}) EXPECT_EQ(run.Wait(name, 30), 0) << run.Log(name);
-
-  int code = 0;
-  const std::string replay = RunCommand(Bin("cher-learner") + " --replay " + run.run_dir() +
-                                            "/journal.lcm --out " + run.run_dir() + "/replay",
-                                        &code);
-  ASSERT_EQ(code, 0) << replay;
-  EXPECT_NE(replay.find(std::to_string(kKills) + " resumes"), std::string::npos) << replay;
-  const std::string live = RunCommand(
-      Bin("cher-inspect") + " params " + run.run_dir() + "/checkpoints/latest.ckpt", &code);
-  ASSERT_EQ(code, 0) << live;
-  EXPECT_EQ(ParamsLine(replay), ParamsLine(live));
+  ASSERT_NO_FATAL_FAILURE(ExpectReplayReachesTheLiveWeights(run, kKills));
 }
 
 TEST(DurabilityTest, ASecondLearnerOnAHeldRunDirectoryIsRefusedAndTheFirstGoesOn) {
