@@ -1,4 +1,4 @@
-cher_add_library(nn SOURCES mlp.cc conv.cc adam.cc kernels.cc kernels_x86.cc serialize.cc
+cher_add_library(nn SOURCES mlp.cc conv.cc adam.cc kernels.cc kernels_x86.cc pipeline.cc serialize.cc
   PUBLIC_DEPS Eigen3::Eigen cher::util)
 # errno is never read in cher; without it the compiler vectorises sqrt in Adam's loop
 target_compile_options(cher_nn PRIVATE -fno-math-errno)

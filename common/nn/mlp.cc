@@ -129,50 +129,90 @@ void Mlp::Reserve(int batch) {
   capacity_ = batch;
 }
 
+void Mlp::BeginForward(int batch) {
+  CHER_THROW_UNLESS(batch > 0, "Mlp::BeginForward needs at least one column, got ", batch);
+  Reserve(batch);
+  output_ = &SizedFor(outputs_, shape_.output_dim, batch);
+  batch_ = batch;
+}
+
+const Matrix& Mlp::output() const {
+  CHER_THROW_UNLESS(output_ != nullptr, "Mlp::output needs a Forward or BeginForward first");
+  return *output_;
+}
+
+void Mlp::CheckPiece(const char* what, int batch, int first, int cols) const {
+  CHER_THROW_UNLESS(batch > 0, "Mlp::", what, " needs a batch begun (a Forward first)");
+  CHER_THROW_UNLESS(first >= 0 && cols > 0 && first + cols <= batch, "Mlp::", what, " columns [",
+                    first, ", ", first + cols, ") are not within the batch of ", batch);
+  CHER_THROW_UNLESS(!encoder_ || (first == 0 && cols == batch), "Mlp::", what,
+                    " with an image encoder takes the whole batch only, got columns [", first, ", ",
+                    first + cols, ") of ", batch);
+}
+
 const Matrix& Mlp::Forward(const Eigen::Ref<const Matrix>& input) {
   CHER_THROW_UNLESS(input.rows() == shape_.input_dim && input.cols() > 0,
                     "Mlp::Forward expects input_dim (", shape_.input_dim,
                     ") rows and at least one column, got ", input.rows(), " × ", input.cols());
   const int batch = static_cast<int>(input.cols());
-  Reserve(batch);
-  Matrix& output = SizedFor(outputs_, shape_.output_dim, batch);
+  BeginForward(batch);
+  ForwardColumns(input, 0, batch);
+  return *output_;
+}
+
+void Mlp::ForwardColumns(const Eigen::Ref<const Matrix>& input, int first, int cols) {
+  CheckPiece("ForwardColumns", batch_, first, cols);
+  CHER_THROW_UNLESS(input.rows() == shape_.input_dim && input.cols() == batch_,
+                    "Mlp::ForwardColumns expects the batch's input, ", shape_.input_dim, " × ",
+                    batch_, ", got ", input.rows(), " × ", input.cols());
   if (encoder_) {
     const float* features =
-        encoder_->Forward(params_.data(), input.data(), input.outerStride(), batch);
+        encoder_->Forward(params_.data(), input.data(), input.outerStride(), batch_);
     const int64_t flat = shape_.input_dim - image_size_;
-    activations_[0].topRows(features_).leftCols(batch) =
-        Eigen::Map<const Matrix>(features, features_, batch) * feature_scale_;
-    activations_[0].bottomRows(flat).leftCols(batch) = input.bottomRows(flat);
+    activations_[0].topRows(features_).leftCols(batch_) =
+        Eigen::Map<const Matrix>(features, features_, batch_) * feature_scale_;
+    activations_[0].bottomRows(flat).leftCols(batch_) = input.bottomRows(flat);
   } else {
-    activations_[0].leftCols(batch) = input;
+    activations_[0].middleCols(first, cols) = input.middleCols(first, cols);
   }
+  ForwardLayers(first, cols);
+}
 
+void Mlp::ForwardLayers(int first, int cols) {
   const int last = static_cast<int>(layers_.size()) - 1;
   for (int l = 0; l <= last; ++l) {
     const Layer& layer = layers_[l];
     const float* w = params_.data() + layer.weight_offset;
     const float* b = params_.data() + layer.bias_offset;
-    const float* x = activations_[l].data();
+    const float* x = activations_[l].data() + int64_t{first} * layer.in;
     if (l < last) {
-      internal::GemmNN(layer.out, batch, layer.in, w, layer.out, x, layer.in,
-                       activations_[l + 1].data(), layer.out, Epilogue::kBiasRelu, b, 0);
+      internal::GemmNN(layer.out, cols, layer.in, w, layer.out, x, layer.in,
+                       activations_[l + 1].data() + int64_t{first} * layer.out, layer.out,
+                       Epilogue::kBiasRelu, b, 0);
     } else if (shape_.output == OutputActivation::kLinear) {
-      internal::GemmNN(layer.out, batch, layer.in, w, layer.out, x, layer.in, output.data(),
-                       layer.out, Epilogue::kBias, b, 0);
+      internal::GemmNN(layer.out, cols, layer.in, w, layer.out, x, layer.in,
+                       output_->data() + int64_t{first} * layer.out, layer.out, Epilogue::kBias, b,
+                       0);
     } else {
-      internal::GemmNN(layer.out, batch, layer.in, w, layer.out, x, layer.in, out_tanh_.data(),
-                       layer.out, Epilogue::kBias, b, 0);
-      auto t = out_tanh_.leftCols(batch).array();
+      internal::GemmNN(layer.out, cols, layer.in, w, layer.out, x, layer.in,
+                       out_tanh_.data() + int64_t{first} * layer.out, layer.out, Epilogue::kBias, b,
+                       0);
+      auto t = out_tanh_.middleCols(first, cols).array();
       t = t.tanh();
-      output.array() = (t.colwise() * out_scale_.array()).colwise() + out_center_.array();
+      output_->middleCols(first, cols).array() =
+          (t.colwise() * out_scale_.array()).colwise() + out_center_.array();
     }
   }
-  batch_ = batch;
-  return output;
 }
 
 const Matrix& Mlp::Backward(const Eigen::Ref<const Matrix>& grad_output, unsigned flags) {
   CHER_THROW_UNLESS(batch_ > 0, "Mlp::Backward needs a Forward first");
+  return BackwardColumns(grad_output, 0, batch_, flags);
+}
+
+const Matrix& Mlp::BackwardColumns(const Eigen::Ref<const Matrix>& grad_output, int first, int cols,
+                                   unsigned flags) {
+  CheckPiece("Backward", batch_, first, cols);
   CHER_THROW_UNLESS(grad_output.rows() == shape_.output_dim && grad_output.cols() == batch_,
                     "Mlp::Backward expects dL/doutput of ", shape_.output_dim, " × ", batch_,
                     " (the last Forward's output), got ", grad_output.rows(), " × ",
@@ -181,14 +221,18 @@ const Matrix& Mlp::Backward(const Eigen::Ref<const Matrix>& grad_output, unsigne
                     "Mlp::Backward flags must combine kParamGrads and kInputGrads, got ", flags);
   const int batch = batch_;
   const int last = static_cast<int>(layers_.size()) - 1;
+  // where column `first` of a matrix of `rows` rows starts
+  const auto at = [first](const Matrix& m, int rows) { return m.data() + int64_t{first} * rows; };
+  const auto at_mut = [first](Matrix& m, int rows) { return m.data() + int64_t{first} * rows; };
 
   // dL/dz of the output layer
-  auto delta_out = deltas_[last].leftCols(batch);
+  auto delta_out = deltas_[last].middleCols(first, cols);
   if (shape_.output == OutputActivation::kLinear) {
-    delta_out = grad_output;
+    delta_out = grad_output.middleCols(first, cols);
   } else {
-    auto t = out_tanh_.leftCols(batch).array();
-    delta_out.array() = grad_output.array() * ((1.0f - t.square()).colwise() * out_scale_.array());
+    auto t = out_tanh_.middleCols(first, cols).array();
+    delta_out.array() = grad_output.middleCols(first, cols).array() *
+                        ((1.0f - t.square()).colwise() * out_scale_.array());
   }
 
   const bool want_input = (flags & kInputGrads) != 0u;
@@ -197,10 +241,10 @@ const Matrix& Mlp::Backward(const Eigen::Ref<const Matrix>& grad_output, unsigne
   for (int l = last; l >= 0; --l) {
     const Layer& layer = layers_[l];
     const float* w = params_.data() + layer.weight_offset;
-    const float* delta = deltas_[l].data();
+    const float* delta = at(deltas_[l], layer.out);
     if (want_params) {
       internal::GemmNTAccumulate(
-          layer.out, layer.in, batch, delta, layer.out, activations_[l].data(), layer.in,
+          layer.out, layer.in, cols, delta, layer.out, at(activations_[l], layer.in), layer.in,
           grads_.data() + layer.weight_offset, layer.out, grads_.data() + layer.bias_offset);
     }
     // the encoder below the first dense layer needs its gradient for its own parameters too
@@ -209,13 +253,13 @@ const Matrix& Mlp::Backward(const Eigen::Ref<const Matrix>& grad_output, unsigne
     if (l > 0 && !want_below && !want_params) break;
     // dL/da of this layer's input = Wᵀ·δ, through the ReLU of the layer below
     if (l > 0) {
-      internal::GemmTN(layer.in, batch, layer.out, w, layer.out, delta, layer.out,
-                       deltas_[l - 1].data(), layer.in, Epilogue::kReluMask, activations_[l].data(),
-                       layer.in);
+      internal::GemmTN(layer.in, cols, layer.out, w, layer.out, delta, layer.out,
+                       at_mut(deltas_[l - 1], layer.in), layer.in, Epilogue::kReluMask,
+                       at(activations_[l], layer.in), layer.in);
     } else if (!encoder_) {
       input_grad = &SizedFor(input_grads_, shape_.input_dim, batch);
-      internal::GemmTN(layer.in, batch, layer.out, w, layer.out, delta, layer.out,
-                       input_grad->data(), layer.in, Epilogue::kNone, nullptr, 0);
+      internal::GemmTN(layer.in, cols, layer.out, w, layer.out, delta, layer.out,
+                       at_mut(*input_grad, layer.in), layer.in, Epilogue::kNone, nullptr, 0);
     } else {
       internal::GemmTN(layer.in, batch, layer.out, w, layer.out, delta, layer.out,
                        dense_grad_.data(), layer.in, Epilogue::kNone, nullptr, 0);

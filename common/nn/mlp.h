@@ -78,6 +78,23 @@ class Mlp {
   /// @throws cher::Error before any Forward, or when grad_output is not output_dim × batch.
   const Matrix& Backward(const Eigen::Ref<const Matrix>& grad_output, unsigned flags = kParamGrads);
 
+  /// Forward and Backward in pieces of columns, for a caller that runs the pieces of one batch on
+  /// different threads (Td3's actor step: one net per thread, the pieces passed along). Each
+  /// column comes out the same bits as the whole pass gives it. BeginForward makes the workspaces
+  /// hold `batch` columns; ForwardColumns computes the output's columns [first, first + cols)
+  /// from the same columns of `input` (input_dim × batch); output() is the whole batch's.
+  /// BackwardColumns is Backward for those columns of the batch begun (grad_output is the whole
+  /// batch's dL/doutput, only these columns read; the input gradient returned holds these columns
+  /// so far). With kParamGrads the pieces must come in column order, each starting where the last
+  /// ended, so every gradient adds the batch's terms in the order Backward adds them. Calls on one
+  /// Mlp must not overlap; an Mlp with an image encoder takes only the whole batch as a piece.
+  /// @throws cher::Error for a batch below one, a range outside it, or mismatched sizes.
+  void BeginForward(int batch);
+  void ForwardColumns(const Eigen::Ref<const Matrix>& input, int first, int cols);
+  const Matrix& output() const;
+  const Matrix& BackwardColumns(const Eigen::Ref<const Matrix>& grad_output, int first, int cols,
+                                unsigned flags);
+
   /// Single-sample inference that touches no cache: `input` has input_dim values, `output`
   /// output_dim. Allocates nothing (its scratch is on the stack for layers up to 4096 wide; a
   /// wider network grows a per-thread buffer once). Safe to call from several threads at once.
@@ -107,6 +124,11 @@ class Mlp {
   // Makes the internal workspaces hold at least `batch` columns (they never shrink, so
   // alternating batch sizes does not reallocate them).
   void Reserve(int batch);
+  // the dense layers of Forward over columns [first, first + cols), activations_[0] filled
+  void ForwardLayers(int first, int cols);
+  // throws unless [first, first + cols) is a range of a batch of `batch` an Mlp with this
+  // encoder (or none) can take as a piece
+  void CheckPiece(const char* what, int batch, int first, int cols) const;
   // the image encoder's part of Backward: dL/d(first dense layer's input) is in dense_grad_
   void BackwardEncoder(int batch, unsigned flags, Matrix* input_grad);
 
@@ -130,6 +152,7 @@ class Mlp {
   // reallocates nothing either
   std::vector<Matrix> outputs_;
   std::vector<Matrix> input_grads_;
+  Matrix* output_ = nullptr;  // the result of the batch begun, one of outputs_
   Matrix empty_;
   int batch_ = 0;      // columns of the last Forward; 0 before the first
   int capacity_ = 0;   // columns the workspaces hold

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "common/nn/pipeline.h"
 #include "common/nn/threads.h"
 #include "common/util/check.h"
 
@@ -34,13 +35,22 @@ nn::MlpShape CriticShape(int state_dim, int action_dim, const std::vector<int>& 
   return shape;
 }
 
-// Which critic (0: critic 1) side-by-side task t updates. Critic 1 goes to task 1, which runs on
-// the pool's thread while the caller takes task 0: the actor step reads critic 1 split across
-// both threads, so its next Adam step and Polyak average cost more than critic 2's (the other
-// core's copies of its lines are taken back), and the caller already does the update's serial
-// work (sampling, target noise). Each task owns its critic's nets and buffers: the bits are the
-// same whichever thread runs it.
-int CriticOfTask(int t) { return 1 - t; }
+// The side-by-side task (nn::RunSideBySide's index) that owns critic 1: it updates critic 1 and
+// its target and, in the actor step, runs critic 1's pieces. Task 1 runs on the pool's thread
+// while the caller takes task 0 and, with it, the update's serial work (sampling, target noise)
+// and the actor. Each net kept on one thread keeps its weights in one core's cache: a net read
+// or written on both cores takes its lines back and forth (see cher-bench's
+// shared_params_rewrite row). Each task owns its nets and buffers: the bits are the same
+// whichever thread runs it.
+constexpr int kCritic1Task = 1;
+
+// Which critic (0: critic 1) side-by-side task t updates.
+int CriticOfTask(int t) { return t == kCritic1Task ? 0 : 1; }
+
+// Columns of one piece of the pipelined actor step: two cache lines of critic 1's one-row output
+// and gradient, so no line is written by both threads; four pieces at batch 128, enough for the
+// pipeline's ends to cost little.
+constexpr int kActorPieceCols = 32;
 
 nn::Mlp Initialized(const nn::MlpShape& shape, Rng& rng) {
   nn::Mlp net(shape);
@@ -141,6 +151,9 @@ CriticStats Td3::UpdateCritics(const nn::Matrix& state, const nn::Matrix& action
 
 double Td3::UpdateActor(const nn::Matrix& state) {
   const int batch = static_cast<int>(state.cols());
+  if (nn::Threads() >= 2 && !actor_.shape().conv && batch >= 2 * kActorPieceCols) {
+    return UpdateActorPipelined(state);
+  }
   const nn::Matrix& action = actor_.Forward(state);
   Concat(state, action, &critic_in_);
   const double loss = -critic1_.Forward(critic_in_).mean();
@@ -150,6 +163,50 @@ double Td3::UpdateActor(const nn::Matrix& state) {
   return loss;
 }
 
+double Td3::UpdateActorPipelined(const nn::Matrix& state) {
+  // The step's chain (actor forward, critic 1 forward and input gradient, actor backward) by
+  // pieces of the batch: the actor's stages on the caller, critic 1's on its own task, piece p of
+  // one beside piece p ± 1 of the other. Each column is the same bits as in the whole passes,
+  // and the actor's gradient adds its pieces in column order, so the step is the one above.
+  CHER_THROW_UNLESS(state.rows() == state_dim_, "the ", name_, " actor step expects states of ",
+                    state_dim_, " rows, got ", state.rows());
+  const int batch = static_cast<int>(state.cols());
+  const int pieces = (batch + kActorPieceCols - 1) / kActorPieceCols;
+  const int a = action_dim();
+  actor_.BeginForward(batch);
+  critic1_.BeginForward(batch);
+  critic_in_.resize(state_dim_ + a, batch);
+  grad_q_.setConstant(1, batch, -1.0f / static_cast<float>(batch));
+  const auto first = [](int p) { return p * kActorPieceCols; };
+  const auto cols = [batch](int p) {
+    return std::min(kActorPieceCols, batch - p * kActorPieceCols);
+  };
+  auto act = [&](int p) {
+    actor_.ForwardColumns(state, first(p), cols(p));
+    critic_in_.topRows(state_dim_).middleCols(first(p), cols(p)) =
+        state.middleCols(first(p), cols(p));
+    critic_in_.bottomRows(a).middleCols(first(p), cols(p)) =
+        actor_.output().middleCols(first(p), cols(p));
+  };
+  const nn::Matrix* grad_in = nullptr;
+  auto criticize = [&](int p) {
+    critic1_.ForwardColumns(critic_in_, first(p), cols(p));
+    grad_in = &critic1_.BackwardColumns(grad_q_, first(p), cols(p), nn::kInputGrads);
+  };
+  auto learn = [&](int p) {
+    if (p == 0) actor_.ZeroGrad();
+    actor_.BackwardColumns(grad_in->bottomRows(a), first(p), cols(p), nn::kParamGrads);
+    // Adam on this thread too, where the actor's weights are
+    if (p == pieces - 1) ApplyActorGrads();
+  };
+  const nn::PipelineStage stages[] = {nn::Stage(1 - kCritic1Task, act),
+                                      nn::Stage(kCritic1Task, criticize),
+                                      nn::Stage(1 - kCritic1Task, learn)};
+  nn::RunPipeline(stages, pieces);
+  actor_on_caller_ = true;
+  return -critic1_.output().mean();
+}
+
 void Td3::StepActor(const nn::Matrix& grad_action) {
   actor_.ZeroGrad();
   actor_.Backward(grad_action, nn::kParamGrads);
@@ -157,22 +214,25 @@ void Td3::StepActor(const nn::Matrix& grad_action) {
 }
 
 void Td3::ApplyActorGrads() {
+  actor_on_caller_ = false;  // outside the pipeline, Adam splits the actor across the threads
   CheckFinite(actor_, "actor");
   actor_opt_.Step(actor_.grads(), actor_.params());
 }
 
 void Td3::UpdateTargets() {
-  // each critic on the thread that updated it, where its parameters are in cache; then the actor,
-  // which Adam updated in halves on both threads, split the same way
+  // each critic on the thread that updated it, where its parameters are in cache; the actor
+  // where its last Adam step ran: beside critic 2 on the caller after a pipelined actor step,
+  // else split across the threads as Adam split it
   auto polyak = [&](int t) {
     if (CriticOfTask(t) == 0) {
       nn::PolyakUpdate(critic1_, config_.tau, &critic1_target_);
     } else {
       nn::PolyakUpdate(critic2_, config_.tau, &critic2_target_);
+      if (actor_on_caller_) nn::PolyakUpdate(actor_, config_.tau, &actor_target_);
     }
   };
   nn::RunSideBySide(2, polyak);
-  nn::PolyakUpdate(actor_, config_.tau, &actor_target_);
+  if (!actor_on_caller_) nn::PolyakUpdate(actor_, config_.tau, &actor_target_);
 }
 
 void Td3::CheckFinite(const nn::Mlp& net, const char* which) const {

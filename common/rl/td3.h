@@ -83,6 +83,8 @@ class Td3 {
   void Load(BinaryReader& in);
 
  private:
+  // UpdateActor with the actor and critic 1 on two threads, each piece of the batch passed along
+  double UpdateActorPipelined(const nn::Matrix& state);
   void CheckFinite(const nn::Mlp& net, const char* which) const;
   void Concat(const nn::Matrix& top, const nn::Matrix& bottom, nn::Matrix* out) const;
 
@@ -95,6 +97,9 @@ class Td3 {
   nn::Adam actor_opt_, critic1_opt_, critic2_opt_;
   // workspaces, kept alive between updates
   nn::Matrix next_action_, critic_in_, target_, grad_q_;
+  // whether the actor's last Adam step ran whole on the caller (the pipelined step), where its
+  // Polyak average then runs too
+  bool actor_on_caller_ = false;
   nn::Matrix critic_grad_q_[2];  // each twin critic's loss gradient, apart so they run side by side
 };
 

@@ -9,10 +9,11 @@
 namespace cher {
 namespace {
 
-// Pauses a waiting thread spins before it sleeps: roughly 0.1–0.5 ms (a pause takes 10–140
-// cycles by CPU), meant to outlast the gaps between the products of one update and to be short
-// beside an idle learner's waits. Not yet tuned by measurement.
-constexpr int kSpins = 4000;
+// Pauses a waiting thread spins before it sleeps, meant to outlast the gaps between the parts of
+// one update and to be short beside an idle learner's waits: ≈ 0.4 ms where a pause takes
+// 20.6 ns (the 2-vCPU EPYC of docs/PERFORMANCE.md). 4 000 (≈ 80 µs there) let the pool's thread
+// fall asleep while the caller finished its half of the critic step, and wake late for the next.
+constexpr int kSpins = 20000;
 
 inline void CpuRelax() {
 #if defined(__x86_64__) || defined(__i386__)

@@ -348,6 +348,64 @@ TEST(MlpTest, BatchSizeChangesGiveConsistentResults) {
   }
 }
 
+// The output, parameter gradients and input gradient of `dut` on (x, r) as flat floats.
+std::vector<float> PassBits(Mlp& dut, const Matrix& output, const Matrix& input_grad) {
+  std::vector<float> bits(output.data(), output.data() + output.size());
+  bits.insert(bits.end(), dut.grads().data(), dut.grads().data() + dut.grads().size());
+  bits.insert(bits.end(), input_grad.data(), input_grad.data() + input_grad.size());
+  return bits;
+}
+
+TEST(MlpTest, PiecesOfColumnsGiveTheWholePassesBits) {
+  // ragged pieces, one a single column, wide enough layers to reach the SIMD kernels' full
+  // tiles; both output activations
+  for (const bool tanh_scaled : {false, true}) {
+    Rng rng(12);
+    Mlp dut(Shape(19, {70, 33}, 3, tanh_scaled));
+    RandomizeParams(dut, rng);
+    const Matrix x = RandomMatrix(19, 71, rng);
+    const Matrix r = RandomMatrix(3, 71, rng);
+    dut.ZeroGrad();
+    const Matrix y = dut.Forward(x);
+    const Matrix dx = dut.Backward(r, kParamGrads | kInputGrads);
+    const std::vector<float> whole = PassBits(dut, y, dx);
+
+    dut.ZeroGrad();
+    dut.BeginForward(71);
+    const int bounds[] = {0, 30, 31, 48, 71};
+    for (int p = 0; p + 1 < 5; ++p) dut.ForwardColumns(x, bounds[p], bounds[p + 1] - bounds[p]);
+    const Matrix y_pieces = dut.output();
+    Matrix dx_pieces;
+    for (int p = 0; p + 1 < 5; ++p) {
+      dx_pieces =
+          dut.BackwardColumns(r, bounds[p], bounds[p + 1] - bounds[p], kParamGrads | kInputGrads);
+    }
+    EXPECT_TRUE(PassBits(dut, y_pieces, dx_pieces) == whole) << "tanh_scaled " << tanh_scaled;
+  }
+}
+
+TEST(MlpTest, PiecesOutsideTheBatchOrOfAnEncodedImageAreRefused) {
+  Mlp dut(Shape(3, {4}, 2, false));
+  ExpectErrorContaining([&] { dut.ForwardColumns(Matrix::Zero(3, 4), 0, 2); }, "a batch begun");
+  ExpectErrorContaining([&] { (void)dut.output(); }, "a Forward or BeginForward first");
+  ExpectErrorContaining([&] { dut.BeginForward(0); }, "at least one column, got 0");
+  dut.BeginForward(4);
+  ExpectErrorContaining([&] { dut.ForwardColumns(Matrix::Zero(3, 4), 3, 2); },
+                        "columns [3, 5) are not within the batch of 4");
+  ExpectErrorContaining([&] { dut.ForwardColumns(Matrix::Zero(3, 3), 0, 2); },
+                        "the batch's input, 3 × 4, got 3 × 3");
+  dut.ForwardColumns(Matrix::Zero(3, 4), 0, 4);
+  ExpectErrorContaining([&] { dut.BackwardColumns(Matrix::Zero(2, 4), -1, 2, kParamGrads); },
+                        "columns [-1, 1)");
+
+  MlpShape encoded = Shape(6 * 6 + 2, {4}, 2, false);
+  encoded.conv = ConvShape{{6, 6, 1}, {{2, 3, 1}}, Padding::kValid};
+  Mlp image_net(encoded);
+  image_net.BeginForward(4);
+  ExpectErrorContaining([&] { image_net.ForwardColumns(Matrix::Zero(38, 4), 0, 2); },
+                        "with an image encoder takes the whole batch only");
+}
+
 TEST(MlpTest, TanhScaledOutputStaysWithinBounds) {
   Rng rng(11);
   const MlpShape shape = Shape(3, {8}, 4, true);

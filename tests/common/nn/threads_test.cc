@@ -7,12 +7,14 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 
 #include "common/nn/adam.h"
 #include "common/nn/mlp.h"
+#include "common/nn/pipeline.h"
 #include "common/nn/threads.h"
 #include "common/util/check.h"
 #include "common/util/rng.h"
@@ -176,6 +178,79 @@ TEST(NnThreadsTest, ASideBySideTasksExceptionReachesTheCallerAfterEveryTaskEnded
     EXPECT_EQ(finished.load(), 1) << threads << " threads";
   }
   SetThreads(1);
+}
+
+// A pipeline of three stages (the actor step's: tasks 0, 1, 0) over `pieces`, each piece
+// checking that it runs once, in order, after the piece it needs; `throw_at` makes stage 1
+// throw at that piece. Returns the pieces each stage ran (also in *ran_out, when it throws).
+std::vector<int> RunCheckedPipeline(int pieces, const int (&tasks)[3], int throw_at = -1,
+                                    std::vector<int>* ran_out = nullptr) {
+  std::atomic<int> ran[3] = {0, 0, 0};
+  std::atomic<int> faults{0};
+  auto piece = [&](int s, int p) {
+    if (ran[s].load() != p) faults.fetch_add(1);               // its own stage's pieces in order
+    if (s > 0 && ran[s - 1].load() <= p) faults.fetch_add(1);  // the stage before it is ahead
+    if (s == 1 && p == throw_at) CHER_THROW_UNLESS(false, "stage 1 failed at piece ", p);
+    ran[s].store(p + 1);
+  };
+  auto s0 = [&](int p) { piece(0, p); };
+  auto s1 = [&](int p) { piece(1, p); };
+  auto s2 = [&](int p) { piece(2, p); };
+  const PipelineStage stages[] = {Stage(tasks[0], s0), Stage(tasks[1], s1), Stage(tasks[2], s2)};
+  const auto counts = [&] { return std::vector<int>{ran[0].load(), ran[1].load(), ran[2].load()}; };
+  try {
+    RunPipeline(stages, pieces);
+  } catch (...) {
+    if (ran_out != nullptr) *ran_out = counts();
+    throw;
+  }
+  EXPECT_EQ(faults.load(), 0);
+  return counts();
+}
+
+TEST(NnThreadsTest, PipelineStagesRunEachPieceOnceInOrderAfterThePieceTheyNeed) {
+  const std::vector<int> all(3, 5);
+  for (const int threads : {1, 2, 3}) {
+    SetThreads(threads);
+    for (int round = 0; round < 300; ++round) {
+      ASSERT_EQ(RunCheckedPipeline(5, {0, 1, 0}), all) << threads << " threads";
+      // the first stage meant for the second task: the first, run alone before it (one
+      // thread), must take it over to go on
+      ASSERT_EQ(RunCheckedPipeline(5, {1, 0, 0}), all) << threads << " threads";
+    }
+  }
+  // inside a side-by-side task the pool is busy: each pipeline runs whole on its thread
+  SetThreads(2);
+  std::vector<int> ran[2];
+  auto task = [&](int t) { ran[t] = RunCheckedPipeline(4, {0, 1, 0}); };
+  RunSideBySide(2, task);
+  SetThreads(1);
+  EXPECT_EQ(ran[0], std::vector<int>(3, 4));
+  EXPECT_EQ(ran[1], std::vector<int>(3, 4));
+}
+
+TEST(NnThreadsTest, APipelineStagesExceptionStopsTheStagesAfterItAndReachesTheCaller) {
+  for (const int threads : {1, 2}) {
+    SetThreads(threads);
+    std::vector<int> ran;
+    try {
+      RunCheckedPipeline(6, {0, 1, 0}, /*throw_at=*/2, &ran);
+      ADD_FAILURE() << "expected the stage's error";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("stage 1 failed at piece 2"), std::string::npos)
+          << e.what();
+    }
+    // stage 1 ended at piece 2, so stage 2 ran no piece past it (stage 0 may have run on)
+    ASSERT_EQ(ran.size(), 3u);
+    EXPECT_EQ(ran[1], 2) << threads << " threads";
+    EXPECT_LE(ran[2], 2) << threads << " threads";
+  }
+  SetThreads(1);
+  auto nothing = [](int) {};
+  const std::vector<PipelineStage> nine(9, Stage(0, nothing));
+  EXPECT_THROW(RunPipeline(nine, 2), Error);
+  const PipelineStage stray[] = {Stage(kMaxSideBySideTasks, nothing)};
+  EXPECT_THROW(RunPipeline(stray, 2), Error);
 }
 
 TEST(NnThreadsTest, ThreadCountsBelowOneAreRefused) {

@@ -3,10 +3,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 
+#include "common/nn/threads.h"
 #include "common/rl/learner_core.h"
 #include "common/util/check.h"
 #include "support/point_task.h"
@@ -143,6 +145,73 @@ TEST(Td3Test, DivergedGradientStopsWithNamedNetwork) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("worker critic 1"), std::string::npos) << e.what();
   }
+  EXPECT_EQ(dut.actor().params(), actor_before);
+}
+
+// A worker TD3 of `hidden` widths and one actor step on a random batch of `batch`: its loss and
+// every parameter after it.
+struct ActorStepBits {
+  double loss = 0.0;
+  nn::Vector actor, critic1;
+  bool operator==(const ActorStepBits&) const = default;
+};
+
+ActorStepBits OneActorStep(Td3& dut, int batch) {
+  Rng rng(5);
+  nn::Matrix state(dut.state_dim(), batch);
+  for (int64_t i = 0; i < state.size(); ++i) state.data()[i] = static_cast<float>(rng.Normal());
+  ActorStepBits bits;
+  bits.loss = dut.UpdateActor(state);
+  bits.actor = dut.actor().params();
+  bits.critic1 = dut.critic1().params();
+  return bits;
+}
+
+Td3 WorkerOf(const std::vector<int>& hidden) {
+  Td3Config config;
+  config.hidden = hidden;
+  Rng init(3);
+  return Td3("worker", 6, {-1.f, -2.f}, {1.f, 0.5f}, config, init);
+}
+
+TEST(Td3Test, ThePipelinedActorStepIsTheWholeStepsBits) {
+  // 100 columns: three whole pieces and a ragged one; at one thread the step runs whole, at two
+  // and three pipelined, and inside a side-by-side task (the pool busy) pipelined on one thread
+  for (const int batch : {100, 64}) {
+    Td3 one = WorkerOf({48, 40});
+    const ActorStepBits expected = OneActorStep(one, batch);
+    for (const int threads : {2, 3}) {
+      nn::SetThreads(threads);
+      Td3 dut = WorkerOf({48, 40});
+      EXPECT_TRUE(OneActorStep(dut, batch) == expected) << threads << " threads, batch " << batch;
+    }
+    nn::SetThreads(2);
+    Td3 inside = WorkerOf({48, 40});
+    ActorStepBits got;
+    auto task = [&](int t) {
+      if (t == 0) got = OneActorStep(inside, batch);
+    };
+    nn::RunSideBySide(2, task);
+    nn::SetThreads(1);
+    EXPECT_TRUE(got == expected) << "inside a side-by-side task, batch " << batch;
+  }
+}
+
+TEST(Td3Test, ADivergedPipelinedActorStepStopsWithNamedNetwork) {
+  nn::SetThreads(2);
+  Td3 dut = WorkerOf({16});
+  // critic 1's output weights NaN: its input gradient, and so the actor's gradient, is NaN
+  const int64_t n = dut.critic1().num_params();
+  dut.critic1().params().segment(n - 17, 16).setConstant(std::nanf(""));
+  const nn::Vector actor_before = dut.actor().params();
+  try {
+    OneActorStep(dut, 128);
+    ADD_FAILURE() << "a NaN gradient must stop the actor step";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("worker actor gradient is not finite"), std::string::npos)
+        << e.what();
+  }
+  nn::SetThreads(1);
   EXPECT_EQ(dut.actor().params(), actor_before);
 }
 
