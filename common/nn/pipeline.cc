@@ -23,6 +23,7 @@ inline void CpuRelax() {
 
 struct Pipeline {
   std::span<const PipelineStage> stages;
+  std::array<int, kMaxPipelineStages> after{};  // the stage each waits for, or -1
   int pieces = 0;
   std::array<std::atomic<int>, kMaxPipelineStages> done{};      // pieces finished, by stage
   std::array<std::atomic<bool>, kMaxPipelineStages> claimed{};  // whether a thread took it
@@ -52,7 +53,7 @@ struct Pipeline {
   void Run(int s) {
     try {
       for (int p = 0; p < pieces; ++p) {
-        if (s > 0 && !Await(s - 1, p)) return;
+        if (after[s] >= 0 && !Await(after[s], p)) return;
         stages[s].run(stages[s].context, p);
         done[s].store(p + 1, std::memory_order_release);
       }
@@ -69,15 +70,21 @@ void RunPipeline(std::span<const PipelineStage> stages, int pieces) {
   const int count = static_cast<int>(stages.size());
   CHER_THROW_UNLESS(count <= kMaxPipelineStages, "a pipeline takes at most ", kMaxPipelineStages,
                     " stages, got ", count);
+  Pipeline pipeline;
   int tasks = 0;
-  for (const PipelineStage& stage : stages) {
+  for (int s = 0; s < count; ++s) {
+    const PipelineStage& stage = stages[s];
     CHER_THROW_UNLESS(stage.task >= 0 && stage.task < kMaxSideBySideTasks,
                       "a pipeline stage's task must be in [0, ", kMaxSideBySideTasks, "), got ",
                       stage.task);
     tasks = std::max(tasks, stage.task + 1);
+    // waits only on earlier stages: no two threads can wait on each other
+    const int after = stage.after == kAfterPrevious ? s - 1 : stage.after;
+    CHER_THROW_UNLESS(after >= kAfterNothing && after < s, "pipeline stage ", s,
+                      " must wait for an earlier stage or none, got ", stage.after);
+    pipeline.after[s] = after;
   }
   if (count == 0 || pieces <= 0) return;
-  Pipeline pipeline;
   pipeline.stages = stages;
   pipeline.pieces = pieces;
   auto task = [&](int t) {

@@ -86,8 +86,7 @@ void Td3::Concat(const nn::Matrix& top, const nn::Matrix& bottom, nn::Matrix* ou
   out->bottomRows(bottom.rows()) = bottom;
 }
 
-const nn::Matrix& Td3::TargetValues(const nn::Matrix& reward, const nn::Matrix& next_state,
-                                    const nn::Matrix& not_done, Rng& rng) {
+void Td3::TargetActions(const nn::Matrix& next_state, Rng& rng) {
   const int batch = static_cast<int>(next_state.cols());
   next_action_ = actor_target_.Forward(next_state);
   // target policy smoothing: clipped Gaussian noise scaled by each dimension's half-range
@@ -100,16 +99,20 @@ const nn::Matrix& Td3::TargetValues(const nn::Matrix& reward, const nn::Matrix& 
       next_action_(i, j) = std::clamp(next_action_(i, j) + noise, low_[i], high_[i]);
     }
   }
-  Concat(next_state, next_action_, &critic_in_);
-  // the twin targets side by side, each net's buffers its own
-  const nn::Matrix* q[2] = {nullptr, nullptr};
-  auto forward = [&](int t) {
-    const int c = CriticOfTask(t);
-    q[c] = &(c == 0 ? critic1_target_ : critic2_target_).Forward(critic_in_);
-  };
-  nn::RunSideBySide(2, forward);
-  target_ = q[0]->cwiseMin(*q[1]);
+  Concat(next_state, next_action_, &next_critic_in_);
+}
+
+void Td3::TargetFromTwins(const nn::Matrix& reward, const nn::Matrix& not_done) {
+  target_ = critic1_target_.output().cwiseMin(critic2_target_.output());
   target_ = reward + config_.gamma * not_done.cwiseProduct(target_);
+}
+
+const nn::Matrix& Td3::TargetValues(const nn::Matrix& reward, const nn::Matrix& next_state,
+                                    const nn::Matrix& not_done, Rng& rng) {
+  TargetActions(next_state, rng);
+  critic1_target_.Forward(next_critic_in_);
+  critic2_target_.Forward(next_critic_in_);
+  TargetFromTwins(reward, not_done);
   return target_;
 }
 
@@ -117,18 +120,34 @@ CriticStats Td3::UpdateCritics(const nn::Matrix& state, const nn::Matrix& action
                                const nn::Matrix& reward, const nn::Matrix& next_state,
                                const nn::Matrix& not_done, Rng& rng) {
   const int batch = static_cast<int>(state.cols());
-  TargetValues(reward, next_state, not_done, rng);
   Concat(state, action, &critic_in_);
+  // Every net on the thread that owns it (kCritic1Task): the target actor and critic 2's nets
+  // on the caller, critic 1's beside them; critic 1's value of the batch while the target
+  // actions are drawn, its target after them. Each net whole on one thread: the same bits as
+  // one after another.
+  auto target_actions = [&](int) { TargetActions(next_state, rng); };
+  auto value1 = [&](int) { critic1_.Forward(critic_in_); };
+  auto target1 = [&](int) { critic1_target_.Forward(next_critic_in_); };
+  auto target2 = [&](int) { critic2_target_.Forward(next_critic_in_); };
+  auto value2 = [&](int) { critic2_.Forward(critic_in_); };
+  constexpr int kCaller = 1 - kCritic1Task;
+  const nn::PipelineStage values[] = {
+      nn::Stage(kCaller, target_actions, nn::kAfterNothing),
+      nn::Stage(kCritic1Task, value1, nn::kAfterNothing), nn::Stage(kCritic1Task, target1, 0),
+      nn::Stage(kCaller, target2, 0), nn::Stage(kCaller, value2, nn::kAfterNothing)};
+  nn::RunPipeline(values, 1);
+  TargetFromTwins(reward, not_done);
+
   const float d = config_.huber_delta;
-  // the twin critics side by side: each owns its net, optimizer and gradient buffer, so either
-  // thread computes the same bits
+  // the twin critics' steps side by side: each owns its net, optimizer and gradient buffer, so
+  // either thread computes the same bits
   double loss[2] = {0.0, 0.0};
   float q_mean = 0.f;
   auto update = [&](int task) {
     const int t = CriticOfTask(task);
     nn::Mlp& net = t == 0 ? critic1_ : critic2_;
     nn::Matrix& grad_q = critic_grad_q_[t];
-    const nn::Matrix& q = net.Forward(critic_in_);
+    const nn::Matrix& q = net.output();
     grad_q.resize(1, batch);
     for (int j = 0; j < batch; ++j) {
       const float x = q(0, j) - target_(0, j);

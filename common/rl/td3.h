@@ -83,6 +83,10 @@ class Td3 {
   void Load(BinaryReader& in);
 
  private:
+  // the smoothed target actions for next_state, and next_critic_in_ = (next_state, them)
+  void TargetActions(const nn::Matrix& next_state, Rng& rng);
+  // target_ from the target critics' last outputs (on next_critic_in_)
+  void TargetFromTwins(const nn::Matrix& reward, const nn::Matrix& not_done);
   // UpdateActor with the actor and critic 1 on two threads, each piece of the batch passed along
   double UpdateActorPipelined(const nn::Matrix& state);
   void CheckFinite(const nn::Mlp& net, const char* which) const;
@@ -96,7 +100,7 @@ class Td3 {
   nn::Mlp actor_target_, critic1_target_, critic2_target_;
   nn::Adam actor_opt_, critic1_opt_, critic2_opt_;
   // workspaces, kept alive between updates
-  nn::Matrix next_action_, critic_in_, target_, grad_q_;
+  nn::Matrix next_action_, critic_in_, next_critic_in_, target_, grad_q_;
   // whether the actor's last Adam step ran whole on the caller (the pipelined step), where its
   // Polyak average then runs too
   bool actor_on_caller_ = false;

@@ -75,6 +75,9 @@ TEST(ThreadPoolTest, ACallFromASecondThreadRunsAloneAndCompletely) {
 }
 
 TEST(ThreadPoolTest, AThreadThatCannotBeCreatedIsAClearError) {
+  // the child re-runs this test alone: forked from a process whose earlier tests ended threads,
+  // it could start the pool on a thread stack the C library kept, and the cap would not hold
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
   EXPECT_EXIT(StartAPoolWithNoRoomForAThread(), ::testing::ExitedWithCode(0),
               "cannot start learner thread 2 of 2");
 }
@@ -227,6 +230,41 @@ TEST(NnThreadsTest, PipelineStagesRunEachPieceOnceInOrderAfterThePieceTheyNeed) 
   SetThreads(1);
   EXPECT_EQ(ran[0], std::vector<int>(3, 4));
   EXPECT_EQ(ran[1], std::vector<int>(3, 4));
+}
+
+TEST(NnThreadsTest, PipelineStagesWaitForTheStageTheyName) {
+  // Td3's critic step: stage 1 needs nothing, stages 2 and 3 wait for stage 0, stage 4 for
+  // stage 1
+  for (const int threads : {1, 2}) {
+    SetThreads(threads);
+    for (int round = 0; round < 300; ++round) {
+      std::atomic<int> ran[5] = {0, 0, 0, 0, 0};
+      std::atomic<int> faults{0};
+      const int after[5] = {kAfterNothing, kAfterNothing, 0, 0, 1};
+      auto piece = [&](int s, int p) {
+        if (ran[s].load() != p) faults.fetch_add(1);
+        if (after[s] >= 0 && ran[after[s]].load() <= p) faults.fetch_add(1);
+        ran[s].store(p + 1);
+      };
+      auto s0 = [&](int p) { piece(0, p); };
+      auto s1 = [&](int p) { piece(1, p); };
+      auto s2 = [&](int p) { piece(2, p); };
+      auto s3 = [&](int p) { piece(3, p); };
+      auto s4 = [&](int p) { piece(4, p); };
+      const PipelineStage stages[] = {Stage(0, s0, after[0]), Stage(1, s1, after[1]),
+                                      Stage(1, s2, after[2]), Stage(0, s3, after[3]),
+                                      Stage(0, s4, after[4])};
+      RunPipeline(stages, 3);
+      ASSERT_EQ(faults.load(), 0) << threads << " threads, round " << round;
+      for (const auto& r : ran) ASSERT_EQ(r.load(), 3);
+    }
+  }
+  SetThreads(1);
+  auto nothing = [](int) {};
+  const PipelineStage ahead[] = {Stage(0, nothing, 1), Stage(0, nothing)};
+  EXPECT_THROW(RunPipeline(ahead, 2), Error);
+  const PipelineStage itself[] = {Stage(0, nothing), Stage(0, nothing, 1)};
+  EXPECT_THROW(RunPipeline(itself, 2), Error);
 }
 
 TEST(NnThreadsTest, APipelineStagesExceptionStopsTheStagesAfterItAndReachesTheCaller) {
