@@ -100,6 +100,17 @@ void Gemv(int m, int k, const float* w, int ldw, const float* x, const float* bi
   }
 }
 
+// no packing: A read in place, as the products above do
+void GemmNNPanels(bool, int m, int n, int k, const float* a, int lda, float*, const float* b,
+                  int ldb, float* c, int ldc, Epilogue epilogue, const float* aux, int ldaux) {
+  GemmNN(m, n, k, a, lda, b, ldb, c, ldc, epilogue, aux, ldaux);
+}
+
+void GemmTNPanels(bool, int m, int n, int k, const float* a, int lda, float*, const float* b,
+                  int ldb, float* c, int ldc, Epilogue epilogue, const float* aux, int ldaux) {
+  GemmTN(m, n, k, a, lda, b, ldb, c, ldc, epilogue, aux, ldaux);
+}
+
 }  // namespace portable
 #endif  // !CHER_NN_AVX2
 
@@ -114,8 +125,9 @@ void AddRowSums(int m, int n, const float* a, int lda, float* sums) {
 namespace {
 
 const KernelSet& Chosen() {
-  static const KernelSet set = {"portable", &portable::GemmNN, &portable::GemmTN,
-                                &portable::GemmNTAccumulate, &portable::Gemv};
+  static const KernelSet set = {
+      "portable",      &portable::GemmNN,       &portable::GemmTN,      &portable::GemmNTAccumulate,
+      &portable::Gemv, &portable::GemmNNPanels, &portable::GemmTNPanels};
   return set;
 }
 #else
@@ -132,6 +144,12 @@ const KernelSet& Chosen() {
                         float* c, int ldc);                                                      \
   void Gemv(int m, int k, const float* w, int ldw, const float* x, const float* bias, bool relu, \
             float* y);                                                                           \
+  void GemmNNPanels(bool pack, int m, int n, int k, const float* a, int lda, float* packed,      \
+                    const float* b, int ldb, float* c, int ldc, Epilogue epilogue,               \
+                    const float* aux, int ldaux);                                                \
+  void GemmTNPanels(bool pack, int m, int n, int k, const float* a, int lda, float* packed,      \
+                    const float* b, int ldb, float* c, int ldc, Epilogue epilogue,               \
+                    const float* aux, int ldaux);                                                \
   const char* Name();                                                                            \
   }
 CHER_NN_DECLARE_KERNEL_SET(base)
@@ -144,14 +162,16 @@ namespace {
 
 // function-local statics: ready whenever the first product runs, static initialisation included
 const KernelSet& Base() {
-  static const KernelSet set = {base::Name(), &base::GemmNN, &base::GemmTN, &base::GemmNTAccumulate,
-                                &base::Gemv};
+  static const KernelSet set = {
+      base::Name(), &base::GemmNN,       &base::GemmTN,      &base::GemmNTAccumulate,
+      &base::Gemv,  &base::GemmNNPanels, &base::GemmTNPanels};
   return set;
 }
 #if CHER_NN_DISPATCH_AVX512
 const KernelSet& Avx512() {
-  static const KernelSet set = {avx512::Name(), &avx512::GemmNN, &avx512::GemmTN,
-                                &avx512::GemmNTAccumulate, &avx512::Gemv};
+  static const KernelSet set = {
+      avx512::Name(), &avx512::GemmNN,       &avx512::GemmTN,      &avx512::GemmNTAccumulate,
+      &avx512::Gemv,  &avx512::GemmNNPanels, &avx512::GemmTNPanels};
   return set;
 }
 
@@ -269,6 +289,31 @@ void GemmTN(int m, int n, int k, const float* a, int lda, const float* b, int ld
     Chosen().gemm_tn(rows, n, k, a + static_cast<int64_t>(first) * lda, lda, b, ldb, c + first, ldc,
                      epilogue, AuxAt(aux, epilogue, first), ldaux);
   });
+}
+
+void GemmNNPanels(bool pack, int m, int n, int k, const float* a, int lda, float* packed,
+                  const float* b, int ldb, float* c, int ldc, Epilogue epilogue, const float* aux,
+                  int ldaux) {
+  // each part packs, or reads, the panels of its own rows: row `first` starts at first·k
+  SplitRows(m, n, k, [&](int first, int rows) {
+    Chosen().gemm_nn_panels(pack, rows, n, k, a + first, lda,
+                            packed + static_cast<int64_t>(first) * k, b, ldb, c + first, ldc,
+                            epilogue, AuxAt(aux, epilogue, first), ldaux);
+  });
+}
+
+void GemmTNPanels(bool pack, int m, int n, int k, const float* a, int lda, float* packed,
+                  const float* b, int ldb, float* c, int ldc, Epilogue epilogue, const float* aux,
+                  int ldaux) {
+  SplitRows(m, n, k, [&](int first, int rows) {
+    Chosen().gemm_tn_panels(pack, rows, n, k, a + static_cast<int64_t>(first) * lda, lda,
+                            packed + static_cast<int64_t>(first) * k, b, ldb, c + first, ldc,
+                            epilogue, AuxAt(aux, epilogue, first), ldaux);
+  });
+}
+
+int64_t PackedPanelsSize(int m, int k) {
+  return (int64_t{m} + kPartRows - 1) / kPartRows * kPartRows * k;
 }
 
 void GemmNTAccumulate(int m, int n, int k, const float* a, int lda, const float* b, int ldb,

@@ -43,6 +43,21 @@ void GemmNNOnCaller(int m, int n, int k, const float* a, int lda, const float* b
 void GemmTN(int m, int n, int k, const float* a, int lda, const float* b, int ldb, float* c,
             int ldc, Epilogue epilogue, const float* aux, int ldaux);
 
+/// GemmNN and GemmTN that keep A's packed row panels for the next product with the same A, m and
+/// k (the pieces of one batch): with `pack` they pack A (or Aᵀ) into `packed` as they go, without
+/// it they read the panels an earlier call left there. `packed` holds PackedPanelsSize(m, k)
+/// floats. Each element of C is the same bits as GemmNN's or GemmTN's (GemmTN's for k up to the
+/// kernels' packing depth, 1024; deeper, the panels' product is used). The portable kernels read
+/// A in place and leave `packed` alone.
+void GemmNNPanels(bool pack, int m, int n, int k, const float* a, int lda, float* packed,
+                  const float* b, int ldb, float* c, int ldc, Epilogue epilogue, const float* aux,
+                  int ldaux);
+void GemmTNPanels(bool pack, int m, int n, int k, const float* a, int lda, float* packed,
+                  const float* b, int ldb, float* c, int ldc, Epilogue epilogue, const float* aux,
+                  int ldaux);
+/// Floats of the packed panels of an m × k A (rows rounded up to the widest panel, 32).
+int64_t PackedPanelsSize(int m, int k);
+
 /// C (m×n, ldc) += A (m×k, lda) · Bᵀ, where B is n×k (ldb): the weight-gradient product
 /// dW += δ·aᵀ with the batch as k. With `row_sums` (m values), also row_sums += A's row sums
 /// (the bias gradient), each thread for the rows of C it computes, so no thread reads the rows
@@ -100,6 +115,8 @@ struct KernelSet {
   void (*gemm_nt_accumulate)(int m, int n, int k, const float* a, int lda, const float* b, int ldb,
                              float* c, int ldc);
   decltype(&Gemv) gemv;
+  decltype(&GemmNNPanels) gemm_nn_panels;
+  decltype(&GemmTNPanels) gemm_tn_panels;
 };
 
 /// Every kernel set in this build that this CPU can run, the one in use first (tests check each).

@@ -265,26 +265,34 @@ void PackPanelTransposed(int rows, int k, const float* a, int lda, float* panel)
   }
 }
 
+// Where Gemm's row panels of A come from: packed into a stack buffer as it goes (kStack), packed
+// into the caller's `packed` buffer as it goes (kStore), or read from there, as an earlier kStore
+// call left them (kPacked). In `packed` the panel of rows [i, i + kPanelRows) starts at i·k.
+enum class Panels { kStack, kStore, kPacked };
+
 // The whole product: row blocks of kPanelRows (the last one possibly one vector or ragged). Row
 // blocks are the outer loop so that A's panel is reused by every column tile; it is packed
 // first, since read in place with a power-of-two lda its lines fall into a few cache sets and
 // keep leaving L1 (measured: 10–40 % slower). With kTransA the product is Aᵀ·B (A is k × m)
-// and A is always packed, transposed: the caller ensures k ≤ kMaxPackDepth.
-template <bool kTransB, Mode kMode, bool kTransA = false>
+// and A is always packed, transposed: on the stack, the caller ensures k ≤ kMaxPackDepth.
+template <bool kTransB, Mode kMode, bool kTransA = false, Panels kPanels = Panels::kStack>
 void Gemm(int m, int n, int k, const float* a, int lda, const float* b, int ldb, float* c, int ldc,
-          const float* aux, int ldaux) {
-  alignas(64) float panel[kPanelRows * kMaxPackDepth];
-  const bool pack = k <= kMaxPackDepth;
+          const float* aux, int ldaux, float* packed = nullptr) {
+  alignas(64) float stack[kPanels == Panels::kStack ? kPanelRows * kMaxPackDepth : 1];
+  const bool pack = kTransA || kPanels != Panels::kStack || k <= kMaxPackDepth;
   for (int i = 0; i < m; i += kPanelRows) {
     const int rows = Min(kPanelRows, m - i);
     const float* ai = a + i;
     int ldai = lda;
-    if (kTransA) {
-      PackPanelTransposed(rows, k, a + static_cast<int64_t>(i) * lda, lda, panel);
-      ai = panel;
-      ldai = kPanelRows;
-    } else if (pack) {
-      PackPanel(rows, k, ai, lda, panel);
+    if (pack) {
+      float* panel = kPanels == Panels::kStack ? stack : packed + static_cast<int64_t>(i) * k;
+      if constexpr (kPanels != Panels::kPacked) {
+        if (kTransA) {
+          PackPanelTransposed(rows, k, a + static_cast<int64_t>(i) * lda, lda, panel);
+        } else {
+          PackPanel(rows, k, ai, lda, panel);
+        }
+      }
       ai = panel;
       ldai = kPanelRows;
     }
@@ -369,6 +377,29 @@ void GemmTN(int m, int n, int k, const float* a, int lda, const float* b, int ld
   }
 }
 
+// GemmNN or GemmTN (kTransA) keeping A's panels in `packed` (kStore when `pack`, else kPacked).
+template <bool kTransA>
+void GemmKeepingPanels(bool pack, int m, int n, int k, const float* a, int lda, float* packed,
+                       const float* b, int ldb, float* c, int ldc, Epilogue epilogue,
+                       const float* aux, int ldaux) {
+#define CHER_NN_GEMM_PANELS(mode)                                                                 \
+  return pack ? Gemm<false, mode, kTransA, Panels::kStore>(m, n, k, a, lda, b, ldb, c, ldc, aux,  \
+                                                           ldaux, packed)                         \
+              : Gemm<false, mode, kTransA, Panels::kPacked>(m, n, k, a, lda, b, ldb, c, ldc, aux, \
+                                                            ldaux, packed)
+  switch (epilogue) {
+    case Epilogue::kNone:
+      CHER_NN_GEMM_PANELS(Mode::kProduct);
+    case Epilogue::kBias:
+      CHER_NN_GEMM_PANELS(Mode::kBias);
+    case Epilogue::kBiasRelu:
+      CHER_NN_GEMM_PANELS(Mode::kBiasRelu);
+    case Epilogue::kReluMask:
+      CHER_NN_GEMM_PANELS(Mode::kReluMask);
+  }
+#undef CHER_NN_GEMM_PANELS
+}
+
 // Depth per pass of GemmNTAccumulate. A convolution's weight gradient sums over every output
 // position of the batch (k = 32 768 for the visual critic's first layer): over the whole depth at
 // once, each column tile streams A and its strip of B from memory again. In passes of this depth
@@ -417,6 +448,18 @@ void Gemv(int m, int k, const float* w, int ldw, const float* x, const float* bi
     const V sum = Isa::Add(even, odd);
     Isa::StoreMasked(y + i, mask, relu ? Isa::Relu(sum) : sum);
   }
+}
+
+void GemmNNPanels(bool pack, int m, int n, int k, const float* a, int lda, float* packed,
+                  const float* b, int ldb, float* c, int ldc, Epilogue epilogue, const float* aux,
+                  int ldaux) {
+  GemmKeepingPanels<false>(pack, m, n, k, a, lda, packed, b, ldb, c, ldc, epilogue, aux, ldaux);
+}
+
+void GemmTNPanels(bool pack, int m, int n, int k, const float* a, int lda, float* packed,
+                  const float* b, int ldb, float* c, int ldc, Epilogue epilogue, const float* aux,
+                  int ldaux) {
+  GemmKeepingPanels<true>(pack, m, n, k, a, lda, packed, b, ldb, c, ldc, epilogue, aux, ldaux);
 }
 
 const char* Name() { return Isa::kName; }

@@ -93,6 +93,14 @@ Mlp::Mlp(const MlpShape& shape) : shape_(shape) {
     layers_.push_back(layer);
   }
   max_width_ = *std::max_element(widths.begin(), widths.end());
+  int64_t panels = 0;
+  for (Layer& layer : layers_) {
+    layer.forward_panels = panels;
+    panels += internal::PackedPanelsSize(layer.out, layer.in);
+    layer.backward_panels = panels;
+    panels += internal::PackedPanelsSize(layer.in, layer.out);
+  }
+  panels_ = Vector::Zero(panels);
   params_ = Vector::Zero(offset);
   grads_ = Vector::Zero(offset);
   activations_.resize(layers_.size());
@@ -134,6 +142,8 @@ void Mlp::BeginForward(int batch) {
   Reserve(batch);
   output_ = &SizedFor(outputs_, shape_.output_dim, batch);
   batch_ = batch;
+  forward_packed_ = false;
+  for (Layer& layer : layers_) layer.backward_packed = false;
 }
 
 const Matrix& Mlp::output() const {
@@ -179,24 +189,26 @@ void Mlp::ForwardColumns(const Eigen::Ref<const Matrix>& input, int first, int c
 }
 
 void Mlp::ForwardLayers(int first, int cols) {
+  // the batch's first piece packs each layer's weights, the others read them packed
+  const bool pack = !forward_packed_;
+  forward_packed_ = true;
   const int last = static_cast<int>(layers_.size()) - 1;
   for (int l = 0; l <= last; ++l) {
     const Layer& layer = layers_[l];
     const float* w = params_.data() + layer.weight_offset;
     const float* b = params_.data() + layer.bias_offset;
     const float* x = activations_[l].data() + int64_t{first} * layer.in;
+    float* panels = panels_.data() + layer.forward_panels;
+    const auto product = [&](float* out, Epilogue epilogue) {
+      internal::GemmNNPanels(pack, layer.out, cols, layer.in, w, layer.out, panels, x, layer.in,
+                             out + int64_t{first} * layer.out, layer.out, epilogue, b, 0);
+    };
     if (l < last) {
-      internal::GemmNN(layer.out, cols, layer.in, w, layer.out, x, layer.in,
-                       activations_[l + 1].data() + int64_t{first} * layer.out, layer.out,
-                       Epilogue::kBiasRelu, b, 0);
+      product(activations_[l + 1].data(), Epilogue::kBiasRelu);
     } else if (shape_.output == OutputActivation::kLinear) {
-      internal::GemmNN(layer.out, cols, layer.in, w, layer.out, x, layer.in,
-                       output_->data() + int64_t{first} * layer.out, layer.out, Epilogue::kBias, b,
-                       0);
+      product(output_->data(), Epilogue::kBias);
     } else {
-      internal::GemmNN(layer.out, cols, layer.in, w, layer.out, x, layer.in,
-                       out_tanh_.data() + int64_t{first} * layer.out, layer.out, Epilogue::kBias, b,
-                       0);
+      product(out_tanh_.data(), Epilogue::kBias);
       auto t = out_tanh_.middleCols(first, cols).array();
       t = t.tanh();
       output_->middleCols(first, cols).array() =
@@ -238,10 +250,21 @@ const Matrix& Mlp::BackwardColumns(const Eigen::Ref<const Matrix>& grad_output, 
   const bool want_input = (flags & kInputGrads) != 0u;
   Matrix* input_grad = nullptr;
   const bool want_params = (flags & kParamGrads) != 0u;
+  // the batch's first backward piece packs each layer's transposed weights as it reaches them
+  if (first == 0) {
+    for (Layer& layer : layers_) layer.backward_packed = false;
+  }
   for (int l = last; l >= 0; --l) {
-    const Layer& layer = layers_[l];
+    Layer& layer = layers_[l];
     const float* w = params_.data() + layer.weight_offset;
     const float* delta = at(deltas_[l], layer.out);
+    float* panels = panels_.data() + layer.backward_panels;
+    // Wᵀ·δ into `out` (ld = layer.in), through `epilogue`
+    const auto input_product = [&](int n, float* out, Epilogue epilogue, const float* mask) {
+      internal::GemmTNPanels(!layer.backward_packed, layer.in, n, layer.out, w, layer.out, panels,
+                             delta, layer.out, out, layer.in, epilogue, mask, layer.in);
+      layer.backward_packed = true;
+    };
     if (want_params) {
       internal::GemmNTAccumulate(
           layer.out, layer.in, cols, delta, layer.out, at(activations_[l], layer.in), layer.in,
@@ -253,16 +276,13 @@ const Matrix& Mlp::BackwardColumns(const Eigen::Ref<const Matrix>& grad_output, 
     if (l > 0 && !want_below && !want_params) break;
     // dL/da of this layer's input = Wᵀ·δ, through the ReLU of the layer below
     if (l > 0) {
-      internal::GemmTN(layer.in, cols, layer.out, w, layer.out, delta, layer.out,
-                       at_mut(deltas_[l - 1], layer.in), layer.in, Epilogue::kReluMask,
-                       at(activations_[l], layer.in), layer.in);
+      input_product(cols, at_mut(deltas_[l - 1], layer.in), Epilogue::kReluMask,
+                    at(activations_[l], layer.in));
     } else if (!encoder_) {
       input_grad = &SizedFor(input_grads_, shape_.input_dim, batch);
-      internal::GemmTN(layer.in, cols, layer.out, w, layer.out, delta, layer.out,
-                       at_mut(*input_grad, layer.in), layer.in, Epilogue::kNone, nullptr, 0);
+      input_product(cols, at_mut(*input_grad, layer.in), Epilogue::kNone, nullptr);
     } else {
-      internal::GemmTN(layer.in, batch, layer.out, w, layer.out, delta, layer.out,
-                       dense_grad_.data(), layer.in, Epilogue::kNone, nullptr, 0);
+      input_product(batch, dense_grad_.data(), Epilogue::kNone, nullptr);
       if (want_input) input_grad = &SizedFor(input_grads_, shape_.input_dim, batch);
       BackwardEncoder(batch, flags, input_grad);
     }

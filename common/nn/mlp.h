@@ -86,8 +86,10 @@ class Mlp {
   /// BackwardColumns is Backward for those columns of the batch begun (grad_output is the whole
   /// batch's dL/doutput, only these columns read; the input gradient returned holds these columns
   /// so far). With kParamGrads the pieces must come in column order, each starting where the last
-  /// ended, so every gradient adds the batch's terms in the order Backward adds them. Calls on one
-  /// Mlp must not overlap; an Mlp with an image encoder takes only the whole batch as a piece.
+  /// ended, so every gradient adds the batch's terms in the order Backward adds them. The pieces
+  /// use the weights as they were at BeginForward (forward) and at the batch's first backward
+  /// piece, the one at column 0 (backward): they are packed for the products once, there. Calls
+  /// on one Mlp must not overlap; an Mlp with an image encoder takes only the whole batch.
   /// @throws cher::Error for a batch below one, a range outside it, or mismatched sizes.
   void BeginForward(int batch);
   void ForwardColumns(const Eigen::Ref<const Matrix>& input, int first, int cols);
@@ -120,6 +122,9 @@ class Mlp {
     int out = 0;
     int64_t weight_offset = 0;  // into params_/grads_
     int64_t bias_offset = 0;
+    int64_t forward_panels = 0;    // its weights packed for the forward product, in panels_
+    int64_t backward_panels = 0;   // their transpose packed for the input-gradient product
+    bool backward_packed = false;  // whether those hold the weights of this batch's backward
   };
   // Makes the internal workspaces hold at least `batch` columns (they never shrink, so
   // alternating batch sizes does not reallocate them).
@@ -140,6 +145,8 @@ class Mlp {
   std::vector<Layer> layers_;
   Vector params_;
   Vector grads_;
+  Vector panels_;                    // every layer's packed weights (kernels.h GemmNNPanels)
+  bool forward_packed_ = false;      // whether panels_ hold this batch's forward weights
   Vector out_scale_;                 // (high − low)/2 per output, kTanhScaled
   Vector out_center_;                // (high + low)/2 per output, kTanhScaled
   std::vector<Matrix> activations_;  // activations_[0] = the first dense layer's input, then

@@ -239,5 +239,52 @@ TEST_P(KernelsTest, GemmTNMatchesReferenceForEveryEpilogue) {
   }
 }
 
+TEST_P(KernelsTest, KeptPanelsGiveTheUnpackedProductsBits) {
+  // GemmNNPanels and GemmTNPanels packing A into the caller's buffer, then reading it back for
+  // another B, give every element the bits GemmNN and GemmTN give it (GemmTN up to the packing
+  // depth), and write nothing past PackedPanelsSize
+  Rng rng(8);
+  for (int m : kSizes) {
+    for (int n : {1, 6, 13}) {
+      for (int k : {1, 8, 38, 256, 1100}) {
+        if (k == 1100 && m > 17) continue;  // keeps the test fast
+        for (const bool transposed : {false, true}) {
+          const int lda = (transposed ? k : m) + 3, ldb = k + 1, ldc = m + 2;
+          const std::vector<float> a = Random(static_cast<size_t>(lda) * (transposed ? m : k), rng);
+          const std::vector<float> bias = Random(m, rng);
+          const float guard = 777.0f;
+          std::vector<float> panels(static_cast<size_t>(PackedPanelsSize(m, k)) + 64, guard);
+          for (const bool pack : {true, false}) {
+            const std::vector<float> b = Random(static_cast<size_t>(ldb) * n, rng);
+            std::vector<float> want(static_cast<size_t>(ldc) * n, 0.f), got = want;
+            if (transposed) {
+              set().gemm_tn(m, n, k, a.data(), lda, b.data(), ldb, want.data(), ldc,
+                            Epilogue::kBiasRelu, bias.data(), 0);
+              set().gemm_tn_panels(pack, m, n, k, a.data(), lda, panels.data(), b.data(), ldb,
+                                   got.data(), ldc, Epilogue::kBiasRelu, bias.data(), 0);
+            } else {
+              set().gemm_nn(m, n, k, a.data(), lda, b.data(), ldb, want.data(), ldc,
+                            Epilogue::kBiasRelu, bias.data(), 0);
+              set().gemm_nn_panels(pack, m, n, k, a.data(), lda, panels.data(), b.data(), ldb,
+                                   got.data(), ldc, Epilogue::kBiasRelu, bias.data(), 0);
+            }
+            const std::string where = "m " + std::to_string(m) + " n " + std::to_string(n) + " k " +
+                                      std::to_string(k) + (transposed ? " TN" : " NN") +
+                                      (pack ? " packing" : " packed");
+            if (!transposed || k <= 1024) {
+              ASSERT_EQ(got, want) << where;
+            } else {
+              for (size_t e = 0; e < got.size(); ++e) ASSERT_NEAR(got[e], want[e], 1e-3) << where;
+            }
+            for (size_t e = panels.size() - 64; e < panels.size(); ++e) {
+              ASSERT_EQ(panels[e], guard) << where;
+            }
+          }
+        }
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace cher::nn::internal
