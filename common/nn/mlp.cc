@@ -93,14 +93,12 @@ Mlp::Mlp(const MlpShape& shape) : shape_(shape) {
     layers_.push_back(layer);
   }
   max_width_ = *std::max_element(widths.begin(), widths.end());
-  int64_t panels = 0;
   for (Layer& layer : layers_) {
-    layer.forward_panels = panels;
-    panels += internal::PackedPanelsSize(layer.out, layer.in);
-    layer.backward_panels = panels;
-    panels += internal::PackedPanelsSize(layer.in, layer.out);
+    layer.forward_panels = panels_size_;
+    panels_size_ += internal::PackedPanelsSize(layer.out, layer.in);
+    layer.backward_panels = panels_size_;
+    panels_size_ += internal::PackedPanelsSize(layer.in, layer.out);
   }
-  panels_ = Vector::Zero(panels);
   params_ = Vector::Zero(offset);
   grads_ = Vector::Zero(offset);
   activations_.resize(layers_.size());
@@ -188,20 +186,36 @@ void Mlp::ForwardColumns(const Eigen::Ref<const Matrix>& input, int first, int c
   ForwardLayers(first, cols);
 }
 
+float* Mlp::Panels() {
+  // made on the first pieces, so an Mlp that never runs in pieces keeps the memory (and its
+  // arrays the places) it had
+  if (panels_.size() == 0) panels_ = Vector::Zero(panels_size_);
+  return panels_.data();
+}
+
 void Mlp::ForwardLayers(int first, int cols) {
-  // the batch's first piece packs each layer's weights, the others read them packed
+  // A pass over the whole batch packs each layer's weights into one small buffer as it goes,
+  // which stays in cache; pieces keep them in panels_, packed by the first piece, read by the
+  // rest. The same bits either way.
+  const bool whole = first == 0 && cols == batch_;
   const bool pack = !forward_packed_;
-  forward_packed_ = true;
+  if (!whole) forward_packed_ = true;
   const int last = static_cast<int>(layers_.size()) - 1;
   for (int l = 0; l <= last; ++l) {
     const Layer& layer = layers_[l];
     const float* w = params_.data() + layer.weight_offset;
     const float* b = params_.data() + layer.bias_offset;
     const float* x = activations_[l].data() + int64_t{first} * layer.in;
-    float* panels = panels_.data() + layer.forward_panels;
     const auto product = [&](float* out, Epilogue epilogue) {
-      internal::GemmNNPanels(pack, layer.out, cols, layer.in, w, layer.out, panels, x, layer.in,
-                             out + int64_t{first} * layer.out, layer.out, epilogue, b, 0);
+      float* c = out + int64_t{first} * layer.out;
+      if (whole) {
+        internal::GemmNN(layer.out, cols, layer.in, w, layer.out, x, layer.in, c, layer.out,
+                         epilogue, b, 0);
+      } else {
+        internal::GemmNNPanels(pack, layer.out, cols, layer.in, w, layer.out,
+                               Panels() + layer.forward_panels, x, layer.in, c, layer.out, epilogue,
+                               b, 0);
+      }
     };
     if (l < last) {
       product(activations_[l + 1].data(), Epilogue::kBiasRelu);
@@ -258,11 +272,17 @@ const Matrix& Mlp::BackwardColumns(const Eigen::Ref<const Matrix>& grad_output, 
     Layer& layer = layers_[l];
     const float* w = params_.data() + layer.weight_offset;
     const float* delta = at(deltas_[l], layer.out);
-    float* panels = panels_.data() + layer.backward_panels;
     // Wᵀ·δ into `out` (ld = layer.in), through `epilogue`
+    // (the whole batch packs as it goes, as the forward pass does)
     const auto input_product = [&](int n, float* out, Epilogue epilogue, const float* mask) {
-      internal::GemmTNPanels(!layer.backward_packed, layer.in, n, layer.out, w, layer.out, panels,
-                             delta, layer.out, out, layer.in, epilogue, mask, layer.in);
+      if (n == batch) {
+        internal::GemmTN(layer.in, n, layer.out, w, layer.out, delta, layer.out, out, layer.in,
+                         epilogue, mask, layer.in);
+        return;
+      }
+      internal::GemmTNPanels(!layer.backward_packed, layer.in, n, layer.out, w, layer.out,
+                             Panels() + layer.backward_panels, delta, layer.out, out, layer.in,
+                             epilogue, mask, layer.in);
       layer.backward_packed = true;
     };
     if (want_params) {

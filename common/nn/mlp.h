@@ -129,6 +129,8 @@ class Mlp {
   // Makes the internal workspaces hold at least `batch` columns (they never shrink, so
   // alternating batch sizes does not reallocate them).
   void Reserve(int batch);
+  // panels_, made on first use
+  float* Panels();
   // the dense layers of Forward over columns [first, first + cols), activations_[0] filled
   void ForwardLayers(int first, int cols);
   // throws unless [first, first + cols) is a range of a batch of `batch` an Mlp with this
@@ -145,7 +147,8 @@ class Mlp {
   std::vector<Layer> layers_;
   Vector params_;
   Vector grads_;
-  Vector panels_;                    // every layer's packed weights (kernels.h GemmNNPanels)
+  Vector panels_;  // every layer's packed weights (kernels.h GemmNNPanels), once in pieces
+  int64_t panels_size_ = 0;          // the floats panels_ takes once made
   bool forward_packed_ = false;      // whether panels_ hold this batch's forward weights
   Vector out_scale_;                 // (high − low)/2 per output, kTanhScaled
   Vector out_center_;                // (high + low)/2 per output, kTanhScaled
