@@ -84,15 +84,31 @@ void AddRowsAtThreads(const BenchOptions& options, int threads, std::vector<Benc
 
   std::fprintf(stderr, "cher-bench learner: worker_update_b128%s\n", suffix.c_str());
   rl::WorkerBatch wb;
-  const double worker_s = MedianSecondsPerCall(timing, [&] {
+  const auto worker_update = [&] {
     // one full TD3 step: sample, both critics, actor, targets
     core.replay().SampleWorker(config.batch_size, core.rng(), &wb);
     core.worker().UpdateCritics(wb.state, wb.action, wb.reward, wb.next_state, wb.not_done,
                                 core.rng());
     core.worker().UpdateActor(wb.state);
     core.worker().UpdateTargets();
-  });
+  };
+  const double worker_s = MedianSecondsPerCall(timing, worker_update);
   rows->push_back({"worker_update_b128" + suffix, 1.0 / worker_s, std::nullopt, Unit::kPerS});
+  if (threads > 1) {
+    // the tuner's pick above, and each schedule forced (no reference: ours against ours)
+    std::fprintf(stderr, "cher-bench learner: the tuner kept the %s schedule\n",
+                 rl::UpdateScheduleName(core.worker().tuner().chosen()));
+    for (const rl::UpdateSchedule schedule :
+         {rl::UpdateSchedule::kSplit, rl::UpdateSchedule::kOwned}) {
+      const std::string name =
+          "worker_update_b128" + suffix + "_" + rl::UpdateScheduleName(schedule);
+      std::fprintf(stderr, "cher-bench learner: %s\n", name.c_str());
+      core.worker().ForceSchedule(schedule);
+      rows->push_back(
+          {name, 1.0 / MedianSecondsPerCall(timing, worker_update), std::nullopt, Unit::kPerS});
+    }
+    core.worker().ForceSchedule(std::nullopt);
+  }
 
   std::fprintf(stderr, "cher-bench learner: manager_cher_update_b128%s\n", suffix.c_str());
   rl::ManagerBatch mb;

@@ -1,6 +1,7 @@
 #include "common/rl/td3.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include "common/nn/pipeline.h"
@@ -119,23 +120,20 @@ const nn::Matrix& Td3::TargetValues(const nn::Matrix& reward, const nn::Matrix& 
 CriticStats Td3::UpdateCritics(const nn::Matrix& state, const nn::Matrix& action,
                                const nn::Matrix& reward, const nn::Matrix& next_state,
                                const nn::Matrix& not_done, Rng& rng) {
+  const StepClock clock(this, /*starts_update=*/true);
   const int batch = static_cast<int>(state.cols());
   Concat(state, action, &critic_in_);
-  // Every net on the thread that owns it (kCritic1Task): the target actor and critic 2's nets
-  // on the caller, critic 1's beside them; critic 1's value of the batch while the target
-  // actions are drawn, its target after them. Each net whole on one thread: the same bits as
-  // one after another.
-  auto target_actions = [&](int) { TargetActions(next_state, rng); };
-  auto value1 = [&](int) { critic1_.Forward(critic_in_); };
-  auto target1 = [&](int) { critic1_target_.Forward(next_critic_in_); };
-  auto target2 = [&](int) { critic2_target_.Forward(next_critic_in_); };
-  auto value2 = [&](int) { critic2_.Forward(critic_in_); };
-  constexpr int kCaller = 1 - kCritic1Task;
-  const nn::PipelineStage values[] = {
-      nn::Stage(kCaller, target_actions, nn::kAfterNothing),
-      nn::Stage(kCritic1Task, value1, nn::kAfterNothing), nn::Stage(kCritic1Task, target1, 0),
-      nn::Stage(kCaller, target2, 0), nn::Stage(kCaller, value2, nn::kAfterNothing)};
-  nn::RunPipeline(values, 1);
+  const bool owned = schedule_ == UpdateSchedule::kOwned;
+  if (owned) {
+    OwnedValues(next_state, rng);
+  } else {
+    // the target actions' products split across the threads, then the twin targets side by side
+    TargetActions(next_state, rng);
+    auto target = [&](int t) {
+      (CriticOfTask(t) == 0 ? critic1_target_ : critic2_target_).Forward(next_critic_in_);
+    };
+    nn::RunSideBySide(2, target);
+  }
   TargetFromTwins(reward, not_done);
 
   const float d = config_.huber_delta;
@@ -147,7 +145,7 @@ CriticStats Td3::UpdateCritics(const nn::Matrix& state, const nn::Matrix& action
     const int t = CriticOfTask(task);
     nn::Mlp& net = t == 0 ? critic1_ : critic2_;
     nn::Matrix& grad_q = critic_grad_q_[t];
-    const nn::Matrix& q = net.output();
+    const nn::Matrix& q = owned ? net.output() : net.Forward(critic_in_);
     grad_q.resize(1, batch);
     for (int j = 0; j < batch; ++j) {
       const float x = q(0, j) - target_(0, j);
@@ -168,9 +166,28 @@ CriticStats Td3::UpdateCritics(const nn::Matrix& state, const nn::Matrix& action
   return stats;
 }
 
+void Td3::OwnedValues(const nn::Matrix& next_state, Rng& rng) {
+  // Every net on the thread that owns it (kCritic1Task): the target actor and critic 2's nets
+  // on the caller, critic 1's beside them; critic 1's value of the batch while the target
+  // actions are drawn, its target after them. Each net whole on one thread: the same bits as
+  // one after another.
+  auto target_actions = [&](int) { TargetActions(next_state, rng); };
+  auto value1 = [&](int) { critic1_.Forward(critic_in_); };
+  auto target1 = [&](int) { critic1_target_.Forward(next_critic_in_); };
+  auto target2 = [&](int) { critic2_target_.Forward(next_critic_in_); };
+  auto value2 = [&](int) { critic2_.Forward(critic_in_); };
+  constexpr int kCaller = 1 - kCritic1Task;
+  const nn::PipelineStage values[] = {
+      nn::Stage(kCaller, target_actions, nn::kAfterNothing),
+      nn::Stage(kCritic1Task, value1, nn::kAfterNothing), nn::Stage(kCritic1Task, target1, 0),
+      nn::Stage(kCaller, target2, 0), nn::Stage(kCaller, value2, nn::kAfterNothing)};
+  nn::RunPipeline(values, 1);
+}
+
 double Td3::UpdateActor(const nn::Matrix& state) {
+  const StepClock clock(this, /*starts_update=*/false);
   const int batch = static_cast<int>(state.cols());
-  if (nn::Threads() >= 2 && !actor_.shape().conv && batch >= 2 * kActorPieceCols) {
+  if (schedule_ == UpdateSchedule::kOwned && !actor_.shape().conv && batch >= 2 * kActorPieceCols) {
     return UpdateActorPipelined(state);
   }
   const nn::Matrix& action = actor_.Forward(state);
@@ -239,6 +256,7 @@ void Td3::ApplyActorGrads() {
 }
 
 void Td3::UpdateTargets() {
+  const StepClock clock(this, /*starts_update=*/false);
   // each critic on the thread that updated it, where its parameters are in cache; the actor
   // where its last Adam step ran: beside critic 2 on the caller after a pipelined actor step,
   // else split across the threads as Adam split it
@@ -252,6 +270,25 @@ void Td3::UpdateTargets() {
   };
   nn::RunSideBySide(2, polyak);
   if (!actor_on_caller_) nn::PolyakUpdate(actor_, config_.tau, &actor_target_);
+}
+
+Td3::StepClock::StepClock(Td3* td3, bool starts_update)
+    : td3_(td3), start_(std::chrono::steady_clock::now()) {
+  if (!starts_update) return;
+  // the update before this one is over: its time goes to the schedule it ran under
+  if (td3_->update_seconds_ > 0) td3_->tuner_.Record(td3_->update_seconds_);
+  td3_->update_seconds_ = 0;
+  if (nn::Threads() < 2) {
+    td3_->schedule_ = UpdateSchedule::kSplit;  // one thread: nothing is split, nothing to time
+  } else {
+    td3_->schedule_ = td3_->forced_schedule_.value_or(td3_->tuner_.current());
+  }
+}
+
+Td3::StepClock::~StepClock() {
+  if (nn::Threads() < 2 || td3_->forced_schedule_) return;
+  td3_->update_seconds_ +=
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
 }
 
 void Td3::CheckFinite(const nn::Mlp& net, const char* which) const {

@@ -3,12 +3,14 @@
 /// TD3 for one level of the hierarchy (or flat): an actor, twin critics with min target, target
 /// policy smoothing, delayed actor and target updates, Huber critic loss and Polyak targets.
 
+#include <chrono>
 #include <optional>
 #include <vector>
 
 #include "common/nn/adam.h"
 #include "common/nn/mlp.h"
 #include "common/rl/config.h"
+#include "common/rl/schedule_tuner.h"
 #include "common/util/binary_io.h"
 #include "common/util/rng.h"
 
@@ -78,11 +80,37 @@ class Td3 {
   const std::vector<float>& action_high() const { return high_; }
   const Td3Config& config() const { return config_; }
 
+  /// With two or more nn threads, each update (UpdateCritics and the actor step and target
+  /// averages after it) runs under a schedule: the one ScheduleTuner finds faster on this
+  /// machine, timed as the updates go, or the one forced here (nullopt: back to timing). Every
+  /// schedule gives the same bits.
+  void ForceSchedule(std::optional<UpdateSchedule> schedule) {
+    forced_schedule_ = schedule;
+    if (schedule) schedule_ = *schedule;  // from the next call on, an actor step's included
+  }
+  /// The schedule of the last update begun, and the tuner behind it.
+  UpdateSchedule schedule() const { return schedule_; }
+  const ScheduleTuner& tuner() const { return tuner_; }
+
   /// Writes / restores every network, target and optimizer moment.
   void Save(BinaryWriter& out) const;
   void Load(BinaryReader& in);
 
  private:
+  // Adds the wall time of an update's call to update_seconds_ (with two or more threads and no
+  // forced schedule); the one that starts an update first records the last update's time with
+  // the tuner and picks this one's schedule.
+  class StepClock {
+   public:
+    StepClock(Td3* td3, bool starts_update);
+    ~StepClock();
+
+   private:
+    Td3* td3_;
+    std::chrono::steady_clock::time_point start_;
+  };
+  // the kOwned schedule's values: critic 1's and 2's of the batch, both targets'
+  void OwnedValues(const nn::Matrix& next_state, Rng& rng);
   // the smoothed target actions for next_state, and next_critic_in_ = (next_state, them)
   void TargetActions(const nn::Matrix& next_state, Rng& rng);
   // target_ from the target critics' last outputs (on next_critic_in_)
@@ -104,6 +132,10 @@ class Td3 {
   // whether the actor's last Adam step ran whole on the caller (the pipelined step), where its
   // Polyak average then runs too
   bool actor_on_caller_ = false;
+  UpdateSchedule schedule_ = UpdateSchedule::kSplit;
+  std::optional<UpdateSchedule> forced_schedule_;
+  ScheduleTuner tuner_;
+  double update_seconds_ = 0;    // the current update's time so far
   nn::Matrix critic_grad_q_[2];  // each twin critic's loss gradient, apart so they run side by side
 };
 

@@ -183,10 +183,12 @@ TEST(Td3Test, ThePipelinedActorStepIsTheWholeStepsBits) {
     for (const int threads : {2, 3}) {
       nn::SetThreads(threads);
       Td3 dut = WorkerOf({48, 40});
+      dut.ForceSchedule(UpdateSchedule::kOwned);
       EXPECT_TRUE(OneActorStep(dut, batch) == expected) << threads << " threads, batch " << batch;
     }
     nn::SetThreads(2);
     Td3 inside = WorkerOf({48, 40});
+    inside.ForceSchedule(UpdateSchedule::kOwned);
     ActorStepBits got;
     auto task = [&](int t) {
       if (t == 0) got = OneActorStep(inside, batch);
@@ -197,9 +199,63 @@ TEST(Td3Test, ThePipelinedActorStepIsTheWholeStepsBits) {
   }
 }
 
+// The parameters of every net after `updates` full TD3 updates (critics, actor, targets) of a
+// worker on random batches of 128, each update under `schedule(u)` (nullopt: the tuner's).
+template <typename Schedule>
+std::vector<nn::Vector> ParamsAfterUpdates(int updates, Schedule schedule) {
+  Td3 dut = WorkerOf({64, 48});
+  Rng rng(9);
+  const int batch = 128;
+  const auto random = [&](int rows) {
+    nn::Matrix m(rows, batch);
+    for (int64_t i = 0; i < m.size(); ++i) m.data()[i] = static_cast<float>(rng.Normal());
+    return m;
+  };
+  for (int u = 0; u < updates; ++u) {
+    dut.ForceSchedule(schedule(u));
+    const nn::Matrix state = random(6), action = random(2).cwiseMax(-1.f).cwiseMin(0.5f);
+    const nn::Matrix reward = random(1), next_state = random(6);
+    const nn::Matrix not_done = nn::Matrix::Ones(1, batch);
+    dut.UpdateCritics(state, action, reward, next_state, not_done, rng);
+    if (u % 2 == 1) {
+      dut.UpdateActor(state);
+      dut.UpdateTargets();
+    }
+  }
+  std::vector<nn::Vector> params;
+  for (nn::Mlp* net : {&dut.actor(), &dut.critic1(), &dut.critic2(), &dut.actor_target(),
+                       &dut.critic1_target(), &dut.critic2_target()}) {
+    params.push_back(net->params());
+  }
+  return params;
+}
+
+TEST(Td3Test, EveryScheduleGivesOneThreadsBits) {
+  using S = std::optional<UpdateSchedule>;
+  const auto free = [](int) { return S(); };
+  const auto expected = ParamsAfterUpdates(12, free);
+  for (const int threads : {2, 3}) {
+    nn::SetThreads(threads);
+    EXPECT_TRUE(ParamsAfterUpdates(12, [](int) { return S(UpdateSchedule::kSplit); }) == expected)
+        << threads << " threads, split";
+    EXPECT_TRUE(ParamsAfterUpdates(12, [](int) { return S(UpdateSchedule::kOwned); }) == expected)
+        << threads << " threads, owned";
+    // changing schedule between updates, and the tuner's own choice
+    EXPECT_TRUE(ParamsAfterUpdates(12,
+                                   [](int u) {
+                                     return S(u % 3 == 0 ? UpdateSchedule::kOwned
+                                                         : UpdateSchedule::kSplit);
+                                   }) == expected)
+        << threads << " threads, alternating";
+    EXPECT_TRUE(ParamsAfterUpdates(12, free) == expected) << threads << " threads, tuned";
+  }
+  nn::SetThreads(1);
+}
+
 TEST(Td3Test, ADivergedPipelinedActorStepStopsWithNamedNetwork) {
   nn::SetThreads(2);
   Td3 dut = WorkerOf({16});
+  dut.ForceSchedule(UpdateSchedule::kOwned);
   // critic 1's output weights NaN: its input gradient, and so the actor's gradient, is NaN
   const int64_t n = dut.critic1().num_params();
   dut.critic1().params().segment(n - 17, 16).setConstant(std::nanf(""));

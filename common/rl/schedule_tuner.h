@@ -1,0 +1,56 @@
+#pragma once
+/// @file
+/// Which of two thread schedules a TD3 level's updates use, chosen by timing both. The schedules
+/// compute the same bits (td3.h), so the choice moves only the wall time, never a result.
+
+#include <cstdint>
+
+namespace cher::rl {
+
+/// How a TD3 level spreads an update over the nn threads.
+enum class UpdateSchedule {
+  /// Every large product split by rows across the threads, the twin critics side by side: best
+  /// where the cores share their cache lines cheaply (one L3).
+  kSplit,
+  /// Every net whole on the thread that owns it (the actor step pipelined by pieces of the
+  /// batch): best where a line moving between the cores costs much (separate L3s, some VMs).
+  kOwned,
+};
+
+const char* UpdateScheduleName(UpdateSchedule schedule);
+
+/// Times blocks of updates under each schedule in turn (kProbeBlocks blocks of kBlockUpdates
+/// each), then keeps the faster for kKeepUpdates updates before probing again: a machine's cost
+/// of moving lines between cores can change while a run goes (a VM's vCPUs moved).
+class ScheduleTuner {
+ public:
+  static constexpr int kBlockUpdates = 8;
+  static constexpr int kProbeBlocks = 4;  // per schedule
+  static constexpr int64_t kKeepUpdates = 4096;
+
+  /// The schedule the next update should use.
+  UpdateSchedule current() const { return current_; }
+
+  /// Records that one update ran under current() in `seconds`, and moves on.
+  void Record(double seconds);
+
+  /// The schedule kept after the last probe (kSplit before the first has ended).
+  UpdateSchedule chosen() const { return chosen_; }
+  /// Completed probes so far.
+  int64_t probes() const { return probes_; }
+
+ private:
+  void EndBlock();
+
+  UpdateSchedule current_ = UpdateSchedule::kSplit;
+  UpdateSchedule chosen_ = UpdateSchedule::kSplit;
+  bool probing_ = true;
+  int block_updates_ = 0;  // updates of the current block so far
+  double block_seconds_ = 0;
+  int blocks_done_ = 0;            // blocks of this probe, both schedules
+  double best_block_[2] = {0, 0};  // by schedule: the fastest block of this probe
+  int64_t kept_updates_ = 0;
+  int64_t probes_ = 0;
+};
+
+}  // namespace cher::rl
