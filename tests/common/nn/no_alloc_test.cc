@@ -13,6 +13,7 @@
 
 #include "common/nn/adam.h"
 #include "common/nn/mlp.h"
+#include "common/nn/pipeline.h"
 #include "common/nn/threads.h"
 #include "common/util/rng.h"
 
@@ -150,6 +151,34 @@ TEST_P(NoAllocTest, ForwardBackwardInferAdamPolyakAllocateNothingOnceSized) {
     });
     EXPECT_EQ(seen, 0) << kind;
   }
+}
+
+TEST_P(NoAllocTest, PiecesInAPipelineAllocateNothingOnceSized) {
+  // Td3's actor step in small: one net's forward pieces beside another's, then the first's
+  // backward pieces, as a pipeline; the kept panels are made on the first pieces
+  Rng rng(2);
+  MlpShape shape;
+  shape.input_dim = 38;
+  shape.output_dim = 8;
+  Mlp actor(shape), critic(shape);
+  actor.Initialize(rng);
+  critic.Initialize(rng);
+  const Matrix x = Filled(38, 128, rng), g = Filled(8, 128, rng);
+  auto forward = [&](int p) { actor.ForwardColumns(x, 32 * p, 32); };
+  auto other = [&](int p) { critic.ForwardColumns(x, 32 * p, 32); };
+  auto backward = [&](int p) { actor.BackwardColumns(g, 32 * p, 32, kParamGrads | kInputGrads); };
+  const PipelineStage stages[] = {Stage(0, forward), Stage(1, other), Stage(0, backward)};
+  const auto step = [&] {
+    actor.BeginForward(128);
+    critic.BeginForward(128);
+    actor.ZeroGrad();
+    RunPipeline(stages, 4);
+  };
+  step();  // sizes the workspaces and makes the panels
+  EXPECT_EQ(AllocationsDuring([&] {
+              for (int i = 0; i < 3; ++i) step();
+            }),
+            0);
 }
 
 }  // namespace
