@@ -87,8 +87,8 @@ class Mlp {
   /// batch's dL/doutput, only these columns read; the input gradient returned holds these columns
   /// so far). With kParamGrads the pieces must come in column order, each starting where the last
   /// ended, so every gradient adds the batch's terms in the order Backward adds them. The pieces
-  /// use the weights as they were at BeginForward (forward) and at the batch's first backward
-  /// piece, the one at column 0 (backward): they are packed for the products once, there. Calls
+  /// use the weights as they were at the batch's first forward piece and at its first backward
+  /// piece, the one at column 0: they are packed for the products once, at each. Calls
   /// on one Mlp must not overlap; an Mlp with an image encoder takes only the whole batch.
   /// @throws cher::Error for a batch below one, a range outside it, or mismatched sizes.
   void BeginForward(int batch);
