@@ -131,6 +131,7 @@ void LearnerProcess::HandleChunk(ReceivedChunk& received) {
   }
   chunks_since_control_ = true;
   core_.RunDueUpdates();
+  LogScheduleChanges();
 
   IngestRecord record = NextIngestRecord();
   record.updates_before = updates_before;
@@ -145,6 +146,28 @@ void LearnerProcess::HandleChunk(ReceivedChunk& received) {
     PublishWeights();
   }
   if (checkpointing_.DueAt(core_.metrics().steps)) WriteCheckpoint();
+}
+
+void LearnerProcess::LogScheduleChanges() {
+  // which schedule each level's tuner keeps, at its first probe and whenever it changes: it moves
+  // only the wall time (the bits are the same), but a user comparing runs' speeds wants to know
+  const rl::Td3* levels[2] = {&core_.worker(), core_.manager()};
+  for (int level = 0; level < 2; ++level) {
+    if (levels[level] == nullptr) continue;
+    const rl::ScheduleTuner& tuner = levels[level]->tuner();
+    std::optional<rl::UpdateSchedule>& logged = logged_schedule_[level];
+    if (tuner.probes() == 0 || logged == tuner.chosen()) continue;
+    logged = tuner.chosen();
+    constexpr double kMsPerUpdate = 1e3 / rl::ScheduleTuner::kBlockUpdates;
+    char line[160];
+    std::snprintf(line, sizeof line,
+                  "%s updates: the %s schedule (ms an update in the best block: split %.3f, "
+                  "owned %.3f)",
+                  level == 0 ? "worker" : "manager", rl::UpdateScheduleName(tuner.chosen()),
+                  kMsPerUpdate * tuner.best_block_seconds(rl::UpdateSchedule::kSplit),
+                  kMsPerUpdate * tuner.best_block_seconds(rl::UpdateSchedule::kOwned));
+    Log(line);
+  }
 }
 
 void LearnerProcess::WriteCheckpoint() {

@@ -6,6 +6,7 @@
 #include <atomic>
 #include <chrono>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "common/config/run_config.h"
@@ -59,6 +60,7 @@ class LearnerProcess {
   void WriteTransport();
   void SupersedeRowsAfterCheckpoint();
   void FinishRun(const std::string& why);
+  void LogScheduleChanges();
   void Log(const std::string& line) const;
 
   config::RunConfig config_;
@@ -79,6 +81,8 @@ class LearnerProcess {
   bool config_journaled_ = false;
   bool done_ = false;
   bool finishing_ = false;
+  // the update schedules last logged, by level (worker, manager): the tuners' choices at 2+ threads
+  std::optional<rl::UpdateSchedule> logged_schedule_[2];
   bool chunks_since_control_ = false;  // ingested chunks whose credit no CONTROL has returned yet
   static constexpr double kControlPeriodS = 0.1;         // CONTROL cadence when no chunks arrive
   static constexpr double kControlAfterChunksS = 0.005;  // and soonest after chunks arrive

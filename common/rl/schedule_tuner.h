@@ -38,6 +38,10 @@ class ScheduleTuner {
   UpdateSchedule chosen() const { return chosen_; }
   /// Completed probes so far.
   int64_t probes() const { return probes_; }
+  /// The fastest block of `schedule` in the last completed probe, in seconds (0 before one).
+  double best_block_seconds(UpdateSchedule schedule) const {
+    return probes_ == 0 ? 0.0 : best_block_[static_cast<int>(schedule)];
+  }
 
  private:
   void EndBlock();

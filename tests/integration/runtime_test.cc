@@ -16,6 +16,7 @@
 #include "common/transport/codec.h"
 #include "common/transport/lcm_transport.h"
 #include "common/util/rng.h"
+#include "common/util/thread_pool.h"
 #include "tests/integration/test_run.h"
 
 namespace cher::testing {
@@ -91,6 +92,23 @@ TEST(RuntimeTest, TwoActorsAndEvalOnPointMaze) {
   EXPECT_TRUE(journal.good());
   std::ifstream checkpoint(run.run_dir() + "/checkpoints/latest.ckpt");
   EXPECT_TRUE(checkpoint.good());
+}
+
+TEST(RuntimeTest, ALearnerOnTwoThreadsSaysWhichScheduleEachLevelKeeps) {
+  if (AvailableCpus() < 2) GTEST_SKIP() << "one CPU: learner.threads = 2 is refused here";
+  std::string config = Config(1500);
+  const std::string one_thread = "threads = 1\n";
+  config.replace(config.find(one_thread), one_thread.size(), "threads = 2\n");
+  TestRun run(config);
+  StartAll(run);
+  ExpectAllExitCleanly(run, 120);
+  // each level's tuner timed both schedules and the learner logged the one it keeps
+  for (const char* level : {"worker", "manager"}) {
+    const std::regex line(std::string(level) +
+                          " updates: the (split|owned) schedule \\(ms an update in the best "
+                          "block: split [0-9.]+, owned [0-9.]+\\)");
+    EXPECT_TRUE(std::regex_search(run.Log("learner"), line)) << run.Log("learner");
+  }
 }
 
 TEST(RuntimeTest, RestartedActorIsNotStitched) {

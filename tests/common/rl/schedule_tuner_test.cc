@@ -24,12 +24,16 @@ TEST(ScheduleTunerTest, KeepsTheFasterScheduleAfterTimingBothInTurn) {
   constexpr int64_t kProbe = 2 * ScheduleTuner::kProbeBlocks * ScheduleTuner::kBlockUpdates;
   ScheduleTuner tuner;
   EXPECT_EQ(tuner.current(), UpdateSchedule::kSplit);
+  EXPECT_EQ(tuner.best_block_seconds(UpdateSchedule::kSplit), 0.0);  // no probe yet
   // the probe: both in turn, a block each
   const auto probe = RunUpdates(tuner, kProbe, 2e-3, 1e-3);
   EXPECT_EQ(probe.first, kProbe / 2);
   EXPECT_EQ(probe.second, kProbe / 2);
   EXPECT_EQ(tuner.probes(), 1);
   EXPECT_EQ(tuner.chosen(), UpdateSchedule::kOwned);
+  constexpr double kBlock = ScheduleTuner::kBlockUpdates;
+  EXPECT_NEAR(tuner.best_block_seconds(UpdateSchedule::kSplit), kBlock * 2e-3, 1e-12);
+  EXPECT_NEAR(tuner.best_block_seconds(UpdateSchedule::kOwned), kBlock * 1e-3, 1e-12);
   // kept until the next probe
   const auto kept = RunUpdates(tuner, ScheduleTuner::kKeepUpdates, 2e-3, 1e-3);
   EXPECT_EQ(kept.first, 0);
@@ -39,6 +43,8 @@ TEST(ScheduleTunerTest, KeepsTheFasterScheduleAfterTimingBothInTurn) {
   EXPECT_EQ(tuner.probes(), 2);
   EXPECT_EQ(tuner.chosen(), UpdateSchedule::kSplit);
   EXPECT_EQ(tuner.current(), UpdateSchedule::kSplit);
+  // the second probe's blocks, not the first's
+  EXPECT_NEAR(tuner.best_block_seconds(UpdateSchedule::kOwned), kBlock * 3e-3, 1e-12);
 }
 
 TEST(ScheduleTunerTest, ASlowedBlockDoesNotDecide) {
@@ -52,6 +58,8 @@ TEST(ScheduleTunerTest, ASlowedBlockDoesNotDecide) {
     ++u;
   }
   EXPECT_EQ(tuner.chosen(), UpdateSchedule::kOwned);
+  EXPECT_NEAR(tuner.best_block_seconds(UpdateSchedule::kOwned),
+              ScheduleTuner::kBlockUpdates * 1.5e-3, 1e-12);
   EXPECT_STREQ(UpdateScheduleName(UpdateSchedule::kOwned), "owned");
   EXPECT_STREQ(UpdateScheduleName(UpdateSchedule::kSplit), "split");
 }
