@@ -93,9 +93,13 @@ RunRates Between(const Progress& p, std::optional<size_t> first, std::optional<s
 RunRates WholeRunRates(const fs::path& run_dir, int64_t budget) {
   const Progress p = ReadProgress(run_dir);
   std::optional<size_t> last;
-  for (size_t i = 0; i < p.steps.size() && !last; ++i) {
-    if (p.steps[i] >= static_cast<double>(budget)) last = i;
+  bool reached = false;
+  for (size_t i = 0; i < p.steps.size(); ++i) {
+    if (p.steps[i] < static_cast<double>(budget)) last = i;
+    reached = reached || p.steps[i] >= static_cast<double>(budget);
   }
+  CHER_THROW_UNLESS(reached, (run_dir / "progress.csv").string(), " never reaches the budget of ",
+                    budget, " steps");
   return Between(p, std::nullopt, last, run_dir);
 }
 

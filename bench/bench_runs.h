@@ -39,8 +39,10 @@ struct RunRates {
   double updates_per_s = 0.0;  ///< worker updates per second
 };
 
-/// The whole run's rates: from the learner's start to the first row at the step budget (the
-/// final evaluation after it is not training). @throws cher::Error on too few rows.
+/// The whole run's rates: from the learner's start to the last row below the step budget. Not to
+/// the first row at it: that row comes a log interval after the budget, or, when the final
+/// evaluation is quicker, only after the final checkpoint (0.4 s on point-maze, where the run
+/// trains for 6 s), and neither is training. @throws cher::Error on too few rows.
 RunRates WholeRunRates(const std::filesystem::path& run_dir, int64_t budget);
 
 /// Rates over the rows from the first at `from_fraction` × budget to the last below the budget.

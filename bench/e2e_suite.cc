@@ -4,11 +4,14 @@
 // support::InProcessDriver on the run's own resolved config, and beside the learner alone: the
 // run's journal replayed (the same chunks, the same updates, checked record by record, no actors).
 // Those runs use one learner thread; ring, point-maze and ant-maze with 2 actors then run at 2
-// learner threads beside the same run at 1: steps/s, chunk loss, and what a step cost the actors
-// while they acted.
+// learner threads beside the same run at 1: steps/s once learning runs (from a quarter of the
+// budget to its end: a run of 200 000 steps is that, where the 6 000 here spend a sixth of their
+// time starting processes and taking the 1 000 steps before learning starts, which no thread
+// count changes) and over the whole run, chunk loss, and what a step cost the actors while they
+// acted. Every 2-thread figure depends on what moving a cache line between the cores costs, which
+// on some VMs changes by 4x from hour to hour: the suite measures it before and after those runs.
 #include <cstdio>
 #include <filesystem>
-#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -33,6 +36,9 @@ constexpr char kRandomSteps[] = "exploration.random_steps=2000";
 // learning from step 1 000, as when these rows were first measured (the shipped default now
 // follows the authors: no updates during the random steps)
 constexpr char kLearningStarts[] = "algo.learning_starts=1000";
+// the 2-thread rows' window starts here, a quarter of the budget: past learning_starts and the
+// updates owed for it, so both runs are learning throughout
+constexpr double kLearningFraction = 0.25;
 
 // The same run's work in one process: its resolved config, one acting loop, evaluations at the
 // same steps (those below the budget; the run's final evaluation is outside its timing too).
@@ -77,10 +83,6 @@ std::vector<BenchRow> RunE2eSuite(const BenchOptions& options) {
   const int64_t steps = options.run_steps > 0 ? options.run_steps : kDefaultRunSteps;
   ScratchDir scratch;
   std::vector<BenchRow> rows;
-  // the 2-actor runs at one learner thread, the reference of the 2-thread rows below: their rates
-  // and what a step cost their actors while acting
-  std::map<std::string, RunRates> two_actors_one_thread;
-  std::map<std::string, double> acting_one_thread;
   for (const std::string env : {"point-maze", "ant-maze"}) {
     std::optional<RunRates> in_process;
     for (int actors : {1, 2, 4}) {
@@ -89,10 +91,6 @@ std::vector<BenchRow> RunE2eSuite(const BenchOptions& options) {
                    static_cast<long long>(steps));
       const fs::path run = Train(scratch.path() / name, env, actors, steps, Sets(1));
       const RunRates rates = WholeRunRates(run, steps);
-      if (actors == 2) {
-        two_actors_one_thread[env] = rates;
-        acting_one_thread[env] = ActingUsPerStep(run);
-      }
       if (!in_process) {
         std::fprintf(stderr, "cher-bench e2e: %s in one process\n", env.c_str());
         in_process = InProcess(run);
@@ -117,26 +115,28 @@ std::vector<BenchRow> RunE2eSuite(const BenchOptions& options) {
                  "rows are left out\n");
     return rows;
   }
+  AddParamsRewriteRows("e2e_before_threads_", &rows);
   for (const std::string env : {"ring", "point-maze", "ant-maze"}) {
     const std::string name = "e2e_" + env + "_2actors";
-    if (two_actors_one_thread.count(env) == 0) {
-      std::fprintf(stderr, "cher-bench e2e: %s, 1 learner thread\n", name.c_str());
-      const fs::path one = Train(scratch.path() / (name + "_1threads"), env, 2, steps, Sets(1));
-      two_actors_one_thread[env] = WholeRunRates(one, steps);
-      acting_one_thread[env] = ActingUsPerStep(one);
-    }
+    // the 1-thread run right before its 2-thread one, not the one above minutes earlier: the
+    // machine's state drifts (the rewrite rows)
+    std::fprintf(stderr, "cher-bench e2e: %s, 1 learner thread\n", name.c_str());
+    const fs::path one = Train(scratch.path() / (name + "_1threads"), env, 2, steps, Sets(1));
     std::fprintf(stderr, "cher-bench e2e: %s, 2 learner threads\n", name.c_str());
     const fs::path run = Train(scratch.path() / (name + "_2threads"), env, 2, steps, Sets(2));
-    const RunRates rates = WholeRunRates(run, steps);
-    rows.push_back({name + "_2threads_steps_per_s", rates.steps_per_s,
-                    two_actors_one_thread[env].steps_per_s, Unit::kPerS});
+    rows.push_back({name + "_2threads_steps_per_s",
+                    WindowRates(run, steps, kLearningFraction).steps_per_s,
+                    WindowRates(one, steps, kLearningFraction).steps_per_s, Unit::kPerS});
+    rows.push_back({name + "_2threads_whole_run_steps_per_s", WholeRunRates(run, steps).steps_per_s,
+                    WholeRunRates(one, steps).steps_per_s, Unit::kPerS});
     rows.push_back(
         {name + "_2threads_chunk_loss_pct", ChunkLossPct(run), std::nullopt, Unit::kPct});
     // the actors beside a learner on 2 threads against beside one on 1, which leaves them the
     // second core: a pool that spun on the actors' CPU would raise the first
     rows.push_back({name + "_2threads_actor_us_per_step", ActingUsPerStep(run),
-                    acting_one_thread[env], Unit::kUs});
+                    ActingUsPerStep(one), Unit::kUs});
   }
+  AddParamsRewriteRows("e2e_after_threads_", &rows);
   return rows;
 }
 

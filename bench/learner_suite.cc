@@ -126,12 +126,21 @@ void AddRowsAtThreads(const BenchOptions& options, int threads, std::vector<Benc
   nn::SetThreads(1);
 }
 
+const BenchRow& Row(const std::vector<BenchRow>& rows, const std::string& name) {
+  for (const BenchRow& row : rows) {
+    if (row.name == name) return row;
+  }
+  CHER_THROW_UNLESS(false, "cher-bench learner: no row ", name);
+}
+
+}  // namespace
+
 // One Ant critic's parameters (≈ 80 000 floats) rewritten as Adam or Polyak does (read, modify,
 // store), right after another thread has read them all, as the other half of a split product
 // does, in microseconds; then the same rewrite again, its lines now only in this core's cache
 // (local_params_rewrite_*). Their ratio is what keeping a network's data on one core is worth on
 // this machine (no reference column: nothing of ours against a peer).
-void AddParamsRewriteRows(std::vector<BenchRow>* rows) {
+void AddParamsRewriteRows(const std::string& prefix, std::vector<BenchRow>* rows) {
   constexpr size_t kFloats = 80 * 1024;
   constexpr int kRounds = 2000;
   std::vector<float> params(kFloats, 1.f);
@@ -164,18 +173,9 @@ void AddParamsRewriteRows(std::vector<BenchRow>* rows) {
   const auto us = [](Clock::duration d) {
     return std::chrono::duration<double, std::micro>(d).count() / kRounds;
   };
-  rows->push_back({"shared_params_rewrite_320KiB", us(shared), std::nullopt, Unit::kUs});
-  rows->push_back({"local_params_rewrite_320KiB", us(own), std::nullopt, Unit::kUs});
+  rows->push_back({prefix + "shared_params_rewrite_320KiB", us(shared), std::nullopt, Unit::kUs});
+  rows->push_back({prefix + "local_params_rewrite_320KiB", us(own), std::nullopt, Unit::kUs});
 }
-
-const BenchRow& Row(const std::vector<BenchRow>& rows, const std::string& name) {
-  for (const BenchRow& row : rows) {
-    if (row.name == name) return row;
-  }
-  CHER_THROW_UNLESS(false, "cher-bench learner: no row ", name);
-}
-
-}  // namespace
 
 std::vector<BenchRow> RunLearnerSuite(const BenchOptions& options) {
   std::vector<BenchRow> rows;
@@ -192,7 +192,7 @@ std::vector<BenchRow> RunLearnerSuite(const BenchOptions& options) {
                   Row(rows, "worker_update_b128_2threads").ours,
                   Row(rows, "worker_update_b128_1threads").ours, Unit::kPerS});
   std::fprintf(stderr, "cher-bench learner: shared_params_rewrite_320KiB\n");
-  AddParamsRewriteRows(&rows);
+  AddParamsRewriteRows("", &rows);
   return rows;
 }
 

@@ -3,6 +3,7 @@
 /// The benchmark suites cher-bench knows. A suite is one file bench/<name>_suite.cc defining its
 /// function; adding one is its declaration here plus one line in main.cc's table.
 
+#include <string>
 #include <vector>
 
 #include "bench/bench_row.h"
@@ -15,6 +16,12 @@ std::vector<BenchRow> RunNnSuite(const BenchOptions& options);
 /// The learning core: one worker TD3 update and one manager CHER update at batch 128, Ant shapes
 /// (bench/learner_suite.cc).
 std::vector<BenchRow> RunLearnerSuite(const BenchOptions& options);
+
+/// What rewriting a network's parameters costs right after another core read them, and again
+/// from this core's own cache (rows `<prefix>shared_params_rewrite_320KiB` and
+/// `<prefix>local_params_rewrite_320KiB`, µs): the cost of a line moving between this machine's
+/// cores, on which every 2-thread figure depends (bench/learner_suite.cc). Needs 2 CPUs.
+void AddParamsRewriteRows(const std::string& prefix, std::vector<BenchRow>* rows);
 
 /// Environment step rates beside the bare simulator doing the same work: the MuJoCo tasks
 /// (bench/mujoco_suite.cc) then Ring Road and Highway (bench/traffic_suite.cc).

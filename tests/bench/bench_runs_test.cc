@@ -28,12 +28,13 @@ constexpr char kProgress[] =
     "6000,5000,6.5\n"
     "6000,5000,9.0\n";
 
-TEST(BenchRunsTest, WholeRunIsTimedFromTheLearnersStartToTheBudgetRow) {
+TEST(BenchRunsTest, WholeRunIsTimedFromTheLearnersStartToTheLastRowBelowTheBudget) {
   ScratchDir dir;
   Write(dir.path() / "progress.csv", kProgress);
+  // not to the budget's first row (6.5 s): it may come after the final checkpoint
   const RunRates dut = WholeRunRates(dir.path(), 6000);
-  EXPECT_DOUBLE_EQ(dut.steps_per_s, 6000 / 6.5);
-  EXPECT_DOUBLE_EQ(dut.updates_per_s, 5000 / 6.5);
+  EXPECT_DOUBLE_EQ(dut.steps_per_s, 5950 / 6.0);
+  EXPECT_DOUBLE_EQ(dut.updates_per_s, 4950 / 6.0);
 }
 
 TEST(BenchRunsTest, WindowRunsFromTheFractionToTheLastRowBelowTheBudget) {
