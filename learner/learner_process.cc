@@ -159,13 +159,14 @@ void LearnerProcess::LogScheduleChanges() {
     if (tuner.probes() == 0 || logged == tuner.chosen()) continue;
     logged = tuner.chosen();
     constexpr double kMsPerUpdate = 1e3 / rl::ScheduleTuner::kBlockUpdates;
-    char line[160];
+    char line[200];
     std::snprintf(line, sizeof line,
                   "%s updates: the %s schedule (ms an update in the best block: split %.3f, "
-                  "owned %.3f)",
+                  "owned %.3f, one thread %.3f)",
                   level == 0 ? "worker" : "manager", rl::UpdateScheduleName(tuner.chosen()),
                   kMsPerUpdate * tuner.best_block_seconds(rl::UpdateSchedule::kSplit),
-                  kMsPerUpdate * tuner.best_block_seconds(rl::UpdateSchedule::kOwned));
+                  kMsPerUpdate * tuner.best_block_seconds(rl::UpdateSchedule::kOwned),
+                  kMsPerUpdate * tuner.best_block_seconds(rl::UpdateSchedule::kOneThread));
     Log(line);
   }
 }

@@ -207,6 +207,12 @@ std::unique_ptr<ThreadPool>& Pool() {
   return pool;
 }
 
+// Whether this thread's calls run without the pool (nn::ScopedOneThread).
+thread_local bool one_thread = false;
+
+// The pool this thread's calls split across: none at one thread or inside a ScopedOneThread.
+ThreadPool* ActivePool() { return one_thread ? nullptr : Pool().get(); }
+
 // Rows of a part: whole row panels of the widest kernel set (2 × 16 lanes), so no part has a
 // ragged panel that the whole product would not have.
 constexpr int kPartRows = 32;
@@ -220,7 +226,7 @@ constexpr int64_t kMinSplitMacs = int64_t{1} << 19;
 // are bit-identical to one thread.
 template <typename Product>
 void SplitRows(int m, int n, int k, Product&& product) {
-  ThreadPool* pool = Pool().get();
+  ThreadPool* pool = ActivePool();
   const int blocks = (m + kPartRows - 1) / kPartRows;
   if (pool == nullptr || blocks < 2 || int64_t{m} * n * k < kMinSplitMacs) {
     product(0, m);
@@ -244,7 +250,7 @@ inline const float* AuxAt(const float* aux, Epilogue epilogue, int first) {
 
 void RunParts(int parts, void (*part)(void* context, int t), void* context) {
   CHER_DEMAND(parts >= 0 && parts <= Threads());
-  ThreadPool* pool = Pool().get();
+  ThreadPool* pool = ActivePool();
   if (pool == nullptr) {
     for (int t = 0; t < parts; ++t) part(context, t);
     return;
@@ -255,7 +261,7 @@ void RunParts(int parts, void (*part)(void* context, int t), void* context) {
 int ElementwiseParts(int64_t n) {
   // below this an elementwise pass (≈ 0.4 ns a float for Adam) costs less than a wake-up
   constexpr int64_t kMinSplitFloats = 16 * 1024;
-  const ThreadPool* pool = Pool().get();
+  const ThreadPool* pool = ActivePool();
   if (pool == nullptr || pool->busy() || n < kMinSplitFloats) return 1;
   return pool->threads();
 }
@@ -346,12 +352,15 @@ std::vector<const KernelSet*> AvailableKernelSets() {
 
 namespace cher::nn {
 
+ScopedOneThread::ScopedOneThread() : was_(internal::one_thread) { internal::one_thread = true; }
+ScopedOneThread::~ScopedOneThread() { internal::one_thread = was_; }
+
 void SetThreads(int threads) { internal::SetThreads(threads); }
 int Threads() { return internal::Threads(); }
 
 void RunSideBySide(int tasks, void (*task)(void* context, int t), void* context) {
   CHER_DEMAND(tasks >= 0 && tasks <= kMaxSideBySideTasks);
-  ThreadPool* pool = internal::Pool().get();
+  ThreadPool* pool = internal::ActivePool();
   if (pool == nullptr || tasks < 2 || tasks > pool->threads()) {
     for (int t = 0; t < tasks; ++t) task(context, t);
     return;

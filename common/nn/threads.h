@@ -16,6 +16,21 @@ void SetThreads(int threads);
 /// The threads the products use.
 int Threads();
 
+/// While one lives, every nn call made on the thread that made it (products, Adam, Polyak,
+/// RunSideBySide, RunPipeline) runs on that thread alone, as at SetThreads(1): the same bits,
+/// and the pool's threads left asleep. For work the threads do not speed up enough to take a
+/// core from the actors beside them (rl::ScheduleTuner's one-thread schedule).
+class ScopedOneThread {
+ public:
+  ScopedOneThread();
+  ~ScopedOneThread();
+  ScopedOneThread(const ScopedOneThread&) = delete;
+  ScopedOneThread& operator=(const ScopedOneThread&) = delete;
+
+ private:
+  bool was_ = false;  // the thread's mode before: scopes nest
+};
+
 /// Runs task(context, t) for every t in [0, tasks) (tasks ≤ kMaxSideBySideTasks) side by side on
 /// the same threads, each task on one thread (the products inside a task run unsplit on it), and
 /// returns when all have; with fewer threads than tasks they run one after another on the caller.

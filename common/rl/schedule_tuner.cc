@@ -3,7 +3,15 @@
 namespace cher::rl {
 
 const char* UpdateScheduleName(UpdateSchedule schedule) {
-  return schedule == UpdateSchedule::kSplit ? "split" : "owned";
+  switch (schedule) {
+    case UpdateSchedule::kSplit:
+      return "split";
+    case UpdateSchedule::kOwned:
+      return "owned";
+    case UpdateSchedule::kOneThread:
+      return "one-thread";
+  }
+  return "?";
 }
 
 void ScheduleTuner::Record(double seconds) {
@@ -23,13 +31,23 @@ void ScheduleTuner::EndBlock() {
   // a block's best, not its mean: other processes taking a core slow some blocks, never speed
   // one up
   const int s = static_cast<int>(current_);
-  if (blocks_done_ < 2 || block_seconds_ < best_block_[s]) best_block_[s] = block_seconds_;
+  if (blocks_done_ < kUpdateSchedules || block_seconds_ < best_block_[s]) {
+    best_block_[s] = block_seconds_;
+  }
   block_updates_ = 0;
   block_seconds_ = 0;
   ++blocks_done_;
-  current_ = current_ == UpdateSchedule::kSplit ? UpdateSchedule::kOwned : UpdateSchedule::kSplit;
-  if (blocks_done_ < 2 * kProbeBlocks) return;
-  chosen_ = best_block_[1] < best_block_[0] ? UpdateSchedule::kOwned : UpdateSchedule::kSplit;
+  current_ = static_cast<UpdateSchedule>((s + 1) % kUpdateSchedules);
+  if (blocks_done_ < kUpdateSchedules * kProbeBlocks) return;
+  const auto best = [this](UpdateSchedule schedule) {
+    return best_block_[static_cast<int>(schedule)];
+  };
+  const UpdateSchedule threaded = best(UpdateSchedule::kOwned) < best(UpdateSchedule::kSplit)
+                                      ? UpdateSchedule::kOwned
+                                      : UpdateSchedule::kSplit;
+  const bool threads_pay =
+      best(threaded) <= (1.0 - kMinThreadsGain) * best(UpdateSchedule::kOneThread);
+  chosen_ = threads_pay ? threaded : UpdateSchedule::kOneThread;
   current_ = chosen_;
   probing_ = false;
   blocks_done_ = 0;

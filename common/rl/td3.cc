@@ -274,15 +274,17 @@ void Td3::UpdateTargets() {
 
 Td3::StepClock::StepClock(Td3* td3, bool starts_update)
     : td3_(td3), start_(std::chrono::steady_clock::now()) {
-  if (!starts_update) return;
-  // the update before this one is over: its time goes to the schedule it ran under
-  if (td3_->update_seconds_ > 0) td3_->tuner_.Record(td3_->update_seconds_);
-  td3_->update_seconds_ = 0;
-  if (nn::Threads() < 2) {
-    td3_->schedule_ = UpdateSchedule::kSplit;  // one thread: nothing is split, nothing to time
-  } else {
-    td3_->schedule_ = td3_->forced_schedule_.value_or(td3_->tuner_.current());
+  if (starts_update) {
+    // the update before this one is over: its time goes to the schedule it ran under
+    if (td3_->update_seconds_ > 0) td3_->tuner_.Record(td3_->update_seconds_);
+    td3_->update_seconds_ = 0;
+    if (nn::Threads() < 2) {
+      td3_->schedule_ = UpdateSchedule::kSplit;  // one thread: nothing is split, nothing to time
+    } else {
+      td3_->schedule_ = td3_->forced_schedule_.value_or(td3_->tuner_.current());
+    }
   }
+  if (td3_->schedule_ == UpdateSchedule::kOneThread) one_thread_.emplace();
 }
 
 Td3::StepClock::~StepClock() {

@@ -9,6 +9,7 @@
 
 #include "common/nn/adam.h"
 #include "common/nn/mlp.h"
+#include "common/nn/threads.h"
 #include "common/rl/config.h"
 #include "common/rl/schedule_tuner.h"
 #include "common/util/binary_io.h"
@@ -81,7 +82,7 @@ class Td3 {
   const Td3Config& config() const { return config_; }
 
   /// With two or more nn threads, each update (UpdateCritics and the actor step and target
-  /// averages after it) runs under a schedule: the one ScheduleTuner finds faster on this
+  /// averages after it) runs under a schedule: the one ScheduleTuner finds fastest on this
   /// machine, timed as the updates go, or the one forced here (nullopt: back to timing). Every
   /// schedule gives the same bits.
   void ForceSchedule(std::optional<UpdateSchedule> schedule) {
@@ -99,7 +100,8 @@ class Td3 {
  private:
   // Adds the wall time of an update's call to update_seconds_ (with two or more threads and no
   // forced schedule); the one that starts an update first records the last update's time with
-  // the tuner and picks this one's schedule.
+  // the tuner and picks this one's schedule. Under the one-thread schedule the call runs on the
+  // caller alone.
   class StepClock {
    public:
     StepClock(Td3* td3, bool starts_update);
@@ -108,6 +110,7 @@ class Td3 {
    private:
     Td3* td3_;
     std::chrono::steady_clock::time_point start_;
+    std::optional<nn::ScopedOneThread> one_thread_;  // under the one-thread schedule
   };
   // the kOwned schedule's values: critic 1's and 2's of the batch, both targets'
   void OwnedValues(const nn::Matrix& next_state, Rng& rng);

@@ -105,8 +105,8 @@ TEST(RuntimeTest, ALearnerOnTwoThreadsSaysWhichScheduleEachLevelKeeps) {
   // each level's tuner timed both schedules and the learner logged the one it keeps
   for (const char* level : {"worker", "manager"}) {
     const std::regex line(std::string(level) +
-                          " updates: the (split|owned) schedule \\(ms an update in the best "
-                          "block: split [0-9.]+, owned [0-9.]+\\)");
+                          " updates: the (split|owned|one-thread) schedule \\(ms an update in "
+                          "the best block: split [0-9.]+, owned [0-9.]+, one thread [0-9.]+\\)");
     EXPECT_TRUE(std::regex_search(run.Log("learner"), line)) << run.Log("learner");
   }
 }

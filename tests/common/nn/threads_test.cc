@@ -1,13 +1,16 @@
 // Tests common/util/thread_pool.cc and the nn products split across it (common/nn/kernels.cc):
 // every part runs once, and every result is bit-identical to one thread's.
 #include <sys/resource.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -289,6 +292,54 @@ TEST(NnThreadsTest, APipelineStagesExceptionStopsTheStagesAfterItAndReachesTheCa
   EXPECT_THROW(RunPipeline(nine, 2), Error);
   const PipelineStage stray[] = {Stage(kMaxSideBySideTasks, nothing)};
   EXPECT_THROW(RunPipeline(stray, 2), Error);
+}
+
+double CpuSeconds(clockid_t clock) {
+  timespec t{};
+  clock_gettime(clock, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+TEST(NnThreadsTest, InsideAScopedOneThreadEveryCallRunsOnTheCallerAlone) {
+  const MlpShape shape = Critic(60, {256, 256});
+  const std::vector<float> one = TrainedBits(shape, 128, 1, 40);
+  SetThreads(2);
+  const std::thread::id caller = std::this_thread::get_id();
+  std::vector<float> scoped;
+  double others_s = 0;  // CPU time of this process's threads but the caller
+  {
+    ScopedOneThread outer;
+    {
+      ScopedOneThread inner;  // scopes nest: leaving this one keeps the outer's
+    }
+    // side-by-side tasks and pipeline stages all on the caller
+    for (int round = 0; round < 50; ++round) {
+      std::thread::id ran_on[2];
+      auto task = [&](int t) { ran_on[t] = std::this_thread::get_id(); };
+      RunSideBySide(2, task);
+      ASSERT_EQ(ran_on[0], caller);
+      ASSERT_EQ(ran_on[1], caller);
+      std::thread::id staged_on[2];
+      auto first = [&](int) { staged_on[0] = std::this_thread::get_id(); };
+      auto second = [&](int) { staged_on[1] = std::this_thread::get_id(); };
+      const PipelineStage stages[] = {Stage(0, first), Stage(1, second)};
+      RunPipeline(stages, 2);
+      ASSERT_EQ(staged_on[0], caller);
+      ASSERT_EQ(staged_on[1], caller);
+    }
+    // products, Adam and Polyak unsplit, the pool's thread asleep (its spin after the last call
+    // is over long before 20 ms), and the bits of one thread
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    const double process0 = CpuSeconds(CLOCK_PROCESS_CPUTIME_ID);
+    const double caller0 = CpuSeconds(CLOCK_THREAD_CPUTIME_ID);
+    scoped = TrainedBits(shape, 128, 2, 40);  // keeps the pool of 2, then ends it
+    others_s = (CpuSeconds(CLOCK_PROCESS_CPUTIME_ID) - process0) -
+               (CpuSeconds(CLOCK_THREAD_CPUTIME_ID) - caller0);
+  }
+  ASSERT_EQ(scoped.size(), one.size());
+  EXPECT_EQ(std::memcmp(scoped.data(), one.data(), one.size() * sizeof(float)), 0);
+  // split, the pool's thread would take about half of ≈ 40 ms of products
+  EXPECT_LT(others_s, 3e-3) << "the pool's thread worked inside the scope";
 }
 
 TEST(NnThreadsTest, ThreadCountsBelowOneAreRefused) {

@@ -233,21 +233,23 @@ std::vector<nn::Vector> ParamsAfterUpdates(int updates, Schedule schedule) {
 TEST(Td3Test, EveryScheduleGivesOneThreadsBits) {
   using S = std::optional<UpdateSchedule>;
   const auto free = [](int) { return S(); };
-  const auto expected = ParamsAfterUpdates(12, free);
+  // enough updates for the tuner's probe to run blocks under each of the three schedules
+  constexpr int kUpdates = kUpdateSchedules * ScheduleTuner::kBlockUpdates + 4;
+  const auto expected = ParamsAfterUpdates(kUpdates, free);
   for (const int threads : {2, 3}) {
     nn::SetThreads(threads);
-    EXPECT_TRUE(ParamsAfterUpdates(12, [](int) { return S(UpdateSchedule::kSplit); }) == expected)
-        << threads << " threads, split";
-    EXPECT_TRUE(ParamsAfterUpdates(12, [](int) { return S(UpdateSchedule::kOwned); }) == expected)
-        << threads << " threads, owned";
+    for (const UpdateSchedule forced :
+         {UpdateSchedule::kSplit, UpdateSchedule::kOwned, UpdateSchedule::kOneThread}) {
+      EXPECT_TRUE(ParamsAfterUpdates(kUpdates, [forced](int) { return S(forced); }) == expected)
+          << threads << " threads, " << UpdateScheduleName(forced);
+    }
     // changing schedule between updates, and the tuner's own choice
-    EXPECT_TRUE(ParamsAfterUpdates(12,
+    EXPECT_TRUE(ParamsAfterUpdates(kUpdates,
                                    [](int u) {
-                                     return S(u % 3 == 0 ? UpdateSchedule::kOwned
-                                                         : UpdateSchedule::kSplit);
+                                     return S(static_cast<UpdateSchedule>(u % kUpdateSchedules));
                                    }) == expected)
         << threads << " threads, alternating";
-    EXPECT_TRUE(ParamsAfterUpdates(12, free) == expected) << threads << " threads, tuned";
+    EXPECT_TRUE(ParamsAfterUpdates(kUpdates, free) == expected) << threads << " threads, tuned";
   }
   nn::SetThreads(1);
 }
