@@ -30,6 +30,9 @@ struct BenchOptions {
   bool thread_cpu_time = false;
   /// e2e: environment steps per training run (0: the suite's default).
   int64_t run_steps = 0;
+  /// e2e: which runs to make.
+  enum class E2ePart { kAll, kActors, kThreads };
+  E2ePart e2e_part = E2ePart::kAll;
 };
 
 /// A suite: measures its figures and returns their rows (progress goes to standard error).

@@ -77,12 +77,9 @@ std::vector<std::string> Sets(int learner_threads) {
   return {std::string(kRandomSteps), std::string(kLearningStarts), threads};
 }
 
-}  // namespace
-
-std::vector<BenchRow> RunE2eSuite(const BenchOptions& options) {
-  const int64_t steps = options.run_steps > 0 ? options.run_steps : kDefaultRunSteps;
-  ScratchDir scratch;
-  std::vector<BenchRow> rows;
+// The runs at 1, 2 and 4 actors, one learner thread: each against the same run in one process
+// and against its learner alone
+void AddActorRows(int64_t steps, const ScratchDir& scratch, std::vector<BenchRow>* rows) {
   for (const std::string env : {"point-maze", "ant-maze"}) {
     std::optional<RunRates> in_process;
     for (int actors : {1, 2, 4}) {
@@ -98,24 +95,26 @@ std::vector<BenchRow> RunE2eSuite(const BenchOptions& options) {
       std::fprintf(stderr, "cher-bench e2e: %s, the learner alone (journal replay)\n",
                    name.c_str());
       const double alone = LearnerAloneStepsPerS(run, scratch.path() / (name + "-replay"));
-      rows.push_back(
+      rows->push_back(
           {name + "_steps_per_s", rates.steps_per_s, in_process->steps_per_s, Unit::kPerS});
-      rows.push_back(
+      rows->push_back(
           {name + "_updates_per_s", rates.updates_per_s, in_process->updates_per_s, Unit::kPerS});
-      rows.push_back(
+      rows->push_back(
           {name + "_vs_learner_alone_steps_per_s", rates.steps_per_s, alone, Unit::kPerS});
-      rows.push_back({name + "_chunk_loss_pct", ChunkLossPct(run), std::nullopt, Unit::kPct});
+      rows->push_back({name + "_chunk_loss_pct", ChunkLossPct(run), std::nullopt, Unit::kPct});
     }
   }
+}
 
-  // The learner's nn products on 2 threads against 1 (learner.threads), 2 actors each
+// The learner's nn products on 2 threads against 1 (learner.threads), 2 actors each
+void AddThreadsRows(int64_t steps, const ScratchDir& scratch, std::vector<BenchRow>* rows) {
   if (AvailableCpus() < 2) {
     std::fprintf(stderr,
                  "cher-bench e2e: 1 CPU in this process's affinity mask; the 2-thread "
                  "rows are left out\n");
-    return rows;
+    return;
   }
-  AddParamsRewriteRows("e2e_before_threads_", &rows);
+  AddParamsRewriteRows("e2e_before_threads_", rows);
   for (const std::string env : {"ring", "point-maze", "ant-maze"}) {
     const std::string name = "e2e_" + env + "_2actors";
     // the 1-thread run right before its 2-thread one, not the one above minutes earlier: the
@@ -124,19 +123,31 @@ std::vector<BenchRow> RunE2eSuite(const BenchOptions& options) {
     const fs::path one = Train(scratch.path() / (name + "_1threads"), env, 2, steps, Sets(1));
     std::fprintf(stderr, "cher-bench e2e: %s, 2 learner threads\n", name.c_str());
     const fs::path run = Train(scratch.path() / (name + "_2threads"), env, 2, steps, Sets(2));
-    rows.push_back({name + "_2threads_steps_per_s",
-                    WindowRates(run, steps, kLearningFraction).steps_per_s,
-                    WindowRates(one, steps, kLearningFraction).steps_per_s, Unit::kPerS});
-    rows.push_back({name + "_2threads_whole_run_steps_per_s", WholeRunRates(run, steps).steps_per_s,
-                    WholeRunRates(one, steps).steps_per_s, Unit::kPerS});
-    rows.push_back(
+    rows->push_back({name + "_2threads_steps_per_s",
+                     WindowRates(run, steps, kLearningFraction).steps_per_s,
+                     WindowRates(one, steps, kLearningFraction).steps_per_s, Unit::kPerS});
+    rows->push_back({name + "_2threads_whole_run_steps_per_s",
+                     WholeRunRates(run, steps).steps_per_s, WholeRunRates(one, steps).steps_per_s,
+                     Unit::kPerS});
+    rows->push_back(
         {name + "_2threads_chunk_loss_pct", ChunkLossPct(run), std::nullopt, Unit::kPct});
     // the actors beside a learner on 2 threads against beside one on 1, which leaves them the
     // second core: a pool that spun on the actors' CPU would raise the first
-    rows.push_back({name + "_2threads_actor_us_per_step", ActingUsPerStep(run),
-                    ActingUsPerStep(one), Unit::kUs});
+    rows->push_back({name + "_2threads_actor_us_per_step", ActingUsPerStep(run),
+                     ActingUsPerStep(one), Unit::kUs});
   }
-  AddParamsRewriteRows("e2e_after_threads_", &rows);
+  AddParamsRewriteRows("e2e_after_threads_", rows);
+}
+
+}  // namespace
+
+std::vector<BenchRow> RunE2eSuite(const BenchOptions& options) {
+  const int64_t steps = options.run_steps > 0 ? options.run_steps : kDefaultRunSteps;
+  ScratchDir scratch;
+  std::vector<BenchRow> rows;
+  using Part = BenchOptions::E2ePart;
+  if (options.e2e_part != Part::kThreads) AddActorRows(steps, scratch, &rows);
+  if (options.e2e_part != Part::kActors) AddThreadsRows(steps, scratch, &rows);
   return rows;
 }
 

@@ -33,7 +33,7 @@ void Usage(std::FILE* out) {
   std::fprintf(
       out,
       "usage: cher-bench SUITE [--csv] [--min-time SECONDS] [--repetitions N] [--cpu-time]\n"
-      "                  [--run-steps N]\n"
+      "                  [--run-steps N] [--e2e-part actors|threads]\n"
       "  SUITE          all, or one of:");
   for (const Suite& suite : kSuites) std::fprintf(out, " %s", suite.name);
   std::fprintf(
@@ -46,6 +46,8 @@ void Usage(std::FILE* out) {
       "  --cpu-time     time with the thread's CPU clock instead of steady_clock, which\n"
       "                 leaves out time other processes held the core (shared machines)\n"
       "  --run-steps N  e2e: environment steps per training run (default 6000)\n"
+      "  --e2e-part P   e2e: only the runs at 1, 2 and 4 actors (actors) or only those at\n"
+      "                 1 and 2 learner threads (threads); both by default\n"
       "transport and e2e talk LCM between processes: they need a multicast route, and are\n"
       "best run in a private network namespace (bench/run does: tests/netns_run.sh)\n");
 }
@@ -123,6 +125,15 @@ int Main(int argc, char** argv) {
       options.run_steps = std::strtoll(text.c_str(), &end, 10);
       if (*end != '\0' || options.run_steps < 1000) {
         BadArguments("--run-steps needs an integer of at least 1000, got '" + text + "'");
+      }
+    } else if (arg == "--e2e-part") {
+      const std::string text = value("--e2e-part");
+      if (text == "actors") {
+        options.e2e_part = BenchOptions::E2ePart::kActors;
+      } else if (text == "threads") {
+        options.e2e_part = BenchOptions::E2ePart::kThreads;
+      } else {
+        BadArguments("--e2e-part takes actors or threads, got '" + text + "'");
       }
     } else if (!arg.empty() && arg[0] == '-') {
       BadArguments("unknown option '" + std::string(arg) + "'");
