@@ -88,10 +88,10 @@ RunRates Between(const Progress& p, std::optional<size_t> first, std::optional<s
   return {(p.steps[*last] - steps0) / seconds, (p.updates[*last] - updates0) / seconds};
 }
 
-}  // namespace
-
-RunRates WholeRunRates(const fs::path& run_dir, int64_t budget) {
-  const Progress p = ReadProgress(run_dir);
+// The run's last row below the budget, where its training ends (bench_runs.h: why not the first
+// row at it). A run that never reaches its budget stopped early: an error, not a figure.
+std::optional<size_t> LastRowBelowBudget(const Progress& p, int64_t budget,
+                                         const fs::path& run_dir) {
   std::optional<size_t> last;
   bool reached = false;
   for (size_t i = 0; i < p.steps.size(); ++i) {
@@ -100,19 +100,25 @@ RunRates WholeRunRates(const fs::path& run_dir, int64_t budget) {
   }
   CHER_THROW_UNLESS(reached, (run_dir / "progress.csv").string(), " never reaches the budget of ",
                     budget, " steps");
-  return Between(p, std::nullopt, last, run_dir);
+  return last;
+}
+
+}  // namespace
+
+RunRates WholeRunRates(const fs::path& run_dir, int64_t budget) {
+  const Progress p = ReadProgress(run_dir);
+  return Between(p, std::nullopt, LastRowBelowBudget(p, budget, run_dir), run_dir);
 }
 
 RunRates WindowRates(const fs::path& run_dir, int64_t budget, double from_fraction) {
   const Progress p = ReadProgress(run_dir);
-  std::optional<size_t> first, last;
-  for (size_t i = 0; i < p.steps.size(); ++i) {
-    if (!first && p.steps[i] >= from_fraction * static_cast<double>(budget)) first = i;
-    if (p.steps[i] < static_cast<double>(budget)) last = i;
+  std::optional<size_t> first;
+  for (size_t i = 0; i < p.steps.size() && !first; ++i) {
+    if (p.steps[i] >= from_fraction * static_cast<double>(budget)) first = i;
   }
   CHER_THROW_UNLESS(first, (run_dir / "progress.csv").string(), " never reaches ",
                     from_fraction * static_cast<double>(budget), " steps");
-  return Between(p, first, last, run_dir);
+  return Between(p, first, LastRowBelowBudget(p, budget, run_dir), run_dir);
 }
 
 double ActingUsPerStep(const fs::path& run_dir) {

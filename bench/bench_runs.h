@@ -46,7 +46,7 @@ struct RunRates {
 RunRates WholeRunRates(const std::filesystem::path& run_dir, int64_t budget);
 
 /// Rates over the rows from the first at `from_fraction` × budget to the last below the budget.
-/// @throws cher::Error on too few rows.
+/// @throws cher::Error on too few rows, or when the run never reaches its budget.
 RunRates WindowRates(const std::filesystem::path& run_dir, int64_t budget, double from_fraction);
 
 /// What a step cost the run's training actors while they acted (policy, simulator, chunk; not

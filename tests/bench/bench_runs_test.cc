@@ -51,6 +51,10 @@ TEST(BenchRunsTest, TooFewRowsAreAnErrorNotAFigure) {
   Write(dir.path() / "progress.csv", "steps,updates_worker,wall_s\n500,0,0.5\n");
   EXPECT_THROW(WholeRunRates(dir.path(), 6000), Error);  // never reached the budget
   EXPECT_THROW(WindowRates(dir.path(), 6000, 0.5), Error);
+  // past the window's start but stopped before the budget: a run cut short, not its rate
+  Write(dir.path() / "progress.csv", "steps,updates_worker,wall_s\n500,0,0.5\n4000,3000,4.5\n");
+  EXPECT_THROW(WholeRunRates(dir.path(), 6000), Error);
+  EXPECT_THROW(WindowRates(dir.path(), 6000, 0.05), Error);  // rows 500 to 4000 would give a rate
 }
 
 TEST(BenchRunsTest, ChunkCountsAddEveryActorRow) {
