@@ -1,7 +1,8 @@
 // cher-bench learner: one worker TD3 update and one manager CHER update at batch 128 with the Ant
-// shapes, at 1 and 2 nn threads, beside the same math in PyTorch at the same number of intra-op
-// threads (bench/torch_learner.py). With 2 CPUs, also what sharing a network's parameters between
-// two cores costs on this machine (shared_params_rewrite_*, local_params_rewrite_*).
+// shapes, at 1 and 2 nn threads (or the counts --learner-threads names), beside the same math in
+// PyTorch at the same number of intra-op threads (bench/torch_learner.py). With 2 CPUs, also what
+// sharing a network's parameters between two cores costs on this machine (shared_params_rewrite_*,
+// local_params_rewrite_*).
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -179,20 +180,40 @@ void AddParamsRewriteRows(const std::string& prefix, std::vector<BenchRow>* rows
 
 std::vector<BenchRow> RunLearnerSuite(const BenchOptions& options) {
   std::vector<BenchRow> rows;
-  AddRowsAtThreads(options, 1, &rows);
-  if (AvailableCpus() < 2) {
-    std::fprintf(stderr,
-                 "cher-bench learner: 1 CPU in this process's affinity mask; the "
-                 "2-thread rows are left out\n");
-    return rows;
+  const int cpus = AvailableCpus();
+  for (const int threads : options.learner_threads) {
+    if (!options.learner_threads_named && threads > cpus) {
+      std::fprintf(stderr,
+                   "cher-bench learner: %d CPU%s in this process's affinity mask; the "
+                   "%d-thread rows are left out\n",
+                   cpus, cpus == 1 ? "" : "s", threads);
+      continue;
+    }
+    AddRowsAtThreads(options, threads, &rows);
   }
-  AddRowsAtThreads(options, 2, &rows);
-  // ours at 2 threads against ours at 1: the reference column holds the 1-thread figure
-  rows.push_back({"threads_speedup_worker_update_b128",
-                  Row(rows, "worker_update_b128_2threads").ours,
-                  Row(rows, "worker_update_b128_1threads").ours, Unit::kPerS});
-  std::fprintf(stderr, "cher-bench learner: shared_params_rewrite_320KiB\n");
-  AddParamsRewriteRows("", &rows);
+  // ours at N threads against ours at 1: the reference column holds the 1-thread figure. The
+  // 2-thread row keeps the name it has always had; the others say their count.
+  const auto has = [&](int threads) {
+    const std::string name = "worker_update_b128_" + std::to_string(threads) + "threads";
+    for (const BenchRow& row : rows) {
+      if (row.name == name) return true;
+    }
+    return false;
+  };
+  if (has(1)) {
+    for (const int threads : options.learner_threads) {
+      if (threads == 1 || !has(threads)) continue;
+      const std::string count = std::to_string(threads);
+      rows.push_back({threads == 2 ? std::string("threads_speedup_worker_update_b128")
+                                   : "threads_speedup_worker_update_b128_" + count + "threads",
+                      Row(rows, "worker_update_b128_" + count + "threads").ours,
+                      Row(rows, "worker_update_b128_1threads").ours, Unit::kPerS});
+    }
+  }
+  if (cpus >= 2) {
+    std::fprintf(stderr, "cher-bench learner: shared_params_rewrite_320KiB\n");
+    AddParamsRewriteRows("", &rows);
+  }
   return rows;
 }
 

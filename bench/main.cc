@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -33,7 +34,7 @@ void Usage(std::FILE* out) {
   std::fprintf(
       out,
       "usage: cher-bench SUITE [--csv] [--min-time SECONDS] [--repetitions N] [--cpu-time]\n"
-      "                  [--run-steps N] [--e2e-part actors|threads]\n"
+      "                  [--run-steps N] [--e2e-part actors|threads] [--learner-threads LIST]\n"
       "  SUITE          all, or one of:");
   for (const Suite& suite : kSuites) std::fprintf(out, " %s", suite.name);
   std::fprintf(
@@ -48,6 +49,11 @@ void Usage(std::FILE* out) {
       "  --run-steps N  e2e: environment steps per training run (default 6000)\n"
       "  --e2e-part P   e2e: only the runs at 1, 2 and 4 actors (actors) or only those at\n"
       "                 1 and 2 learner threads (threads); both by default\n"
+      "  --learner-threads LIST\n"
+      "                 learner: the nn thread counts to time, e.g. 1,2,4,8 (default 1,2), each\n"
+      "                 at most the affinity mask's CPUs; beside 1, each count N gives a\n"
+      "                 threads_speedup row (where more threads stop paying: learner.threads'\n"
+      "                 cap for auto)\n"
       "transport and e2e talk LCM between processes: they need a multicast route, and are\n"
       "best run in a private network namespace (bench/run does: tests/netns_run.sh)\n");
 }
@@ -135,6 +141,13 @@ int Main(int argc, char** argv) {
       } else {
         BadArguments("--e2e-part takes actors or threads, got '" + text + "'");
       }
+    } else if (arg == "--learner-threads") {
+      try {
+        options.learner_threads = ParseThreadCounts(value("--learner-threads"), AvailableCpus());
+      } catch (const std::invalid_argument& e) {
+        BadArguments(e.what());
+      }
+      options.learner_threads_named = true;
     } else if (!arg.empty() && arg[0] == '-') {
       BadArguments("unknown option '" + std::string(arg) + "'");
     } else if (arg == "all") {

@@ -160,13 +160,18 @@ def set_threads(threads):
             ctypes.CDLL(path).openblas_set_num_threads(threads)
 
 
-def learner_suite(min_time_s, repetitions):
-    """The learning core's peer (torch_learner.py) at 1 and 2 threads, as cher-bench learner."""
+def learner_suite(min_time_s, repetitions, thread_counts=None):
+    """The learning core's peer (torch_learner.py) at 1 and 2 threads, or the counts
+    --learner-threads names, as cher-bench learner."""
     global clock
     import torch_learner
     rows = []
-    for threads in (1, 2):
-        if threads > len(os.sched_getaffinity(0)):
+    cpus = len(os.sched_getaffinity(0))
+    if thread_counts is not None and max(thread_counts) > cpus:
+        sys.exit(f"torch_reference: --learner-threads names {max(thread_counts)} threads but this "
+                 f"process may run on {cpus} CPU{'' if cpus == 1 else 's'} (its affinity mask)")
+    for threads in thread_counts or (1, 2):
+        if threads > cpus:
             print(f"torch_reference learner: fewer than {threads} CPUs, no {threads}-thread rows",
                   file=sys.stderr)
             continue
@@ -229,6 +234,19 @@ def environment():
     }
 
 
+def thread_counts(text):
+    """--learner-threads' list as cher-bench reads it: distinct counts of at least 1, sorted."""
+    try:
+        counts = [int(item) for item in text.split(",")]
+    except ValueError:
+        counts = []
+    if not counts or min(counts) < 1 or len(set(counts)) != len(counts):
+        raise argparse.ArgumentTypeError(
+            f"thread counts separated by commas, each at least 1 and named once (e.g. 1,2,4), "
+            f"got '{text}'")
+    return sorted(counts)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("suite", help="all or one of: " + " ".join(SUITES) +
@@ -238,6 +256,8 @@ def main():
     parser.add_argument("--repetitions", type=int, default=5)
     parser.add_argument("--cpu-time", action="store_true",
                         help="time with this thread's CPU clock instead of wall time")
+    parser.add_argument("--learner-threads", type=thread_counts, default=None,
+                        help="learner: the thread counts to time, e.g. 1,2,4,8 (default 1,2)")
     parser.add_argument("--allow-reference-blas", action="store_true",
                         help="time torch even on the reference BLAS (its figures are not a peer)")
     args = parser.parse_args()
@@ -259,7 +279,10 @@ def main():
     suites = list(SUITES) if args.suite == "all" else [s for s in [args.suite] if s in SUITES]
     rows = []
     for suite in suites:
-        rows += SUITES[suite](args.min_time, args.repetitions)
+        if suite == "learner":
+            rows += learner_suite(args.min_time, args.repetitions, args.learner_threads)
+        else:
+            rows += SUITES[suite](args.min_time, args.repetitions)
     if args.json:
         print(json.dumps({"environment": env,
                           "rows": [{"benchmark": n, "reference": v, "unit": u}

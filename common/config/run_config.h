@@ -119,7 +119,9 @@ TransitionChunk ChunkHeaderOf(const RunConfig& config);
 /// A fresh run id: <env>-<algo>-s<seed>-<6 random hex>.
 std::string MakeRunId(const RunConfig& config, uint64_t random);
 
-/// "auto" stops here: more threads have not been measured to pay for a batch of 128.
+/// "auto" stops here: more threads have not been measured to pay for a batch of 128 (this
+/// project's machine has 2 CPUs; `cher-bench learner --learner-threads 1,2,4,8` measures it
+/// where they exist: docs/PERFORMANCE.md).
 inline constexpr int kMaxAutoLearnerThreads = 4;
 
 /// The learner threads "auto" gives when `concurrent_runs` runs share this process's CPUs (its
