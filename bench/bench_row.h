@@ -33,10 +33,9 @@ struct BenchOptions {
   /// e2e: which runs to make.
   enum class E2ePart { kAll, kActors, kThreads };
   E2ePart e2e_part = E2ePart::kAll;
-  /// learner: the nn thread counts to time, increasing (`--learner-threads`). The default's 2 is
-  /// left out on a 1-CPU affinity mask; counts a user names are checked against the mask instead.
+  /// learner: the nn thread counts to time, increasing (`--learner-threads`, checked against the
+  /// affinity mask when read). The default's 2 is left out on a 1-CPU mask.
   std::vector<int> learner_threads = {1, 2};
-  bool learner_threads_named = false;
 };
 
 /// `--learner-threads`' list, e.g. "1,2,4,8": distinct counts from 1 to `cpus` (the affinity

@@ -181,8 +181,10 @@ void AddParamsRewriteRows(const std::string& prefix, std::vector<BenchRow>* rows
 std::vector<BenchRow> RunLearnerSuite(const BenchOptions& options) {
   std::vector<BenchRow> rows;
   const int cpus = AvailableCpus();
+  std::vector<int> timed;  // the counts whose rows were made
   for (const int threads : options.learner_threads) {
-    if (!options.learner_threads_named && threads > cpus) {
+    // only the default's 2 can exceed the mask: a list the user names is checked when read
+    if (threads > cpus) {
       std::fprintf(stderr,
                    "cher-bench learner: %d CPU%s in this process's affinity mask; the "
                    "%d-thread rows are left out\n",
@@ -190,19 +192,13 @@ std::vector<BenchRow> RunLearnerSuite(const BenchOptions& options) {
       continue;
     }
     AddRowsAtThreads(options, threads, &rows);
+    timed.push_back(threads);
   }
   // ours at N threads against ours at 1: the reference column holds the 1-thread figure. The
   // 2-thread row keeps the name it has always had; the others say their count.
-  const auto has = [&](int threads) {
-    const std::string name = "worker_update_b128_" + std::to_string(threads) + "threads";
-    for (const BenchRow& row : rows) {
-      if (row.name == name) return true;
-    }
-    return false;
-  };
-  if (has(1)) {
-    for (const int threads : options.learner_threads) {
-      if (threads == 1 || !has(threads)) continue;
+  if (!timed.empty() && timed.front() == 1) {
+    for (const int threads : timed) {
+      if (threads == 1) continue;
       const std::string count = std::to_string(threads);
       rows.push_back({threads == 2 ? std::string("threads_speedup_worker_update_b128")
                                    : "threads_speedup_worker_update_b128_" + count + "threads",

@@ -147,7 +147,6 @@ int Main(int argc, char** argv) {
       } catch (const std::invalid_argument& e) {
         BadArguments(e.what());
       }
-      options.learner_threads_named = true;
     } else if (!arg.empty() && arg[0] == '-') {
       BadArguments("unknown option '" + std::string(arg) + "'");
     } else if (arg == "all") {
