@@ -5,7 +5,6 @@
 // density 5. docs/FIDELITY.md lists the sources.
 #include <cmath>
 #include <numbers>
-#include <set>
 #include <string>
 #include <utility>
 
@@ -16,6 +15,7 @@
 #include "common/envs/mujoco/maze_layout.h"
 #include "common/envs/mujoco/model_xml.h"
 #include "common/envs/mujoco/mujoco_sim.h"
+#include "tests/common/envs/mujoco/authors_four_rooms.h"
 
 namespace cher::envs {
 namespace {
@@ -105,10 +105,7 @@ TEST_F(AntModelTest, JointsAndActuatorsMatchTheReferenceAnt) {
 }
 
 TEST(AntTaskModelTest, FourRoomsWallsStandOnExactlyTheAuthorsWallCells) {
-  // h-baselines' FourRooms grid, block 2, walls 1 tall: border and interior walls (row, col)
-  const std::set<std::pair<int, int>> interior = {{1, 6},  {4, 6}, {5, 6}, {6, 1}, {6, 4},
-                                                  {6, 5},  {6, 6}, {7, 6}, {7, 7}, {7, 8},
-                                                  {7, 11}, {8, 6}, {11, 6}};
+  // the authors' grid (authors_four_rooms.h), block 2, walls 1 tall
   const internal::MujocoSim sim(AntTaskXml(AntTask::kFourRooms), "ant-four-rooms");
   const mjModel* m = sim.model();
   // a cell centre is inside a wall geom of the compiled model exactly when the grid says wall
@@ -124,8 +121,7 @@ TEST(AntTaskModelTest, FourRoomsWallsStandOnExactlyTheAuthorsWallCells) {
   };
   for (int i = 0; i < 13; ++i) {
     for (int j = 0; j < 13; ++j) {
-      const bool wall =
-          i == 0 || j == 0 || i == 12 || j == 12 || interior.contains(std::pair{i, j});
+      const bool wall = authors::kFourRooms[i][j] == 1;
       // row i at y = 2(i − 1), column j at x = 2(j − 1): the start cell (1, 1) is the origin
       EXPECT_EQ(inside_wall(2.0 * (j - 1), 2.0 * (i - 1)), wall) << "cell " << i << ", " << j;
     }

@@ -1,12 +1,12 @@
 // Tests common/envs/mujoco/maze_layout.cc: cell coordinates, wall boxes, layout checks.
 #include "common/envs/mujoco/maze_layout.h"
 
-#include <set>
 #include <utility>
 
 #include <gtest/gtest.h>
 
 #include "common/util/check.h"
+#include "tests/common/envs/mujoco/authors_four_rooms.h"
 
 namespace cher::envs {
 namespace {
@@ -47,16 +47,15 @@ TEST(MazeLayoutTest, WallBoxesCoverExactlyTheWallCells) {
 }
 
 TEST(MazeLayoutTest, FourRoomsIsTheAuthorsGridCellByCell) {
-  // h-baselines' FourRooms (maze_env_utils.py): a 13 × 13 border, and these interior walls
-  // (row, col); the start is cell (1, 1)
-  const std::set<std::pair<int, int>> interior = {{1, 6},  {4, 6}, {5, 6}, {6, 1}, {6, 4},
-                                                  {6, 5},  {6, 6}, {7, 6}, {7, 7}, {7, 8},
-                                                  {7, 11}, {8, 6}, {11, 6}};
+  // against the authors' integer rows themselves (authors_four_rooms.h), start cell included
   const MazeLayout dut = MazeLayout::FourRooms(2.0);
+  ASSERT_EQ(dut.rows().size(), 13u);
   for (int i = 0; i < 13; ++i) {
+    ASSERT_EQ(dut.rows()[i].size(), 13u);
     for (int j = 0; j < 13; ++j) {
-      const bool border = i == 0 || j == 0 || i == 12 || j == 12;
-      EXPECT_EQ(dut.IsWall(i, j), border || interior.contains({i, j})) << "cell " << i << ", " << j;
+      const int cell = authors::kFourRooms[i][j];
+      EXPECT_EQ(dut.IsWall(i, j), cell == 1) << "cell " << i << ", " << j;
+      EXPECT_EQ(dut.rows()[i][j] == 'r', cell == authors::r) << "cell " << i << ", " << j;
     }
   }
   EXPECT_TRUE(dut.IsWall(13, 0));  // outside the grid
