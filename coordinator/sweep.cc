@@ -57,8 +57,11 @@ std::vector<T> ReadList(const toml::table& table, const char* key, const std::st
       out.push_back(static_cast<uint64_t>(item.as_integer()->get()));
     } else {
       CHER_THROW_UNLESS(item.is_number(), source, ": 'sweep.", key, "' must hold numbers");
-      out.push_back(item.is_integer() ? static_cast<double>(item.as_integer()->get())
-                                      : item.as_floating_point()->get());
+      const double value = item.is_integer() ? static_cast<double>(item.as_integer()->get())
+                                             : item.as_floating_point()->get();
+      CHER_THROW_UNLESS(std::isfinite(value), source, ": 'sweep.", key,
+                        "' must hold finite numbers, got ", value);
+      out.push_back(value);
     }
   }
   return out;
@@ -152,6 +155,18 @@ SweepSpec ParseSweep(const std::string& text, const std::string& source) {
   }
   CHER_THROW_UNLESS(!spec.envs.empty(), source, ": 'sweep.envs' must list at least one env");
   CHER_THROW_UNLESS(!spec.algos.empty(), source, ": 'sweep.algos' must list at least one algo");
+  for (const std::string& env : spec.envs) {
+    CHER_THROW_UNLESS(!env.empty() && env.size() <= config::kMaxNameChars, source,
+                      ": 'sweep.envs' must hold names of 1 to ", config::kMaxNameChars,
+                      " characters, got one of ", env.size());
+  }
+  for (const std::string& algo : spec.algos) {
+    try {
+      rl::ParseAlgo(algo.substr(0, config::kMaxNameChars + 1));
+    } catch (const Error& e) {
+      throw Error(source + ": 'sweep.algos': " + e.what());
+    }
+  }
   CHER_THROW_UNLESS(!spec.seeds.empty(), source, ": 'sweep.seeds' must list at least one seed");
   const int value_lists = !spec.lambdas.empty() + !spec.deltas.empty() + !spec.coop_ratios.empty();
   CHER_THROW_UNLESS(value_lists <= 1, source, ": set one of 'sweep.lambdas', 'sweep.deltas' and ",
@@ -355,6 +370,52 @@ std::optional<double> SweepReferenceJ(const std::string& sweep_dir, const SweepS
   }
   CHER_THROW_UNLESS(count > 0, "no HRL reference runs for environment '", env, "' in the sweep");
   return sum / count;
+}
+
+void CheckPointConfigs(const std::string& sweep_dir, const SweepSpec& spec,
+                       const std::vector<SweepPoint>& points,
+                       const std::map<std::string, std::string>& run_ids, const SpecProvider& specs,
+                       int concurrent_runs, std::optional<int> only) {
+  // each environment (and its options) built once, however many points it has
+  std::map<std::string, envs::EnvSpec> built;
+  const SpecProvider once = [&](const std::string& env, const envs::EnvOptions& options) {
+    std::ostringstream key;
+    key << env << " " << options.horizon.value_or(-1) << " " << options.reward_scale.value_or(-1);
+    for (const auto& [name, value] : options.params) key << " " << name << "=" << value;
+    auto found = built.find(key.str());
+    if (found == built.end()) found = built.emplace(key.str(), specs(env, options)).first;
+    return found->second;
+  };
+  const fs::path scratch =
+      fs::path(sweep_dir) / "points" / (".check-" + std::to_string(::getpid()) + ".toml");
+  fs::create_directories(scratch.parent_path());
+  std::optional<std::string> refusal;
+  for (size_t i = 0; i < points.size() && !refusal; ++i) {
+    const SweepPoint& p = points[i];
+    if (only && static_cast<int>(i) != *only) continue;
+    if (ActionFor(sweep_dir, run_ids.at(p.key)) != PointAction::kStart) continue;
+    try {
+      // a stand-in J: the real one is known once the references have run, and checked then
+      const std::optional<double> stand_in_j =
+          p.coop_ratio ? std::optional<double>(-1.0) : std::nullopt;
+      WriteFileAtomically(scratch.string(), PointConfigText(spec, p, stand_in_j, sweep_dir));
+      TrainRequest request;
+      request.config_file = scratch.string();
+      config::RunConfig c = ResolveTrainConfig(request, FindConfigsDir(), once);
+      if (c.learner.threads == 0) c.learner.threads = config::AutoLearnerThreads(concurrent_runs);
+      config::CheckLearnerThreads(c);
+    } catch (const std::exception& e) {
+      // the scratch file's name means nothing to the reader: the point's does
+      std::string why = e.what();
+      for (size_t at; (at = why.find(scratch.string())) != std::string::npos;) {
+        why.replace(at, scratch.string().size(), "[point]");
+      }
+      refusal = "sweep point " + std::to_string(i) + " (" + p.key + ") would be refused: " + why;
+    }
+  }
+  std::error_code ec;
+  fs::remove(scratch, ec);
+  CHER_THROW_UNLESS(!refusal, *refusal);
 }
 
 int WriteResultsCsv(const std::string& sweep_dir, const std::vector<SweepPoint>& points,

@@ -83,6 +83,18 @@ std::optional<double> SweepReferenceJ(const std::string& sweep_dir, const SweepS
                                       const std::map<std::string, std::string>& run_ids,
                                       const std::string& env, std::string* reference);
 
+/// Resolves the run config of every point that would start afresh (ActionFor kStart; or only
+/// point `only`, an index into `points`) as its `train` would: the shipped config, the sweep's
+/// base and the point's values against the environment (each built once), with its learner's
+/// memory, and its threads for `concurrent_runs` runs at once; a cooperation point takes a
+/// stand-in J, its references not having run. Starts nothing; its scratch file under
+/// `sweep_dir`/points is removed. @throws cher::Error naming the point (index and key) and why
+/// its run would refuse it.
+void CheckPointConfigs(const std::string& sweep_dir, const SweepSpec& spec,
+                       const std::vector<SweepPoint>& points,
+                       const std::map<std::string, std::string>& run_ids, const SpecProvider& specs,
+                       int concurrent_runs, std::optional<int> only = std::nullopt);
+
 /// Writes results.csv: one row per finished run of the sweep, in point order.
 /// @returns the number of rows.
 int WriteResultsCsv(const std::string& sweep_dir, const std::vector<SweepPoint>& points,
@@ -93,9 +105,10 @@ extern const char* const kResultsHeader;
 
 /// How a sweep runs.
 struct SweepOptions {
-  std::string out;          ///< the sweep directory
-  int max_parallel = 0;     ///< 0: cores / 2, at least 1
-  int only_point = -1;      ///< run only this point index (a Slurm array task)
+  std::string out;       ///< the sweep directory
+  int max_parallel = 0;  ///< 0: cores / 2, at least 1
+  /// Run only this point index (a Slurm array task); one outside [0, points) is refused.
+  std::optional<int> only_point;
   bool merge_only = false;  ///< write results.csv and the report, run nothing
   bool plan_only = false;   ///< write sweep.toml and runs.json, print the points, run nothing
   TrainOptions train;       ///< for each run (out, run_id, resume_dir are set per point)

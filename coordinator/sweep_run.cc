@@ -27,6 +27,11 @@ namespace {
 // actors and logger stop) before it is killed.
 constexpr double kRunStopGraceS = 600;
 
+// How many runs at once: --max-parallel, or the default.
+int Parallelism(const SweepOptions& options) {
+  return options.max_parallel > 0 ? options.max_parallel : DefaultMaxParallel();
+}
+
 struct SweepPlan {
   std::string dir;
   SweepSpec spec;
@@ -36,20 +41,29 @@ struct SweepPlan {
 
 // Phase 1: the sweep file read, expanded and matched to the sweep directory's run ids.
 // @throws cher::Error (a bad sweep file or option: exit code 2)
-SweepPlan LoadPlan(const std::string& sweep_file, const SweepOptions& options) {
+SweepPlan LoadPlan(const std::string& sweep_file, const SweepOptions& options,
+                   const SpecProvider& specs) {
   SweepPlan plan;
   plan.dir = options.out;
   CHER_THROW_UNLESS(!plan.dir.empty(), "sweep: --out DIR is required (the sweep directory)");
   const std::string text = config::ReadTextFile(sweep_file, "sweep file");
   plan.spec = ParseSweep(text, sweep_file);
   plan.points = ExpandSweep(plan.spec);
+  // an array index off by one must not run nothing, or every point
+  const auto count = static_cast<int>(plan.points.size());
+  CHER_THROW_UNLESS(
+      !options.only_point || (*options.only_point >= 0 && *options.only_point < count), "--point ",
+      options.only_point.value_or(0), " is out of range: the sweep has ", count, " points, 0 to ",
+      count - 1);
   PrepareSweepDir(plan.dir, text, plan.spec);
   plan.ids = AssignRunIds(plan.dir, plan.points);
-  CHER_THROW_UNLESS(options.only_point < static_cast<int>(plan.points.size()), "--point ",
-                    options.only_point, " is out of range: the sweep has ", plan.points.size(),
-                    " points");
   fs::create_directories(fs::path(plan.dir) / "logs");
   fs::create_directories(fs::path(plan.dir) / "points");
+  // every point's config as its run would resolve it, before any starts
+  if (!options.merge_only) {
+    CheckPointConfigs(plan.dir, plan.spec, plan.points, plan.ids, specs, Parallelism(options),
+                      options.only_point);
+  }
   return plan;
 }
 
@@ -72,7 +86,7 @@ class PointRunner {
   // @returns the runs that failed or could not start, or nullopt when interrupted
   std::optional<int> Run() {
     SelectPending();
-    parallel_ = options_.max_parallel > 0 ? options_.max_parallel : DefaultMaxParallel();
+    parallel_ = Parallelism(options_);
     err_ << "cher: sweep " << plan_.dir << ": " << plan_.points.size() << " points, "
          << pending_.size() << " to run, at most " << parallel_ << " at once\n";
     const ScopedStopSignals signals;
@@ -96,7 +110,7 @@ class PointRunner {
   // all points, or the one of a cluster array task, less those already finished
   void SelectPending() {
     for (size_t i = 0; i < plan_.points.size(); ++i) {
-      if (options_.only_point >= 0 && static_cast<int>(i) != options_.only_point) continue;
+      if (options_.only_point && static_cast<int>(i) != *options_.only_point) continue;
       if (ActionFor(plan_.dir, IdOf(i)) == PointAction::kSkip) {
         err_ << "cher: " << plan_.points[i].key << ": finished (" << IdOf(i) << "), skipped\n";
         continue;
@@ -161,7 +175,7 @@ class PointRunner {
       return drop(e.what());
     }
     if (j->has_value()) return true;
-    if (options_.only_point >= 0) return drop("its HRL reference runs have not finished");
+    if (options_.only_point) return drop("its HRL reference runs have not finished");
     return false;
   }
 
@@ -246,7 +260,7 @@ int RunSweep(const std::string& sweep_file, const SweepOptions& options, const S
              std::ostream& out, std::ostream& err) {
   SweepPlan plan;
   try {
-    plan = LoadPlan(sweep_file, options);
+    plan = LoadPlan(sweep_file, options, specs);
   } catch (const std::exception& e) {
     err << "cher: error: " << e.what() << "\n";
     return 2;
@@ -262,7 +276,7 @@ int RunSweep(const std::string& sweep_file, const SweepOptions& options, const S
     failed = *run_failed;
   }
   // a single array task leaves the merge to the merge job
-  if (options.only_point >= 0) return failed ? 1 : 0;
+  if (options.only_point) return failed ? 1 : 0;
   return Merge(plan, failed, out, err);
 }
 

@@ -11,6 +11,7 @@
 
 #include <toml++/toml.h>
 
+#include "common/config/learner_memory.h"
 #include "common/config/toml_text.h"
 #include "common/util/check.h"
 #include "common/util/rng.h"
@@ -145,7 +146,11 @@ class Section {
   }
   void Read(const toml::node& node, const char* key, std::string* out) const {
     if (!node.is_string()) WrongType(key, "a string");
-    *out = node.as_string()->get();
+    const std::string& value = node.as_string()->get();
+    // a path is the longest string a config holds; the text is not echoed, it may be huge
+    CHER_THROW_UNLESS(value.size() <= kMaxPathChars, *source_, ": '", Name(key), "' is ",
+                      value.size(), " characters long, expected at most ", kMaxPathChars);
+    *out = value;
   }
   template <typename T>
   void Read(const toml::node& node, const char* key, std::vector<T>* out) const {
@@ -362,10 +367,150 @@ void CheckLearnerThreads(const RunConfig& config) {
                     " (its affinity mask); use at most ", cpus, " or \"auto\"");
 }
 
+namespace {
+
+// A value as a message shows it: finite ones shortest, non-finite ones as inf, -inf, nan.
+std::string Show(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.7g", value);
+  return text;
+}
+
+// The checks of one config, each naming `source`, the key, the range and the value that came.
+class Checker {
+ public:
+  explicit Checker(const std::string& source) : source_(source) {}
+
+  // lo <= value <= hi
+  void Count(const std::string& key, int64_t value, int64_t lo, int64_t hi) const {
+    CHER_THROW_UNLESS(value >= lo && value <= hi, source_, ": '", key, "' must be in [", lo, ", ",
+                      hi, "], got ", value);
+  }
+  // finite and lo <= value <= hi
+  void Within(const std::string& key, double value, double lo, double hi) const {
+    CHER_THROW_UNLESS(std::isfinite(value) && value >= lo && value <= hi, source_, ": '", key,
+                      "' must be finite in [", Show(lo), ", ", Show(hi), "], got ", Show(value));
+  }
+  // finite and 0 < value <= hi
+  void Positive(const std::string& key, double value, double hi) const {
+    CHER_THROW_UNLESS(std::isfinite(value) && value > 0 && value <= hi, source_, ": '", key,
+                      "' must be finite in (0, ", Show(hi), "], got ", Show(value));
+  }
+  void Finite(const std::string& key, double value) const {
+    CHER_THROW_UNLESS(std::isfinite(value), source_, ": '", key, "' must be finite, got ",
+                      Show(value));
+  }
+  // at most `max` characters (the text itself is not repeated: it may be huge)
+  void Text(const std::string& key, const std::string& value, size_t max) const {
+    CHER_THROW_UNLESS(value.size() <= max, source_, ": '", key, "' is ", value.size(),
+                      " characters long, expected at most ", max);
+  }
+  // a list of lo to hi values
+  void Size(const std::string& key, size_t size, size_t lo, size_t hi) const {
+    CHER_THROW_UNLESS(size >= lo && size <= hi, source_, ": '", key, "' must hold ", lo, " to ", hi,
+                      " values, got ", size);
+  }
+  void Name(const std::string& key, const std::string& value) const {
+    CHER_THROW_UNLESS(!value.empty(), source_, ": '", key, "' must not be empty");
+    Text(key, value, kMaxNameChars);
+  }
+  void Names(const std::string& key, const std::vector<std::string>& values) const {
+    Size(key, values.size(), 0, kMaxListValues);
+    for (const std::string& value : values) Name(key, value);
+  }
+  void FiniteList(const std::string& key, const std::vector<double>& values) const {
+    Size(key, values.size(), 0, kMaxListValues);
+    for (double value : values) Finite(key, value);
+  }
+
+ private:
+  const std::string& source_;
+};
+
+void CheckTd3(const Checker& check, const std::string& level, const rl::Td3Config& c,
+              const std::string& source) {
+  const std::string key = "algo." + level + ".";
+  const bool layers_ok =
+      !c.hidden.empty() && c.hidden.size() <= kMaxHiddenLayers &&
+      std::all_of(c.hidden.begin(), c.hidden.end(), [](int w) { return w >= 1 && w <= kMaxWidth; });
+  std::string got;
+  for (const int width : c.hidden) got += (got.empty() ? "" : ", ") + std::to_string(width);
+  CHER_THROW_UNLESS(layers_ok, source, ": '", key, "hidden' must list 1 to ", kMaxHiddenLayers,
+                    " layers of 1 to ", kMaxWidth, " units, got [", got, "]");
+  for (const auto& [name, lr] : {std::pair{"actor_lr", c.actor_lr}, {"critic_lr", c.critic_lr}}) {
+    CHER_THROW_UNLESS(std::isfinite(lr) && lr > 0 && lr <= 1, source, ": '", key, name, "' is ",
+                      Show(lr), ": learning rates must be in (0, 1]");
+  }
+  check.Positive(key + "gamma", c.gamma, 1);
+  check.Positive(key + "tau", c.tau, 1);
+  // fractions of the half-range: 10 is noise far past the action bounds it is clipped to
+  check.Within(key + "target_noise", c.target_noise, 0, 10);
+  check.Within(key + "target_noise_clip", c.target_noise_clip, 0, 10);
+  check.Positive(key + "huber_delta", c.huber_delta, 1e6);
+}
+
+void CheckAlgo(const Checker& check, const RunConfig& c, const std::string& source) {
+  const rl::RlConfig& a = c.algo;
+  check.Count("algo.meta_period", a.meta_period, 1, 1000);
+  check.Count("algo.batch_size", a.batch_size, 1, kMaxBatchSize);
+  check.Count("algo.buffer_transitions", a.buffer_transitions, a.meta_period,
+              kMaxBufferTransitions);
+  check.Count("algo.learning_starts", a.learning_starts, 0, rl::kMaxSteps);
+  check.Positive("algo.updates_per_step", a.updates_per_step, 100);
+  for (const auto& [name, every] : {std::pair{"worker_actor_every", a.worker_actor_every},
+                                    {"manager_critic_every", a.manager_critic_every},
+                                    {"manager_actor_every", a.manager_actor_every}}) {
+    check.Count(std::string("algo.") + name, every, 1, 1'000'000);
+  }
+  check.Within("algo.lambda_log_init", a.lambda_log_init, -50, 50);
+  check.Positive("algo.lambda_lr", a.lambda_lr, 1);
+  check.Count("algo.lambda_start_updates", a.lambda_start_updates, 0, rl::kMaxSteps);
+  check.Count("algo.hiro_candidates", a.hiro_candidates, 2, 1000);
+  check.Within("algo.hac_test_rate", a.hac_test_rate, 0, 1);
+  check.Positive("algo.hac_threshold", a.hac_threshold, 1e6);
+  check.Within("algo.hac_hindsight_goal_fraction", a.hac_hindsight_goal_fraction, 0, 1);
+  CheckTd3(check, "worker", a.worker, source);
+  CheckTd3(check, "manager", a.manager, source);
+}
+
+// [task]: the environment's facts as the coordinator wrote them
+void CheckTask(const Checker& check, const envs::EnvSpec& t) {
+  check.Name("task.name", t.name);
+  check.Count("task.obs_dim", t.obs_dim, 1, kMaxListValues);
+  check.Count("task.context_dim", t.context_dim, 0, kMaxListValues);
+  check.Size("task.action_low", t.action_low.size(), 1, kMaxListValues);
+  check.Size("task.action_high", t.action_high.size(), t.action_low.size(), t.action_low.size());
+  check.FiniteList("task.action_low", t.action_low);
+  check.FiniteList("task.action_high", t.action_high);
+  for (const int index : t.goal_indices) check.Count("task.goal_indices", index, 0, t.obs_dim - 1);
+  check.Size("task.goal_low", t.goal_low.size(), t.goal_indices.size(), t.goal_indices.size());
+  check.Size("task.goal_high", t.goal_high.size(), t.goal_indices.size(), t.goal_indices.size());
+  check.FiniteList("task.goal_low", t.goal_low);
+  check.FiniteList("task.goal_high", t.goal_high);
+  check.Count("task.horizon", t.horizon, 1, kMaxHorizon);
+  check.Positive("task.reward_scale", t.reward_scale, 1e6);
+  check.Within("task.default_lambda", t.default_lambda, 0, rl::kMaxLambda);
+  check.Within("task.default_coop_ratio", t.default_coop_ratio, 0, 1);
+  check.Names("task.eval_extras", t.eval_extras);
+  check.Names("task.info_names", t.info_names);
+  check.Size("task.eval_targets", t.eval_targets.size(), 0, kMaxListValues);
+  for (const std::vector<double>& target : t.eval_targets) {
+    check.FiniteList("task.eval_targets", target);
+  }
+  check.Count("task.image_height", t.image_height, 0, kMaxImageSide);
+  check.Count("task.image_width", t.image_width, 0, kMaxImageSide);
+  for (const int index : t.manager_hidden_obs) {
+    check.Count("task.manager_hidden_obs", index, 0, t.obs_dim - 1);
+  }
+}
+
+}  // namespace
+
 void Validate(const RunConfig& c, const std::string& source) {
   auto fail_unless = [&source](bool ok, const std::string& key, const std::string& why) {
     CHER_THROW_UNLESS(ok, source, ": '", key, "' ", why);
   };
+  const Checker check(source);
   fail_unless(c.run.steps > 0 && c.run.steps <= rl::kMaxSteps, "run.steps",
               "must be positive and at most " + std::to_string(rl::kMaxSteps) + ", got " +
                   std::to_string(c.run.steps));
@@ -375,32 +520,61 @@ void Validate(const RunConfig& c, const std::string& source) {
   const std::optional<double>& j = c.cooperation.reference_j;
   fail_unless(!j || std::isfinite(*j), "cooperation.reference_j",
               "must be finite, got " + (j ? std::to_string(*j) : std::string()));
-  fail_unless(std::isfinite(c.exploration.noise), "exploration.noise", "must be finite");
-  fail_unless(c.run.actors >= 1 && c.run.actors <= 64, "run.actors",
-              "must be in [1, 64], got " + std::to_string(c.run.actors));
   fail_unless(!(c.lambda_set && c.algo.delta), "algo.lambda",
               "and 'algo.delta' are both set: a fixed λ or a target δ, not both");
   fail_unless(c.algo.algo == rl::Algo::kCher || (!c.algo.delta && !c.lambda_set), "algo.lambda",
               std::string("and 'algo.delta' apply to cher only, not ") + rl::AlgoName(c.algo.algo));
-  fail_unless(c.actor.chunk_steps >= 1 && c.actor.chunk_steps <= 1000, "actor.chunk_steps",
-              "must be in [1, 1000]");
-  fail_unless(c.learner.weights_every_updates >= 1, "learner.weights_every_updates",
-              "must be at least 1");
   fail_unless(c.learner.credit_steps >= c.actor.chunk_steps, "learner.credit_steps",
               "must be at least actor.chunk_steps");
-  fail_unless(c.learner.log_interval_s > 0, "learner.log_interval_s", "must be positive");
-  fail_unless(c.learner.ingest_queue >= 16, "learner.ingest_queue", "must be at least 16");
-  fail_unless(c.eval.episodes >= 1 && c.eval.every_steps >= 1, "eval.episodes",
-              "and 'eval.every_steps' must be at least 1");
-  fail_unless(c.exploration.random_steps >= 0 && c.exploration.noise >= 0, "exploration",
-              "values must be >= 0");
+  // [run]: names, the seed, the URL
+  check.Count("run.actors", c.run.actors, 1, 64);
+  check.Name("run.env", c.run.env);
+  check.Name("run.algo", c.run.algo);
+  CHER_THROW_UNLESS(c.run.seed <= kMaxSeed, source, ": 'run.seed' must be in [0, ", kMaxSeed,
+                    "] (its run id must fit ", kMaxRunIdChars, " characters), got ", c.run.seed);
+  check.Text("run.run_id", c.run.run_id, kMaxRunIdChars);
+  check.Text("run.lcm_url", c.run.lcm_url, kMaxUrlChars);
   fail_unless(c.run.lcm_url.rfind("udpm://", 0) == 0 || c.run.lcm_url.rfind("memq://", 0) == 0,
               "run.lcm_url", "must be a udpm:// or memq:// URL, got '" + c.run.lcm_url + "'");
+  // [env]
+  if (c.env.horizon) check.Count("env.horizon", *c.env.horizon, 1, kMaxHorizon);
+  if (c.env.reward_scale) check.Positive("env.reward_scale", *c.env.reward_scale, 1e6);
+  for (const auto& [name, value] : c.env.params) {
+    check.Text("env.params' key '" + name.substr(0, 16) + "…", name, kMaxNameChars);
+    check.Finite("env.params." + name, value);
+  }
+  // [exploration] (before [algo]: learning_starts follows random_steps): σ is a fraction of the
+  // half-range; 10 is far past the bounds it is clipped to
+  check.Count("exploration.random_steps", c.exploration.random_steps, 0, rl::kMaxSteps);
+  check.Positive("exploration.noise", c.exploration.noise, 10);
+  CheckAlgo(check, c, source);
+  // [actor]: timeouts up to a day, which outlasts any resume
+  check.Count("actor.chunk_steps", c.actor.chunk_steps, 1, 1000);
+  check.Positive("actor.heartbeat_period_s", c.actor.heartbeat_period_s, 3600);
+  check.Positive("actor.learner_timeout_s", c.actor.learner_timeout_s, kMaxTimeoutS);
+  // [learner]: a checkpoint every N >= 1 steps (there is no "off": a run checkpoints at its end,
+  // so N past run.steps gives that one only)
+  check.Count("learner.weights_every_updates", c.learner.weights_every_updates, 1, rl::kMaxSteps);
+  check.Positive("learner.weights_resend_s", c.learner.weights_resend_s, 3600);
+  check.Count("learner.checkpoint_every_steps", c.learner.checkpoint_every_steps, 1, rl::kMaxSteps);
+  check.Positive("learner.log_interval_s", c.learner.log_interval_s, kMaxTimeoutS);
+  check.Count("learner.credit_steps", c.learner.credit_steps, c.actor.chunk_steps, 1'000'000);
+  check.Count("learner.ingest_queue", c.learner.ingest_queue, 16, 1'000'000);
+  check.Count("learner.threads", c.learner.threads, 0, kMaxLearnerThreads);
+  // [eval]: an evaluation is episodes × targets × horizon steps
+  check.Count("eval.every_steps", c.eval.every_steps, 1, rl::kMaxSteps);
+  check.Count("eval.episodes", c.eval.episodes, 1, 1000);
+  check.Within("eval.stop_success", c.eval.stop_success, 0, 1);
+  check.Positive("eval.final_timeout_s", c.eval.final_timeout_s, kMaxTimeoutS);
+  // [cooperation]
+  check.Text("cooperation.reference", c.cooperation.reference, kMaxPathChars);
+  if (!c.task.name.empty()) CheckTask(check, c.task);
   try {
     c.algo.Validate();
   } catch (const Error& e) {
     CHER_THROW_UNLESS(false, source, ": [algo] ", e.what());
   }
+  if (c.algo.delta) check.Within("algo.delta", *c.algo.delta, -kMaxAbsDelta, kMaxAbsDelta);
 }
 
 void Resolve(const envs::EnvSpec& spec, RunConfig* c) {
@@ -412,6 +586,7 @@ void Resolve(const envs::EnvSpec& spec, RunConfig* c) {
   if (c->algo.algo == rl::Algo::kHrl) c->algo.lambda = 0.0;
   c->algo.seed = c->run.seed;
   Validate(*c, "resolved config");
+  CheckLearnerMemory(*c, MachineMemoryBytes());
 }
 
 TransitionChunk ChunkHeaderOf(const RunConfig& config) {
@@ -460,7 +635,8 @@ std::string MakeRunId(const RunConfig& config, uint64_t random) {
                 static_cast<unsigned long long>(Rng::Mix(random) & 0xffffff));
   std::string id =
       config.run.env + "-" + config.run.algo + "-s" + std::to_string(config.run.seed) + "-" + hex;
-  CHER_THROW_UNLESS(id.size() <= 40, "run id '", id, "' is longer than 40 characters");
+  CHER_THROW_UNLESS(id.size() <= kMaxRunIdChars, "run id '", id, "' is longer than ",
+                    kMaxRunIdChars, " characters");
   return id;
 }
 

@@ -21,6 +21,30 @@ namespace cher::config {
 inline constexpr const char* kDefaultLcmUrl =
     "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=8388608";
 
+/// Bounds of the keys (Validate checks every numeric key against its range; these are the ones
+/// other code shares or a reader may look up).
+inline constexpr size_t kMaxPathChars = 4096;  ///< any string key (paths; PATH_MAX)
+inline constexpr size_t kMaxNameChars = 64;    ///< names: run.env, run.algo, the task's names
+inline constexpr size_t kMaxUrlChars = 512;    ///< run.lcm_url
+inline constexpr size_t kMaxRunIdChars = 40;   ///< run.run_id (MakeRunId's ids fit)
+/// run.seed: 32 bits, so that <env>-<algo>-s<seed>-<hex6> fits kMaxRunIdChars for every
+/// environment and algorithm.
+inline constexpr uint64_t kMaxSeed = 4'294'967'295;
+/// algo.buffer_transitions and algo.batch_size: past any machine's memory (the smallest task's
+/// transition takes 59 bytes, 10¹⁰ of them 550 GiB; an ant-maze batch column some 58 kB, 10⁶ of
+/// them 54 GiB); the machine's own limit is CheckLearnerMemory's (learner_memory.h).
+inline constexpr int64_t kMaxBufferTransitions = 10'000'000'000;
+inline constexpr int kMaxBatchSize = 1'000'000;
+inline constexpr size_t kMaxHiddenLayers = 16;  ///< algo.<level>.hidden
+inline constexpr int kMaxWidth = 4096;  ///< a hidden layer's units (Mlp::Infer's stack scratch)
+inline constexpr int kMaxHorizon = 1'000'000;   ///< env.horizon, task.horizon (steps)
+inline constexpr int kMaxImageSide = 1024;      ///< task.image_height, task.image_width
+inline constexpr int kMaxListValues = 100'000;  ///< a dimension or a list of the [task]
+inline constexpr double kMaxTimeoutS = 86'400;  ///< the timeouts and intervals: a day
+/// learner.threads (CheckLearnerThreads holds it to this machine's CPUs).
+inline constexpr int kMaxLearnerThreads = 1024;
+inline constexpr double kMaxAbsDelta = 1e12;  ///< |algo.delta|, as --delta allows
+
 /// [run]: what to train and where it talks.
 struct RunSection {
   std::string env = "point-maze";
@@ -94,10 +118,15 @@ RunConfig ParseRunConfig(const std::string& text, const std::string& source);
 RunConfig LoadRunConfig(const std::string& path);
 
 /// Applies the environment's facts and defaults: [task] from `spec`, reward scale, horizon and
-/// the fixed-λ default where the config is silent. @throws cher::Error on impossible values.
+/// the fixed-λ default where the config is silent, then checks that this machine can hold the
+/// learner (CheckLearnerMemory against MachineMemoryBytes, learner_memory.h).
+/// @throws cher::Error on impossible values, or a learner larger than the machine's memory.
 void Resolve(const envs::EnvSpec& spec, RunConfig* config);
 
-/// Checks cross-field rules (λ and δ both set, negative steps, ...). Called by Parse and Resolve.
+/// Checks every key against its range (finite; positive where zero means nothing; an upper bound
+/// where a value would exhaust memory or time), string lengths, and cross-field rules (λ and δ
+/// both set, credit below a chunk, ...), naming the key, the range and the value. Called by Parse
+/// and Resolve. Nothing here depends on the machine: a config read anywhere passes or fails alike.
 void Validate(const RunConfig& config, const std::string& source);
 
 /// "relative" or "absolute", as `task.goal_mode` spells it.

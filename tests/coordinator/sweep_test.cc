@@ -279,5 +279,55 @@ TEST_F(SweepRunTest, AnInterruptStopsItsRunsPolitelyAndTheNextSweepResumesThem) 
   EXPECT_EQ(CsvTable::Read((fs::path(options_.out) / "results.csv").string()).rows().size(), 4u);
 }
 
+TEST_F(SweepRunTest, APointIndexOutsideTheSweepIsRefusedAndNothingRuns) {
+  // a Slurm array off by one gave --point -5, which ran every point of the sweep
+  for (const int bad : {-5, -1, 4}) {
+    SCOPED_TRACE(bad);
+    options_.only_point = bad;
+    EXPECT_EQ(Run(), 2) << err_;
+    EXPECT_NE(err_.find("--point " + std::to_string(bad) + " is out of range"), std::string::npos)
+        << err_;
+    EXPECT_NE(err_.find("the sweep has 4 points, 0 to 3"), std::string::npos) << err_;
+    EXPECT_FALSE(fs::exists(options_.out)) << "a refused --point still prepared the sweep";
+  }
+}
+
+TEST_F(SweepRunTest, ThePlanResolvesEveryPointAsItsRunWouldAndNamesOneThatWouldBeRefused) {
+  options_.plan_only = true;
+  ASSERT_EQ(Run(), 0) << err_;
+  EXPECT_NE(out_.find("points 4\n"), std::string::npos) << out_;
+  EXPECT_TRUE(fs::is_empty(fs::path(options_.out) / "points"));  // the scratch file is gone
+  struct Refused {
+    std::string sweep;
+    std::vector<std::string> parts;
+  };
+  const std::string head = "[sweep]\nseeds = [0]\n";
+  const Refused cases[] = {
+      // no configs/moon-maze-hrl.toml: the run would refuse it
+      {head + "envs = [\"point-maze\", \"moon-maze\"]\nalgos = [\"hrl\", \"cher\"]\n",
+       {"sweep point 2 (moon-maze/hrl/s0) would be refused", "no shipped configuration"}},
+      {head + "envs = [\"point-maze\"]\nalgos = [\"cher\", \"sac\"]\n",
+       {"'sweep.algos'", "unknown algorithm", "sac"}},
+      {head + "envs = [\"point-maze\"]\nalgos = [\"cher\"]\nlambdas = [0.01, nan]\n",
+       {"'sweep.lambdas' must hold finite numbers", "nan"}},
+      {head + "envs = [\"point-maze\"]\nalgos = [\"cher\"]\nlambdas = [inf]\n",
+       {"'sweep.lambdas' must hold finite numbers", "inf"}},
+      // valid as a layer, too large once resolved against the environment
+      {head + "envs = [\"point-maze\"]\nalgos = [\"hrl\"]\n"
+              "[base.algo]\nbuffer_transitions = 10000000000\n",
+       {"sweep point 0 (point-maze/hrl/s0) would be refused", "'algo.buffer_transitions'", "GiB"}},
+  };
+  for (const Refused& c : cases) {
+    SCOPED_TRACE(c.sweep);
+    fs::remove_all(options_.out);
+    WriteFile(sweep_file_, c.sweep);
+    EXPECT_EQ(Run(), 2) << err_;
+    for (const std::string& part : c.parts) {
+      EXPECT_NE(err_.find(part), std::string::npos) << err_;
+    }
+    EXPECT_EQ(out_.find("points "), std::string::npos) << "a refused plan was listed: " << out_;
+  }
+}
+
 }  // namespace
 }  // namespace cher::coordinator

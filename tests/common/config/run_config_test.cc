@@ -3,6 +3,7 @@
 
 #include <sched.h>
 
+#include <filesystem>
 #include <string>
 #include <thread>
 
@@ -110,6 +111,201 @@ TEST(RunConfigTest, NonFiniteAndAbsurdValuesAreRefusedNamingTheKey) {
   ExpectRejected("[cooperation]\ncoop_ratio = 1.5\n", {"cooperation.coop_ratio", "[0, 1)"});
   ExpectRejected("[cooperation]\nreference_j = inf\n", {"cooperation.reference_j"});
   ExpectRejected("[exploration]\nnoise = inf\n", {"exploration.noise"});
+}
+
+TEST(RunConfigTest, ACheckpointEveryZeroStepsIsRefusedNotAHang) {
+  // 0 (or less) never moved the learner's next checkpoint past its steps: a silent hang
+  ExpectRejected("[learner]\ncheckpoint_every_steps = 0\n",
+                 {"my.toml", "learner.checkpoint_every_steps", "[1, ", "got 0"});
+  ExpectRejected("[learner]\ncheckpoint_every_steps = -20000\n",
+                 {"learner.checkpoint_every_steps", "got -20000"});
+  EXPECT_EQ(
+      ParseRunConfig("[learner]\ncheckpoint_every_steps = 1\n", "x").learner.checkpoint_every_steps,
+      1);
+}
+
+TEST(RunConfigTest, TimeoutsMustBePositiveAndFinite) {
+  for (const char* bad : {"0", "-1.0", "nan", "inf"}) {
+    ExpectRejected(std::string("[actor]\nlearner_timeout_s = ") + bad + "\n",
+                   {"my.toml", "actor.learner_timeout_s", "(0, 86400]"});
+    // a final evaluation waited for 0 s finished the run with none
+    ExpectRejected(std::string("[eval]\nfinal_timeout_s = ") + bad + "\n",
+                   {"my.toml", "eval.final_timeout_s", "(0, 86400]"});
+  }
+}
+
+TEST(RunConfigTest, BuffersAndBatchesPastAnyMachineAreRefusedNamingTheKey) {
+  // 1e11 transitions was a bare std::bad_alloc in the learner; 5e6 columns ran into the OOM killer
+  ExpectRejected("[algo]\nbuffer_transitions = 100000000000\n",
+                 {"my.toml", "algo.buffer_transitions", "10000000000", "got 100000000000"});
+  ExpectRejected("[algo]\nbatch_size = 5000000\n", {"my.toml", "algo.batch_size", "1000000"});
+  ExpectRejected("[algo]\nbatch_size = 5000000000\n", {"algo.batch_size", "out of range"});
+}
+
+TEST(RunConfigTest, LongStringsAreRefusedWithoutRepeatingThem) {
+  // a megabyte URL was copied into every log line that names it
+  const std::string url = "udpm://239.255.76.67:7667?" + std::string(1 << 20, 'x');
+  try {
+    ParseRunConfig("[run]\nlcm_url = \"" + url + "\"\n", "my.toml");
+    ADD_FAILURE() << "a " << url.size() << "-character URL was accepted";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_LT(what.size(), 200u) << what.substr(0, 200);
+    EXPECT_NE(what.find("run.lcm_url"), std::string::npos) << what.substr(0, 200);
+    EXPECT_NE(what.find("characters long"), std::string::npos) << what.substr(0, 200);
+  }
+  ExpectRejected("[run]\nlcm_url = \"udpm://" + std::string(600, '1') + "\"\n",
+                 {"run.lcm_url", "at most 512"});
+  ExpectRejected("[run]\nenv = \"" + std::string(65, 'e') + "\"\n", {"run.env", "at most 64"});
+  ExpectRejected("[run]\nenv = \"\"\n", {"run.env", "empty"});
+  ExpectRejected("[run]\nrun_id = \"" + std::string(41, 'r') + "\"\n", {"run.run_id", "40"});
+  ExpectRejected("[cooperation]\nreference = \"" + std::string(5000, '/') + "\"\n",
+                 {"cooperation.reference", "at most 4096"});
+  ExpectRejected("[env.params]\n" + std::string(70, 'k') + " = 1\n", {"env.params", "at most 64"});
+}
+
+// A value outside each key's range, and what the refusal must name. Keys the learning core's own
+// check covers (lambda, delta) are named by it, under [algo].
+struct BadValue {
+  const char* text;
+  const char* names;
+};
+
+TEST(RunConfigTest, EveryNumericKeyIsBoundedNamingTheKey) {
+  const BadValue rows[] = {
+      {"[run]\nseed = 4294967296", "run.seed"},
+      {"[run]\nsteps = 0", "run.steps"},
+      {"[run]\nactors = 65", "run.actors"},
+      {"[env]\nhorizon = 0", "env.horizon"},
+      {"[env]\nhorizon = 2000000", "env.horizon"},
+      {"[env]\nreward_scale = 0", "env.reward_scale"},
+      {"[env]\nreward_scale = nan", "env.reward_scale"},
+      {"[env.params]\nwall = inf", "env.params.wall"},
+      {"[algo]\nmeta_period = 0", "algo.meta_period"},
+      {"[algo]\nmeta_period = 1001", "algo.meta_period"},
+      {"[algo]\nbatch_size = 0", "algo.batch_size"},
+      {"[algo]\nbuffer_transitions = 5", "algo.buffer_transitions"},
+      {"[algo]\nlearning_starts = -1", "algo.learning_starts"},
+      {"[algo]\nupdates_per_step = 0", "algo.updates_per_step"},
+      {"[algo]\nupdates_per_step = inf", "algo.updates_per_step"},
+      {"[algo]\nupdates_per_step = 1000", "algo.updates_per_step"},
+      {"[algo]\nworker_actor_every = 0", "algo.worker_actor_every"},
+      {"[algo]\nmanager_critic_every = 0", "algo.manager_critic_every"},
+      {"[algo]\nmanager_actor_every = 2000000", "algo.manager_actor_every"},
+      {"[algo]\nlambda = -1", "[algo] lambda"},
+      {"[algo]\ndelta = 1e13", "algo.delta"},
+      {"[algo]\nlambda_log_init = nan", "algo.lambda_log_init"},
+      {"[algo]\nlambda_lr = 0", "algo.lambda_lr"},
+      {"[algo]\nlambda_start_updates = -5", "algo.lambda_start_updates"},
+      {"[algo]\nhiro_candidates = 1", "algo.hiro_candidates"},
+      {"[algo]\nhiro_candidates = 100000", "algo.hiro_candidates"},
+      {"[algo]\nhac_test_rate = 1.5", "algo.hac_test_rate"},
+      {"[algo]\nhac_threshold = inf", "algo.hac_threshold"},
+      {"[algo]\nhac_hindsight_goal_fraction = nan", "algo.hac_hindsight_goal_fraction"},
+      {"[algo.worker]\nhidden = []", "algo.worker.hidden"},
+      {"[algo.manager]\nhidden = [256, 0]", "algo.manager.hidden"},
+      {"[algo.worker]\nhidden = [100000]", "algo.worker.hidden"},
+      {"[algo.worker]\nactor_lr = 0", "algo.worker.actor_lr"},
+      {"[algo.manager]\ncritic_lr = nan", "algo.manager.critic_lr"},
+      {"[algo.worker]\ngamma = 0", "algo.worker.gamma"},
+      {"[algo.manager]\ngamma = 1.5", "algo.manager.gamma"},
+      {"[algo.worker]\ntau = 2", "algo.worker.tau"},
+      {"[algo.manager]\ntarget_noise = -0.1", "algo.manager.target_noise"},
+      {"[algo.worker]\ntarget_noise = inf", "algo.worker.target_noise"},
+      {"[algo.worker]\ntarget_noise_clip = nan", "algo.worker.target_noise_clip"},
+      {"[algo.manager]\nhuber_delta = 0", "algo.manager.huber_delta"},
+      {"[exploration]\nrandom_steps = -1", "exploration.random_steps"},
+      {"[exploration]\nnoise = 0", "exploration.noise"},
+      {"[exploration]\nnoise = 100", "exploration.noise"},
+      {"[actor]\nchunk_steps = 0", "actor.chunk_steps"},
+      {"[actor]\nheartbeat_period_s = 0", "actor.heartbeat_period_s"},
+      {"[actor]\nheartbeat_period_s = nan", "actor.heartbeat_period_s"},
+      {"[actor]\nlearner_timeout_s = -60", "actor.learner_timeout_s"},
+      {"[learner]\nweights_every_updates = 0", "learner.weights_every_updates"},
+      {"[learner]\nweights_resend_s = 0", "learner.weights_resend_s"},
+      {"[learner]\nweights_resend_s = inf", "learner.weights_resend_s"},
+      {"[learner]\ncheckpoint_every_steps = 0", "learner.checkpoint_every_steps"},
+      {"[learner]\nlog_interval_s = inf", "learner.log_interval_s"},
+      {"[learner]\ncredit_steps = 10", "learner.credit_steps"},
+      {"[learner]\ncredit_steps = 100000000", "learner.credit_steps"},
+      {"[learner]\ningest_queue = 8", "learner.ingest_queue"},
+      {"[learner]\ningest_queue = 100000000", "learner.ingest_queue"},
+      {"[learner]\nthreads = 5000", "learner.threads"},
+      {"[eval]\nevery_steps = 0", "eval.every_steps"},
+      {"[eval]\nepisodes = 0", "eval.episodes"},
+      {"[eval]\nepisodes = 100000", "eval.episodes"},
+      {"[eval]\nstop_success = 1.5", "eval.stop_success"},
+      {"[eval]\nstop_success = nan", "eval.stop_success"},
+      {"[eval]\nfinal_timeout_s = 0", "eval.final_timeout_s"},
+      {"[cooperation]\ncoop_ratio = -0.5", "cooperation.coop_ratio"},
+      {"[cooperation]\nreference_j = nan", "cooperation.reference_j"},
+  };
+  for (const BadValue& row : rows) {
+    SCOPED_TRACE(row.text);
+    ExpectRejected(std::string(row.text) + "\n", {"my.toml", row.names});
+  }
+}
+
+// The resolved config of the point task, as config.toml holds it.
+std::string PointTaskToml() {
+  RunConfig c = ParseRunConfig("[run]\nenv = \"point-task\"\n", "x");
+  Resolve(support::PointTask().spec(), &c);
+  return ToToml(c);
+}
+
+TEST(RunConfigTest, TheTasksFactsAreBounded) {
+  const std::string text = PointTaskToml();
+  EXPECT_NO_THROW(ParseRunConfig(text, "config.toml"));
+  const BadValue rows[] = {
+      {"obs_dim = 2\n|obs_dim = 0\n", "task.obs_dim"},
+      {"context_dim = 2\n|context_dim = 1000000000\n", "task.context_dim"},
+      {"action_high = [1.0, 1.0]\n|action_high = [1.0]\n", "task.action_high"},
+      {"action_low = [-1.0, -1.0]\n|action_low = [-1.0, nan]\n", "task.action_low"},
+      {"goal_indices = [0, 1]\n|goal_indices = [0, 7]\n", "task.goal_indices"},
+      {"goal_high = [1.0, 1.0]\n|goal_high = [1.0, 1.0, 1.0]\n", "task.goal_high"},
+      {"name = \"point-task\"\n|name = "
+       "\"a-name-longer-than-sixty-four-characters-that-no-environment-has-x\"\n",
+       "task.name"},
+      {"horizon = 50\n|horizon = 0\n", "task.horizon"},
+      {"reward_scale = 1.0\n|reward_scale = inf\n", "task.reward_scale"},
+      {"default_coop_ratio = 0.25\n|default_coop_ratio = 2.0\n", "task.default_coop_ratio"},
+      {"eval_targets = [[0.6, 0.6]|eval_targets = [[inf, 0.6]", "task.eval_targets"},
+  };
+  for (const BadValue& row : rows) {
+    SCOPED_TRACE(row.text);
+    const std::string edit = row.text;
+    const std::string from = edit.substr(0, edit.find('|'));
+    const size_t at = text.find(from);
+    ASSERT_NE(at, std::string::npos) << "no '" << from << "' in\n" << text;
+    std::string bad = text;
+    bad.replace(at, from.size(), edit.substr(edit.find('|') + 1));
+    ExpectRejected(bad, {"my.toml", row.names});
+  }
+}
+
+TEST(RunConfigTest, EveryShippedConfigLoads) {
+  int files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(CHER_SOURCE_DIR "/configs")) {
+    if (entry.path().extension() != ".toml") continue;
+    EXPECT_NO_THROW(LoadRunConfig(entry.path().string())) << entry.path();
+    ++files;
+  }
+  EXPECT_EQ(files, 32);
+}
+
+TEST(RunConfigTest, ResolveRefusesALearnerLargerThanTheMachine) {
+  // 10¹⁰ point-task transitions are some 550 GiB: more than any machine these tests run on
+  RunConfig dut = ParseRunConfig(
+      "[run]\nenv = \"point-task\"\n[algo]\nbuffer_transitions = 10000000000\n", "x.toml");
+  try {
+    Resolve(support::PointTask().spec(), &dut);
+    ADD_FAILURE() << "a learner of 10^10 transitions was resolved";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    for (const char* part : {"algo.buffer_transitions", "= 10000000000", "GiB", "lower it"}) {
+      EXPECT_NE(what.find(part), std::string::npos) << what;
+    }
+  }
 }
 
 TEST(RunConfigTest, LearnerThreadsAreAutoOrACountTheCpusAllow) {
