@@ -4,9 +4,11 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <map>
 #include <thread>
 
 #include "common/envs/registry.h"
+#include "common/rl/eval_grid.h"
 #include "common/rl/rollout.h"
 #include "common/transport/channels.h"
 #include "common/transport/codec.h"
@@ -51,8 +53,9 @@ ActorProcess::ActorProcess(const config::RunConfig& config, int actor_id, bool e
   CheckTask(env_->spec(), config.task);
   t::SubscribeOptions options;
   options.queue_capacity = 512;  // several weights versions of fragments between two polls
+  // the eval actor plays only the policies the learner owes evaluations on the run's grid
   transport_->Subscribe(
-      t::ChannelName(config.run.run_id, t::Stream::kWeights),
+      t::ChannelName(config.run.run_id, eval ? t::Stream::kEvalWeights : t::Stream::kWeights),
       [this](const std::string&, std::span<const uint8_t> bytes) { OnWeights(bytes); }, options);
   transport_->Subscribe(
       t::ChannelName(config.run.run_id, t::Stream::kControl),
@@ -85,6 +88,10 @@ void ActorProcess::OnWeights(std::span<const uint8_t> bytes) {
     return;
   }
   if (auto version = reassembler_.Add(fragment.value())) {
+    if (eval_) {
+      eval_request_ = std::move(*version);  // played once the evaluation in hand is done
+      return;
+    }
     weights_ = std::move(*version);
     weights_applied_ = false;
   }
@@ -291,40 +298,32 @@ void ActorProcess::Evaluate(const WeightsVersion& weights) {
   const envs::EnvSpec& spec = env_->spec();
   rl::ActingPolicy policy(config_.algo, task_, config_.exploration);
   policy.SetWeights(weights);
+  weights_ = weights;  // what the episode summaries name
+  // the evaluation at grid step g plays the evaluation stream's block of g, whichever eval
+  // actor plays it and however often: a restarted one plays the same episodes again
+  const rl::EvalGrid grid{config_.eval.every_steps, config_.run.steps};
   const int targets = std::max<int>(1, static_cast<int>(spec.eval_targets.size()));
-  // Evaluation k (the one at k·every steps) acts on the stream's k-th block of episodes, whatever
-  // this process evaluated before: an eval actor started for a resumed run skips the blocks the
-  // earlier incarnation used, so it does not replay evaluation 1's episodes at a later step.
-  // Only ever forward: in an uninterrupted run block k is simply the next one.
   const int64_t per_evaluation = static_cast<int64_t>(targets) * config_.eval.episodes;
-  const int64_t block = std::max<int64_t>(0, weights.learner_steps / config_.eval.every_steps - 1);
-  while (eval_seeds_drawn_ < block * per_evaluation) {
-    rng_.NextU64();
-    ++eval_seeds_drawn_;
-  }
-  const int64_t first_draw = eval_seeds_drawn_;
+  const int64_t first_draw = grid.Block(weights.learner_steps) * per_evaluation;
+  Rng stream(config_.run.seed, rl::kEvalStream);
+  for (int64_t i = 0; i < first_draw; ++i) stream.NextU64();
+  int64_t index = 0;  // the episode's place in the block, which the learner counts by
   auto publish = [&](int target, const rl::RolloutEpisode& episode) {
-    ++eval_seeds_drawn_;
-    // the summary names the pinned version, whatever arrived meanwhile
-    const std::optional<WeightsVersion> newest = weights_;
-    weights_ = weights;
-    PublishEpisode(eval_episodes_++, episode.length, episode.ret, episode.truncated, target, true);
-    weights_ = newest;
+    PublishEpisode(index++, episode.length, episode.ret, episode.truncated, target, true);
     Poll(0);  // keep up with LCM between episodes
     MaybeHeartbeat("running");
   };
   const rl::EvaluationResult result =
-      rl::Evaluate(env_.get(), &policy, config_.eval.episodes, rng_, publish);
+      rl::Evaluate(env_.get(), &policy, config_.eval.episodes, stream, publish);
   Log("evaluated version " + std::to_string(weights.version) + " (step " +
       std::to_string(weights.learner_steps) + "): success " + std::to_string(result.success_rate) +
-      ", episodes " + std::to_string(first_draw) + ".." + std::to_string(eval_seeds_drawn_ - 1) +
-      " of the evaluation stream");
+      ", episodes " + std::to_string(first_draw) + ".." +
+      std::to_string(first_draw + per_evaluation - 1) + " of the evaluation stream");
 }
 
 int ActorProcess::RunEval() {
-  const int64_t every = config_.eval.every_steps;
-  int64_t next_eval_at = every;
-  std::pair<int64_t, int64_t> last_evaluated{0, 0};  // (learner incarnation, version)
+  // (learner incarnation, grid step) of each evaluation played, and when it ended
+  std::map<std::pair<int64_t, int64_t>, Clock::time_point> played;
   for (;;) {
     Poll(20);
     if (auto code = CheckLearner()) {
@@ -332,20 +331,20 @@ int ActorProcess::RunEval() {
       return *code;
     }
     MaybeHeartbeat("waiting");
-    if (!weights_) continue;
-    const std::pair<int64_t, int64_t> key{weights_->learner_incarnation, weights_->version};
-    const bool final_evaluation = control_->command == ControlCommand::kPause &&
-                                  weights_->learner_steps >= control_->learner_steps &&
-                                  key != last_evaluated;
-    // the last version is evaluated once, in the final evaluation
-    const bool regular =
-        weights_->learner_steps >= next_eval_at && weights_->learner_steps < control_->step_limit;
-    if (regular || final_evaluation) {
-      const WeightsVersion pinned = *weights_;
-      Evaluate(pinned);
-      last_evaluated = key;
-      next_eval_at = (pinned.learner_steps / every + 1) * every;
-    }
+    if (!eval_request_) continue;
+    const WeightsVersion owed = std::move(*eval_request_);
+    eval_request_.reset();
+    // a request of an earlier learner incarnation is not this learner's to record
+    if (owed.learner_incarnation != control_->learner_incarnation) continue;
+    const std::pair<int64_t, int64_t> key{owed.learner_incarnation, owed.learner_steps};
+    // the learner asks again only after a silence longer than this: a request that crossed the
+    // end of the evaluation it asks for is not played twice
+    const auto it = played.find(key);
+    if (it != played.end() && Clock::now() - it->second < std::chrono::seconds(5)) continue;
+    Evaluate(owed);
+    played[key] = Clock::now();
+    // the same request, sent again because the learner's record is incomplete, completes again
+    reassembler_.ForgetCurrent();
   }
 }
 

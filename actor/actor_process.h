@@ -55,6 +55,7 @@ class ActorProcess {
   void MaybeHeartbeat(const char* state, bool force = false);
   void Log(const std::string& line) const;
   int64_t CreditLimit() const;
+  // plays the evaluation owed at grid step weights.learner_steps
   void Evaluate(const WeightsVersion& weights);
 
   config::RunConfig config_;
@@ -67,14 +68,13 @@ class ActorProcess {
   transport::Transport* transport_;
   transport::WeightsReassembler reassembler_;
   rl::ActingPolicy policy_;
-  std::optional<WeightsVersion> weights_;  // newest complete version
+  std::optional<WeightsVersion> weights_;  // newest complete version; the eval actor's: in play
+  std::optional<WeightsVersion> eval_request_;  // the eval actor's newest owed evaluation
   bool weights_applied_ = true;
   std::optional<Control> control_;
   Clock::time_point last_control_time_, last_heartbeat_;
   std::unique_ptr<rl::ChunkBuilder> builder_;
   Rng rng_;
-  int64_t eval_episodes_ = 0;     // evaluation episodes published (the eval actor)
-  int64_t eval_seeds_drawn_ = 0;  // episode seeds the eval actor has taken from rng_
   int64_t rejected_messages_ = 0;
   Clock::duration acting_{};  // time in the training loop's steps
   std::atomic<bool> stop_{false};

@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 
 #include "actor/actor_process.h"
+#include "actor/final_eval.h"
 #include "actor/trace.h"
 #include "actor/video.h"
 #include "common/config/run_config.h"
@@ -62,6 +63,17 @@ int main(int argc, char** argv) {
   app.add_option("--max-steps", video.max_steps, "with --video: show at most N steps (0: all)")
       ->needs(video_opt)
       ->check(CLI::NonNegativeNumber);
+  cher::actor::FinalEvalOptions final_eval;
+  auto* final_opt = app.add_option(
+      "--final-eval", final_eval.policy,
+      "play POLICY (a policy.ckpt, or a run directory keeping one) on its task's common episode "
+      "set, deterministically, into --final-out");
+  app.add_option("--episodes", final_eval.episodes, "with --final-eval: episodes per target")
+      ->needs(final_opt)
+      ->check(CLI::Range(1, 100000));
+  app.add_option("--final-out", final_eval.out, "with --final-eval: the CSV to write")
+      ->needs(final_opt);
+  final_opt->excludes(video_opt)->excludes(trace_opt);
   app.add_option("--checkpoint", checkpoint,
                  "with --trace or --video: this checkpoint file instead of the newest good one");
   video_opt->excludes(trace_opt);
@@ -80,6 +92,13 @@ int main(int argc, char** argv) {
     return 2;
   }
   trace.checkpoint = video.checkpoint = checkpoint;
+  if (final_opt->count() > 0) {
+    if (!checkpoint.empty() || !config_path.empty()) {
+      std::fprintf(stderr, "cher-actor: --final-eval takes the policy alone\n");
+      return 2;
+    }
+    return RunReplay("--final-eval", [&] { cher::actor::WriteFinalEval(final_eval); });
+  }
   if (video_opt->count() > 0) return RunReplay("--video", [&] { cher::actor::WriteVideo(video); });
   if (trace_opt->count() > 0) return RunReplay("--trace", [&] { cher::actor::WriteTraces(trace); });
   if (config_path.empty()) {

@@ -185,12 +185,12 @@ void WriteTraces(const TraceOptions& options) {
   CHER_THROW_UNLESS(options.space_time_every >= 1, "--space-time-every must be >= 1, got ",
                     options.space_time_every);
   const fs::path run_dir(options.run_dir);
-  const fs::path config_path = run_dir / "config.toml";
-  CHER_THROW_UNLESS(fs::exists(config_path), options.run_dir,
-                    " is not a run directory (no config.toml)");
-  const config::RunConfig config = config::LoadRunConfig(config_path.string());
+  CHER_THROW_UNLESS(fs::is_directory(run_dir), options.run_dir,
+                    " is not a run directory: a trace is written into its run");
+  const RunPolicy run = LoadRunPolicy(options.run_dir, options.checkpoint);
+  const config::RunConfig& config = run.config;
   const rl::TaskSpec task = config::TaskOf(config);
-  const CheckpointedPolicy loaded = LoadPolicy(config, options.run_dir, options.checkpoint);
+  const CheckpointedPolicy& loaded = run.policy;
   const fs::path out =
       options.out_dir.empty() ? run_dir / "trajectories" : fs::path(options.out_dir);
   fs::create_directories(out);

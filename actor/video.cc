@@ -98,10 +98,7 @@ class Encoder {
 void WriteVideo(const VideoOptions& options) {
   CHER_THROW_UNLESS(!options.out.empty(), "--video needs --out FILE (.mp4, .gif or .png)");
   CHER_THROW_UNLESS(options.max_steps >= 0, "--max-steps must be >= 0, got ", options.max_steps);
-  const fs::path config_path = fs::path(options.run_dir) / "config.toml";
-  CHER_THROW_UNLESS(fs::exists(config_path), options.run_dir,
-                    " is not a run directory (no config.toml)");
-  const config::RunConfig config = config::LoadRunConfig(config_path.string());
+  const config::RunConfig config = RunConfigOf(options.run_dir);
   const rl::TaskSpec task = config::TaskOf(config);
   auto env = envs::MakeEnvironment(config.run.env, config.env);
   auto* mujoco = dynamic_cast<envs::MujocoEnvironment*>(env.get());
@@ -114,7 +111,7 @@ void WriteVideo(const VideoOptions& options) {
                         : "");
   const envs::EnvSpec& spec = env->spec();
   const int target = TargetIndex(spec, options.target);
-  const CheckpointedPolicy loaded = LoadPolicy(config, options.run_dir, options.checkpoint);
+  const CheckpointedPolicy loaded = LoadRunPolicy(options.run_dir, options.checkpoint).policy;
   rl::ActingPolicy policy(config.algo, task, config.exploration);
   policy.SetWeights(loaded.weights);
   env->SetEvalTarget(target);

@@ -26,6 +26,13 @@ int64_t Broadcaster::PublishWeights(WeightsVersion weights, int64_t learner_step
   return version_;
 }
 
+void Broadcaster::PublishEvalWeights(WeightsVersion weights) {
+  weights.learner_incarnation = incarnation_;
+  weights.config_hash = config_hash_;
+  t::PublishFragments(*transport_, t::ChannelName(config_.run.run_id, t::Stream::kEvalWeights),
+                      t::SplitWeights(weights, config_.run.run_id, NowUtime()));
+}
+
 void Broadcaster::ResendWeights() {
   t::PublishFragments(*transport_, t::ChannelName(config_.run.run_id, t::Stream::kWeights),
                       last_fragments_);

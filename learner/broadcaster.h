@@ -31,6 +31,9 @@ class Broadcaster {
   int64_t PublishWeights(WeightsVersion weights, int64_t learner_steps);
   /// Sends the newest version's fragments again: a lost fragment costs only until then.
   void ResendWeights();
+  /// Sends `weights`, the policy owed the evaluation at grid step weights.learner_steps, to the
+  /// eval actor (EVAL_WEIGHTS) as this incarnation's, whichever incarnation took it.
+  void PublishEvalWeights(WeightsVersion weights);
   /// The newest version published (0 before the first).
   int64_t version() const { return version_; }
 

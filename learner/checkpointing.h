@@ -9,39 +9,61 @@
 #include <functional>
 #include <istream>
 #include <string>
+#include <string_view>
 
+#include "common/rl/checkpoint_file.h"
 #include "common/rl/learner_core.h"
+#include "learner/eval_schedule.h"
 #include "learner/recorder.h"
 
 namespace cher::learner {
 
+/// Which run a checkpoint belongs to (its section "run-identity"): a resume refuses a checkpoint
+/// of another run, or of this run under settings that decide results differently.
+struct CheckpointIdentity {
+  std::string run_id;
+  int64_t identity_hash = 0;  ///< config::IdentityHash of the run's config
+  int64_t steps = 0;          ///< the learner's steps when it was written
+
+  /// The section's text: one "key value" line each.
+  std::string ToText() const;
+  /// @throws cher::Error naming `what` for a malformed section.
+  static CheckpointIdentity FromText(std::string_view text, const std::string& what);
+};
+
 /// When to checkpoint, and how.
 class Checkpointing {
  public:
-  /// Checkpoints into `run_dir`/checkpoints every `every_steps` steps; `with_replay` keeps the
-  /// replay in them. `log` receives one line per checkpoint written or refused.
+  /// Checkpoints into `run_dir`/checkpoints every `every_steps` steps, as checkpoints of the run
+  /// `identity` names (its steps filled in at each write); `with_replay` keeps the replay in them.
+  /// `log` receives one line per checkpoint written or refused.
   Checkpointing(const std::string& run_dir, int64_t every_steps, bool with_replay,
-                std::function<void(const std::string&)> log);
+                CheckpointIdentity identity, std::function<void(const std::string&)> log);
 
   /// Whether a checkpoint is due at `steps`; when it is, the next one is moved past `steps`
   /// first, so a learner resumed from this checkpoint does not checkpoint again at once.
   bool DueAt(int64_t steps);
 
   /// Writes one. @throws cher::IoError when it cannot be written.
-  void Write(const rl::LearnerCore& core, const Recorder& recorder);
+  void Write(const rl::LearnerCore& core, const Recorder& recorder, const EvalSchedule& schedule);
 
-  /// Restores `core` and `recorder` from the newest good checkpoint; one that fails its
-  /// checksums is moved aside (`.damaged`) and logged. @throws cher::Error when none is good.
-  void Restore(rl::LearnerCore* core, Recorder* recorder);
+  /// Restores `core`, `recorder` and `schedule` from the newest good checkpoint; one that fails
+  /// its checksums is moved aside (`.damaged`) and logged. A checkpoint written before schedules
+  /// were saved restarts the schedule after its step, owing nothing.
+  /// @throws cher::Error when none is good, and when the newest good one belongs to another run
+  /// or to other settings (naming both; nothing is moved).
+  void Restore(rl::LearnerCore* core, Recorder* recorder, EvalSchedule* schedule);
 
   int64_t next_at() const { return next_at_; }
 
  private:
   void RestoreProcessPart(std::istream& in, Recorder* recorder);
+  void CheckIdentity(const rl::CheckpointFile& file, const std::string& path) const;
 
   std::string run_dir_;
   int64_t every_steps_;
   bool with_replay_;
+  CheckpointIdentity identity_;
   std::function<void(const std::string&)> log_;
   int64_t next_at_;
 };

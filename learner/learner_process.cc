@@ -4,6 +4,8 @@
 #include <optional>
 #include <thread>
 
+#include "common/config/run_identity.h"
+#include "common/rl/policy_file.h"
 #include "common/transport/channels.h"
 #include "common/util/check.h"
 
@@ -38,17 +40,27 @@ LearnerProcess::LearnerProcess(const config::RunConfig& config, const std::strin
       recorder_(run_dir, config.task, config.eval.episodes),
       checkpointing_(run_dir, config.learner.checkpoint_every_steps,
                      config.learner.checkpoint_replay,
+                     {config.run.run_id, config::IdentityHash(config), 0},
                      [this](const std::string& line) { Log(line); }),
-      journal_(run_dir + "/journal.lcm") {
+      journal_(run_dir + "/journal.lcm"),
+      eval_schedule_(rl::EvalGrid{config.eval.every_steps, config.run.steps}) {
   if (journal_.cut_bytes() > 0) {
     Log("journal: cut a torn tail of " + std::to_string(journal_.cut_bytes()) + " bytes after " +
         std::to_string(journal_.events_found()) + " complete events");
   }
-  if (resume) checkpointing_.Restore(&core_, &recorder_);
+  if (resume) checkpointing_.Restore(&core_, &recorder_, &eval_schedule_);
   if (resume || journal_.events_found() > 0) {
     // a run this learner continues, from a checkpoint or (killed before its first) afresh
     SupersedeRowsAfterCheckpoint();
     actors_.JoinStreamsMidway();
+  }
+  // evaluations a killed incarnation recorded after its checkpoint are not owed again
+  eval_schedule_.DropRecorded(recorder_.recorded_eval_steps());
+  if (eval_schedule_.pending() > 0) {
+    Log(std::to_string(eval_schedule_.pending()) + " evaluation" +
+        (eval_schedule_.pending() == 1 ? "" : "s") +
+        " owed from before the resume, the first at step " +
+        std::to_string(eval_schedule_.Oldest()->learner_steps));
   }
   last_control_ = last_heartbeat_ = last_config_ = last_log_ = last_weights_send_ = Clock::now();
   recorder_.StartClock(core_.metrics().steps, core_.metrics().updates_worker);
@@ -76,7 +88,7 @@ int LearnerProcess::Run() {
   Clock::time_point final_started;
   for (;;) {
     if (stop_requested_) {
-      FinishRun("stop requested by signal");
+      FinishRun("stop requested by signal", /*run_ended=*/false);
       return 0;
     }
     if (auto item = inbox_->Pop(5)) {
@@ -97,18 +109,25 @@ int LearnerProcess::Run() {
         FinishRun("step budget reached");
         return 0;
       }
-      // the final weights, then a pause in which the eval actor evaluates them
+      // the final step's policy is owed its evaluation (TakeDueEvaluations took it); acting
+      // pauses while the eval actor catches up with every evaluation owed
       finishing_ = true;
       final_started = Clock::now();
-      PublishWeights();
       PublishControl(ControlCommand::kPause, "final evaluation");
-      Log("step budget reached at " + std::to_string(core_.metrics().steps) +
-          "; waiting for the final evaluation of version " +
-          std::to_string(broadcaster_.version()));
+      Log("step budget reached at " + std::to_string(core_.metrics().steps) + "; waiting for " +
+          std::to_string(eval_schedule_.pending()) + " evaluation" +
+          (eval_schedule_.pending() == 1 ? "" : "s") + ", the last the final one at step " +
+          std::to_string(config_.run.steps));
+      if (eval_schedule_.Complete()) {  // a resumed run whose evaluations were all recorded
+        FinishRun("step budget reached and evaluated");
+        return 0;
+      }
     }
     if (finishing_ && Clock::now() - final_started >
                           std::chrono::duration<double>(config_.eval.final_timeout_s)) {
-      FinishRun("final evaluation did not arrive within " +
+      FinishRun("step budget reached without the final evaluation: " +
+                std::to_string(eval_schedule_.pending()) + " evaluation" +
+                (eval_schedule_.pending() == 1 ? "" : "s") + " still owed after " +
                 std::to_string(config_.eval.final_timeout_s) + " s");
       return 0;
     }
@@ -132,6 +151,7 @@ void LearnerProcess::HandleChunk(ReceivedChunk& received) {
   chunks_since_control_ = true;
   core_.RunDueUpdates();
   LogScheduleChanges();
+  TakeDueEvaluations();
 
   IngestRecord record = NextIngestRecord();
   record.updates_before = updates_before;
@@ -175,7 +195,18 @@ void LearnerProcess::WriteCheckpoint() {
   // the journal first: a checkpoint ahead of it (its last ingest records still in a buffer when
   // a kill came) would be a state the replay of the journal never reaches
   journal_.Sync();
-  checkpointing_.Write(core_, recorder_);
+  checkpointing_.Write(core_, recorder_, eval_schedule_);
+}
+
+void LearnerProcess::WritePolicy() {
+  // the run's kept policy: what outlives its checkpoints (evaluate, video, transfer)
+  const std::string path = run_dir_ + "/" + rl::kPolicyFileName;
+  const std::string bytes = rl::EncodePolicyFile(
+      rl::MakePolicyFile(core_, config_.run.run_id, config_.run.env, config::IdentityHash(config_),
+                         config::ToToml(config_)));
+  WriteFileAtomically(path, bytes);
+  Log("kept the policy at step " + std::to_string(core_.metrics().steps) + " in " + path + " (" +
+      Cell(static_cast<double>(bytes.size()) / (1 << 20)) + " MiB)");
 }
 
 IngestRecord LearnerProcess::NextIngestRecord() {
@@ -198,10 +229,38 @@ void LearnerProcess::JournalStartRecord() {
                  t::Encode(record));
 }
 
+void LearnerProcess::TakeDueEvaluations() {
+  if (!config_.eval.enabled) return;
+  while (eval_schedule_.Due(core_.metrics().steps)) {
+    // the policy the actors get now is the one evaluated: a version of its own
+    WeightsVersion weights = core_.PolicyWeights();
+    weights.version = broadcaster_.PublishWeights(weights, core_.metrics().steps);
+    updates_at_last_weights_ = core_.metrics().updates_worker;
+    last_weights_send_ = Clock::now();
+    weights.learner_incarnation = incarnation_;
+    eval_schedule_.Take(std::move(weights));
+    if (eval_schedule_.pending() == 1) SendOwedEvaluation(true);
+  }
+}
+
+void LearnerProcess::SendOwedEvaluation(bool force) {
+  const WeightsVersion* owed = eval_schedule_.Oldest();
+  if (owed == nullptr) return;
+  const auto now = Clock::now();
+  const bool silent = now - eval_heard_at_ > std::chrono::duration<double>(kEvalSilenceS);
+  if (!force && owed->learner_steps == eval_sent_step_ && !silent) return;
+  broadcaster_.PublishEvalWeights(*owed);
+  eval_sent_step_ = owed->learner_steps;
+  eval_heard_at_ = now;
+}
+
 void LearnerProcess::HandleEpisode(const EpisodeSummary& episode) {
   if (!episode.is_eval || episode.learner_incarnation != incarnation_) return;
+  if (episode.learner_steps == eval_sent_step_) eval_heard_at_ = Clock::now();
   const std::optional<Evaluation> evaluation = recorder_.AddEvalEpisode(episode);
   if (!evaluation) return;
+  eval_schedule_.Recorded(evaluation->learner_steps);
+  SendOwedEvaluation(true);
   std::string measures =
       config_.task.has_success ? "success " + Cell(evaluation->success) + ", " : "";
   measures += "return " + Cell(evaluation->ret);
@@ -210,7 +269,7 @@ void LearnerProcess::HandleEpisode(const EpisodeSummary& episode) {
   }
   Log("evaluation of version " + std::to_string(evaluation->weights_version) + " at step " +
       std::to_string(evaluation->learner_steps) + ": " + measures);
-  if (finishing_ && evaluation->weights_version == broadcaster_.version()) {
+  if (finishing_ && eval_schedule_.Complete()) {
     FinishRun("step budget reached and evaluated");
   } else if (config_.eval.stop_success > 0 && evaluation->success >= config_.eval.stop_success) {
     FinishRun("evaluation success " + Cell(evaluation->success) + " reached eval.stop_success");
@@ -238,6 +297,7 @@ void LearnerProcess::Periodic(bool force) {
   if (due(last_weights_send_, config_.learner.weights_resend_s)) {
     broadcaster_.ResendWeights();
   }
+  SendOwedEvaluation(false);
   if (due(last_log_, config_.learner.log_interval_s)) {
     WriteProgress();
     WriteTransport();
@@ -302,7 +362,7 @@ void LearnerProcess::WriteProgress() {
 }
 
 void LearnerProcess::WriteTransport() {
-  recorder_.WriteTransport(ActorTable::Columns(), actors_.Rows(inbox_->counters()));
+  recorder_.WriteTransport(incarnation_, ActorTable::Columns(), actors_.Rows(inbox_->counters()));
 }
 
 void LearnerProcess::SupersedeRowsAfterCheckpoint() {
@@ -316,11 +376,12 @@ void LearnerProcess::SupersedeRowsAfterCheckpoint() {
   }
 }
 
-void LearnerProcess::FinishRun(const std::string& why) {
+void LearnerProcess::FinishRun(const std::string& why, bool run_ended) {
   if (done_) return;
   done_ = true;
   Log("finishing: " + why);
   WriteCheckpoint();
+  if (run_ended) WritePolicy();
   WriteProgress();
   WriteTransport();
   recorder_.Flush();

@@ -16,6 +16,7 @@
 #include "learner/actor_table.h"
 #include "learner/broadcaster.h"
 #include "learner/checkpointing.h"
+#include "learner/eval_schedule.h"
 #include "learner/inbox.h"
 #include "learner/recorder.h"
 #include "learner/run_files.h"
@@ -52,6 +53,11 @@ class LearnerProcess {
   IngestRecord NextIngestRecord();
   void Periodic(bool force);
   void PublishWeights();
+  // the policy of every grid step the run has just reached, kept for its evaluation
+  void TakeDueEvaluations();
+  // hands the oldest owed evaluation to the eval actor: at once when it is new, again after a
+  // silence (an eval actor restarted or episodes lost)
+  void SendOwedEvaluation(bool force);
   void PublishControl(ControlCommand command, const std::string& reason);
   void PublishHeartbeat(const char* state);
   void PublishConfig();
@@ -59,7 +65,10 @@ class LearnerProcess {
   void WriteCheckpoint();
   void WriteTransport();
   void SupersedeRowsAfterCheckpoint();
-  void FinishRun(const std::string& why);
+  // checkpoints, flushes and stops the actors; when the run has ended (not merely been stopped),
+  // keeps its policy as policy.ckpt
+  void FinishRun(const std::string& why, bool run_ended = true);
+  void WritePolicy();
   void LogScheduleChanges();
   void Log(const std::string& line) const;
 
@@ -75,6 +84,7 @@ class LearnerProcess {
   Recorder recorder_;
   Checkpointing checkpointing_;
   Journal journal_;
+  EvalSchedule eval_schedule_;
 
   int64_t updates_at_last_weights_ = 0;
   int64_t ingest_record_index_ = 0;
@@ -87,6 +97,10 @@ class LearnerProcess {
   static constexpr double kControlPeriodS = 0.1;         // CONTROL cadence when no chunks arrive
   static constexpr double kControlAfterChunksS = 0.005;  // and soonest after chunks arrive
   Clock::time_point last_control_, last_heartbeat_, last_config_, last_log_, last_weights_send_;
+  // the owed evaluation last sent, and when it was sent or one of its episodes last arrived
+  int64_t eval_sent_step_ = -1;
+  Clock::time_point eval_heard_at_;
+  static constexpr double kEvalSilenceS = 10.0;
   static std::atomic<bool> stop_requested_;
 };
 

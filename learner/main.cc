@@ -9,12 +9,14 @@
 
 #include "common/config/run_config.h"
 #include "common/nn/threads.h"
+#include "common/rl/policy_file.h"
 #include "common/transport/lcm_transport.h"
 #include "common/util/atomic_file.h"
 #include "common/util/check.h"
 #include "common/util/dir_lock.h"
 #include "common/util/process.h"
 #include "learner/learner_process.h"
+#include "learner/policy_export.h"
 #include "learner/replay.h"
 
 int main(int argc, char** argv) {
@@ -33,6 +35,10 @@ int main(int argc, char** argv) {
                  "rebuild the learner from a run's journal.lcm alone (no LCM, no actors)");
   app.add_option("--out", replay_out, "with --replay: the folder to write the checkpoint into");
   app.add_option("--until-step", until_step, "with --replay: stop once this many steps are in");
+  std::string write_policy;
+  app.add_option("--write-policy", write_policy,
+                 "keep the policy of a finished RUN_DIR that has none (policy.ckpt) from its "
+                 "final checkpoint, and exit");
   int threads = 0;
   app.add_option("--threads", threads,
                  "with --replay: the threads its products use (default: the run's "
@@ -42,6 +48,21 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return e.get_exit_code() == 0 ? app.exit(e) : (app.exit(e), 2);
+  }
+  if (!write_policy.empty()) {
+    if (!replay_journal.empty() || !config_path.empty() || !run_dir.empty() || resume) {
+      std::fprintf(stderr, "cher-learner: --write-policy takes the run directory alone\n");
+      return 2;
+    }
+    try {
+      const int64_t steps = cher::learner::WritePolicyFromCheckpoint(write_policy);
+      std::printf("kept the policy of step %lld in %s/%s\n", static_cast<long long>(steps),
+                  write_policy.c_str(), cher::rl::kPolicyFileName);
+      return 0;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "cher-learner: %s\n", e.what());
+      return 1;
+    }
   }
   if (!replay_journal.empty()) {
     if (replay_out.empty() || !config_path.empty() || !run_dir.empty() || resume) {

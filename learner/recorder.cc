@@ -1,6 +1,7 @@
 #include "learner/recorder.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "common/util/check.h"
@@ -38,14 +39,24 @@ Recorder::Recorder(const std::string& run_dir, const envs::EnvSpec& task, int ev
       progress_(run_dir + "/progress.csv", ProgressColumns()),
       episodes_(run_dir + "/episodes.csv", EpisodeColumns(task)),
       eval_(run_dir + "/eval.csv", EvalColumns(task)),
+      earlier_transport_(CsvTable::Read(run_dir + "/transport.csv")),
       start_(Clock::now()),
-      time_at_last_row_(start_) {}
+      time_at_last_row_(start_) {
+  for (double step : CsvTable::Read(run_dir + "/eval.csv").Numbers("steps")) {
+    if (std::isfinite(step)) recorded_eval_steps_.insert(static_cast<int64_t>(step));
+  }
+}
 
 int64_t Recorder::SupersedeAfter(int64_t steps) {
   int64_t moved = 0;
   moved += progress_.Supersede("steps", steps, run_dir_ + "/progress.superseded.csv");
   moved += episodes_.Supersede("steps", steps, run_dir_ + "/episodes.superseded.csv");
   moved += eval_.Supersede("steps", steps, run_dir_ + "/eval.superseded.csv");
+  recorded_eval_steps_.erase(recorded_eval_steps_.upper_bound(steps), recorded_eval_steps_.end());
+  // progress.csv's wall_s goes on from the segment continued (its time after the checkpoint is
+  // not part of this run's history, as its rows are not)
+  const std::optional<double> wall = CsvTable::Read(run_dir_ + "/progress.csv").Last("wall_s");
+  wall_before_ = wall && std::isfinite(*wall) ? *wall : 0.0;
   return moved;
 }
 
@@ -80,12 +91,18 @@ void Recorder::TrackEpisodes(const TransitionChunk& c, int64_t learner_steps) {
 
 std::optional<Evaluation> Recorder::AddEvalEpisode(const EpisodeSummary& episode) {
   const size_t targets = std::max<size_t>(1, task_.eval_targets.size());
-  EvalSum& e = evals_[episode.weights_version];
-  if (e.target_success.empty()) {
+  const int64_t block = static_cast<int64_t>(targets) * eval_episodes_;
+  if (recorded_eval_steps_.contains(episode.learner_steps)) return std::nullopt;
+  if (episode.episode_index < 0 || episode.episode_index >= block) return std::nullopt;
+  EvalSum& e = evals_[episode.learner_steps];
+  if (e.held.empty()) {
+    e.held.assign(static_cast<size_t>(block), false);
     e.target_success.assign(targets, 0.0);
     e.target_episodes.assign(targets, 0);
     e.extras.assign(task_.eval_extras.size(), 0.0);
   }
+  if (e.held[static_cast<size_t>(episode.episode_index)]) return std::nullopt;
+  e.held[static_cast<size_t>(episode.episode_index)] = true;
   for (size_t k = 0; k < e.extras.size(); ++k) {
     const auto& names = episode.info_names;
     const auto at = std::find(names.begin(), names.end(), task_.eval_extras[k]);
@@ -94,6 +111,7 @@ std::optional<Evaluation> Recorder::AddEvalEpisode(const EpisodeSummary& episode
                                      : episode.info[static_cast<size_t>(at - names.begin())];
   }
   e.learner_steps = episode.learner_steps;
+  e.weights_version = episode.weights_version;
   ++e.episodes;
   e.success += episode.success;
   e.ret += episode.episode_return;
@@ -102,10 +120,10 @@ std::optional<Evaluation> Recorder::AddEvalEpisode(const EpisodeSummary& episode
     e.target_success[target] += episode.success;
     ++e.target_episodes[target];
   }
-  if (e.episodes < eval_episodes_ * static_cast<int>(targets)) return std::nullopt;
+  if (e.episodes < block) return std::nullopt;
 
   Evaluation evaluation;
-  evaluation.weights_version = episode.weights_version;
+  evaluation.weights_version = e.weights_version;
   evaluation.learner_steps = e.learner_steps;
   evaluation.episodes = e.episodes;
   evaluation.success =
@@ -115,7 +133,8 @@ std::optional<Evaluation> Recorder::AddEvalEpisode(const EpisodeSummary& episode
   last_eval_success_ = evaluation.success;
   last_eval_return_ = evaluation.ret;
   WriteEvalRow(evaluation, e);
-  evals_.erase(episode.weights_version);
+  recorded_eval_steps_.insert(evaluation.learner_steps);
+  evals_.erase(evaluation.learner_steps);
   return evaluation;
 }
 
@@ -155,7 +174,7 @@ ProgressFigures Recorder::WriteProgress(const rl::LearnerMetrics& m, int64_t wei
   if (!recent_returns_.empty())
     figures.return_mean100 /= static_cast<double>(recent_returns_.size());
   figures.rss_mb = ResidentMb();
-  const double wall_s = std::chrono::duration<double>(now - start_).count();
+  const double wall_s = wall_before_ + std::chrono::duration<double>(now - start_).count();
   progress_.Row(
       {Cell(m.steps),
        Cell(episodes_count_),
@@ -182,15 +201,25 @@ ProgressFigures Recorder::WriteProgress(const rl::LearnerMetrics& m, int64_t wei
   return figures;
 }
 
-void Recorder::WriteTransport(const std::vector<std::string>& columns,
+void Recorder::WriteTransport(int64_t learner_incarnation, const std::vector<std::string>& columns,
                               const std::vector<std::vector<std::string>>& rows) const {
   std::string text;
-  auto add_line = [&text](const std::vector<std::string>& cells) {
-    for (size_t i = 0; i < cells.size(); ++i) text += (i ? "," : "") + cells[i];
-    text += "\n";
+  auto add_line = [&text](const std::vector<std::string>& cells, const std::string& last) {
+    for (const std::string& cell : cells) text += cell + ",";
+    text += last + "\n";
   };
-  add_line(columns);
-  for (const auto& row : rows) add_line(row);
+  add_line(columns, "learner_incarnation");
+  // an earlier segment's rows under this header (a file from before the last column: "")
+  const std::optional<size_t> segment = earlier_transport_.Find("learner_incarnation");
+  for (const auto& earlier : earlier_transport_.rows()) {
+    std::vector<std::string> cells;
+    for (const std::string& column : columns) {
+      const std::optional<size_t> at = earlier_transport_.Find(column);
+      cells.push_back(at ? earlier[*at] : "");
+    }
+    add_line(cells, segment ? earlier[*segment] : "");
+  }
+  for (const auto& row : rows) add_line(row, Cell(learner_incarnation));
   WriteFileAtomically(run_dir_ + "/transport.csv", text);
 }
 

@@ -10,6 +10,7 @@
 #include <deque>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -58,9 +59,14 @@ class Recorder {
   /// row of episodes.csv at `learner_steps`.
   void TrackEpisodes(const TransitionChunk& chunk, int64_t learner_steps);
 
-  /// Adds one evaluation episode; when it completes its version's evaluation, writes the eval.csv
-  /// row and returns that evaluation.
+  /// Adds one evaluation episode of the evaluation at grid step episode.learner_steps, whose
+  /// block of episodes it holds at episode.episode_index; when it completes that evaluation,
+  /// writes the eval.csv row and returns it. An episode already held (a restarted eval actor
+  /// plays the block again), one of a recorded step or one outside the block is not counted.
   std::optional<Evaluation> AddEvalEpisode(const EpisodeSummary& episode);
+
+  /// The grid steps eval.csv has a row for (rows superseded by a resume excluded).
+  const std::set<int64_t>& recorded_eval_steps() const { return recorded_eval_steps_; }
 
   /// Starts the clocks of progress.csv (its wall_s and rates) at the core's counters now.
   void StartClock(int64_t steps, int64_t updates_worker);
@@ -70,8 +76,10 @@ class Recorder {
   ProgressFigures WriteProgress(const rl::LearnerMetrics& metrics, int64_t weights_version,
                                 int64_t replay_size);
 
-  /// Rewrites transport.csv (atomically) from the actor table's rows.
-  void WriteTransport(const std::vector<std::string>& columns,
+  /// Rewrites transport.csv (atomically): the rows earlier learner incarnations of the run wrote
+  /// (read when the recorder was made), then the actor table's `rows` of this one, each ending
+  /// in its learner incarnation, so the file's sums are the run's over every segment.
+  void WriteTransport(int64_t learner_incarnation, const std::vector<std::string>& columns,
                       const std::vector<std::vector<std::string>>& rows) const;
 
   /// Flushes every table.
@@ -98,6 +106,8 @@ class Recorder {
   };
   struct EvalSum {
     int64_t learner_steps = 0;
+    int64_t weights_version = 0;
+    std::vector<bool> held;  // by index in the evaluation's block of episodes
     int episodes = 0;
     double success = 0.0, ret = 0.0;
     std::vector<double> target_success;
@@ -115,7 +125,10 @@ class Recorder {
   double last_eval_success_ = 0.0;
   double last_eval_return_ = 0.0;
   std::map<ActorKey, EpisodeSum> open_episodes_;
-  std::map<int64_t, EvalSum> evals_;  // by weights version
+  std::map<int64_t, EvalSum> evals_;  // by grid step
+  std::set<int64_t> recorded_eval_steps_;
+  CsvTable earlier_transport_;  // transport.csv as the run's earlier segments left it
+  double wall_before_ = 0.0;    // the learner wall time of the segments this one continues
   Clock::time_point start_, time_at_last_row_;
   int64_t steps_at_last_row_ = 0, updates_at_last_row_ = 0;
 };

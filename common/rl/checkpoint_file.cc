@@ -4,7 +4,6 @@
 #include <cstring>
 
 #include "common/util/check.h"
-#include "common/util/checked_file.h"
 
 namespace cher::rl {
 namespace {
@@ -43,9 +42,13 @@ CheckpointFile CheckpointFile::Read(const std::string& path) {
   file.core_at_ = static_cast<size_t>(core.bytes.data() - all.data());
   file.core_size_ = core.bytes.size();
   for (const FileSection& s : sections) {
-    if (s.name != kProcess) continue;
-    file.process_at_ = static_cast<size_t>(s.bytes.data() - all.data());
-    file.process_size_ = s.bytes.size();
+    const auto at = static_cast<size_t>(s.bytes.data() - all.data());
+    if (s.name == kProcess) {
+      file.process_at_ = at;
+      file.process_size_ = s.bytes.size();
+    } else if (s.name != kCore) {
+      file.others_[s.name] = {at, s.bytes.size()};
+    }
   }
   return file;
 }
@@ -58,9 +61,17 @@ std::string_view CheckpointFile::process() const {
   return std::string_view(bytes_).substr(process_at_, process_size_);
 }
 
-std::string EncodeCheckpoint(std::string_view core, std::string_view process) {
+std::optional<std::string_view> CheckpointFile::section(const std::string& name) const {
+  const auto it = others_.find(name);
+  if (it == others_.end()) return std::nullopt;
+  return std::string_view(bytes_).substr(it->second.first, it->second.second);
+}
+
+std::string EncodeCheckpoint(std::string_view core, std::string_view process,
+                             const std::vector<FileSection>& others) {
   std::vector<FileSection> sections = {{kCore, core}};
   if (!process.empty()) sections.push_back({kProcess, process});
+  sections.insert(sections.end(), others.begin(), others.end());
   return EncodeSections(sections);
 }
 

@@ -5,8 +5,13 @@
 /// process's own counters (absent in --replay's checkpoints). A checkpoint written before
 /// sections (the core's bytes, then the process's, unchecked) is still read.
 
+#include <map>
+#include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
+
+#include "common/util/checked_file.h"
 
 namespace cher::rl {
 
@@ -34,14 +39,18 @@ class CheckpointFile {
   std::string_view process() const;
   /// Whether the file had checksums (false: written before sections, nothing verified).
   bool checked() const { return checked_; }
+  /// Any other section by name (the run's identity, its owed evaluations), when the file has it.
+  std::optional<std::string_view> section(const std::string& name) const;
 
  private:
   std::string bytes_;
   size_t core_at_ = 0, core_size_ = 0, process_at_ = 0, process_size_ = 0;
+  std::map<std::string, std::pair<size_t, size_t>, std::less<>> others_;  // name: (at, size)
   bool checked_ = false;
 };
 
-/// A checkpoint file's bytes for the two sections.
-std::string EncodeCheckpoint(std::string_view core, std::string_view process);
+/// A checkpoint file's bytes for the core and process sections and any `others`.
+std::string EncodeCheckpoint(std::string_view core, std::string_view process,
+                             const std::vector<FileSection>& others = {});
 
 }  // namespace cher::rl

@@ -4,11 +4,13 @@
 #include <fstream>
 #include <istream>
 #include <ostream>
+#include <sstream>
 
 #include "common/rl/hac.h"
 #include "common/rl/manager_input.h"
 
 #include "common/rl/checkpoint_file.h"
+#include "common/rl/policy_file.h"
 #include "common/util/check.h"
 #include "common/util/checked_file.h"
 
@@ -94,9 +96,16 @@ LearnerCore::LearnerCore(const RlConfig& config, const TaskSpec& task)
                   ActionSigma(task, config.hiro_action_noise));
   }
   if (!config_.transfer_worker.empty()) {
-    const CheckpointFile file = CheckpointFile::Read(config_.transfer_worker);
-    ViewStream in(file.core());
-    LoadTransferWorker(in);
+    if (IsPolicyFile(config_.transfer_worker)) {
+      const PolicyFile policy = ReadPolicyFile(config_.transfer_worker);
+      CHER_THROW_UNLESS(!policy.worker.empty(), config_.transfer_worker,
+                        " keeps no goal-conditioned worker: it was written by ", policy.algo);
+      LoadTransferWorkerFromPolicy(policy.worker);
+    } else {
+      const CheckpointFile file = CheckpointFile::Read(config_.transfer_worker);
+      ViewStream in(file.core());
+      LoadTransferWorker(in);
+    }
   }
   metrics_.lambda = lambda();
 }
@@ -128,6 +137,41 @@ void LearnerCore::LoadTransferWorker(std::istream& in_stream) {
   nn::Adam skipped(1, {config_.lambda_lr});
   LoadAdam(&skipped, in);
   worker_.Load(in);
+  worker_frozen_ = true;
+}
+
+std::string LearnerCore::SaveWorkerForTransfer() const {
+  if (!config_.hierarchical()) return "";
+  std::ostringstream bytes;
+  BinaryWriter out(&bytes);
+  for (const nn::Mlp* net : {&worker_.actor(), &worker_.critic1(), &worker_.critic2()}) {
+    SaveNet(*net, out);
+  }
+  out.Check();
+  return bytes.str();
+}
+
+void LearnerCore::LoadTransferWorkerFromPolicy(std::string_view worker_section) {
+  CHER_THROW_UNLESS(config_.hierarchical(),
+                    "a transferred worker needs a hierarchical algorithm, this learner runs ",
+                    AlgoName(config_.algo));
+  ViewStream bytes(worker_section);
+  BinaryReader in(&bytes);
+  const std::pair<const char*, nn::Mlp*> nets[] = {{"actor", &worker_.actor()},
+                                                   {"critic 1", &worker_.critic1()},
+                                                   {"critic 2", &worker_.critic2()}};
+  for (const auto& [name, net] : nets) {
+    const std::streampos at = bytes.tellg();
+    const auto count = in.Read<int64_t>();
+    CHER_THROW_UNLESS(count == net->num_params(), "the transferred worker's ", name, " has ", count,
+                      " parameters, this task's worker ", name, " ", net->num_params(),
+                      ": their observation, goal or action sizes differ");
+    bytes.seekg(at);
+    LoadNet(net, in);
+  }
+  worker_.actor_target().params() = worker_.actor().params();
+  worker_.critic1_target().params() = worker_.critic1().params();
+  worker_.critic2_target().params() = worker_.critic2().params();
   worker_frozen_ = true;
 }
 

@@ -7,6 +7,7 @@
 #include <iosfwd>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "common/messages/messages.h"
@@ -85,6 +86,12 @@ class LearnerCore {
   /// @throws cher::Error when the checkpoint's worker observation, goal or action sizes differ
   /// from this task's, naming both.
   void LoadTransferWorker(std::istream& in);
+  /// The same from a policy file's "worker" section (SaveWorkerForTransfer's bytes): the actor
+  /// and critics as kept, the targets equal to them (a frozen worker never updates them).
+  /// @throws cher::Error when a network's size differs from this task's worker's, naming it.
+  void LoadTransferWorkerFromPolicy(std::string_view worker_section);
+  /// The worker's actor, critic 1 and critic 2 as a policy file keeps them; "" for flat TD3.
+  std::string SaveWorkerForTransfer() const;
   bool worker_frozen() const { return worker_frozen_; }
 
   /// The worker's value term for a manager batch, with its gradient when `with_grad`.

@@ -6,8 +6,8 @@ namespace cher::transport {
 namespace {
 
 constexpr std::string_view kPrefix = "CHER/";
-/// The longest stream suffix ("TRANSITIONS").
-constexpr size_t kLongestStream = 11;
+/// The longest stream suffix ("EVAL_WEIGHTS").
+constexpr size_t kLongestStream = 12;
 
 }  // namespace
 
@@ -29,6 +29,8 @@ std::string_view StreamName(Stream stream) {
       return "INGEST";
     case Stream::kConfig:
       return "CONFIG";
+    case Stream::kEvalWeights:
+      return "EVAL_WEIGHTS";
   }
   CHER_THROW_UNLESS(false, "unknown stream ", static_cast<int>(stream));
   return {};
@@ -68,7 +70,7 @@ std::string RunChannelPattern(std::string_view run_id) {
     if (c == '.') pattern += '\\';
     pattern += c;
   }
-  return pattern + "/[A-Z]+";
+  return pattern + "/[A-Z_]+";
 }
 
 }  // namespace cher::transport

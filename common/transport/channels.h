@@ -18,13 +18,14 @@ enum class Stream {
   kControl,      ///< learner -> actors: credit and lifecycle
   kIngest,       ///< learner -> observers: which chunks were ingested before each update
   kConfig,       ///< learner -> everyone: the resolved configuration
+  kEvalWeights,  ///< learner -> eval actor: the policy owed an evaluation on the run's grid
 };
 
 /// LCM's longest channel name, in characters.
 inline constexpr size_t kMaxChannelLength = 63;
 
 /// The channel suffix of `stream`: "TRANSITIONS", "WEIGHTS", "EPISODES", "METRICS",
-/// "HEARTBEAT", "CONTROL", "INGEST" or "CONFIG".
+/// "HEARTBEAT", "CONTROL", "INGEST", "CONFIG" or "EVAL_WEIGHTS".
 std::string_view StreamName(Stream stream);
 
 /// Throws unless `run_id` can name channels: non-empty, only letters, digits, '-', '_' and '.',

@@ -80,6 +80,9 @@ class WeightsReassembler {
   /// version it completes, if any, when that version is newer than the last one returned.
   std::optional<WeightsVersion> Add(const WeightsFragment& fragment);
 
+  /// Forgets which version was returned last, so that any version, the same one included, is
+  /// returned again once complete: the eval actor plays each request the learner repeats.
+  void ForgetCurrent() { current_.reset(); }
   /// Learner incarnation of the last version returned, if any.
   std::optional<int64_t> current_incarnation() const;
   /// Version number of the last version returned, if any.

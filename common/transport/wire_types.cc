@@ -21,6 +21,8 @@ const std::vector<WireType>& WireTypes() {
       Make<TransitionChunk>("TRANSITIONS"), Make<WeightsFragment>("WEIGHTS"),
       Make<EpisodeSummary>("EPISODES"), Make<Metrics>("METRICS"), Make<Heartbeat>("HEARTBEAT"),
       Make<Control>("CONTROL"), Make<IngestRecord>("INGEST"), Make<ConfigMessage>("CONFIG"),
+      // the policies owed evaluations, in the weights' own type
+      Make<WeightsFragment>("EVAL_WEIGHTS"),
       // the chunk version with frames, on the same stream (the walks take either version)
       Make<TransitionChunk, cher::fields::ImageTransitionChunkFields>("TRANSITIONS")};
   return types;

@@ -19,16 +19,23 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string JoinCsv(const std::vector<std::string>& values) {
+}  // namespace
+
+std::string CsvLine(const std::vector<std::string>& cells) {
   std::string line;
-  for (size_t i = 0; i < values.size(); ++i) {
+  for (size_t i = 0; i < cells.size(); ++i) {
     if (i) line += ',';
-    line += values[i];
+    const std::string& cell = cells[i];
+    if (cell.find_first_of(",\"\n\r") == std::string::npos) {
+      line += cell;
+      continue;
+    }
+    line += '"';
+    for (char c : cell) line += c == '"' ? std::string("\"\"") : std::string(1, c);
+    line += '"';
   }
   return line;
 }
-
-}  // namespace
 
 std::vector<std::string> SplitCsvLine(const std::string& line) {
   std::vector<std::string> fields;
@@ -128,7 +135,7 @@ std::optional<double> CsvTable::Last(const std::string& name) const {
 
 CsvAppender::CsvAppender(const std::string& path, std::vector<std::string> columns)
     : path_(path), columns_(std::move(columns)) {
-  const std::string header = JoinCsv(columns_);
+  const std::string header = CsvLine(columns_);
   bool exists = false;
   {
     std::ifstream in(path);
@@ -154,7 +161,7 @@ CsvAppender::~CsvAppender() {
 void CsvAppender::Row(const std::vector<std::string>& values) {
   CHER_THROW_UNLESS(values.size() == columns_.size(), path_, ": row has ", values.size(),
                     " values, the header ", columns_.size());
-  std::fprintf(file_, "%s\n", JoinCsv(values).c_str());
+  std::fprintf(file_, "%s\n", CsvLine(values).c_str());
 }
 
 void CsvAppender::Flush() {
@@ -197,7 +204,7 @@ int64_t CsvAppender::Supersede(const std::string& column, int64_t limit,
                        side.compare(side.size() - moved.size(), moved.size(), moved) == 0;
   if (!already) {
     std::ofstream out(superseded_path, std::ios::app);
-    if (!exists) out << JoinCsv(columns_) << "\n";
+    if (!exists) out << CsvLine(columns_) << "\n";
     out << moved;
     out.flush();
     CHER_THROW_UNLESS(out.good(), "cannot write ", superseded_path, ": ", std::strerror(errno));

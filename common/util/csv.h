@@ -72,6 +72,10 @@ class CsvAppender {
   std::FILE* file_ = nullptr;
 };
 
+/// One CSV line of `cells` (no newline): a cell holding a comma, a quote or a line break is
+/// double-quoted, its quotes doubled, so SplitCsvLine gives the cells back.
+std::string CsvLine(const std::vector<std::string>& cells);
+
 /// Splits one CSV line at commas; fields may be double-quoted (quotes doubled inside).
 std::vector<std::string> SplitCsvLine(const std::string& line);
 

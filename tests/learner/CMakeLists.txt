@@ -12,3 +12,5 @@ cher_add_test(learner_broadcaster_test SOURCES broadcaster_test.cc
   LIBS cher::learner_core_process cher::support)
 cher_add_test(learner_checkpointing_test SOURCES checkpointing_test.cc ../common/rl/test_chunks.cc
   LIBS cher::learner_core_process cher::support)
+cher_add_test(learner_eval_schedule_test SOURCES eval_schedule_test.cc
+  LIBS cher::learner_core_process)

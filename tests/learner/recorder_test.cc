@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <set>
 #include <sstream>
 
 #include <gtest/gtest.h>
@@ -43,11 +45,14 @@ TransitionChunk Chunk(int32_t actor, const std::vector<float>& rewards,
   return chunk;
 }
 
-EpisodeSummary EvalEpisode(int64_t version, int target, bool success, double ret) {
+// episode `index` of the block of the evaluation at grid step 5000, version `version`
+EpisodeSummary EvalEpisode(int64_t version, int target, bool success, double ret, int64_t index,
+                           int64_t step = 5000) {
   EpisodeSummary episode;
   episode.is_eval = true;
+  episode.episode_index = index;
   episode.weights_version = version;
-  episode.learner_steps = 5000;
+  episode.learner_steps = step;
   episode.target_index = target;
   episode.success = success;
   episode.episode_return = ret;
@@ -75,8 +80,8 @@ TEST_F(RecorderTest, AnEvaluationIsWrittenOnceEveryTargetHasItsEpisodes) {
   for (int target = 0; target < 3; ++target) {
     for (int e = 0; e < 2; ++e) {
       const bool last = target == 2 && e == 1;
-      const std::optional<Evaluation> evaluation =
-          dut.AddEvalEpisode(EvalEpisode(7, target, successes[target][e], -10.0 * (e + 1)));
+      const std::optional<Evaluation> evaluation = dut.AddEvalEpisode(
+          EvalEpisode(7, target, successes[target][e], -10.0 * (e + 1), 2 * target + e));
       ASSERT_EQ(evaluation.has_value(), last) << target << " " << e;
       if (!last) continue;
       EXPECT_EQ(evaluation->weights_version, 7);
@@ -96,11 +101,59 @@ TEST_F(RecorderTest, AnEvaluationIsWrittenOnceEveryTargetHasItsEpisodes) {
   EXPECT_DOUBLE_EQ(dut.last_eval_success(), 0.5);
 }
 
+TEST_F(RecorderTest, AnEvaluationPlayedAgainCountsEachEpisodeOnceAndIsWrittenOnce) {
+  Recorder dut(dir_.string(), task_, 2);
+  // a restarted eval actor plays the block of step 5000 again: episodes 0-2 twice, the second
+  // time with other returns, which must not be added in
+  for (int index = 0; index < 3; ++index) {
+    EXPECT_FALSE(dut.AddEvalEpisode(EvalEpisode(4, index / 2, true, -1.0, index)));
+  }
+  for (int index = 0; index < 6; ++index) {
+    const auto evaluation = dut.AddEvalEpisode(EvalEpisode(4, index / 2, index < 3, -3.0, index));
+    ASSERT_EQ(evaluation.has_value(), index == 5) << index;
+    if (evaluation) {
+      EXPECT_EQ(evaluation->episodes, 6);
+      EXPECT_DOUBLE_EQ(evaluation->ret, (3 * -1.0 + 3 * -3.0) / 6);
+      EXPECT_DOUBLE_EQ(evaluation->success, 0.5);
+    }
+  }
+  // the row is written; the step's episodes, played a third time, change nothing
+  for (int index = 0; index < 6; ++index) {
+    EXPECT_FALSE(dut.AddEvalEpisode(EvalEpisode(4, index / 2, false, -9.0, index)));
+  }
+  // an index outside the block is nobody's episode
+  EXPECT_FALSE(dut.AddEvalEpisode(EvalEpisode(4, 0, true, -1.0, 6, 10000)));
+  EXPECT_FALSE(dut.AddEvalEpisode(EvalEpisode(4, 0, true, -1.0, -1, 10000)));
+  const CsvTable table = CsvTable::Read(File("eval.csv"));
+  ASSERT_EQ(table.rows().size(), 1u);
+  EXPECT_EQ(table.Last("steps"), 5000);
+  EXPECT_EQ(table.Last("average_return"), -2.0);
+  EXPECT_EQ(dut.recorded_eval_steps(), (std::set<int64_t>{5000}));
+}
+
+TEST_F(RecorderTest, ARecorderOpenedOnAnEvalCsvKnowsItsStepsUntilASupersedeMovesThem) {
+  {
+    Recorder first(dir_.string(), task_, 1);
+    for (int64_t step : {5000, 10000}) {
+      for (int target = 0; target < 3; ++target) {
+        first.AddEvalEpisode(EvalEpisode(1, target, true, -1, target, step));
+      }
+    }
+  }
+  Recorder dut(dir_.string(), task_, 1);
+  EXPECT_EQ(dut.recorded_eval_steps(), (std::set<int64_t>{5000, 10000}));
+  EXPECT_FALSE(dut.AddEvalEpisode(EvalEpisode(1, 0, true, -1, 0, 10000)));
+  dut.SupersedeAfter(7000);  // a resume from step 7000: the row at 10000 is moved aside
+  EXPECT_EQ(dut.recorded_eval_steps(), (std::set<int64_t>{5000}));
+}
+
 TEST_F(RecorderTest, AProgressRowCarriesTheCountersTheEpisodesAndTheLastEvaluation) {
   Recorder dut(dir_.string(), task_, 1);
   dut.StartClock(0, 0);
   dut.TrackEpisodes(Chunk(0, {-4, -2}, {1}, 0), 2);
-  for (int target = 0; target < 3; ++target) dut.AddEvalEpisode(EvalEpisode(3, target, true, -1));
+  for (int target = 0; target < 3; ++target) {
+    dut.AddEvalEpisode(EvalEpisode(3, target, true, -1, target));
+  }
   rl::LearnerMetrics metrics;
   metrics.steps = 2000;
   metrics.updates_worker = 1500;
@@ -163,11 +216,51 @@ TEST_F(RecorderTest, RowsAfterTheCheckpointsStepAreMovedAside) {
 
 TEST_F(RecorderTest, TransportCsvIsTheActorTablesRows) {
   Recorder dut(dir_.string(), task_, 1);
-  dut.WriteTransport({"actor", "chunks"}, {{"0", "12"}, {"1", "7"}});
+  dut.WriteTransport(55, {"actor", "chunks"}, {{"0", "12"}, {"1", "7"}});
   const CsvTable table = CsvTable::Read(File("transport.csv"));
-  EXPECT_EQ(table.header(), (std::vector<std::string>{"actor", "chunks"}));
+  EXPECT_EQ(table.header(), (std::vector<std::string>{"actor", "chunks", "learner_incarnation"}));
   ASSERT_EQ(table.rows().size(), 2u);
-  EXPECT_EQ(table.rows()[1], (std::vector<std::string>{"1", "7"}));
+  EXPECT_EQ(table.rows()[1], (std::vector<std::string>{"1", "7", "55"}));
+}
+
+TEST_F(RecorderTest, TransportCsvKeepsEverySegmentsRowsAndProgressItsWallTime) {
+  {
+    // a file of a learner from before the segment column, then one segment of this build
+    std::ofstream(File("transport.csv")) << "actor,chunks\n0,4\n";
+    Recorder first(dir_.string(), task_, 1);
+    first.WriteTransport(11, {"actor", "chunks", "lost"}, {{"0", "150", "2"}});
+  }
+  {
+    // the first segment's progress: 40.5 s of learner wall time by step 1000
+    std::ofstream progress(File("progress.csv"));
+    std::string header, row;
+    for (const std::string& column : ProgressColumns()) {
+      header += (header.empty() ? "" : ",") + column;
+      row += std::string(row.empty() ? "" : ",") + (column == "steps"    ? "1000"
+                                                    : column == "wall_s" ? "40.5"
+                                                                         : "0");
+    }
+    progress << header << "\n" << row << "\n";
+  }
+  Recorder dut(dir_.string(), task_, 1);
+  dut.SupersedeAfter(1000);
+  dut.WriteTransport(22, {"actor", "chunks", "lost"}, {{"0", "250", "0"}, {"1", "3", "1"}});
+  const CsvTable table = CsvTable::Read(File("transport.csv"));
+  ASSERT_EQ(table.rows().size(), 4u);
+  EXPECT_EQ(table.rows()[0], (std::vector<std::string>{"0", "4", "", ""}));
+  EXPECT_EQ(table.rows()[1], (std::vector<std::string>{"0", "150", "2", "11"}));
+  EXPECT_EQ(table.rows()[2], (std::vector<std::string>{"0", "250", "0", "22"}));
+  double chunks = 0;
+  for (double c : table.Numbers("chunks")) chunks += c;
+  EXPECT_EQ(chunks, 4 + 150 + 250 + 3);
+  EXPECT_EQ(table.Numbers("lost")[1] + table.Numbers("lost")[3], 3.0);
+  dut.StartClock(1000, 0);
+  rl::LearnerMetrics metrics;
+  metrics.steps = 1100;
+  dut.WriteProgress(metrics, 1, 100);
+  // the second segment's wall time goes on from the first's, not from 0
+  EXPECT_GE(*CsvTable::Read(File("progress.csv")).Last("wall_s"), 40.5);
+  EXPECT_EQ(CsvTable::Read(File("progress.csv")).rows().size(), 2u);
 }
 
 }  // namespace

@@ -20,11 +20,12 @@ TEST(ChannelsTest, NamesFollowTheContract) {
 }
 
 TEST(ChannelsTest, LongestRunIdFitsAndOneMoreDoesNot) {
-  const std::string longest(46, 'a');
-  EXPECT_EQ(ChannelName(longest, Stream::kTransitions).size(), kMaxChannelLength);
+  // the longest stream, EVAL_WEIGHTS, decides how long a run id may be
+  const std::string longest(45, 'a');
+  EXPECT_EQ(ChannelName(longest, Stream::kEvalWeights).size(), kMaxChannelLength);
   try {
     ChannelName(longest + "a", Stream::kHeartbeat);
-    FAIL() << "a 47-character run_id was accepted";
+    FAIL() << "a 46-character run_id was accepted";
   } catch (const cher::Error& e) {
     EXPECT_NE(std::string(e.what()).find("at most 63"), std::string::npos) << e.what();
   }
@@ -40,6 +41,7 @@ TEST(ChannelsTest, RejectsBadRunIds) {
 TEST(ChannelsTest, RunPatternMatchesOnlyThatRun) {
   const std::regex dut(RunChannelPattern("ant.v2-cher-s1-abc123"));
   EXPECT_TRUE(std::regex_match(ChannelName("ant.v2-cher-s1-abc123", Stream::kControl), dut));
+  EXPECT_TRUE(std::regex_match(ChannelName("ant.v2-cher-s1-abc123", Stream::kEvalWeights), dut));
   EXPECT_FALSE(std::regex_match(ChannelName("antxv2-cher-s1-abc123", Stream::kControl), dut));
   EXPECT_FALSE(std::regex_match(ChannelName("ant.v2-cher-s1-abc1234", Stream::kControl), dut));
 }

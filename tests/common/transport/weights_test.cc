@@ -145,6 +145,20 @@ TEST(WeightsTest, NewLearnerIncarnationIsFollowedDespiteLowerVersions) {
   EXPECT_EQ(dut.current_version(), 2);
 }
 
+TEST(WeightsTest, AForgottenVersionSentAgainIsReturnedAgain) {
+  // the eval actor plays a request again when the learner repeats it
+  Rng rng(6);
+  const WeightsVersion owed = MakeVersion(9, 4, rng);
+  WeightsReassembler dut;
+  ASSERT_EQ(Feed(dut, SplitWeights(owed, kRunId, 0)).size(), 1u);
+  EXPECT_TRUE(Feed(dut, SplitWeights(owed, kRunId, 0)).empty());  // a repeat, not yet forgotten
+  dut.ForgetCurrent();
+  const std::vector<WeightsVersion> again = Feed(dut, SplitWeights(owed, kRunId, 0));
+  ASSERT_EQ(again.size(), 1u);
+  EXPECT_EQ(again[0], owed);
+  EXPECT_EQ(dut.stats().versions_completed, 2);
+}
+
 TEST(WeightsTest, DuplicateFragmentsAreHarmless) {
   Rng rng(5);
   const WeightsVersion original = MakeVersion(9, 4, rng);
