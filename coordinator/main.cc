@@ -13,6 +13,7 @@
 #include "common/envs/registry.h"
 #include "common/rl/config.h"
 #include "common/util/check.h"
+#include "coordinator/evaluate.h"
 #include "coordinator/report.h"
 #include "coordinator/run_setup.h"
 #include "coordinator/status.h"
@@ -23,7 +24,7 @@ namespace {
 
 using namespace cher::coordinator;
 
-const char* const kSubcommands = "train, sweep, report, status, quickstart";
+const char* const kSubcommands = "train, sweep, report, status, evaluate, quickstart";
 
 // A CLI11 check that the text is a whole number that fits T in [lo, hi]: out-of-range numbers
 // are errors, never clamped or wrapped (CLI11 alone turns 99999999999999999999 into INT64_MAX).
@@ -163,7 +164,7 @@ struct TrainCommand {
     app->add_option("--resume", options.resume_dir, "continue this run directory")
         ->check(CLI::ExistingDirectory);
     app->add_option("--transfer-worker", options.transfer_worker,
-                    "start the worker from this checkpoint");
+                    "start the worker from this kept policy (policy.ckpt) or checkpoint, frozen");
     app->add_option("--max-restarts", options.max_restarts,
                     "restarts per process after abnormal exits")
         ->capture_default_str();
@@ -219,6 +220,25 @@ struct ReportCommand {
   }
 };
 
+struct EvaluateCommand {
+  EvaluateOptions options;
+  CLI::App* app = nullptr;
+
+  void Add(CLI::App& parent) {
+    app = parent.add_subcommand(
+        "evaluate",
+        "play each finished run's kept policy on its task's common episode set into "
+        "final_eval.csv");
+    app->add_option("DIR", options.dir, "a run or sweep directory")->required();
+    app->add_option("--episodes", options.episodes,
+                    "episodes per target (default 100; 20 on the traffic tasks)")
+        ->check(CLI::Range(1, 100000));
+    app->add_option("--jobs", options.jobs, "runs evaluated at once (default: the CPUs)")
+        ->check(CLI::Range(1, 1024));
+  }
+  int Run() const { return EvaluateRuns(options, std::cout, std::cerr); }
+};
+
 struct StatusCommand {
   std::string dir = "runs";
   CLI::App* app = nullptr;
@@ -271,7 +291,8 @@ struct QuickstartCommand {
 
 int main(int argc, char** argv) {
   // an unknown subcommand lists the known ones (DESIGN.md §4)
-  static const std::set<std::string> known = {"train", "sweep", "report", "status", "quickstart"};
+  static const std::set<std::string> known = {"train",  "sweep",    "report",
+                                              "status", "evaluate", "quickstart"};
   if (argc >= 2 && argv[1][0] != '-' && known.count(argv[1]) == 0) {
     std::cerr << "cher-coordinator: unknown subcommand '" << argv[1] << "'; known: " << kSubcommands
               << "\n";
@@ -284,11 +305,13 @@ int main(int argc, char** argv) {
   SweepCommand sweep;
   ReportCommand report;
   StatusCommand status;
+  EvaluateCommand evaluate;
   QuickstartCommand quickstart;
   train.Add(app);
   sweep.Add(app);
   report.Add(app);
   status.Add(app);
+  evaluate.Add(app);
   quickstart.Add(app);
   try {
     app.parse(argc, argv);
@@ -300,6 +323,7 @@ int main(int argc, char** argv) {
     if (*sweep.app) return sweep.Run();
     if (*report.app) return report.Run();
     if (*status.app) return status.Run();
+    if (*evaluate.app) return evaluate.Run();
     if (*quickstart.app) return quickstart.Run(terminal);
   } catch (const cher::Error& e) {
     std::cerr << "cher-coordinator: " << e.what() << "\n";

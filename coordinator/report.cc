@@ -15,7 +15,7 @@
 
 #include "common/util/check.h"
 #include "common/util/csv.h"
-#include "coordinator/statistics.h"
+#include "coordinator/report_tables.h"
 #include "coordinator/trajectory_figures.h"
 
 namespace cher::coordinator {
@@ -73,6 +73,7 @@ struct Curve {
   std::string title;
   double lowest = 0;  // over the means and the bands: what a log axis must hold
   double highest = 0;
+  bool dashed = false;  // a run that diverged, drawn apart from its configuration's mean
 };
 
 // a horizontal line (δ) drawn on a plot
@@ -102,11 +103,12 @@ void Plot(const fs::path& png, const std::string& title, const std::string& ylab
     for (size_t i = 0; i < curves.size(); ++i) {
       const std::string file = GnuplotQuoted(curves[i].data.string());
       const int color = static_cast<int>(i % 8) + 1;
-      if (bands) {
+      if (bands && !curves[i].dashed) {
         plot += file + " using 1:5:6 with filledcurves lc " + std::to_string(color) + " notitle, ";
       }
-      plot += file + " using 1:2 with linespoints lw 2 pt 7 ps 0.5 lc " + std::to_string(color) +
-              " title " + GnuplotQuoted(curves[i].title) + ", ";
+      plot += file + " using 1:2 with " +
+              (curves[i].dashed ? "lines dt 2 lw 2" : "linespoints lw 2 pt 7 ps 0.5") + " lc " +
+              std::to_string(color) + " title " + GnuplotQuoted(curves[i].title) + ", ";
     }
     for (const Level& level : levels) {
       plot +=
@@ -137,25 +139,37 @@ double ProgressBin(const RunSnapshot& run) {
 std::vector<Curve> GroupCurves(const std::vector<Group>& groups, const fs::path& data_dir,
                                const char* csv, const char* y, bool eval_bins) {
   std::vector<Curve> curves;
-  for (const Group& group : groups) {
-    std::vector<Series> series;
-    for (const RunSnapshot& run : group.runs) {
-      series.push_back(ReadSeries(fs::path(run.dir) / csv, "steps", y));
-    }
-    const double bin = eval_bins ? EvalBin(group.runs.front()) : ProgressBin(group.runs.front());
+  auto add = [&](const std::vector<Series>& series, double bin, const std::string& name,
+                 const std::string& title, bool dashed) {
     const auto rows = MeanStdOverRuns(series, bin);
-    if (rows.empty()) continue;
-    const fs::path data = data_dir / (Slug(group.label) + "." + y + ".dat");
+    if (rows.empty()) return;
+    const fs::path data = data_dir / (Slug(name) + "." + y + ".dat");
     WriteData(data, rows);
-    const std::string n = group.runs.size() > 1
-                              ? " (" + std::to_string(group.runs.size()) + " seeds)"
-                              : std::string();
-    Curve curve{data, group.label + n, rows.front()[1], rows.front()[1]};
+    Curve curve{data, title, rows.front()[1], rows.front()[1], dashed};
     for (const auto& r : rows) {
       curve.lowest = std::min({curve.lowest, r[1], r[4]});
       curve.highest = std::max({curve.highest, r[1], r[5]});
     }
     curves.push_back(curve);
+  };
+  for (const Group& group : groups) {
+    const double bin = eval_bins ? EvalBin(group.runs.front()) : ProgressBin(group.runs.front());
+    // a run that diverged is no part of its configuration's mean: it is drawn apart, dashed
+    std::vector<Series> series;
+    for (const RunSnapshot& run : group.runs) {
+      if (!run.diverged.empty()) continue;
+      series.push_back(ReadSeries(fs::path(run.dir) / csv, "steps", y));
+    }
+    const std::string n =
+        series.size() > 1 ? " (" + std::to_string(series.size()) + " seeds)" : std::string();
+    add(series, bin, group.label, group.label + n, false);
+    for (const RunSnapshot& run : group.runs) {
+      if (run.diverged.empty()) continue;
+      const std::string at =
+          run.diverged_at_step ? " at step " + Num(*run.diverged_at_step, 0) : std::string();
+      add({ReadSeries(fs::path(run.dir) / csv, "steps", y)}, bin, run.run_id,
+          group.label + " s" + std::to_string(run.seed) + ", diverged" + at, true);
+    }
   }
   return curves;
 }
@@ -287,85 +301,7 @@ std::vector<std::array<double, 6>> MeanStdOverRuns(const std::vector<Series>& se
   return rows;
 }
 
-namespace {
-
-// Per configuration: the final performance over seeds (mean, IQM, 95 % bootstrap interval of
-// the IQM) of each measure; diverged runs are listed, never averaged in.
-void WriteFinalPerformance(const std::map<std::string, std::map<std::string, Group>>& by_env,
-                           std::ostringstream& md) {
-  md << "\n## Final performance over seeds\n\n"
-        "Per configuration: the mean, the interquartile mean (IQM) and its 95 % bootstrap "
-        "interval over seeds (2000 resamples). `return_mean100` is the mean return of the last "
-        "100 training episodes (the paper's measure); `eval …` are the last evaluation's. "
-        "Diverged runs are listed below the table and left out of it.\n\n"
-        "| configuration | measure | n | mean | IQM | 95 % interval | steps | wall (finished runs) "
-        "|\n"
-        "|---|---|---|---|---|---|---|---|\n";
-  std::vector<std::string> diverged;
-  for (const auto& [env, groups] : by_env) {
-    for (const auto& [label, group] : groups) {
-      std::vector<const RunSnapshot*> kept;
-      for (const RunSnapshot& r : group.runs) {
-        if (r.diverged.empty()) {
-          kept.push_back(&r);
-        } else {
-          diverged.push_back(r.run_id + " (" + label + "): " + r.diverged);
-        }
-      }
-      if (kept.empty()) continue;
-      // steps as a range when the runs got to different points; wall time of finished runs only
-      double steps_lo = 1e300, steps_hi = 0, wall = 0;
-      int finished = 0;
-      for (const RunSnapshot* r : kept) {
-        steps_lo = std::min(steps_lo, r->steps.value_or(0));
-        steps_hi = std::max(steps_hi, r->steps.value_or(0));
-        if (r->finished && r->wall_s) {
-          wall += *r->wall_s;
-          ++finished;
-        }
-      }
-      const std::string steps =
-          steps_lo == steps_hi ? Num(steps_hi, 0) : Num(steps_lo, 0) + "–" + Num(steps_hi, 0);
-      const std::string wall_text = finished ? FormatDuration(wall / finished) : "-";
-      const int unfinished = static_cast<int>(kept.size()) - finished;
-      const std::string shown = unfinished == 0
-                                    ? label
-                                    : label + " (partial: " + std::to_string(unfinished) + " of " +
-                                          std::to_string(kept.size()) + " runs unfinished)";
-      std::vector<std::pair<std::string, std::function<std::optional<double>(const RunSnapshot&)>>>
-          measures = {{"return_mean100", [](const RunSnapshot& r) { return r.return_mean100; }}};
-      if (kept.front()->has_success) {
-        measures.emplace_back("eval success", [](const RunSnapshot& r) { return r.eval_success; });
-      }
-      measures.emplace_back("eval return", [](const RunSnapshot& r) { return r.eval_return; });
-      for (size_t k = 0; k < kept.front()->eval_extras.size(); ++k) {
-        measures.emplace_back(
-            "eval " + kept.front()->eval_extras[k].first, [k](const RunSnapshot& r) {
-              return k < r.eval_extras.size() ? r.eval_extras[k].second : std::nullopt;
-            });
-      }
-      for (const auto& [name, field] : measures) {
-        std::vector<double> values;
-        for (const RunSnapshot* r : kept) {
-          if (const std::optional<double> v = field(*r); v && std::isfinite(*v)) {
-            values.push_back(*v);
-          }
-        }
-        if (values.empty()) continue;
-        const SeedSummary sum = SummarizeSeeds(values);
-        md << "| " << shown << " | " << name << " | " << sum.n << " | " << Num(sum.mean) << " | "
-           << Num(sum.iqm) << " | [" << Num(sum.ci_low) << ", " << Num(sum.ci_high) << "] | "
-           << steps << " | " << wall_text << " |\n";
-      }
-    }
-  }
-  if (!diverged.empty()) {
-    md << "\nDiverged, not averaged:\n\n";
-    for (const std::string& line : diverged) md << "* " << line << "\n";
-  }
-}
-
-}  // namespace
+namespace {}  // namespace
 
 namespace {
 
@@ -554,7 +490,17 @@ std::string WriteReport(const std::string& dir) {
     EnvSection(env, groups, single, report, md).Write();
   }
   WriteRunsTable(runs, md);
-  if (!single) WriteFinalPerformance(by_env, md);
+  if (!single) {
+    std::map<std::string, std::vector<ConfigurationRuns>> tables;
+    for (const auto& [env, groups_by_label] : by_env) {
+      for (const auto& [label, group] : groups_by_label) {
+        ConfigurationRuns config{label, {}};
+        for (const RunSnapshot& run : group.runs) config.runs.push_back(&run);
+        tables[env].push_back(std::move(config));
+      }
+    }
+    WriteFinalTables(tables, report, md);
+  }
   WriteCaveats(runs, unreadable, md);
   const fs::path readme = report / "README.md";
   std::ofstream out(readme);

@@ -2,8 +2,9 @@
 /// @file
 /// `cher-coordinator report DIR`: PNG plots drawn by gnuplot and a Markdown table in DIR/report/,
 /// for one run (its curves) or a directory of runs such as a sweep (per configuration: curves of
-/// the mean over seeds with a min–max band, and the final performance's mean, IQM and 95 %
-/// bootstrap interval over seeds).
+/// the mean over seeds with a min–max band, runs that diverged drawn apart, dashed; and the
+/// tables of report_tables.h: every seed's final figures, an interval named by its method, and
+/// every pair of configurations compared).
 
 #include <array>
 #include <filesystem>

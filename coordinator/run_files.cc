@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -46,6 +47,11 @@ std::string Fixed(double value, int digits) {
   return buffer;
 }
 
+int RestartsBefore(const EarlierSegments& earlier, const std::string& name) {
+  const auto it = earlier.restarts.find(name);
+  return it == earlier.restarts.end() ? 0 : it->second;
+}
+
 }  // namespace
 
 std::optional<double> RunSnapshot::eta_s() const {
@@ -69,6 +75,66 @@ std::vector<std::string> FindRunDirs(const std::string& dir) {
   }
   std::sort(runs.begin(), runs.end());
   return runs;
+}
+
+std::optional<std::pair<double, std::string>> FindDivergence(const CsvTable& progress,
+                                                             bool hierarchical) {
+  const std::vector<double> steps = progress.Numbers("steps");
+  const std::vector<double> q_worker = progress.Numbers("q_worker");
+  // an absent column reads NaN in every row: only a column present can diverge
+  std::vector<std::pair<std::string, std::vector<double>>> values;
+  for (const char* column : {"critic_loss_worker", "critic_loss_manager", "actor_loss_worker",
+                             "actor_loss_manager", "q_worker"}) {
+    if (progress.Find(column)) values.emplace_back(column, progress.Numbers(column));
+  }
+  for (size_t row = 0; row < steps.size(); ++row) {
+    for (const auto& [column, v] : values) {
+      if (!std::isfinite(v[row])) {
+        return std::make_pair(steps[row], column + " is " + std::to_string(v[row]) + " at step " +
+                                              Fixed(steps[row], 0));
+      }
+    }
+    if (hierarchical && q_worker[row] > kWorkerValueMargin) {
+      return std::make_pair(steps[row], "q_worker is " + Fixed(q_worker[row], 1) + " at step " +
+                                            Fixed(steps[row], 0) +
+                                            ", above its bound 0 (the worker's rewards are <= 0) "
+                                            "by more than " +
+                                            Fixed(kWorkerValueMargin, 1));
+    }
+  }
+  return std::nullopt;
+}
+
+std::optional<FinalEvalSummary> ReadFinalEval(const std::string& dir,
+                                              const std::vector<std::string>& extras) {
+  const fs::path path = fs::path(dir) / "final_eval.csv";
+  if (!fs::exists(path)) return std::nullopt;
+  const CsvTable table = CsvTable::Read(path.string());
+  CHER_THROW_UNLESS(!table.empty() && table.Find("episode_set") && table.Find("return"),
+                    path.string(), " holds no episodes");
+  const size_t set = *table.Find("episode_set");
+  FinalEvalSummary out;
+  out.episode_set = table.rows().front()[set];
+  const std::vector<double> policy_steps = table.Numbers("policy_steps");
+  out.policy_steps = static_cast<int64_t>(policy_steps.front());
+  std::map<double, int> per_target;
+  for (double target : table.Numbers("target")) ++per_target[target];
+  out.episodes_per_target = per_target.empty() ? 0 : per_target.begin()->second;
+  for (size_t i = 0; i < table.rows().size(); ++i) {
+    CHER_THROW_UNLESS(table.rows()[i][set] == out.episode_set && policy_steps[i] == policy_steps[0],
+                      path.string(), " mixes episode sets or policies (row ", i + 1, ")");
+  }
+  auto mean = [&table](const std::string& column) {
+    double sum = 0;
+    const std::vector<double> v = table.Numbers(column);
+    for (double x : v) sum += x;
+    return sum / static_cast<double>(v.size());
+  };
+  const bool has_success = table.Numbers("success").front() == table.Numbers("success").front();
+  if (has_success) out.success = mean("success");
+  out.ret = mean("return");
+  for (const std::string& name : extras) out.extras.emplace_back(name, mean(name));
+  return out;
 }
 
 RunSnapshot ReadRunSnapshot(const std::string& dir) {
@@ -102,18 +168,17 @@ RunSnapshot ReadRunSnapshot(const std::string& dir) {
   const CsvTable eval = CsvTable::Read((root / "eval.csv").string());
   s.eval_success = eval.Last("success_rate");
   s.eval_return = eval.Last("average_return");
+  s.has_final_eval = FinalEvalRow(eval, progress, c.run.steps).has_value();
   s.has_success = c.task.has_success;
   if (s.has_success) s.eval_targets = c.task.eval_targets;
   for (const std::string& name : c.task.eval_extras)
     s.eval_extras.emplace_back(name, eval.Last(name));
-  for (const char* column : {"critic_loss_worker", "critic_loss_manager", "actor_loss_worker",
-                             "actor_loss_manager", "q_worker"}) {
-    const std::optional<double> last = progress.Last(column);
-    if (last && !std::isfinite(*last)) {
-      s.diverged = std::string(column) + " is " + std::to_string(*last) + " in progress.csv";
-      break;
-    }
+  const bool hierarchical = c.algo.algo != rl::Algo::kTd3;
+  if (const auto divergence = FindDivergence(progress, hierarchical)) {
+    s.diverged_at_step = divergence->first;
+    s.diverged = divergence->second;
   }
+  s.final_eval = ReadFinalEval(dir, c.task.eval_extras);
 
   if (std::optional<json> pids = ReadJson(root / "pids.json")) {
     s.host = pids->value("host", "");
@@ -171,8 +236,22 @@ std::string ProgressLine(const RunSnapshot& s) {
   return line;
 }
 
+EarlierSegments ReadEarlierSegments(const std::string& run_dir) {
+  EarlierSegments earlier;
+  const std::optional<json> pids = ReadJson(fs::path(run_dir) / "pids.json");
+  if (!pids) return earlier;
+  earlier.wall_s = pids->value("wall_s", 0.0);
+  // a pids.json from before segments were counted holds one
+  earlier.count = pids->value("segments", 1);
+  for (const json& p : pids->value("processes", json::array())) {
+    earlier.restarts[p.value("name", "")] += p.value("restarts", 0);
+  }
+  return earlier;
+}
+
 void WritePidsJson(const std::string& run_dir, int port, double wall_s,
-                   const std::vector<ChildStatus>& children, const std::string& stop_reason) {
+                   const std::vector<ChildStatus>& children, const std::string& stop_reason,
+                   const EarlierSegments& earlier) {
   json out;
   out["host"] = HostName();
   out["coordinator_pid"] = ::getpid();
@@ -184,23 +263,32 @@ void WritePidsJson(const std::string& run_dir, int port, double wall_s,
                          {"pid", c.pid},
                          {"running", c.state == ChildState::kRunning},
                          {"starts", c.starts},
-                         {"restarts", c.restarts},
+                         {"restarts", c.restarts + RestartsBefore(earlier, c.name)},
                          {"last_exit", c.last_exit_text}});
   }
   out["processes"] = processes;
+  out["segments"] = earlier.count + 1;
   if (!stop_reason.empty()) out["stop_reason"] = stop_reason;
   WriteFileAtomically((fs::path(run_dir) / "pids.json").string(), out.dump(2) + "\n");
 }
 
-double PreviousWallSeconds(const std::string& run_dir) {
-  if (std::optional<json> pids = ReadJson(fs::path(run_dir) / "pids.json")) {
-    return pids->value("wall_s", 0.0);
+std::optional<size_t> FinalEvalRow(const CsvTable& eval, const CsvTable& progress,
+                                   int64_t target_steps) {
+  if (eval.empty()) return std::nullopt;
+  const std::vector<double> steps = eval.Numbers("steps");
+  const std::optional<double> reached = progress.Last("steps");
+  // a run that stopped before its budget (eval.stop_success) ends on its last evaluation
+  const double final_step =
+      reached && *reached < static_cast<double>(target_steps) ? steps.back() : target_steps;
+  for (size_t i = steps.size(); i-- > 0;) {
+    if (steps[i] >= final_step) return i;
   }
-  return 0.0;
+  return std::nullopt;
 }
 
 void WriteSummaryJson(const std::string& run_dir, const config::RunConfig& config, double wall_s,
-                      const std::vector<ChildStatus>& children, const std::string& stop_reason) {
+                      const std::vector<ChildStatus>& children, const std::string& stop_reason,
+                      const EarlierSegments& earlier) {
   const fs::path root(run_dir);
   const CsvTable progress = CsvTable::Read((root / "progress.csv").string());
   const CsvTable eval = CsvTable::Read((root / "eval.csv").string());
@@ -220,14 +308,21 @@ void WriteSummaryJson(const std::string& run_dir, const config::RunConfig& confi
   out["lambda"] = Optional(progress.Last("lambda"));
   out["delta"] = config.algo.delta ? json(*config.algo.delta) : json(nullptr);
   out["learner_threads"] = config.learner.threads;
-  if (eval.empty()) {
+  // the final evaluation is the one at the final step (or, for a run that stopped early on its
+  // success, the evaluation that stopped it); a run without it says so
+  const std::optional<size_t> final_row = FinalEvalRow(eval, progress, config.run.steps);
+  if (!final_row) {
     out["final_eval"] = nullptr;
   } else {
-    out["final_eval"] = {{"steps", Optional(eval.Last("steps"))},
-                         {"weights_version", Optional(eval.Last("weights_version"))},
-                         {"episodes", Optional(eval.Last("episodes"))},
-                         {"success_rate", Optional(eval.Last("success_rate"))},
-                         {"average_return", Optional(eval.Last("average_return"))}};
+    auto at = [&](const char* column) {
+      const std::vector<double> values = eval.Numbers(column);
+      return Optional(values[*final_row]);
+    };
+    out["final_eval"] = {{"steps", at("steps")},
+                         {"weights_version", at("weights_version")},
+                         {"episodes", at("episodes")},
+                         {"success_rate", at("success_rate")},
+                         {"average_return", at("average_return")}};
   }
 
   // peak resident memory per process name, over all its incarnations (ru_maxrss is in KiB)
@@ -238,10 +333,11 @@ void WriteSummaryJson(const std::string& run_dir, const config::RunConfig& confi
   rss["coordinator"] = static_cast<double>(self.ru_maxrss) / 1024.0;
   for (const ChildStatus& c : children) {
     rss[c.name] = static_cast<double>(c.peak_rss_kb) / 1024.0;
-    restarts[c.name] = c.restarts;
+    restarts[c.name] = c.restarts + RestartsBefore(earlier, c.name);
   }
   out["peak_rss_mb"] = rss;
   out["restarts"] = restarts;
+  out["segments"] = earlier.count + 1;
 
   // transport totals: counts summed over (actor, incarnation) rows, staleness as its maximum,
   // weights versions as the first and last heard (a row's −1 says it heard none: the
@@ -249,7 +345,7 @@ void WriteSummaryJson(const std::string& run_dir, const config::RunConfig& confi
   json totals;
   totals["rows"] = transport.rows().size();
   for (const std::string& column : transport.header()) {
-    if (column == "actor" || column == "incarnation") continue;
+    if (column == "actor" || column == "incarnation" || column == "learner_incarnation") continue;
     const std::vector<double> values = transport.Numbers(column);
     enum class Fold { kSum, kMax, kMin } fold = Fold::kSum;
     if (column.find("staleness") != std::string::npos || column == "last_version") {
@@ -269,6 +365,12 @@ void WriteSummaryJson(const std::string& run_dir, const config::RunConfig& confi
     const bool staleness = column.find("staleness") != std::string::npos;
     if (any) totals[staleness ? column + "_max" : column] = total;
   }
+  // the segments the run's learner ran in (a resume is one more), as transport.csv counts them
+  std::set<std::string> segments;
+  if (const auto at = transport.Find("learner_incarnation")) {
+    for (const auto& row : transport.rows()) segments.insert(row[*at]);
+  }
+  totals["learner_segments"] = segments.size();
   out["transport"] = totals;
   WriteFileAtomically((root / "summary.json").string(), out.dump(2) + "\n");
 }

@@ -6,12 +6,14 @@
 
 #include <sys/types.h>
 
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "common/config/run_config.h"
 #include "common/util/atomic_file.h"
+#include "common/util/csv.h"
 #include "common/util/supervisor.h"
 
 namespace cher::coordinator {
@@ -22,6 +24,22 @@ struct ProcessEntry {
   pid_t pid = 0;
   bool alive = false;  ///< checked when read: same host and the pid exists
 };
+
+/// A run's final_eval.csv (`cher-coordinator evaluate`): its kept policy on the common episodes.
+struct FinalEvalSummary {
+  std::string episode_set;  ///< "common-v1"
+  int episodes_per_target = 0;
+  int64_t policy_steps = 0;
+  std::optional<double> success;  ///< mean over every episode; none on a task without success
+  double ret = 0.0;               ///< mean return
+  /// The task's eval_extras' means, in its order (NaN where the file lacks one).
+  std::vector<std::pair<std::string, double>> extras;
+};
+
+/// The margin above 0 that a hierarchical worker's q_worker (the mean of Q_w¹ + r_w) may reach
+/// before the run counts as diverged: its intrinsic rewards are ≤ 0, so its true value is ≤ 0,
+/// and a critic that estimates more than one unit of that reward above it has left the bound.
+inline constexpr double kWorkerValueMargin = 1.0;
 
 /// What a run directory says about its run right now.
 struct RunSnapshot {
@@ -55,9 +73,17 @@ struct RunSnapshot {
   std::vector<std::vector<double>> eval_targets;
   /// The newest eval.csv row's eval extras (EnvSpec::eval_extras), in the task's order.
   std::vector<std::pair<std::string, std::optional<double>>> eval_extras;
-  /// Why the run counts as diverged (a non-finite loss or value in progress.csv, or a finished
-  /// run without an evaluation though evaluation was on); empty when it did not.
+  /// Whether eval.csv holds the final evaluation: a row at the final step (or, for a run that
+  /// stopped early on its success, its last row). A finished run without one reports none.
+  bool has_final_eval = false;
+  /// Why the run counts as diverged (a non-finite loss or value in progress.csv, a worker
+  /// value above its bound, or a finished run without an evaluation though evaluation was on);
+  /// empty when it did not.
   std::string diverged;
+  /// The first progress.csv step at which it had (none for a run without evaluations).
+  std::optional<double> diverged_at_step;
+  /// final_eval.csv, when the run has been evaluated on the common episodes.
+  std::optional<FinalEvalSummary> final_eval;
 
   /// Seconds left at the current rate, when known.
   std::optional<double> eta_s() const;
@@ -72,6 +98,16 @@ std::vector<std::string> FindRunDirs(const std::string& dir);
 /// Reads what `dir` holds. @throws cher::Error when its config.toml is unreadable.
 RunSnapshot ReadRunSnapshot(const std::string& dir);
 
+/// Where progress.csv shows a run diverged: the first row with a non-finite loss or value, or,
+/// for a hierarchical algorithm, a q_worker above kWorkerValueMargin. @returns (step, why).
+std::optional<std::pair<double, std::string>> FindDivergence(const CsvTable& progress,
+                                                             bool hierarchical);
+
+/// final_eval.csv of `dir`, if any. @throws cher::Error for a malformed one (no rows, a row
+/// whose episode set or policy steps differ from the first's).
+std::optional<FinalEvalSummary> ReadFinalEval(const std::string& dir,
+                                              const std::vector<std::string>& extras);
+
 /// "1h02m", "3m05s", "42s".
 std::string FormatDuration(double seconds);
 
@@ -80,17 +116,35 @@ std::string ProgressLine(const RunSnapshot& snapshot);
 
 using cher::WriteFileAtomically;
 
-/// Records the live processes: host, coordinator pid, port, wall seconds so far, children.
-/// Once the run has ended, `stop_reason` says why (the learner's error, "interrupted", ...).
-void WritePidsJson(const std::string& run_dir, int port, double wall_s,
-                   const std::vector<ChildStatus>& children, const std::string& stop_reason = "");
+/// What the run's earlier coordinator sessions (its segments) left in pids.json: their wall
+/// seconds, their restarts by process name and how many there were. Zero for a new run.
+struct EarlierSegments {
+  double wall_s = 0.0;
+  std::map<std::string, int> restarts;
+  int count = 0;
+};
 
-/// Wall seconds recorded by earlier coordinator sessions of this run (0 when none).
-double PreviousWallSeconds(const std::string& run_dir);
+/// Reads them from `run_dir`'s pids.json before this session overwrites it.
+EarlierSegments ReadEarlierSegments(const std::string& run_dir);
+
+/// Records the live processes: host, coordinator pid, port, wall seconds so far (the earlier
+/// segments' included), children with their restarts summed over every segment, and the
+/// segments so far. Once the run has ended, `stop_reason` says why (the learner's error,
+/// "interrupted", ...).
+void WritePidsJson(const std::string& run_dir, int port, double wall_s,
+                   const std::vector<ChildStatus>& children, const std::string& stop_reason = "",
+                   const EarlierSegments& earlier = {});
+
+/// The row of `eval` (eval.csv) that is the run's final evaluation: the last at or past
+/// `target_steps`, or, when `progress` (progress.csv) ends before the budget (a run stopped on
+/// its success), the last row. nullopt when there is none.
+std::optional<size_t> FinalEvalRow(const CsvTable& eval, const CsvTable& progress,
+                                   int64_t target_steps);
 
 /// Writes summary.json from the run's CSV files and the children's final states.
 /// `stop_reason` says why the run ended ("steps reached", "eval success 0.85 >= 0.8").
 void WriteSummaryJson(const std::string& run_dir, const config::RunConfig& config, double wall_s,
-                      const std::vector<ChildStatus>& children, const std::string& stop_reason);
+                      const std::vector<ChildStatus>& children, const std::string& stop_reason,
+                      const EarlierSegments& earlier = {});
 
 }  // namespace cher::coordinator

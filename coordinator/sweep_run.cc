@@ -12,10 +12,12 @@
 #include <vector>
 
 #include "common/config/toml_text.h"
+#include "common/rl/policy_file.h"
 #include "common/util/atomic_file.h"
 #include "common/util/check.h"
 #include "common/util/process.h"
 #include "common/util/supervisor.h"
+#include "coordinator/evaluate.h"
 #include "coordinator/report.h"
 #include "coordinator/sweep.h"
 
@@ -206,7 +208,14 @@ class PointRunner {
     // `train` in this binary, so the same environments and runtime as the sweep's
     const SpecProvider& specs = specs_;
     spec.body = [request, train, &specs] {
-      return Train(request, train, specs, std::cout, std::cerr).exit_code;
+      const TrainResult result = Train(request, train, specs, std::cout, std::cerr);
+      if (result.exit_code != 0) return result.exit_code;
+      // the common final evaluation, as each run finishes
+      EvaluateOptions evaluate;
+      evaluate.dir = result.run_dir;
+      evaluate.jobs = 1;
+      evaluate.bin_dir = train.bin_dir;
+      return EvaluateRuns(evaluate, std::cout, std::cerr);
     };
     supervisor_.Start(std::move(spec));
     running_[id] = index;
@@ -237,6 +246,26 @@ class PointRunner {
   int failed_ = 0;
   bool dropped_ = false;  // ReferenceReady's point can never start
 };
+
+// The common final evaluation of the sweep's finished runs that keep a policy but have none
+// (they finished before it was made, or in a sweep that was stopped): several at once.
+// @returns how many failed.
+int EvaluateMissing(const SweepPlan& plan, const SweepOptions& options, std::ostream& out,
+                    std::ostream& err) {
+  int failed = 0;
+  for (const SweepPoint& p : plan.points) {
+    const fs::path run = fs::path(plan.dir) / plan.ids.at(p.key);
+    if (!fs::exists(run / "summary.json") || !fs::exists(run / rl::kPolicyFileName) ||
+        fs::exists(run / "final_eval.csv")) {
+      continue;
+    }
+    EvaluateOptions evaluate;
+    evaluate.dir = run.string();
+    evaluate.bin_dir = options.train.bin_dir;
+    failed += EvaluateRuns(evaluate, out, err) != 0;
+  }
+  return failed;
+}
 
 // Phase 3: results.csv and the report from every finished run. @returns the exit code.
 int Merge(const SweepPlan& plan, int failed, std::ostream& out, std::ostream& err) {
@@ -277,6 +306,7 @@ int RunSweep(const std::string& sweep_file, const SweepOptions& options, const S
   }
   // a single array task leaves the merge to the merge job
   if (options.only_point) return failed ? 1 : 0;
+  failed += EvaluateMissing(plan, options, out, err);
   return Merge(plan, failed, out, err);
 }
 

@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "common/rl/checkpoint_file.h"
+#include "common/rl/policy_file.h"
 #include "common/util/check.h"
 #include "common/util/csv.h"
 #include "common/util/dir_lock.h"
@@ -23,6 +24,7 @@
 #include "common/util/supervisor.h"
 #include "coordinator/report.h"
 #include "coordinator/run_files.h"
+#include "coordinator/run_seal.h"
 
 namespace cher::coordinator {
 namespace fs = std::filesystem;
@@ -128,6 +130,7 @@ struct RunSetup {
   fs::path run_dir;
   bool resuming = false;
   bool config_changed = false;            // a resumed run's config.toml needs rewriting
+  bool sealed = false;                    // the run directory holds its identity.json
   std::optional<DirectoryLock> run_lock;  // one writer per run directory, held until we return
 };
 
@@ -167,6 +170,8 @@ std::optional<TrainResult> SetUpResume(const TrainOptions& options, const Progra
     log.Line("run " + config.run.run_id + " is already finished (summary.json exists)");
     return TrainResult{0, run_dir.string()};
   }
+  // the run it was, or none: an edited config or another build's messages are refused here
+  setup->sealed = CheckRunSeal(run_dir.string(), config);
   setup->resuming = true;
   return MissingProgram(programs, log);
 }
@@ -188,7 +193,14 @@ std::optional<TrainResult> SetUpNewRun(const TrainRequest& request, const TrainO
     // checked before the run directory exists, so a bad file leaves nothing behind
     CHER_THROW_UNLESS(fs::is_regular_file(options.transfer_worker), "--transfer-worker '",
                       options.transfer_worker, "' is not a file");
-    rl::CheckpointFile::Read(options.transfer_worker);
+    // a run's kept policy, or a learner checkpoint
+    if (rl::IsPolicyFile(options.transfer_worker)) {
+      const rl::PolicyFile kept = rl::ReadPolicyFile(options.transfer_worker);
+      CHER_THROW_UNLESS(!kept.worker.empty(), "--transfer-worker '", options.transfer_worker,
+                        "' keeps no goal-conditioned worker: it was written by ", kept.algo);
+    } else {
+      rl::CheckpointFile::Read(options.transfer_worker);
+    }
     // the run's config names the checkpoint, so learner and actors share one config hash
     config.algo.transfer_worker = fs::absolute(options.transfer_worker).string();
   }
@@ -225,6 +237,15 @@ std::string ClaimPort(RunSetup& setup, const TrainOptions& options, std::optiona
   out << setup.run_dir.string() << "\n" << std::flush;
   fs::create_directories(setup.run_dir / "logs");
   log.Open(setup.run_dir / "logs" / "coordinator.log");
+  if (!setup.sealed) {
+    // a new run, or one started before runs were sealed: from here on it is this run
+    if (setup.resuming) {
+      log.Line("run " + config.run.run_id + " started before runs were sealed; its " +
+               kRunSealFile + " is written now, from its config.toml as it stands");
+    }
+    WriteRunSeal(setup.run_dir.string(), config);
+    setup.sealed = true;
+  }
   log.Line(std::string(setup.resuming ? "resuming " : "starting ") + config.run.run_id + " on " +
            url);
   for (const std::string& note : config::PaperRangeNotes(config)) log.Line("note: " + note);
@@ -341,7 +362,7 @@ std::optional<Outcome> CheckRun(const Supervisor& supervisor,
 // Phase 4: supervise until the learner is done, fails, the user stops us, or evaluation is good
 // enough; pids.json kept current meanwhile, progress shown.
 Outcome Supervise(Supervisor& supervisor, const std::vector<std::string>& actor_names,
-                  const fs::path& run_dir, int port, double wall_before, double started,
+                  const fs::path& run_dir, int port, const EarlierSegments& earlier, double started,
                   const TrainOptions& options, EventLog& log) {
   const double progress_s =
       options.progress_s > 0 ? options.progress_s : (options.terminal ? 1.0 : 30.0);
@@ -356,7 +377,8 @@ Outcome Supervise(Supervisor& supervisor, const std::vector<std::string>& actor_
     const double now = MonotonicSeconds();
     if (changed || now >= next_pids) {
       try {
-        WritePidsJson(run_dir.string(), port, wall_before + now - started, supervisor.statuses());
+        WritePidsJson(run_dir.string(), port, earlier.wall_s + now - started, supervisor.statuses(),
+                      "", earlier);
       } catch (const IoError& e) {
         // a full disk: stop the run the polite way, so the learner can still flush
         log.Line(std::string("error: ") + e.what() + "; stopping the run");
@@ -406,11 +428,19 @@ std::string Show(const std::optional<double>& v, int digits) {
 }
 
 // Phase 6: the summary marks the run finished; the report is drawn from its files.
-void Finish(const RunSetup& setup, const Outcome& outcome, double wall_s,
-            const Supervisor& supervisor, const TrainOptions& options, std::ostream& out,
-            EventLog& log) {
+// @returns the exit code: 1 for a run that ended without the final evaluation it owed.
+int Finish(const RunSetup& setup, const Outcome& outcome, double wall_s,
+           const EarlierSegments& earlier, const Supervisor& supervisor,
+           const TrainOptions& options, std::ostream& out, EventLog& log) {
   const std::string run_dir = setup.run_dir.string();
-  WriteSummaryJson(run_dir, setup.config, wall_s, supervisor.statuses(), outcome.stop_reason);
+  std::string stop_reason = outcome.stop_reason;
+  const bool owed_final = setup.config.eval.enabled && outcome.end == End::kFinished;
+  if (owed_final && !ReadRunSnapshot(run_dir).has_final_eval) {
+    stop_reason += "; no final evaluation (eval.csv has no row at step " +
+                   std::to_string(setup.config.run.steps) + ": see logs/eval.log)";
+    log.Line("run " + setup.config.run.run_id + " ended without its final evaluation");
+  }
+  WriteSummaryJson(run_dir, setup.config, wall_s, supervisor.statuses(), stop_reason, earlier);
   const RunSnapshot final_state = ReadRunSnapshot(run_dir);
   std::string report_path;
   if (options.report) {
@@ -420,13 +450,19 @@ void Finish(const RunSetup& setup, const Outcome& outcome, double wall_s,
       log.Line(std::string("report not drawn: ") + e.what());
     }
   }
-  out << "finished " << setup.config.run.run_id << " (" << outcome.stop_reason
-      << "): " << Show(final_state.steps, 0) << " steps in " << FormatDuration(wall_s)
-      << ", final eval success " << Show(final_state.eval_success, 3) << ", eval return "
-      << Show(final_state.eval_return, 3) << ", return_mean100 "
-      << Show(final_state.return_mean100, 3) << "\n"
+  const bool final_missing = owed_final && !final_state.has_final_eval;
+  out << "finished " << setup.config.run.run_id << " (" << stop_reason
+      << "): " << Show(final_state.steps, 0) << " steps in " << FormatDuration(wall_s);
+  if (final_missing) {
+    out << ", no final evaluation";
+  } else {
+    out << ", final eval success " << Show(final_state.eval_success, 3) << ", eval return "
+        << Show(final_state.eval_return, 3);
+  }
+  out << ", return_mean100 " << Show(final_state.return_mean100, 3) << "\n"
       << "summary: " << (setup.run_dir / "summary.json").string() << "\n";
   if (!report_path.empty()) out << "report: " << report_path << "\n";
+  return final_missing ? kExitFailure : 0;
 }
 
 }  // namespace
@@ -455,15 +491,16 @@ TrainResult Train(const TrainRequest& request, const TrainOptions& options,
     const std::vector<std::string> actors =
         StartProcesses(setup, programs, url, options, supervisor);  // 3.
     const ScopedStopSignals signals;
-    const double wall_before = PreviousWallSeconds(setup.run_dir.string());
-    const Outcome outcome = Supervise(supervisor, actors, setup.run_dir, port->port(), wall_before,
+    const EarlierSegments earlier = ReadEarlierSegments(setup.run_dir.string());
+    const double wall_before = earlier.wall_s;
+    const Outcome outcome = Supervise(supervisor, actors, setup.run_dir, port->port(), earlier,
                                       started, options, log);  // 4.
     log.ClearProgress();
     WindDown(outcome, supervisor, options, log);  // 5.
     const double wall_s = wall_before + MonotonicSeconds() - started;
     try {
       WritePidsJson(setup.run_dir.string(), port->port(), wall_s, supervisor.statuses(),
-                    outcome.stop_reason);
+                    outcome.stop_reason, earlier);
     } catch (const IoError& e) {
       log.Line(std::string("error: ") + e.what() + " (pids.json keeps its last state)");
     }
@@ -476,8 +513,8 @@ TrainResult Train(const TrainRequest& request, const TrainOptions& options,
                "cher-coordinator train --resume " + setup.run_dir.string());
       return result;
     }
-    Finish(setup, outcome, wall_s, supervisor, options, out, log);  // 6.
-    result.exit_code = 0;
+    result.exit_code =
+        Finish(setup, outcome, wall_s, earlier, supervisor, options, out, log);  // 6.
     return result;
   } catch (const std::exception& e) {
     log.Line(std::string("error: ") + e.what());

@@ -18,7 +18,7 @@ cher_add_test(coordinator_process_test
   SOURCES train_test.cc sweep_test.cc
   LIBS cher::coordinator cher::support nlohmann_json::nlohmann_json TIMEOUT 60)
 cher_add_test(coordinator_cli_test SOURCES cli_test.cc LIBS cher::support)
-cher_add_test(coordinator_e2e_test SOURCES e2e_test.cc
+cher_add_test(coordinator_e2e_test SOURCES e2e_test.cc evidence_test.cc
   LIBS cher::coordinator cher::support nlohmann_json::nlohmann_json SERIAL TIMEOUT 600)
 foreach(t coordinator_test coordinator_process_test coordinator_cli_test coordinator_e2e_test)
   target_compile_definitions(${t} PRIVATE ${coordinator_test_defs})

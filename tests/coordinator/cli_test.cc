@@ -35,7 +35,8 @@ TEST(CliTest, UnknownSubcommandListsTheKnownOnes) {
   const Outcome dut = RunCoordinator("frobnicate");
   EXPECT_EQ(dut.code, 2);
   EXPECT_NE(dut.output.find("unknown subcommand 'frobnicate'"), std::string::npos);
-  EXPECT_NE(dut.output.find("train, sweep, report, status, quickstart"), std::string::npos);
+  EXPECT_NE(dut.output.find("train, sweep, report, status, evaluate, quickstart"),
+            std::string::npos);
 }
 
 TEST(CliTest, HelpEverywhere) {

@@ -11,65 +11,21 @@
 #include <nlohmann/json.hpp>
 
 #include "common/util/csv.h"
+#include "tests/coordinator/real_runtime.h"
 #include "tests/coordinator/test_support.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 using cher::CsvTable;
+using cher::coordinator::testing::kBin;
+using cher::coordinator::testing::Launch;
 using cher::coordinator::testing::ReadFile;
+using cher::coordinator::testing::RunningPid;
 using cher::coordinator::testing::TempDir;
+using cher::coordinator::testing::WaitExit;
 using cher::coordinator::testing::WaitUntil;
 using nlohmann::json;
-
-const fs::path kBin = CHER_BINARY_DIR "/bin";
-
-#define SKIP_WITHOUT_RUNTIME()                                                              \
-  if (!fs::exists(kBin / "cher-learner") || !fs::exists(kBin / "cher-actor")) {             \
-    GTEST_SKIP() << "waits for the runtime: " << (kBin / "cher-learner").string()           \
-                 << " is not built (actor/ and learner/ have not merged into this branch)"; \
-  }
-
-// `command` in a private network namespace with loopback multicast, as DESIGN.md §2 asks
-std::string InNetns(const std::string& command) {
-  return "unshare -n sh -c 'ip link set lo up multicast on && ip route add 224.0.0.0/4 dev lo && "
-         "exec " +
-         command + "'";
-}
-
-// starts `command` in the namespace; the returned pid is the coordinator itself (unshare and sh
-// exec in place)
-pid_t Launch(const std::string& command, const fs::path& log) {
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    const std::string line = InNetns(command) + " > '" + log.string() + "' 2>&1";
-    ::execl("/bin/sh", "sh", "-c", ("exec " + line).c_str(), static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
-  return pid;
-}
-
-int WaitExit(pid_t pid, double timeout_s) {
-  int status = 0;
-  const bool done = WaitUntil([&] { return ::waitpid(pid, &status, WNOHANG) == pid; }, timeout_s);
-  if (!done) {
-    ::kill(pid, SIGKILL);
-    ::waitpid(pid, &status, 0);
-    return -1;
-  }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
-pid_t RunningPid(const fs::path& run, const std::string& name) {
-  try {
-    const json pids = json::parse(ReadFile(run / "pids.json"));
-    for (const json& p : pids["processes"]) {
-      if (p["name"] == name && p["running"]) return p["pid"];
-    }
-  } catch (const json::exception&) {
-  }
-  return 0;
-}
 
 TEST(E2eTest, SmokeSweepGivesFourFinishedRuns) {
   SKIP_WITHOUT_RUNTIME();

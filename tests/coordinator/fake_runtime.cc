@@ -9,12 +9,16 @@
 //   (default 30) until run.steps, continuing from the checkpoint with --resume; then creates D/stop
 //   (the "stop" the actors obey), waits CHER_FAKE_LINGER_MS (default 0) and exits 0. Every start
 //   appends "fresh" or "resume" to D/starts.learner.
+//   A run that reaches run.steps keeps a policy file (D/policy.ckpt) as the real one does.
 // cher-actor --config C --actor-id N [--eval]: appends a line to D/starts.<name>, then waits for
 //   D/stop and exits 0 (exits 1 after 60 s without it).
+// cher-actor --final-eval P --episodes N --final-out F: writes F as the real one does, N rows per
+//   target of the policy file P's task, returns 1 - 0.1·episode and success on even episodes.
 // Both take SIGINT and SIGTERM as the real ones do (util::OnStopSignal, exit 0 at the next row or
 // poll), after a start of CHER_FAKE_START_MS ms (default 0) without handlers.
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -26,6 +30,9 @@
 #include <thread>
 
 #include "common/config/run_config.h"
+#include "common/config/run_identity.h"
+#include "common/rl/policy_file.h"
+#include "common/util/atomic_file.h"
 #include "common/util/dir_lock.h"
 #include "common/util/process.h"
 
@@ -96,9 +103,42 @@ int Learner(const std::string& config_path, const fs::path& run_dir, bool resume
   std::ofstream(run_dir / "transport.csv")
       << "actor,incarnation,chunks,lost,duplicates,late,rejected_run_id,staleness_mean\n"
       << "0,11,100,2,1,0,0,1.5\n1,12,120,3,0,1,0,2.5\nunattributed,0,0,0,0,0,4,\n";
+  cher::rl::PolicyFile policy;
+  policy.run_id = config.run.run_id;
+  policy.env = config.run.env;
+  policy.algo = config.run.algo;
+  policy.steps = steps;
+  policy.identity_hash = cher::config::IdentityHash(config);
+  policy.config_toml = cher::config::ToToml(config);
+  policy.acting.net_names = {"worker_actor"};
+  policy.acting.net_params = {{0.5f}};
+  cher::WriteFileAtomically((run_dir / cher::rl::kPolicyFileName).string(),
+                            cher::rl::EncodePolicyFile(policy));
   std::ofstream(run_dir / "stop") << "stop\n";
   // like the real learner, it may outlive its actors' exit for a while (final checkpoint)
   std::this_thread::sleep_for(std::chrono::milliseconds(EnvInt("CHER_FAKE_LINGER_MS", 0)));
+  return 0;
+}
+
+int FinalEval(const std::string& policy_path, int episodes, const std::string& out) {
+  const cher::rl::PolicyFile policy = cher::rl::ReadPolicyFile(policy_path);
+  const cher::config::RunConfig config = cher::config::ParseRunConfig(policy.config_toml, "policy");
+  std::string text =
+      "episode_set,policy_steps,target,target_x,target_y,episode,episode_seed,"
+      "return,length,success";
+  for (const std::string& extra : config.task.eval_extras) text += "," + extra;
+  text += "\n";
+  const size_t targets = std::max<size_t>(1, config.task.eval_targets.size());
+  for (size_t t = 0; t < targets; ++t) {
+    for (int e = 0; e < episodes; ++e) {
+      text += "common-v1," + std::to_string(policy.steps) + "," + std::to_string(t) + ",0,0," +
+              std::to_string(e) + "," + std::to_string(1000 + e) + "," +
+              std::to_string(1.0 - 0.1 * e) + ",50," + (e % 2 == 0 ? "1" : "0");
+      for (size_t k = 0; k < config.task.eval_extras.size(); ++k) text += ",0";
+      text += "\n";
+    }
+  }
+  cher::WriteFileAtomically(out, text);
   return 0;
 }
 
@@ -121,6 +161,8 @@ int main(int argc, char** argv) {
   bool resume = false;
   bool lock_held_by_parent = false;
   bool eval = false;
+  std::string final_eval, final_out;
+  int episodes = 0;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--config" && i + 1 < argc) {
@@ -135,12 +177,26 @@ int main(int argc, char** argv) {
       lock_held_by_parent = true;
     } else if (arg == "--eval") {
       eval = true;
+    } else if (arg == "--final-eval" && i + 1 < argc) {
+      final_eval = argv[++i];
+    } else if (arg == "--final-out" && i + 1 < argc) {
+      final_out = argv[++i];
+    } else if (arg == "--episodes" && i + 1 < argc) {
+      episodes = std::atoi(argv[++i]);
     } else if (arg == "--help") {
       std::cout << self << " (test stand-in)\n";
       return 0;
     } else {
       std::cerr << self << ": unknown argument " << arg << "\n";
       return 2;
+    }
+  }
+  if (self == "cher-actor" && !final_eval.empty()) {
+    try {
+      return FinalEval(final_eval, episodes, final_out);
+    } catch (const std::exception& e) {
+      std::cerr << self << ": " << e.what() << "\n";
+      return 1;
     }
   }
   if (config.empty()) return 2;

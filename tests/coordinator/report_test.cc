@@ -7,6 +7,8 @@
 #include <filesystem>
 
 #include "common/util/check.h"
+#include "common/util/csv.h"
+#include "coordinator/run_files.h"
 #include "tests/coordinator/test_support.h"
 
 namespace cher::coordinator {
@@ -89,11 +91,14 @@ TEST(ReportTest, SweepReportAveragesSeedsPerConfiguration) {
       ReadFile(dir.path() / "report" / "data" / "point-maze_hrl.success_rate.dat");
   EXPECT_NE(data.find("250 0.25 0.0707107 2"), std::string::npos) << data;
   const std::string md = ReadFile(readme);
-  // final performance: last evaluations 0.8 and 0.9; the bootstrap's IQMs lie in {0.8, 0.85, 0.9}
-  EXPECT_NE(md.find("| point-maze hrl | eval success | 2 | 0.850 | 0.850 | [0.800, 0.900] | "
-                    "1000–1001 | 1m00s |"),
+  // final performance: last evaluations 0.8 and 0.9, each seed's value shown; at 2 seeds the
+  // interval is their range, and it says so
+  EXPECT_NE(md.find("| point-maze hrl | eval success | each run's own, at its final step "
+                    "(eval.csv) | 2 | s0 0.800, s1 0.900 | 0.850 | 0.850 | [0.800, 0.900] | "
+                    "range (n = 2) | 0 | 1000–1001 | 1m00s |"),
             std::string::npos)
       << md;
+  EXPECT_EQ(md.find("95 % interval"), std::string::npos) << md;
   // unfinished runs are labelled partial, never passed off as final
   EXPECT_NE(md.find("| point-maze cher δ=-3.000 (partial: 2 of 2 runs unfinished) | eval success"),
             std::string::npos)
@@ -192,12 +197,14 @@ TEST(ReportTest, DivergedAndUnreadableRunsAreNamedNotAveraged) {
   WriteRun(torn, "hrl", 3, 0);
   WriteFile(torn / "config.toml", "[run]\nenv = \"point-ma");
   const std::string md = ReadFile(WriteReport(dir.str()));
-  // only seeds 0 and 1 are averaged: the same row as without the bad runs
-  EXPECT_NE(md.find("| point-maze hrl (partial: 2 of 2 runs unfinished) | eval success | 2 | "
-                    "0.850 | 0.850 | [0.800, 0.900] |"),
+  // only seeds 0 and 1 are averaged: the same row as without the bad runs, one left out
+  EXPECT_NE(md.find("| point-maze hrl (partial: 2 of 2 runs unfinished) | eval success | each "
+                    "run's own, at its final step (eval.csv) | 2 | s0 0.800, s1 0.900 | 0.850 | "
+                    "0.850 | [0.800, 0.900] | range (n = 2) | 1 |"),
             std::string::npos)
       << md;
-  EXPECT_NE(md.find("point-maze-hrl-s2-cccccc (point-maze hrl): critic_loss_worker is nan"),
+  EXPECT_NE(md.find("point-maze-hrl-s2-cccccc (point-maze hrl): critic_loss_worker is nan at "
+                    "step 500"),
             std::string::npos)
       << md;
   EXPECT_NE(md.find("Runs that could not be read"), std::string::npos) << md;
@@ -215,6 +222,41 @@ TEST(ReportTest, SettingsOutsideThePapersGridsAreSaidInTheReport) {
   EXPECT_NE(md.find("Outside the paper's settings"), std::string::npos) << md;
   EXPECT_NE(md.find("fixed λ = 0.1 is outside the paper's grid [0.005, 0.01]"), std::string::npos)
       << md;
+}
+
+TEST(ReportTest, AWorkerValueAboveItsBoundIsADivergenceFromItsStep) {
+  // intrinsic rewards are <= 0, so a hierarchical worker's Q_w + r_w is too: 1.0 above it is out
+  const CsvTable progress = CsvTable::Parse(
+      "steps,q_worker,critic_loss_worker\n1000,-40,0.5\n2000,0.9,0.4\n3000,35.5,0.3\n"
+      "4000,-2,0.2\n");
+  const auto dut = FindDivergence(progress, /*hierarchical=*/true);
+  ASSERT_TRUE(dut.has_value());
+  EXPECT_EQ(dut->first, 3000);
+  EXPECT_NE(dut->second.find("q_worker is 35.5 at step 3000"), std::string::npos) << dut->second;
+  // flat TD3 has no worker value to bound; a non-finite loss diverges any algorithm
+  EXPECT_FALSE(FindDivergence(progress, /*hierarchical=*/false).has_value());
+  const auto nan = FindDivergence(
+      CsvTable::Parse("steps,q_worker,critic_loss_worker\n1000,0,0.5\n2000,0,nan\n"), false);
+  ASSERT_TRUE(nan.has_value());
+  EXPECT_EQ(nan->first, 2000);
+}
+
+// the cells of the final-performance row of `configuration` and `measure` (configuration,
+// measure, episodes, n, per seed, mean, IQM, interval, method, diverged, steps, wall); empty when
+// the table has none
+std::vector<std::string> FinalRow(const std::string& md, const std::string& configuration,
+                                  const std::string& measure) {
+  const std::string start = "\n| " + configuration + " | " + measure + " | ";
+  const size_t at = md.find(start);
+  if (at == std::string::npos) return {};
+  const std::string line = md.substr(at + 3, md.find('\n', at + 1) - at - 3);
+  std::vector<std::string> cells;
+  size_t from = 0;
+  for (size_t bar; (bar = line.find(" | ", from)) != std::string::npos; from = bar + 3) {
+    cells.push_back(line.substr(from, bar - from));
+  }
+  cells.push_back(line.substr(from, line.rfind(" |") - from));
+  return cells;
 }
 
 // `report` on a copy of results/<sweep> (its committed report removed): the README's text, after
@@ -240,10 +282,19 @@ TEST(ReportTest, TheCommittedCampaignResultsAreRedrawn) {
   EXPECT_EQ(md.find("evaluation success"), std::string::npos) << "the ring defines no success";
   EXPECT_NE(md.find("## Final performance over seeds"), std::string::npos) << md;
   // row 1 complete: three seeds of each, the figures of docs/RESULTS.md
-  EXPECT_NE(md.find("| ring hrl | eval return | 3 | 1517.011 |"), std::string::npos) << md;
-  EXPECT_NE(md.find("| ring cher λ=0.0100 | eval return | 3 | 1355.188 |"), std::string::npos)
+  const auto hrl = FinalRow(md, "ring hrl", "eval return");
+  ASSERT_EQ(hrl.size(), 12u) << md;
+  EXPECT_EQ(hrl[3], "3");
+  EXPECT_EQ(hrl[4], "s0 1934.973, s1 1303.219, s2 1312.842");
+  EXPECT_EQ(hrl[5], "1517.011");
+  EXPECT_EQ(hrl[8], "range (n = 3)");
+  EXPECT_EQ(FinalRow(md, "ring cher λ=0.0100", "eval return").at(5), "1355.188") << md;
+  EXPECT_EQ(FinalRow(md, "ring td3", "return_mean100").at(5), "461.228") << md;
+  // TD3 against HRL on the ring: the comparison's row (exact permutation p of 3 against 3)
+  EXPECT_NE(md.find("| ring hrl | ring td3 | return_mean100 | 3 / 3 | 1204.394 | 0.010 | 0.100 "
+                    "(exact permutation (all 20 splits)) | 1.00 [1.00, 1.00] |"),
+            std::string::npos)
       << md;
-  EXPECT_NE(md.find("| ring td3 | return_mean100 | 3 | 461.228 |"), std::string::npos) << md;
 }
 
 TEST(ReportTest, TheCommittedDynamicLambdaRowIsRedrawnWithItsSpaceTimeDiagram) {
@@ -255,8 +306,7 @@ TEST(ReportTest, TheCommittedDynamicLambdaRowIsRedrawnWithItsSpaceTimeDiagram) {
   EXPECT_NE(md.find("ring_space_time.png"), std::string::npos) << md;
   // the dynamic λ runs from 1e-5 to about 7: a log axis
   EXPECT_NE(md.find("λ over time (log axis)"), std::string::npos) << md;
-  EXPECT_NE(md.find("| ring cher ρ=0.250 | return_mean100 | 3 | 1256.271 |"), std::string::npos)
-      << md;
+  EXPECT_EQ(FinalRow(md, "ring cher ρ=0.250", "return_mean100").at(5), "1256.271") << md;
 }
 
 TEST(ReportTest, TheCommittedAntGatherRowIsRedrawnWithItsGoalTrajectories) {
@@ -266,9 +316,17 @@ TEST(ReportTest, TheCommittedAntGatherRowIsRedrawnWithItsGoalTrajectories) {
                                          {"ant-gather_goal_trajectories", "ant-gather_eval_return",
                                           "ant-gather_eval_fell", "ant-gather_q_worker"});
   EXPECT_EQ(md.find("evaluation success"), std::string::npos) << "Gather defines no success";
-  EXPECT_NE(md.find("| ant-gather hrl | return_mean100 | 2 | 0.495 |"), std::string::npos) << md;
-  EXPECT_NE(md.find("| ant-gather cher λ=0.0100 | return_mean100 | 2 | 0.170 |"), std::string::npos)
-      << md;
+  // three of the four worker critics left their bound 0 (q_worker > 0): listed, left out
+  const auto hrl = FinalRow(md, "ant-gather hrl", "return_mean100");
+  ASSERT_EQ(hrl.size(), 12u) << md;
+  EXPECT_EQ(hrl[3], "1");
+  EXPECT_EQ(hrl[5], "1.090");
+  EXPECT_EQ(hrl[9], "1");
+  EXPECT_TRUE(FinalRow(md, "ant-gather cher λ=0.0100", "return_mean100").empty()) << md;
+  for (const char* run :
+       {"ant-gather-cher-s0-ed1f05", "ant-gather-cher-s1-430346", "ant-gather-hrl-s1-1ff125"}) {
+    EXPECT_NE(md.find(std::string("* ") + run), std::string::npos) << run << "\n" << md;
+  }
 }
 
 TEST(ReportTest, TheCommittedAntGatherRowWithTheAuthorsSamplerIsRedrawn) {
@@ -276,8 +334,16 @@ TEST(ReportTest, TheCommittedAntGatherRowWithTheAuthorsSamplerIsRedrawn) {
   TempDir dir;
   const std::string md = RedrawCommitted(dir, "paper-ant-gather",
                                          {"ant-gather_goal_trajectories", "ant-gather_q_worker"});
-  EXPECT_NE(md.find("| ant-gather hrl | return_mean100 | 3 | 1.430 |"), std::string::npos) << md;
-  EXPECT_NE(md.find("| ant-gather cher λ=0.0100 | return_mean100 | 3 | 1.657 |"), std::string::npos)
+  EXPECT_EQ(FinalRow(md, "ant-gather hrl", "return_mean100").at(5), "1.430") << md;
+  // CHER s0's worker critic left its bound (q_worker 234 at step 597 950): out of the mean
+  const auto cher = FinalRow(md, "ant-gather cher λ=0.0100", "return_mean100");
+  ASSERT_EQ(cher.size(), 12u) << md;
+  EXPECT_EQ(cher[3], "2");
+  EXPECT_EQ(cher[5], "2.510");
+  EXPECT_EQ(cher[9], "1");
+  EXPECT_NE(md.find("* ant-gather-cher-s0-c81529 (ant-gather cher λ=0.0100): q_worker is 234.2 at "
+                    "step 597950"),
+            std::string::npos)
       << md;
 }
 
@@ -286,8 +352,7 @@ TEST(ReportTest, TheCommittedAntGatherRowWithTheAuthorsGradientIsRedrawn) {
   TempDir dir;
   const std::string md = RedrawCommitted(dir, "paper-ant-gather-code",
                                          {"ant-gather_goal_trajectories", "ant-gather_q_worker"});
-  EXPECT_NE(md.find("| ant-gather cher λ=0.0100 | return_mean100 | 3 | 3.577 |"), std::string::npos)
-      << md;
+  EXPECT_EQ(FinalRow(md, "ant-gather cher λ=0.0100", "return_mean100").at(5), "3.577") << md;
 }
 
 TEST(ReportTest, TheCommittedAntMazeRowIsRedrawnWithItsSuccessRates) {
@@ -296,9 +361,19 @@ TEST(ReportTest, TheCommittedAntMazeRowIsRedrawnWithItsSuccessRates) {
   const std::string md = RedrawCommitted(dir, "paper-ant-maze",
                                          {"ant-maze_goal_trajectories", "ant-maze_eval_success_t0",
                                           "ant-maze_eval_success_t2", "ant-maze_q_worker"});
-  EXPECT_NE(md.find("| ant-maze hrl | eval success | 3 | 0.422 |"), std::string::npos) << md;
-  EXPECT_NE(md.find("| ant-maze cher λ=0.0050 | eval success | 3 | 0.589 |"), std::string::npos)
+  EXPECT_EQ(FinalRow(md, "ant-maze hrl", "eval success").at(5), "0.422") << md;
+  const auto cher = FinalRow(md, "ant-maze cher λ=0.0050", "eval success");
+  ASSERT_EQ(cher.size(), 12u) << md;
+  EXPECT_EQ(cher[4], "s0 0.600, s1 0.500, s2 0.667");
+  EXPECT_EQ(cher[5], "0.589");
+  EXPECT_EQ(cher[7], "[0.500, 0.667]");
+  EXPECT_EQ(cher[8], "range (n = 3)");
+  // CHER against HRL: Welch's p, the exact permutation p and P(X > Y), and no "95 %" on a range
+  EXPECT_NE(md.find("| ant-maze cher λ=0.0050 | ant-maze hrl | eval success | 3 / 3 | 0.167 | "
+                    "0.165 | 0.200 (exact permutation (all 20 splits)) | 0.89 [0.56, 1.00] |"),
+            std::string::npos)
       << md;
+  EXPECT_EQ(md.find("95 % interval"), std::string::npos) << md;
   // the paper's three Ant Maze panels, one per evaluation target
   EXPECT_NE(md.find("evaluation success at target (0, 16)"), std::string::npos) << md;
 }

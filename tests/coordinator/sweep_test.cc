@@ -225,6 +225,15 @@ TEST_F(SweepRunTest, RunsEveryPointWritesResultsAndSkipsThemNextTime) {
     urls.insert(config::LoadRunConfig(run + "/config.toml").run.lcm_url);
   }
   EXPECT_EQ(urls.size(), 1u + (options_.max_parallel > 1));  // two at once: two ports in use
+  // each run evaluated on the common episodes as it finished, and the report says so
+  for (const std::string& run : FindRunDirs(sweep.string())) {
+    EXPECT_EQ(CsvTable::Read(run + "/final_eval.csv").rows().size(), 300u) << run;  // 3 × 100
+  }
+  EXPECT_NE(ReadFile(sweep / "report" / "README.md").find("common-v1, 100 per target"),
+            std::string::npos);
+  // a run finished without it (an older sweep) gets it at the next sweep's merge
+  const std::string first = FindRunDirs(sweep.string()).front();
+  fs::remove(first + "/final_eval.csv");
 
   // run again: every point is finished and skipped, nothing restarts
   ASSERT_EQ(Run(), 0) << err_;
@@ -232,6 +241,7 @@ TEST_F(SweepRunTest, RunsEveryPointWritesResultsAndSkipsThemNextTime) {
   for (const std::string& run : FindRunDirs(sweep.string())) {
     EXPECT_EQ(testing::CountLines(run + "/starts.learner"), 1) << run;
   }
+  EXPECT_TRUE(fs::exists(first + "/final_eval.csv"));
 }
 
 TEST_F(SweepRunTest, ResumesAnUnfinishedRun) {

@@ -9,6 +9,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <sstream>
 #include <thread>
 
@@ -296,6 +297,53 @@ TEST_F(TrainTest, InterruptStopsTheRunUnfinishedAndResumable) {
   EXPECT_FALSE(fs::exists(run / "summary.json"));
   EXPECT_TRUE(ProcessGone(learner));
   EXPECT_EQ(json::parse(ReadFile(run / "pids.json")).value("stop_reason", ""), "interrupted");
+}
+
+TEST_F(TrainTest, AResumeRefusesAnEditedConfigAndTouchesNothing) {
+  // a run left unfinished (its summary.json gone, as if it had been stopped)
+  options_.run_id = "point-maze-cher-s0-000005";
+  ASSERT_EQ(RunTrain().exit_code, 0) << err_;
+  const fs::path run = fs::path(options_.out) / options_.run_id;
+  ASSERT_TRUE(fs::exists(run / "identity.json"));
+  fs::remove(run / "summary.json");
+  const std::string pristine = ReadFile(run / "config.toml");
+  const std::string pids = ReadFile(run / "pids.json");
+  const std::string log = ReadFile(run / "logs" / "coordinator.log");
+  TrainOptions resume = options_;
+  resume.run_id.clear();
+  resume.resume_dir = run.string();
+  // each edit a user could make to a stopped run's config.toml (a key's new value), and what
+  // the refusal names
+  struct Edit {
+    std::string key, value, named;
+  };
+  const std::vector<Edit> edits = {
+      {"lambda", "0.125", "algo.lambda: "},
+      {"steps", "5000", "run.steps: 1000 → 5000"},
+      {"env", "\"ant-maze\"", "run.env: \"point-maze\" → \"ant-maze\""},
+      {"run_id", "\"point-maze-cher-s0-000009\"", "sealed as run point-maze-cher-s0-000005"}};
+  for (const auto& [key, value, named] : edits) {
+    std::string text = pristine;
+    const size_t at = text.find("\n" + key + " = ");
+    ASSERT_NE(at, std::string::npos) << key;
+    const size_t from = at + key.size() + 4;
+    text.replace(from, text.find('\n', from) - from, value);
+    std::ofstream(run / "config.toml") << text;
+    std::ostringstream out, err;
+    const TrainResult result = Train({}, resume, PointSpec, out, err);
+    EXPECT_EQ(result.exit_code, 2) << key << "\n" << err.str();
+    EXPECT_NE(err.str().find(named), std::string::npos) << err.str();
+    // nothing started, nothing written
+    EXPECT_EQ(ReadFile(run / "pids.json"), pids);
+    EXPECT_EQ(ReadFile(run / "logs" / "coordinator.log"), log);
+    EXPECT_EQ(ReadFile(run / "starts.learner"), "fresh\n");
+  }
+  // the learner's thread count and the LCM port may change between segments: it resumes
+  std::string text = pristine;
+  std::ofstream(run / "config.toml") << text.replace(text.find("threads = "), 11, "threads = 1");
+  std::ostringstream out, err;
+  EXPECT_EQ(Train({}, resume, PointSpec, out, err).exit_code, 0) << err.str();
+  EXPECT_EQ(ReadFile(run / "starts.learner"), "fresh\nresume\n");
 }
 
 TEST_F(TrainTest, StopsEarlyAtTheEvalTarget) {

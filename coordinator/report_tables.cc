@@ -1,0 +1,257 @@
+#include "coordinator/report_tables.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <functional>
+#include <optional>
+#include <sstream>
+
+#include "common/util/check.h"
+#include "common/util/csv.h"
+#include "coordinator/statistics.h"
+
+namespace cher::coordinator {
+namespace fs = std::filesystem;
+namespace {
+
+std::string Num(double v, int digits = 3) {
+  if (!std::isfinite(v)) return "-";
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.*f", digits, v);
+  return buffer;
+}
+
+// a p-value as a reader wants it: three digits, or "< 0.001"
+std::string P(double p) {
+  if (!std::isfinite(p)) return "-";
+  return p < 0.001 ? "< 0.001" : Num(p, 3);
+}
+
+using Field = std::function<std::optional<double>(const RunSnapshot&)>;
+
+// the final-evaluation measures: from final_eval.csv when every run has the same set, else
+// from each run's own final evaluation in eval.csv
+std::vector<std::pair<std::string, Field>> FinalMeasures(
+    const std::vector<const RunSnapshot*>& runs, std::string* episodes) {
+  std::vector<std::pair<std::string, Field>> measures;
+  if (runs.empty()) return measures;
+  const RunSnapshot& first = *runs.front();
+  bool common = first.final_eval.has_value();
+  for (const RunSnapshot* r : runs) {
+    common &= r->final_eval && r->final_eval->episode_set == first.final_eval->episode_set &&
+              r->final_eval->episodes_per_target == first.final_eval->episodes_per_target;
+  }
+  if (common) {
+    *episodes = first.final_eval->episode_set + ", " +
+                std::to_string(first.final_eval->episodes_per_target) +
+                " per target (final_eval.csv)";
+    if (first.has_success) {
+      measures.emplace_back("final success",
+                            [](const RunSnapshot& r) { return r.final_eval->success; });
+    }
+    measures.emplace_back("final return", [](const RunSnapshot& r) {
+      return std::optional<double>(r.final_eval->ret);
+    });
+    for (size_t k = 0; k < first.final_eval->extras.size(); ++k) {
+      measures.emplace_back("final " + first.final_eval->extras[k].first,
+                            [k](const RunSnapshot& r) {
+                              return std::optional<double>(r.final_eval->extras[k].second);
+                            });
+    }
+    return measures;
+  }
+  *episodes = "each run's own, at its final step (eval.csv)";
+  auto own = [](std::optional<double> RunSnapshot::*field) {
+    return [field](const RunSnapshot& r) {
+      return r.has_final_eval ? r.*field : std::optional<double>();
+    };
+  };
+  if (first.has_success) measures.emplace_back("eval success", own(&RunSnapshot::eval_success));
+  measures.emplace_back("eval return", own(&RunSnapshot::eval_return));
+  for (size_t k = 0; k < first.eval_extras.size(); ++k) {
+    measures.emplace_back("eval " + first.eval_extras[k].first, [k](const RunSnapshot& r) {
+      return r.has_final_eval && k < r.eval_extras.size() ? r.eval_extras[k].second
+                                                          : std::optional<double>();
+    });
+  }
+  return measures;
+}
+
+// " (partial: 2 of 3 runs unfinished)" for a configuration some of whose kept runs go on
+std::string Partial(const ConfigurationRuns& config) {
+  int unfinished = 0, kept = 0;
+  for (const RunSnapshot* r : config.runs) {
+    if (!r->diverged.empty()) continue;
+    ++kept;
+    unfinished += !r->finished;
+  }
+  if (unfinished == 0) return "";
+  return " (partial: " + std::to_string(unfinished) + " of " + std::to_string(kept) +
+         " runs unfinished)";
+}
+
+// the "steps | wall" cells: the steps the kept runs reached (a range when they differ) and the
+// mean wall time of those that finished
+std::string StepsAndWall(const ConfigurationRuns& config) {
+  double lo = 1e300, hi = 0, wall = 0;
+  int finished = 0;
+  for (const RunSnapshot* r : config.runs) {
+    if (!r->diverged.empty()) continue;
+    lo = std::min(lo, r->steps.value_or(0));
+    hi = std::max(hi, r->steps.value_or(0));
+    if (r->finished && r->wall_s) {
+      wall += *r->wall_s;
+      ++finished;
+    }
+  }
+  if (lo > hi) return "- | -";
+  const std::string steps = lo == hi ? Num(hi, 0) : Num(lo, 0) + "–" + Num(hi, 0);
+  return steps + " | " + (finished ? FormatDuration(wall / finished) : "-");
+}
+
+}  // namespace
+
+std::vector<MeasureOverSeeds> MeasuresOf(const ConfigurationRuns& config) {
+  std::vector<const RunSnapshot*> kept;
+  int diverged = 0;
+  for (const RunSnapshot* r : config.runs) {
+    if (r->diverged.empty()) {
+      kept.push_back(r);
+    } else {
+      ++diverged;
+    }
+  }
+  std::sort(kept.begin(), kept.end(),
+            [](const RunSnapshot* a, const RunSnapshot* b) { return a->seed < b->seed; });
+  std::string final_episodes;
+  std::vector<std::pair<std::string, Field>> measures = {
+      {"return_mean100", [](const RunSnapshot& r) { return r.return_mean100; }}};
+  const auto finals = FinalMeasures(kept, &final_episodes);
+  measures.insert(measures.end(), finals.begin(), finals.end());
+  std::vector<MeasureOverSeeds> out;
+  for (const auto& [name, field] : measures) {
+    MeasureOverSeeds m;
+    m.measure = name;
+    m.episodes = name == "return_mean100" ? "the last 100 training episodes" : final_episodes;
+    m.diverged = diverged;
+    for (const RunSnapshot* r : kept) {
+      if (const std::optional<double> v = field(*r); v && std::isfinite(*v)) {
+        m.seeds.push_back(r->seed);
+        m.values.push_back(*v);
+      }
+    }
+    if (!m.values.empty()) out.push_back(std::move(m));
+  }
+  return out;
+}
+
+void WriteFinalTables(const std::map<std::string, std::vector<ConfigurationRuns>>& by_env,
+                      const fs::path& report_dir, std::ostream& md) {
+  std::ofstream final_csv(report_dir / "final.csv");
+  final_csv << CsvLine({"env", "configuration", "measure", "episodes", "n", "seeds", "values",
+                        "mean", "iqm", "low", "high", "interval", "diverged"})
+            << "\n";
+  std::ofstream pairs_csv(report_dir / "comparisons.csv");
+  pairs_csv << CsvLine({"env", "measure", "a", "b", "n_a", "n_b", "mean_a", "mean_b", "difference",
+                        "welch_p", "permutation_p", "permutation_p_greater", "permutation_method",
+                        "p_improvement", "p_improvement_low", "p_improvement_high"})
+            << "\n";
+  md << "\n## Final performance over seeds\n\n"
+        "Per configuration: every seed's value (in seed order), their mean, interquartile mean "
+        "(IQM) and an interval named by its method: the range below 5 seeds, which covers the "
+        "median only with the probability stated (75 % at 3 seeds), and the 95 % t-interval of "
+        "the mean from 5. `return_mean100` is the mean return of the last 100 training episodes "
+        "(the paper's measure); the final evaluation is the common episode set of "
+        "`cher-coordinator evaluate` where every run of the configuration has one, else each "
+        "run's own final evaluation. Diverged runs are listed below and left out, with their "
+        "count in the table.\n\n"
+        "| configuration | measure | episodes | n | per seed | mean | IQM | interval | method | "
+        "diverged, left out | steps | wall (finished runs) |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  std::ostringstream comparisons;
+  std::vector<std::string> diverged;
+  for (const auto& [env, configs] : by_env) {
+    std::vector<std::vector<MeasureOverSeeds>> measures;
+    for (const ConfigurationRuns& config : configs) {
+      for (const RunSnapshot* r : config.runs) {
+        if (!r->diverged.empty()) {
+          diverged.push_back(r->run_id + " (" + config.label + "): " + r->diverged);
+        }
+      }
+      measures.push_back(MeasuresOf(config));
+      const std::string shown = config.label + Partial(config);
+      const std::string steps_and_wall = StepsAndWall(config);
+      for (const MeasureOverSeeds& m : measures.back()) {
+        const SeedInterval s = SummarizeSeedInterval(m.values);
+        std::string per_seed, seeds, values;
+        for (size_t i = 0; i < m.values.size(); ++i) {
+          per_seed += (i ? ", " : "") + std::string("s") + std::to_string(m.seeds[i]) + " " +
+                      Num(m.values[i]);
+          seeds += (i ? ";" : "") + std::to_string(m.seeds[i]);
+          values += (i ? ";" : "") + Cell(m.values[i]);
+        }
+        const std::string interval =
+            s.has_interval ? "[" + Num(s.low) + ", " + Num(s.high) + "]" : "-";
+        md << "| " << shown << " | " << m.measure << " | " << m.episodes << " | " << s.n << " | "
+           << per_seed << " | " << Num(s.mean) << " | " << Num(s.iqm) << " | " << interval << " | "
+           << s.method << " | " << m.diverged << " | " << steps_and_wall << " |\n";
+        final_csv << CsvLine({env, config.label, m.measure, m.episodes, std::to_string(s.n), seeds,
+                              values, Cell(s.mean), Cell(s.iqm), s.has_interval ? Cell(s.low) : "",
+                              s.has_interval ? Cell(s.high) : "", s.method,
+                              std::to_string(m.diverged)})
+                  << "\n";
+      }
+    }
+    // every pair of configurations of this task, on each measure both have from the same episodes
+    for (size_t a = 0; a < configs.size(); ++a) {
+      for (size_t b = a + 1; b < configs.size(); ++b) {
+        for (const MeasureOverSeeds& x : measures[a]) {
+          for (const MeasureOverSeeds& y : measures[b]) {
+            if (x.measure != y.measure || x.episodes != y.episodes) continue;
+            const PairComparison c = ComparePair(x.values, y.values);
+            comparisons << "| " << configs[a].label << " | " << configs[b].label << " | "
+                        << x.measure << " | " << c.n_a << " / " << c.n_b << " | "
+                        << Num(c.mean_difference) << " | "
+                        << (c.has_welch ? P(c.welch_p) : std::string("-")) << " | "
+                        << P(c.permutation_p) << " (" << c.permutation_method << ") | "
+                        << Num(c.probability_of_improvement, 2) << " ["
+                        << Num(c.probability_of_improvement_low, 2) << ", "
+                        << Num(c.probability_of_improvement_high, 2) << "] |\n";
+            pairs_csv << CsvLine({env, x.measure, configs[a].label, configs[b].label,
+                                  std::to_string(c.n_a), std::to_string(c.n_b), Cell(c.mean_a),
+                                  Cell(c.mean_b), Cell(c.mean_difference),
+                                  c.has_welch ? Cell(c.welch_p) : "", Cell(c.permutation_p),
+                                  Cell(c.permutation_p_greater), c.permutation_method,
+                                  Cell(c.probability_of_improvement),
+                                  Cell(c.probability_of_improvement_low),
+                                  Cell(c.probability_of_improvement_high)})
+                      << "\n";
+          }
+        }
+      }
+    }
+  }
+  if (!diverged.empty()) {
+    md << "\nDiverged, left out of the table and the comparisons:\n\n";
+    for (const std::string& line : diverged) md << "* " << line << "\n";
+  }
+  if (!comparisons.str().empty()) {
+    md << "\n## Comparisons\n\n"
+          "Every pair of configurations of a task on each measure both report from the same "
+          "episodes: the difference of the means (first − second), Welch's two-sided p, the "
+          "two-sided permutation p of the difference of means (every split of the pooled seeds "
+          "up to 10 per side), and the probability of improvement P(first > second) of "
+          "Agarwal et al. (2021) with its 95 % percentile bootstrap interval. With 3 seeds a "
+          "side the smallest two-sided permutation p is 0.1: \"ahead on every seed\" is not "
+          "\"separated\".\n\n"
+          "| first | second | measure | n | difference | Welch p | permutation p | P(first > "
+          "second) |\n|---|---|---|---|---|---|---|---|\n"
+       << comparisons.str();
+  }
+  CHER_THROW_UNLESS(final_csv.good() && pairs_csv.good(), "cannot write the report's tables in ",
+                    report_dir.string());
+}
+
+}  // namespace cher::coordinator

@@ -1,0 +1,45 @@
+#pragma once
+/// @file
+/// The tables of a sweep's report: each configuration's final figures over its seeds (every
+/// seed's value, the mean, the IQM and an interval named by its method, honest for its n:
+/// statistics.h), and every pair of configurations of one task compared on each measure
+/// (difference, Welch's p, the permutation p, P(X > Y)). Runs that diverged are listed and left
+/// out, counted in the table. The same figures go to report/final.csv and
+/// report/comparisons.csv, which docs/RESULTS.md's ledger is checked against.
+
+#include <filesystem>
+#include <map>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "coordinator/run_files.h"
+
+namespace cher::coordinator {
+
+/// The runs of one configuration of one task.
+struct ConfigurationRuns {
+  std::string label;
+  std::vector<const RunSnapshot*> runs;
+};
+
+/// One measure of one configuration over its seeds.
+struct MeasureOverSeeds {
+  std::string measure;   ///< "final success", "return_mean100", ...
+  std::string episodes;  ///< which episodes give it, e.g. "common-v1, 100 per target"
+  std::vector<uint64_t> seeds;
+  std::vector<double> values;  ///< one per seed, in seed order
+  int diverged = 0;            ///< runs left out for having diverged
+};
+
+/// Each measure of `config` over its runs that did not diverge: return_mean100, then the final
+/// evaluation — from final_eval.csv (the common episodes) when every run has one of the same
+/// set, else from eval.csv's final row (each run's own episodes), said in `episodes`.
+std::vector<MeasureOverSeeds> MeasuresOf(const ConfigurationRuns& config);
+
+/// Writes the "Final performance over seeds" and "Comparisons" sections into `md`, and
+/// final.csv and comparisons.csv into `report_dir`, for the configurations of each task.
+void WriteFinalTables(const std::map<std::string, std::vector<ConfigurationRuns>>& by_env,
+                      const std::filesystem::path& report_dir, std::ostream& md);
+
+}  // namespace cher::coordinator
