@@ -15,6 +15,7 @@
 #include "common/rl/policy_file.h"
 #include "common/util/atomic_file.h"
 #include "common/util/check.h"
+#include "common/util/dir_lock.h"
 #include "common/util/process.h"
 #include "common/util/supervisor.h"
 #include "coordinator/evaluate.h"
@@ -297,6 +298,18 @@ int RunSweep(const std::string& sweep_file, const SweepOptions& options, const S
   if (options.plan_only) {
     PrintPlan(plan, out);
     return 0;
+  }
+  // one sweep at a time on a sweep directory (a second would take the first's running points
+  // for failed ones); a cluster array task runs one point, which its run's own lock guards
+  std::optional<DirectoryLock> sweep_lock;
+  if (!options.only_point) {
+    try {
+      sweep_lock = DirectoryLock::Acquire((fs::path(plan.dir) / "sweep.lock").string(),
+                                          "cher-coordinator sweep");
+    } catch (const std::exception& e) {
+      err << "cher: error: " << e.what() << "\n";
+      return 2;
+    }
   }
   int failed = 0;
   if (!options.merge_only) {

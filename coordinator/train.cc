@@ -7,6 +7,7 @@
 
 #include <cerrno>
 #include <chrono>
+#include <climits>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -15,6 +16,7 @@
 #include <random>
 #include <thread>
 
+#include "common/config/learner_memory.h"
 #include "common/rl/checkpoint_file.h"
 #include "common/rl/policy_file.h"
 #include "common/util/check.h"
@@ -164,7 +166,10 @@ std::optional<TrainResult> SetUpResume(const TrainOptions& options, const Progra
     config.learner.threads = config::AutoLearnerThreads(options.concurrent_runs);
     setup->config_changed = true;
   }
-  config::CheckLearnerThreads(config);
+    config::CheckLearnerThreads(config);
+  // a run resumed on a smaller machine than the one it started on
+  config::CheckLearnerMemory(config, config::MachineMemoryBytes(),
+                             (run_dir / "config.toml").string());
   if (fs::exists(run_dir / "summary.json")) {
     out << run_dir.string() << "\n";
     log.Line("run " + config.run.run_id + " is already finished (summary.json exists)");
@@ -174,6 +179,26 @@ std::optional<TrainResult> SetUpResume(const TrainOptions& options, const Progra
   setup->sealed = CheckRunSeal(run_dir.string(), config);
   setup->resuming = true;
   return MissingProgram(programs, log);
+}
+
+// The longest file a run directory holds, relative to it.
+constexpr const char* kLongestRunFile = "checkpoints/latest.ckpt.new.damaged";
+
+// Refuses a run directory whose path, with the longest file it will hold, is over the system's
+// limits: found before the directory exists, not by a write that fails once it does.
+void CheckRunDirFits(const fs::path& run_dir) {
+  const fs::path absolute = fs::absolute(run_dir);
+  const size_t path_max = PATH_MAX - 1;
+  const size_t longest = absolute.string().size() + 1 + std::string(kLongestRunFile).size();
+  CHER_THROW_UNLESS(longest <= path_max, "the run directory '", absolute.string(), "' is ",
+                    absolute.string().size(), " characters: with its files (", kLongestRunFile,
+                    ") it would pass the system's path limit of ", path_max,
+                    "; choose a shorter --out");
+  for (const fs::path& part : absolute) {
+    CHER_THROW_UNLESS(part.string().size() <= NAME_MAX, "the run directory's path holds a name of ",
+                      part.string().size(), " characters, over the system's limit of ", NAME_MAX,
+                      "; choose a shorter --out");
+  }
 }
 
 // Phase 1, a new run: its config resolved from the request, its directory claimed.
@@ -204,9 +229,10 @@ std::optional<TrainResult> SetUpNewRun(const TrainRequest& request, const TrainO
     // the run's config names the checkpoint, so learner and actors share one config hash
     config.algo.transfer_worker = fs::absolute(options.transfer_worker).string();
   }
-  fs::create_directories(options.out);
   setup->run_dir = fs::path(options.out) / config.run.run_id;
   const fs::path& run_dir = setup->run_dir;
+  CheckRunDirFits(run_dir);
+  fs::create_directories(options.out);
   // mkdir is the claim: an existing directory is never overwritten
   if (::mkdir(run_dir.c_str(), 0755) != 0) {
     CHER_THROW_UNLESS(errno != EEXIST, "run directory '", run_dir.string(),
@@ -318,12 +344,53 @@ struct Outcome {
   bool cause_recurs = false;  // the learner failed in a way a restart meets again
 };
 
+// Whether the learner still writes progress.csv: a learner process that runs but has written
+// no row for longer than its actors wait for it (actor.learner_timeout_s) is stalled (stopped,
+// deadlocked, swapped out), and would otherwise have its actors spend their restarts waiting.
+class LearnerWatch {
+ public:
+  LearnerWatch(const fs::path& run_dir, double timeout_s)
+      : progress_(run_dir / "progress.csv"), timeout_s_(timeout_s) {}
+
+  // the seconds the running learner has been silent, once that is over the timeout
+  std::optional<double> Stalled(const ChildStatus& learner) {
+    const double now = MonotonicSeconds();
+    std::error_code ec;
+    const auto written = fs::last_write_time(progress_, ec);
+    // a new start, or a new row, is a sign of life
+    if (learner.starts != starts_ || (!ec && written != written_)) {
+      starts_ = learner.starts;
+      if (!ec) written_ = written;
+      alive_at_ = now;
+    }
+    if (learner.state != ChildState::kRunning) return std::nullopt;
+    const double silent = now - alive_at_;
+    return silent > timeout_s_ ? std::optional<double>(silent) : std::nullopt;
+  }
+
+ private:
+  fs::path progress_;
+  double timeout_s_;
+  int starts_ = -1;
+  fs::file_time_type written_{};
+  double alive_at_ = 0;
+};
+
 // One look at the children and the run's files: the outcome, once the run must end.
 std::optional<Outcome> CheckRun(const Supervisor& supervisor,
                                 const std::vector<std::string>& actor_names,
                                 const fs::path& run_dir, const TrainOptions& options,
-                                EventLog& log) {
+                                LearnerWatch& watch, EventLog& log) {
   const ChildStatus& l = supervisor.status("learner");
+  if (const std::optional<double> silent = watch.Stalled(l)) {
+    char text[256];
+    std::snprintf(text, sizeof text,
+                  "the learner (pid %d) stalled: its process runs but has written nothing to "
+                  "progress.csv for %.0f s, longer than its actors wait for it",
+                  static_cast<int>(l.pid), *silent);
+    log.Line(text);
+    return Outcome{End::kFailed, text};
+  }
   if (l.state == ChildState::kFinished) return Outcome{End::kFinished, "steps reached"};
   if (l.state == ChildState::kFailed) {
     const std::string learner_log = (run_dir / "logs" / "learner.log").string();
@@ -363,11 +430,12 @@ std::optional<Outcome> CheckRun(const Supervisor& supervisor,
 // enough; pids.json kept current meanwhile, progress shown.
 Outcome Supervise(Supervisor& supervisor, const std::vector<std::string>& actor_names,
                   const fs::path& run_dir, int port, const EarlierSegments& earlier, double started,
-                  const TrainOptions& options, EventLog& log) {
+                  double learner_timeout_s, const TrainOptions& options, EventLog& log) {
   const double progress_s =
       options.progress_s > 0 ? options.progress_s : (options.terminal ? 1.0 : 30.0);
   double next_progress = MonotonicSeconds() + std::min(progress_s, 2.0);
   double next_pids = 0;
+  LearnerWatch watch(run_dir, learner_timeout_s);
   while (true) {
     bool changed = false;
     for (const ChildEvent& event : supervisor.Poll()) {
@@ -386,7 +454,8 @@ Outcome Supervise(Supervisor& supervisor, const std::vector<std::string>& actor_
       }
       next_pids = now + 5.0;
     }
-    if (std::optional<Outcome> outcome = CheckRun(supervisor, actor_names, run_dir, options, log)) {
+    if (std::optional<Outcome> outcome =
+            CheckRun(supervisor, actor_names, run_dir, options, watch, log)) {
       return *outcome;
     }
     if (now >= next_progress) {
@@ -493,8 +562,11 @@ TrainResult Train(const TrainRequest& request, const TrainOptions& options,
     const ScopedStopSignals signals;
     const EarlierSegments earlier = ReadEarlierSegments(setup.run_dir.string());
     const double wall_before = earlier.wall_s;
-    const Outcome outcome = Supervise(supervisor, actors, setup.run_dir, port->port(), earlier,
-                                      started, options, log);  // 4.
+    const Outcome outcome = Supervise(
+        supervisor, actors, setup.run_dir, port->port(), earlier, started,
+        // a progress row comes every log interval: silence is counted in those too
+        std::max(setup.config.actor.learner_timeout_s, 3 * setup.config.learner.log_interval_s),
+        options, log);  // 4.
     log.ClearProgress();
     WindDown(outcome, supervisor, options, log);  // 5.
     const double wall_s = wall_before + MonotonicSeconds() - started;
@@ -518,6 +590,12 @@ TrainResult Train(const TrainRequest& request, const TrainOptions& options,
     return result;
   } catch (const std::exception& e) {
     log.Line(std::string("error: ") + e.what());
+    // a new run that never wrote its config is no run: its directory (the lock, perhaps logs/)
+    // goes, so no half-made run directory is left to be resumed
+    std::error_code ec;
+    if (!setup.resuming && !fs::exists(setup.run_dir / "config.toml", ec)) {
+      fs::remove_all(setup.run_dir, ec);
+    }
     return result;
   }
 }

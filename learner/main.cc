@@ -7,6 +7,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "common/config/learner_memory.h"
 #include "common/config/run_config.h"
 #include "common/nn/threads.h"
 #include "common/rl/policy_file.h"
@@ -120,7 +121,8 @@ int main(int argc, char** argv) {
     } else {
       lock = cher::DirectoryLock::Acquire(lock_path, "cher-learner");
     }
-    cher::config::CheckLearnerThreads(config);
+        cher::config::CheckLearnerThreads(config);
+    cher::config::CheckLearnerMemory(config, cher::config::MachineMemoryBytes(), config_path);
     cher::nn::SetThreads(config.learner.threads > 0 ? config.learner.threads
                                                     : cher::config::AutoLearnerThreads());
     transport.emplace(config.run.lcm_url);

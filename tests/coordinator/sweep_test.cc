@@ -289,6 +289,33 @@ TEST_F(SweepRunTest, AnInterruptStopsItsRunsPolitelyAndTheNextSweepResumesThem) 
   EXPECT_EQ(CsvTable::Read((fs::path(options_.out) / "results.csv").string()).rows().size(), 4u);
 }
 
+TEST_F(SweepRunTest, ASecondSweepOnOneDirectoryIsRefusedAndTheFirstFinishes) {
+  ::setenv("CHER_FAKE_ROWS", "20", 1);
+  ::setenv("CHER_FAKE_ROW_MS", "50", 1);
+  int first = -1;
+  std::string first_err;
+  std::thread sweep([&] {
+    std::ostringstream out, err;
+    first = RunSweep(sweep_file_.string(), options_, PointSpec, out, err);
+    first_err = err.str();
+  });
+  ASSERT_TRUE(testing::WaitUntil(
+      [&] {
+        return fs::exists(fs::path(options_.out) / "sweep.lock") &&
+               !FindRunDirs(options_.out).empty();
+      },
+      30.0));
+  // the second would have taken the first's running points for failed ones
+  EXPECT_EQ(Run(), 2);
+  EXPECT_NE(err_.find("sweep.lock is held by pid " + std::to_string(::getpid())), std::string::npos)
+      << err_;
+  EXPECT_NE(err_.find("cher-coordinator sweep"), std::string::npos) << err_;
+  sweep.join();
+  EXPECT_EQ(first, 0) << first_err;
+  EXPECT_EQ(first_err.find("failed"), std::string::npos) << first_err;
+  EXPECT_EQ(CsvTable::Read((fs::path(options_.out) / "results.csv").string()).rows().size(), 4u);
+}
+
 TEST_F(SweepRunTest, APointIndexOutsideTheSweepIsRefusedAndNothingRuns) {
   // a Slurm array off by one gave --point -5, which ran every point of the sweep
   for (const int bad : {-5, -1, 4}) {

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <climits>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -344,6 +345,50 @@ TEST_F(TrainTest, AResumeRefusesAnEditedConfigAndTouchesNothing) {
   std::ostringstream out, err;
   EXPECT_EQ(Train({}, resume, PointSpec, out, err).exit_code, 0) << err.str();
   EXPECT_EQ(ReadFile(run / "starts.learner"), "fresh\nresume\n");
+}
+
+TEST_F(TrainTest, AStalledLearnerIsNamedAndTheRunStopsBeforeItsActorsAreBlamed) {
+  // the learner's process stops (SIGSTOP) mid-run: it runs, but writes nothing
+  ::setenv("CHER_FAKE_ROWS", "100", 1);
+  ::setenv("CHER_FAKE_ROW_MS", "50", 1);
+  request_.sets.push_back("actor.learner_timeout_s=1.5");
+  request_.sets.push_back("learner.log_interval_s=0.2");
+  options_.run_id = "point-maze-cher-s0-000006";
+  const fs::path run = fs::path(options_.out) / options_.run_id;
+  TrainResult result;
+  std::thread coordinator([&] { result = RunTrain(); });
+  const pid_t learner = ChildPid(run, "learner");
+  ASSERT_GT(learner, 0);
+  ASSERT_TRUE(WaitUntil([&] { return CountLines(run / "progress.csv") >= 3; }, 10.0));
+  ASSERT_EQ(::kill(learner, SIGSTOP), 0);
+  coordinator.join();
+  ::kill(learner, SIGCONT);  // in case it outlived the run
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_NE(err_.find("the learner (pid " + std::to_string(learner) + ") stalled"),
+            std::string::npos)
+      << err_;
+  EXPECT_EQ(err_.find("every training actor has failed"), std::string::npos) << err_;
+  const json pids = json::parse(ReadFile(run / "pids.json"));
+  EXPECT_NE(pids.value("stop_reason", "").find("stalled"), std::string::npos) << pids.dump();
+  EXPECT_TRUE(WaitUntil([&] { return ProcessGone(learner); }, 10.0));
+}
+
+TEST_F(TrainTest, ARunDirectoryTooLongForItsFilesIsRefusedBeforeItIsMade) {
+  // --out so deep that the run directory and its run.lock fit the path limit but its
+  // config.toml does not (once, that left a run directory holding only its lock): refused up
+  // front, before anything is made
+  options_.run_id = "point-maze-cher-s0-000007";
+  fs::path out = fs::absolute(options_.out);
+  const size_t run_dir_size = PATH_MAX - 1 - 10;  // "/run.lock" fits, "/config.toml" does not
+  const size_t room = run_dir_size - options_.run_id.size() - 1;
+  while (out.string().size() + 200 < room) out /= std::string(199, 'd');
+  out /= std::string(room - out.string().size() - 1, 'e');
+  ASSERT_EQ((out / options_.run_id).string().size(), run_dir_size);
+  options_.out = out.string();
+  const TrainResult result = RunTrain();
+  EXPECT_EQ(result.exit_code, 2) << err_;
+  EXPECT_NE(err_.find("would pass the system's path limit"), std::string::npos) << err_;
+  EXPECT_FALSE(fs::exists(out / options_.run_id));
 }
 
 TEST_F(TrainTest, StopsEarlyAtTheEvalTarget) {
