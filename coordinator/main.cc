@@ -3,6 +3,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <filesystem>
 #include <iostream>
 #include <limits>
 #include <set>
@@ -14,6 +15,7 @@
 #include "common/rl/config.h"
 #include "common/util/check.h"
 #include "coordinator/evaluate.h"
+#include "coordinator/ledger.h"
 #include "coordinator/report.h"
 #include "coordinator/run_setup.h"
 #include "coordinator/status.h"
@@ -24,7 +26,7 @@ namespace {
 
 using namespace cher::coordinator;
 
-const char* const kSubcommands = "train, sweep, report, status, evaluate, quickstart";
+const char* const kSubcommands = "train, sweep, report, status, evaluate, ledger, quickstart";
 
 // A CLI11 check that the text is a whole number that fits T in [lo, hi]: out-of-range numbers
 // are errors, never clamped or wrapped (CLI11 alone turns 99999999999999999999 into INT64_MAX).
@@ -239,6 +241,24 @@ struct EvaluateCommand {
   int Run() const { return EvaluateRuns(options, std::cout, std::cerr); }
 };
 
+struct LedgerCommand {
+  std::string file;
+  CLI::App* app = nullptr;
+
+  void Add(CLI::App& parent) {
+    app = parent.add_subcommand(
+        "ledger",
+        "docs/RESULTS.md's claim ledger from the committed results (results/ledger.toml)");
+    app->add_option("FILE", file, "the ledger; its sweeps are folders beside it")
+        ->required()
+        ->check(CLI::ExistingFile);
+  }
+  int Run() const {
+    std::cout << LedgerTable(file, std::filesystem::path(file).parent_path().string());
+    return 0;
+  }
+};
+
 struct StatusCommand {
   std::string dir = "runs";
   CLI::App* app = nullptr;
@@ -291,8 +311,8 @@ struct QuickstartCommand {
 
 int main(int argc, char** argv) {
   // an unknown subcommand lists the known ones (DESIGN.md §4)
-  static const std::set<std::string> known = {"train",  "sweep",    "report",
-                                              "status", "evaluate", "quickstart"};
+  static const std::set<std::string> known = {"train",    "sweep",  "report",    "status",
+                                              "evaluate", "ledger", "quickstart"};
   if (argc >= 2 && argv[1][0] != '-' && known.count(argv[1]) == 0) {
     std::cerr << "cher-coordinator: unknown subcommand '" << argv[1] << "'; known: " << kSubcommands
               << "\n";
@@ -306,12 +326,14 @@ int main(int argc, char** argv) {
   ReportCommand report;
   StatusCommand status;
   EvaluateCommand evaluate;
+  LedgerCommand ledger;
   QuickstartCommand quickstart;
   train.Add(app);
   sweep.Add(app);
   report.Add(app);
   status.Add(app);
   evaluate.Add(app);
+  ledger.Add(app);
   quickstart.Add(app);
   try {
     app.parse(argc, argv);
@@ -324,6 +346,7 @@ int main(int argc, char** argv) {
     if (*report.app) return report.Run();
     if (*status.app) return status.Run();
     if (*evaluate.app) return evaluate.Run();
+    if (*ledger.app) return ledger.Run();
     if (*quickstart.app) return quickstart.Run(terminal);
   } catch (const cher::Error& e) {
     std::cerr << "cher-coordinator: " << e.what() << "\n";

@@ -12,7 +12,7 @@ set(coordinator_test_defs
 
 cher_add_test(coordinator_test
   SOURCES port_lock_test.cc run_setup_test.cc supervisor_test.cc
-          report_test.cc paper_settings_test.cc statistics_test.cc
+          report_test.cc paper_settings_test.cc statistics_test.cc ledger_test.cc
   LIBS cher::coordinator cher::support)
 cher_add_test(coordinator_process_test
   SOURCES train_test.cc sweep_test.cc

@@ -1,0 +1,143 @@
+#include "coordinator/ledger.h"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+#include <vector>
+
+#include <toml++/toml.h>
+
+#include "common/util/check.h"
+#include "coordinator/report.h"
+#include "coordinator/report_tables.h"
+#include "coordinator/run_files.h"
+#include "coordinator/statistics.h"
+
+namespace cher::coordinator {
+namespace fs = std::filesystem;
+namespace {
+
+std::string Num(double v, int digits) {
+  if (!std::isfinite(v)) return "-";
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.*f", digits, v);
+  return buffer;
+}
+
+std::string P(double p) { return !std::isfinite(p) ? "-" : p < 0.001 ? "< 0.001" : Num(p, 3); }
+
+// one side of a claim: a configuration of a committed sweep
+struct Side {
+  std::string sweep, configuration;
+};
+
+struct Claim {
+  std::string quote, where, task, direction, measure, section;
+  Side a, b;
+};
+
+std::string Text(const toml::table& t, const char* key, const std::string& claim,
+                 bool required = true) {
+  const auto value = t[key].value<std::string>();
+  CHER_THROW_UNLESS(value || !required, "ledger claim '", claim, "' has no '", key, "'");
+  return value.value_or("");
+}
+
+std::vector<Claim> ReadClaims(const std::string& file) {
+  toml::table doc;
+  try {
+    doc = toml::parse_file(file);
+  } catch (const toml::parse_error& e) {
+    CHER_THROW_UNLESS(false, file, ": ", e.description());
+  }
+  const toml::array* claims = doc["claim"].as_array();
+  CHER_THROW_UNLESS(claims != nullptr && !claims->empty(), file, " lists no [[claim]]");
+  std::vector<Claim> out;
+  for (const toml::node& node : *claims) {
+    const toml::table* t = node.as_table();
+    CHER_THROW_UNLESS(t != nullptr, file, ": a [[claim]] is not a table");
+    Claim c;
+    c.quote = Text(*t, "quote", "?");
+    c.where = Text(*t, "where", c.quote);
+    c.task = Text(*t, "task", c.quote);
+    c.section = Text(*t, "section", c.quote);
+    c.direction = Text(*t, "direction", c.quote, false);
+    c.measure = Text(*t, "measure", c.quote, false);
+    c.a = {Text(*t, "a_sweep", c.quote, false), Text(*t, "a", c.quote, false)};
+    c.b = {Text(*t, "b_sweep", c.quote, false), Text(*t, "b", c.quote, false)};
+    if (c.b.sweep.empty()) c.b.sweep = c.a.sweep;
+    CHER_THROW_UNLESS(c.a.sweep.empty() || c.direction == "greater" || c.direction == "at least",
+                      "ledger claim '", c.quote,
+                      "': direction must be \"greater\" or \"at least\"");
+    out.push_back(std::move(c));
+  }
+  return out;
+}
+
+// the side's values of `measure`: the final evaluation's ("final X", the common episodes)
+// where its runs have one, else their own ("eval X"); return_mean100 as it is
+MeasureOverSeeds Values(const Side& side, const std::string& measure, const std::string& root,
+                        const std::string& claim, std::vector<RunSnapshot>* keep) {
+  const fs::path dir = fs::path(root) / side.sweep;
+  CHER_THROW_UNLESS(fs::is_directory(dir), "ledger claim '", claim, "': no sweep ", dir.string());
+  keep->clear();
+  for (const std::string& run : FindRunDirs(dir.string())) {
+    RunSnapshot snapshot = ReadRunSnapshot(run);
+    if (ConfigurationLabel(snapshot) == side.configuration) keep->push_back(std::move(snapshot));
+  }
+  CHER_THROW_UNLESS(!keep->empty(), "ledger claim '", claim, "': ", dir.string(),
+                    " holds no run of '", side.configuration, "'");
+  ConfigurationRuns config{side.configuration, {}};
+  for (const RunSnapshot& r : *keep) config.runs.push_back(&r);
+  for (MeasureOverSeeds& m : MeasuresOf(config)) {
+    if (m.measure == measure || m.measure == "final " + measure || m.measure == "eval " + measure) {
+      return m;
+    }
+  }
+  CHER_THROW_UNLESS(false, "ledger claim '", claim, "': '", side.configuration, "' in ",
+                    dir.string(), " has no measure '", measure, "'");
+  return {};
+}
+
+}  // namespace
+
+std::string Verdict(const std::string& direction, double difference, double permutation_p) {
+  const bool separated = permutation_p <= 0.05;
+  if (direction == "at least") {
+    return difference < 0 && separated ? "contradicted" : "not contradicted";
+  }
+  if (difference > 0) return separated ? "supported" : "seen, not separated";
+  return separated ? "contradicted" : "not seen";
+}
+
+std::string LedgerTable(const std::string& ledger_file, const std::string& root) {
+  std::ostringstream md;
+  md << "| claim | paper | task | measure (episodes) | n | difference | Welch p | permutation p | "
+        "P(first > second) | verdict | figures |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const Claim& c : ReadClaims(ledger_file)) {
+    md << "| " << c.quote << " | " << c.where << " | " << c.task << " | ";
+    if (c.a.sweep.empty()) {
+      md << "- | - | - | - | - | - | not yet run | " << c.section << " |\n";
+      continue;
+    }
+    std::vector<RunSnapshot> a_runs, b_runs;
+    const MeasureOverSeeds a = Values(c.a, c.measure, root, c.quote, &a_runs);
+    const MeasureOverSeeds b = Values(c.b, c.measure, root, c.quote, &b_runs);
+    const PairComparison p = ComparePair(a.values, b.values);
+    const std::string left_out =
+        a.diverged + b.diverged > 0
+            ? ", " + std::to_string(a.diverged + b.diverged) + " diverged left out"
+            : "";
+    md << a.measure << " (" << a.episodes << ") | " << c.a.configuration << " " << p.n_a << " / "
+       << c.b.configuration << " " << p.n_b << left_out << " | " << Num(p.mean_difference, 3)
+       << " | " << (p.has_welch ? P(p.welch_p) : "-") << " | " << P(p.permutation_p) << " | "
+       << Num(p.probability_of_improvement, 2) << " [" << Num(p.probability_of_improvement_low, 2)
+       << ", " << Num(p.probability_of_improvement_high, 2) << "] | "
+       << Verdict(c.direction, p.mean_difference, p.permutation_p) << " | " << c.section << " |\n";
+  }
+  return md.str();
+}
+
+}  // namespace cher::coordinator
