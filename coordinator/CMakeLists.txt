@@ -3,7 +3,7 @@
 cher_add_library(coordinator
   SOURCES port_lock.cc run_files.cc run_setup.cc report.cc train.cc
           sweep.cc sweep_run.cc status.cc statistics.cc trajectory_figures.cc evaluate.cc
-          run_seal.cc report_tables.cc ledger.cc
+          run_seal.cc report_tables.cc ledger.cc divergence.cc
   PUBLIC_DEPS cher::config
   PRIVATE_DEPS cher::envs cher::util tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
 

@@ -330,8 +330,8 @@ void LearnerProcess::PublishConfig() {
 
 void LearnerProcess::WriteProgress() {
   const rl::LearnerMetrics& m = core_.metrics();
-  const ProgressFigures figures =
-      recorder_.WriteProgress(m, broadcaster_.version(), core_.replay().size_transitions());
+  const ProgressFigures figures = recorder_.WriteProgress(
+      m, broadcaster_.version(), core_.replay().size_transitions(), core_.q_manager());
   journal_.Flush();
 
   Metrics metrics;

@@ -9,26 +9,14 @@
 namespace cher::learner {
 
 const std::vector<std::string>& ProgressColumns() {
-  static const std::vector<std::string> columns = {"steps",
-                                                   "episodes",
-                                                   "steps_per_s",
-                                                   "updates_worker",
-                                                   "updates_manager",
-                                                   "return_mean100",
-                                                   "eval_success",
-                                                   "lambda",
-                                                   "lambda_loss",
-                                                   "q_worker",
-                                                   "critic_loss_worker",
-                                                   "critic_loss_manager",
-                                                   "actor_loss_worker",
-                                                   "actor_loss_manager",
-                                                   "rss_mb",
-                                                   "wall_s",
-                                                   "weights_version",
-                                                   "replay_size",
-                                                   "updates_per_s",
-                                                   "eval_return"};
+  static const std::vector<std::string> columns = {
+      "steps", "episodes", "steps_per_s", "updates_worker", "updates_manager", "return_mean100",
+      "eval_success", "lambda", "lambda_loss", "q_worker", "critic_loss_worker",
+      "critic_loss_manager", "actor_loss_worker", "actor_loss_manager", "rss_mb", "wall_s",
+      "weights_version", "replay_size", "updates_per_s", "eval_return",
+      // the critics' own values, which the report
+      // bounds by what the rewards allow
+      "q_worker_critic", "q_manager"};
   return columns;
 }
 
@@ -159,7 +147,7 @@ void Recorder::StartClock(int64_t steps, int64_t updates_worker) {
 }
 
 ProgressFigures Recorder::WriteProgress(const rl::LearnerMetrics& m, int64_t weights_version,
-                                        int64_t replay_size) {
+                                        int64_t replay_size, double q_manager) {
   const auto now = Clock::now();
   ProgressFigures figures;
   const double interval_s = std::chrono::duration<double>(now - time_at_last_row_).count();
@@ -195,7 +183,9 @@ ProgressFigures Recorder::WriteProgress(const rl::LearnerMetrics& m, int64_t wei
        Cell(weights_version),
        Cell(replay_size),
        Cell(figures.updates_per_s),
-       Cell(last_eval_return_)});
+       Cell(last_eval_return_),
+       Cell(m.q_worker_critic),
+       Cell(q_manager)});
   progress_.Flush();
   episodes_.Flush();
   return figures;

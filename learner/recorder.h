@@ -72,9 +72,9 @@ class Recorder {
   void StartClock(int64_t steps, int64_t updates_worker);
 
   /// Writes one progress.csv row and flushes the tables; the rates are since the row before
-  /// (or the clock's start).
+  /// (or the clock's start). `q_manager` is LearnerCore::q_manager.
   ProgressFigures WriteProgress(const rl::LearnerMetrics& metrics, int64_t weights_version,
-                                int64_t replay_size);
+                                int64_t replay_size, double q_manager = 0.0);
 
   /// Rewrites transport.csv (atomically): the rows earlier learner incarnations of the run wrote
   /// (read when the recorder was made), then the actor table's `rows` of this one, each ending

@@ -316,6 +316,7 @@ void ReadTask(Section task, const std::string& source, RunConfig* c) {
   task.Get("reward_scale", &c->task.reward_scale);
   task.Get("default_lambda", &c->task.default_lambda);
   task.Get("default_coop_ratio", &c->task.default_coop_ratio);
+  task.Get("reward_bound", &c->task.reward_bound);
   task.Get("has_success", &c->task.has_success);
   task.Get("eval_extras", &c->task.eval_extras);
   task.Get("info_names", &c->task.info_names);
@@ -491,6 +492,7 @@ void CheckTask(const Checker& check, const envs::EnvSpec& t) {
   check.Positive("task.reward_scale", t.reward_scale, 1e6);
   check.Within("task.default_lambda", t.default_lambda, 0, rl::kMaxLambda);
   check.Within("task.default_coop_ratio", t.default_coop_ratio, 0, 1);
+  check.Within("task.reward_bound", t.reward_bound, 0, 1e9);
   check.Names("task.eval_extras", t.eval_extras);
   check.Names("task.info_names", t.info_names);
   check.Size("task.eval_targets", t.eval_targets.size(), 0, kMaxListValues);

@@ -157,6 +157,7 @@ std::string ToToml(const RunConfig& c) {
         << "reward_scale = " << Number(t.reward_scale) << "\n"
         << "default_lambda = " << Number(t.default_lambda) << "\n"
         << "default_coop_ratio = " << Number(t.default_coop_ratio) << "\n"
+        << "reward_bound = " << Number(t.reward_bound) << "\n"
         << "has_success = " << (t.has_success ? "true" : "false") << "\n"
         << "eval_extras = " << List(t.eval_extras) << "\n"
         << "info_names = " << List(t.info_names) << "\n"

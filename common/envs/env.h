@@ -32,6 +32,9 @@ struct EnvSpec {
   int horizon = 0;               ///< steps before an episode is truncated
   double reward_scale = 1.0;     ///< applied once, by the learner, to the manager's reward
   double default_lambda = 0.01;  ///< the paper's fixed-λ default for this task
+  /// The largest |environment reward| one step can give (unscaled), so that a critic whose
+  /// values leave what the rewards allow is seen to have diverged; 0 where it is not known.
+  double reward_bound = 0.0;
   /// The paper's cooperation ratio ρ for dynamic λ (δ = (1 − ρ)·J): "δ at 25 % of the HRL worker
   /// return" on Ant Gather is ρ = 0.75, "75 %" everywhere else ρ = 0.25 (paper appendix).
   double default_coop_ratio = 0.25;

@@ -250,6 +250,7 @@ void LearnerCore::UpdateManagerCritic() {
       ManagerInput(task_, t.next_state, t.next_image, &manager_next_in_), t.not_done, rng_);
   ++metrics_.updates_manager;
   metrics_.critic_loss_manager = stats.loss;
+  q_manager_ = stats.q_mean;
   // the worker's value under the manager's current goals: q_worker, and the λ loss's input
   const nn::Matrix goal0 =
       manager_->actor().Forward(ManagerInput(task_, b.state, b.image, &manager_in_));

@@ -113,6 +113,9 @@ class LearnerCore {
   WeightsVersion PolicyWeights() const;
 
   const LearnerMetrics& metrics() const { return metrics_; }
+  /// The mean manager critic-1 value on the last manager critic batch (0 before one, and for
+  /// flat TD3). Apart from LearnerMetrics, whose layout checkpoints keep: a diagnostic only.
+  double q_manager() const { return q_manager_; }
   const HierarchicalReplay& replay() const { return replay_; }
   const RlConfig& config() const { return config_; }
   const TaskSpec& task() const { return task_; }
@@ -145,6 +148,7 @@ class LearnerCore {
   ManagerBatch manager_batch_, manager_critic_batch_, hac_batch_;
   std::optional<HiroRelabeler> hiro_;
   bool worker_frozen_ = false;
+  double q_manager_ = 0.0;
   nn::Matrix goal_i_, worker_in_, critic_in_, grad_out_, grad_goal_;
   nn::Matrix manager_in_, manager_next_in_;  // ManagerInput's workspaces
 };

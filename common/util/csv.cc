@@ -19,6 +19,25 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// A file written before its table had its last columns (a run resumed by a newer build) gets
+// them: the new header and every whole row padded with empty cells, rewritten atomically. Any
+// other header is another table, refused.
+void ExtendHeader(const std::string& path, const std::string& first,
+                  const std::vector<std::string>& columns) {
+  const std::vector<std::string> old = SplitCsvLine(first);
+  const bool prefix =
+      old.size() < columns.size() && std::equal(old.begin(), old.end(), columns.begin());
+  CHER_THROW_UNLESS(prefix, path, " has header '", first, "', expected '", CsvLine(columns), "'");
+  std::ifstream in(path);
+  std::string line, text = CsvLine(columns) + "\n";
+  std::getline(in, line);
+  while (std::getline(in, line)) {
+    if (SplitCsvLine(line).size() != old.size()) continue;  // a torn line: no row of the table
+    text += line + std::string(columns.size() - old.size(), ',') + "\n";
+  }
+  WriteFileAtomically(path, text);
+}
+
 }  // namespace
 
 std::string CsvLine(const std::vector<std::string>& cells) {
@@ -142,8 +161,7 @@ CsvAppender::CsvAppender(const std::string& path, std::vector<std::string> colum
     std::string first;
     if (in.good() && std::getline(in, first)) {
       exists = true;
-      CHER_THROW_UNLESS(first == header, path, " has header '", first, "', expected '", header,
-                        "'");
+      if (first != header) ExtendHeader(path, first, columns_);
     }
   }
   file_ = std::fopen(path.c_str(), "a");

@@ -88,6 +88,7 @@ EnvSpec AntSpec(AntTask task, bool contact_forces) {
       spec.info_names = {"success", "distance"};
       spec.eval_extras = {"distance"};
       spec.eval_targets = {{16, 0}, {16, 16}, {0, 16}};
+      spec.reward_bound = MazeLayout::UMaze(kMazeBlockSize).Diagonal();
       break;
     case AntTask::kFourRooms:
       spec.reward_scale = 0.1;
@@ -95,6 +96,7 @@ EnvSpec AntSpec(AntTask task, bool contact_forces) {
       spec.info_names = {"success", "distance"};
       spec.eval_extras = {"distance"};
       spec.eval_targets = {{0, 20}, {20, 0}, {20, 20}};
+      spec.reward_bound = MazeLayout::FourRooms(2.0).Diagonal();
       break;
     case AntTask::kGather:
       spec.reward_scale = 10.0;
@@ -103,6 +105,8 @@ EnvSpec AntSpec(AntTask task, bool contact_forces) {
       spec.has_success = false;  // scored by its return
       spec.info_names = {"success", "apples", "bombs", "fell"};
       spec.eval_extras = {"apples", "bombs", "fell"};
+      // every object caught in one step, at most
+      spec.reward_bound = 2.0 * AntEnv::kGatherObjectsPerKind;
       break;
   }
   return spec;

@@ -94,6 +94,11 @@ std::vector<WallBox> MazeLayout::WallBoxes() const {
   return boxes;
 }
 
+double MazeLayout::Diagonal() const {
+  return block_size_ *
+         std::hypot(static_cast<double>(rows_.size()), static_cast<double>(rows_[0].size()));
+}
+
 bool MazeLayout::DiscIsFree(double x, double y, double radius) const {
   for (const WallBox& box : WallBoxes()) {
     const double dx = std::max(std::abs(x - box.x) - box.half_x, 0.0);

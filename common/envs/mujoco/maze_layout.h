@@ -53,6 +53,10 @@ class MazeLayout {
   /// columns.
   std::vector<WallBox> WallBoxes() const;
 
+  /// The grid's diagonal, world units: no two points of the maze are farther apart, so no
+  /// distance-to-target reward on it is larger.
+  double Diagonal() const;
+
   /// Whether a disc of `radius` centred at (x, y) overlaps no wall block.
   bool DiscIsFree(double x, double y, double radius) const;
 

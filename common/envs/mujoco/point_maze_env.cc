@@ -30,6 +30,7 @@ EnvSpec PointSpec() {
   spec.horizon = 50;
   spec.reward_scale = 1.0;
   spec.default_lambda = 0.005;
+  spec.reward_bound = MazeLayout::UMaze(PointMazeEnv::kBlockSize).Diagonal();
   spec.info_names = {"success", "distance"};
   spec.eval_extras = {"distance"};
   spec.eval_targets = {{4, 0}, {4, 4}, {0, 4}};

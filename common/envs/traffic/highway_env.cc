@@ -90,6 +90,13 @@ HighwayEnv::HighwayEnv(const EnvOptions& options)
   spec_.horizon = config_.horizon;
   spec_.reward_scale = options.reward_scale.value_or(1.0);
   spec_.default_lambda = 0.01;
+  // 0.1·mean(v)² at the road's top speed, or every slot's penalties: Σa² and stopping
+  {
+    const double top = config_.layout.highway_speed_mps;
+    spec_.reward_bound =
+        std::max(kSpeedRewardScale * top * top,
+                 slots * (config_.max_accel_mps2 * config_.max_accel_mps2 + kStoppingPenalty));
+  }
   spec_.info_names = kInfoNames;
   // scored by return and speeds; "success" only marks an episode without a simulator fault
   spec_.has_success = false;

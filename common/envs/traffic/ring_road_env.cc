@@ -91,6 +91,8 @@ RingRoadEnv::RingRoadEnv(const EnvOptions& options)
   spec_.horizon = config_.horizon;
   spec_.reward_scale = options.reward_scale.value_or(1.0);
   spec_.default_lambda = 0.01;
+  // 0.1·mean(v)², no vehicle faster than the road's limit
+  spec_.reward_bound = 0.1 * kRoadSpeedLimitMps * kRoadSpeedLimitMps;
   spec_.info_names = kInfoNames;
   // scored by return and speeds; "success" only marks an episode without a simulator fault
   spec_.has_success = false;

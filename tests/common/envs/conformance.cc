@@ -140,6 +140,11 @@ void RunConformance(const EnvFactory& make, const ConformanceBudget& budget) {
         << "non-finite observation at episode step " << episode_length;
     ASSERT_TRUE(AllFinite(obs.context));
     ASSERT_TRUE(std::isfinite(out.reward));
+    // the bound the report holds critics to (0: not known) holds for every step
+    if (spec.reward_bound > 0) {
+      EXPECT_LE(std::abs(out.reward), spec.reward_bound)
+          << spec.name << " at episode step " << episode_length;
+    }
     for (double v : env->info()) ASSERT_TRUE(std::isfinite(v));
     ASSERT_LE(episode_length, spec.horizon);
     if (episode_length == spec.horizon) {

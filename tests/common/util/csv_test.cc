@@ -10,6 +10,8 @@
 
 #include <gtest/gtest.h>
 
+#include "common/util/check.h"
+
 namespace cher {
 namespace {
 
@@ -46,6 +48,32 @@ std::string Text(const std::string& path) {
   std::stringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+TEST(CsvAppenderTest, AFileOfAnEarlierBuildGetsTheNewLastColumnsAndAnotherTableIsRefused) {
+  const std::string path = ::testing::TempDir() + "/extend-" + std::to_string(::getpid()) + ".csv";
+  // two whole rows and a torn third of a table that had two columns less
+  std::ofstream(path) << "steps,q\n100,1\n200,2\n30";
+  {
+    CsvAppender dut(path, {"steps", "q", "a", "b"});
+    dut.Row({"300", "3", "4", "5"});
+  }
+  const CsvTable table = CsvTable::Read(path);
+  EXPECT_EQ(table.header(), (std::vector<std::string>{"steps", "q", "a", "b"}));
+  ASSERT_EQ(table.rows().size(), 3u);
+  EXPECT_EQ(table.rows()[1], (std::vector<std::string>{"200", "2", "", ""}));
+  EXPECT_EQ(table.rows()[2], (std::vector<std::string>{"300", "3", "4", "5"}));
+  // a header that is not the start of this table's is another table's
+  EXPECT_THROW(CsvAppender(path, {"steps", "r"}), Error);
+  EXPECT_THROW(CsvAppender(path, {"q", "steps", "a", "b", "c"}), Error);
+  std::filesystem::remove(path);
+}
+
+TEST(CsvTest, CsvLineQuotesWhatSplitCsvLineGivesBack) {
+  const std::vector<std::string> cells = {"plain", "a,b", "say \"hi\"", "two\nlines", ""};
+  EXPECT_EQ(CsvLine(cells), "plain,\"a,b\",\"say \"\"hi\"\"\",\"two\nlines\",");
+  EXPECT_EQ(SplitCsvLine(CsvLine({"plain", "a,b", "say \"hi\""})),
+            (std::vector<std::string>{"plain", "a,b", "say \"hi\""}));
 }
 
 TEST(CsvAppenderTest, SupersededRowsAreKeptOnceEvenWhenAKillRepeatsTheMove) {
