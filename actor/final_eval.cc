@@ -29,7 +29,14 @@ void WriteFinalEval(const FinalEvalOptions& options) {
                     " does not exist: a run keeps its policy once it finishes");
   const RunPolicy run = LoadRunPolicy(path, "");
   const config::RunConfig& config = run.config;
-  auto env = envs::MakeEnvironment(config.run.env, config.env);
+  envs::EnvOptions env_options = config.env;
+  if (options.as_human) {
+    CHER_THROW_UNLESS(config.run.env == "ring" || config.run.env == "highway",
+                      "--as-human is the traffic tasks' all-human reference; ", config.run.env,
+                      " has no human drivers");
+    env_options.params["controlled_as_human"] = 1;
+  }
+  auto env = envs::MakeEnvironment(config.run.env, env_options);
   const envs::EnvSpec& spec = env->spec();
   rl::ActingPolicy policy(config.algo, config::TaskOf(config), config.exploration);
   policy.SetWeights(run.policy.weights);
@@ -81,9 +88,11 @@ void WriteFinalEval(const FinalEvalOptions& options) {
   env->SetEvalTarget(-1);
   WriteFileAtomically(options.out, text);
   const int total = targets * options.episodes;
-  std::printf("%s: %d episodes of %s (%d per target) at step %lld: success %.3f, return %.3f\n",
+  std::printf("%s: %d episodes of %s (%d per target) %s: success %.3f, return %.3f\n",
               options.out.c_str(), total, kCommonEpisodesName, options.episodes,
-              static_cast<long long>(run.policy.steps), success_sum / total, return_sum / total);
+              options.as_human ? "driven all human"
+                               : ("at step " + std::to_string(run.policy.steps)).c_str(),
+              success_sum / total, return_sum / total);
 }
 
 }  // namespace cher::actor

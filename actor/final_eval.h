@@ -21,6 +21,9 @@ struct FinalEvalOptions {
   std::string policy;  ///< a policy file (policy.ckpt)
   int episodes = 0;    ///< per evaluation target
   std::string out;     ///< the CSV to write (whole, then renamed into place)
+  /// On a traffic task: the controlled vehicles drive as the humans do (IDM and noise), the
+  /// policy's actions ignored: the all-human reference on the same episodes.
+  bool as_human = false;
 };
 
 /// Plays and writes the episodes: columns episode_set, policy_steps, target, target_x, target_y

@@ -73,6 +73,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 100000));
   app.add_option("--final-out", final_eval.out, "with --final-eval: the CSV to write")
       ->needs(final_opt);
+  app.add_flag("--as-human", final_eval.as_human,
+               "with --final-eval on a traffic task: the controlled vehicles drive as humans (the "
+               "all-human reference on the same episodes)")
+      ->needs(final_opt);
   final_opt->excludes(video_opt)->excludes(trace_opt);
   app.add_option("--checkpoint", checkpoint,
                  "with --trace or --video: this checkpoint file instead of the newest good one");
