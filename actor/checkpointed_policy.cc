@@ -20,25 +20,12 @@ CheckpointedPolicy LoadPolicy(const config::RunConfig& config, const std::string
       checkpoint.empty() ? std::vector<std::string>{paths.latest, paths.previous}
                          : std::vector<std::string>{checkpoint};
   std::string refusals;
-  for (const std::string& path : candidates) {
-    if (!fs::exists(path)) {
-      refusals += "\n  " + path + ": no such file";
-      continue;
-    }
-    std::optional<rl::CheckpointFile> file;
-    try {
-      file = rl::CheckpointFile::Read(path);
-    } catch (const Error& e) {
-      refusals += std::string("\n  ") + e.what();
-      continue;
-    }
-    rl::LearnerCore core(config.algo, config::TaskOf(config));
-    ViewStream in(file->core());
-    core.Load(in);
-    return {core.PolicyWeights(), core.metrics().steps, path};
-  }
-  CHER_THROW_UNLESS(false, "no usable checkpoint for ", run_dir, ":", refusals);
-  return {};
+  const auto good = rl::FirstGoodCheckpoint(candidates, &refusals);
+  CHER_THROW_UNLESS(good.has_value(), "no usable checkpoint for ", run_dir, ":", refusals);
+  rl::LearnerCore core(config.algo, config::TaskOf(config));
+  ViewStream in(good->second.core());
+  core.Load(in);
+  return {core.PolicyWeights(), core.metrics().steps, good->first};
 }
 
 namespace {

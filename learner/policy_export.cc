@@ -26,33 +26,24 @@ int64_t WritePolicyFromCheckpoint(const std::string& run_dir) {
   const config::RunConfig config = config::LoadRunConfig((dir / "config.toml").string());
   const rl::CheckpointPaths paths(run_dir);
   std::string refusals;
-  for (const std::string& path : {paths.latest, paths.previous}) {
-    if (!fs::exists(path)) continue;
-    std::optional<rl::CheckpointFile> file;
-    try {
-      file = rl::CheckpointFile::Read(path);
-    } catch (const Error& e) {
-      refusals += std::string("\n  ") + e.what();
-      continue;
-    }
-    if (const auto identity = file->section("run-identity")) {
-      const CheckpointIdentity theirs = CheckpointIdentity::FromText(*identity, path);
-      CHER_THROW_UNLESS(theirs.run_id == config.run.run_id &&
-                            theirs.identity_hash == config::IdentityHash(config),
-                        path, " is a checkpoint of run ", theirs.run_id,
-                        " under other settings than ", run_dir, "'s config.toml");
-    }
-    rl::LearnerCore core(config.algo, config::TaskOf(config));
-    ViewStream in(file->core());
-    core.Load(in);
-    WriteFileAtomically(out.string(), rl::EncodePolicyFile(rl::MakePolicyFile(
-                                          core, config.run.run_id, config.run.env,
-                                          config::IdentityHash(config), config::ToToml(config))));
-    return core.metrics().steps;
+  const auto good = rl::FirstGoodCheckpoint({paths.latest, paths.previous}, &refusals);
+  CHER_THROW_UNLESS(good.has_value(), "no usable checkpoint in ", run_dir,
+                    "/checkpoints:", refusals);
+  const auto& [path, file] = *good;
+  if (const auto identity = file.section("run-identity")) {
+    const CheckpointIdentity theirs = CheckpointIdentity::FromText(*identity, path);
+    CHER_THROW_UNLESS(
+        theirs.run_id == config.run.run_id && theirs.identity_hash == config::IdentityHash(config),
+        path, " is a checkpoint of run ", theirs.run_id, " under other settings than ", run_dir,
+        "'s config.toml");
   }
-  CHER_THROW_UNLESS(false, "no usable checkpoint in ", run_dir, "/checkpoints",
-                    refusals.empty() ? " (none written)" : refusals);
-  return 0;
+  rl::LearnerCore core(config.algo, config::TaskOf(config));
+  ViewStream in(file.core());
+  core.Load(in);
+  WriteFileAtomically(out.string(), rl::EncodePolicyFile(rl::MakePolicyFile(
+                                        core, config.run.run_id, config.run.env,
+                                        config::IdentityHash(config), config::ToToml(config))));
+  return core.metrics().steps;
 }
 
 }  // namespace cher::learner

@@ -2,6 +2,7 @@
 
 #include <cstdint>
 #include <cstring>
+#include <filesystem>
 
 #include "common/util/check.h"
 
@@ -65,6 +66,22 @@ std::optional<std::string_view> CheckpointFile::section(const std::string& name)
   const auto it = others_.find(name);
   if (it == others_.end()) return std::nullopt;
   return std::string_view(bytes_).substr(it->second.first, it->second.second);
+}
+
+std::optional<std::pair<std::string, CheckpointFile>> FirstGoodCheckpoint(
+    const std::vector<std::string>& paths, std::string* refusals) {
+  for (const std::string& path : paths) {
+    if (!std::filesystem::exists(path)) {
+      *refusals += "\n  " + path + ": no such file";
+      continue;
+    }
+    try {
+      return std::make_pair(path, CheckpointFile::Read(path));
+    } catch (const Error& e) {
+      *refusals += std::string("\n  ") + e.what();
+    }
+  }
+  return std::nullopt;
 }
 
 std::string EncodeCheckpoint(std::string_view core, std::string_view process,

@@ -9,6 +9,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "common/util/checked_file.h"
@@ -48,6 +49,11 @@ class CheckpointFile {
   std::map<std::string, std::pair<size_t, size_t>, std::less<>> others_;  // name: (at, size)
   bool checked_ = false;
 };
+
+/// The first of `paths` that exists and passes its checksums, as (path, file); nullopt when
+/// none does, with each one refused and why appended to `refusals` (one "\n  path: why" each).
+std::optional<std::pair<std::string, CheckpointFile>> FirstGoodCheckpoint(
+    const std::vector<std::string>& paths, std::string* refusals);
 
 /// A checkpoint file's bytes for the core and process sections and any `others`.
 std::string EncodeCheckpoint(std::string_view core, std::string_view process,

@@ -7,7 +7,6 @@
 
 #include <chrono>
 #include <filesystem>
-#include <regex>
 #include <set>
 
 #include <nlohmann/json.hpp>
@@ -16,6 +15,7 @@
 #include "common/util/csv.h"
 #include "tests/coordinator/real_runtime.h"
 #include "tests/coordinator/test_support.h"
+#include "tests/integration/eval_log.h"
 
 namespace cher::coordinator {
 namespace {
@@ -158,17 +158,6 @@ TEST(EvidenceTest, KeptPoliciesPlayTheCommonEpisodesAndStandAlone) {
   }
 }
 
-// "evaluated version V (step S): success X, episodes A..B" lines: (S, A)
-std::vector<std::pair<int64_t, int64_t>> EvaluatedBlocks(const std::string& log) {
-  std::vector<std::pair<int64_t, int64_t>> out;
-  const std::regex pattern(R"(\(step ([0-9]+)\): success [0-9.]+, episodes ([0-9]+)\.\.)");
-  for (auto it = std::sregex_iterator(log.begin(), log.end(), pattern);
-       it != std::sregex_iterator(); ++it) {
-    out.emplace_back(std::stoll((*it)[1]), std::stoll((*it)[2]));
-  }
-  return out;
-}
-
 double Steps(const fs::path& run) {
   return CsvTable::Read((run / "progress.csv").string()).Last("steps").value_or(0);
 }
@@ -228,7 +217,8 @@ TEST(EvidenceTest, AThreeSegmentRunIsEvaluatedOnItsGridAndCountedOverEverySegmen
             (std::vector<double>{1500, 3000, 4500, 6000, 7500, 9000}));
   // every evaluation played its step's block of episodes (3 targets × 2 a block), whichever eval
   // actor played it
-  const auto blocks = EvaluatedBlocks(ReadFile(run / "logs" / "eval.log"));
+  const auto blocks =
+      cher::testing::EvaluatedStepsAndFirstDraws(ReadFile(run / "logs" / "eval.log"));
   ASSERT_GE(blocks.size(), 6u);
   std::set<int64_t> first_draws;
   for (const auto& [step, first] : blocks) {

@@ -17,6 +17,7 @@
 #include "common/transport/lcm_transport.h"
 #include "common/util/rng.h"
 #include "common/util/thread_pool.h"
+#include "tests/integration/eval_log.h"
 #include "tests/integration/test_run.h"
 
 namespace cher::testing {
@@ -199,17 +200,6 @@ TEST(RuntimeTest, KilledLearnerResumesFromCheckpoint) {
   for (const auto& row : ActorRows(run)) EXPECT_GT(Int(row, "chunks"), 0);
 }
 
-// "evaluated version V (step S): success X, episodes A..B of the evaluation stream" lines
-std::vector<std::pair<int64_t, int64_t>> EvaluatedStepsAndFirstDraws(const std::string& log) {
-  std::vector<std::pair<int64_t, int64_t>> out;
-  const std::regex pattern(R"(\(step ([0-9]+)\): success [0-9.]+, episodes ([0-9]+)\.\.)");
-  for (auto it = std::sregex_iterator(log.begin(), log.end(), pattern);
-       it != std::sregex_iterator(); ++it) {
-    out.emplace_back(std::stoll((*it)[1]), std::stoll((*it)[2]));
-  }
-  return out;
-}
-
 TEST(RuntimeTest, AFreshEvalActorOfAResumedRunEvaluatesOnTheEpisodesOfItsStep) {
   // the whole run stopped (as at a session's end) and started again with --resume: the new eval
   // actor's evaluation at step S takes block S / every − 1 of the evaluation stream, the block an
@@ -219,24 +209,25 @@ TEST(RuntimeTest, AFreshEvalActorOfAResumedRunEvaluatesOnTheEpisodesOfItsStep) {
   ASSERT_TRUE(run.WaitFor(
       [&] {
         return LastCheckpointStep(run.Log("learner")) >= 3000 &&
-               EvaluatedStepsAndFirstDraws(run.Log("eval")).size() >= 2;
+               testing::EvaluatedStepsAndFirstDraws(run.Log("eval")).size() >= 2;
       },
       90))
       << run.Log("learner") << run.Log("eval");
   for (const char* name : {"learner", "actor0", "actor1", "eval"}) run.Signal(name, SIGKILL);
   for (const char* name : {"learner", "actor0", "actor1", "eval"}) run.Wait(name, 5);
-  const size_t before = EvaluatedStepsAndFirstDraws(run.Log("eval")).size();
+  const size_t before = testing::EvaluatedStepsAndFirstDraws(run.Log("eval")).size();
   run.Start("learner", {"--resume"});
   run.Start("actor0");
   run.Start("actor1");
   run.Start("eval");
   ASSERT_TRUE(run.WaitFor(
-      [&] { return EvaluatedStepsAndFirstDraws(run.Log("eval")).size() >= before + 2; }, 90))
+      [&] { return testing::EvaluatedStepsAndFirstDraws(run.Log("eval")).size() >= before + 2; },
+      90))
       << run.Log("eval");
   run.Signal("learner", SIGTERM);
   ExpectAllExitCleanly(run, 30);
   const int per_evaluation = 3 * run.config().eval.episodes;  // point-maze's three targets
-  const auto evaluated = EvaluatedStepsAndFirstDraws(run.Log("eval"));
+  const auto evaluated = testing::EvaluatedStepsAndFirstDraws(run.Log("eval"));
   const int64_t every = run.config().eval.every_steps;
   for (size_t i = 0; i < evaluated.size(); ++i) {
     const auto [step, first_draw] = evaluated[i];
