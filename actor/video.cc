@@ -1,11 +1,10 @@
 #include "actor/video.h"
 
-#include <sys/wait.h>
-
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <memory>
 #include <sstream>
 #include <vector>
 
@@ -18,6 +17,7 @@
 #include "common/rl/rollout.h"
 #include "common/util/check.h"
 #include "common/util/rng.h"
+#include "common/util/run_program.h"
 
 namespace cher::actor {
 namespace {
@@ -40,32 +40,37 @@ int TargetIndex(const envs::EnvSpec& spec, const std::string& target) {
   return -1;
 }
 
-// ffmpeg reading raw RGB frames on its standard input; the extension of `out` picks the format
+// ffmpeg reading raw RGB frames on its standard input; the extension of `out` picks the format.
+// ffmpeg is started with an argument vector (run_program.h): the file's name reaches it whole,
+// as the file protocol's ("file:NAME": a name with a colon is no protocol, one with a leading
+// dash no option), and nothing else runs.
 class Encoder {
  public:
-  Encoder(const std::string& out, int width, int height, double fps) {
-    CHER_THROW_UNLESS(std::system("command -v ffmpeg >/dev/null 2>&1") == 0,
+  Encoder(const std::string& out, int width, int height, double fps) : out_(out) {
+    CHER_THROW_UNLESS(FindProgram("ffmpeg").has_value(),
                       "ffmpeg is not installed; it encodes the video (apt-get install ffmpeg)");
     const std::string ext = fs::path(out).extension().string();
-    std::string format;
+    std::vector<std::string> format;
     if (ext == ".mp4") {
-      format = "-c:v libx264 -pix_fmt yuv420p -crf 23";
+      format = {"-c:v", "libx264", "-pix_fmt", "yuv420p", "-crf", "23"};
     } else if (ext == ".gif") {
-      format = "-vf \"split[a][b];[a]palettegen[p];[b][p]paletteuse\"";
+      format = {"-vf", "split[a][b];[a]palettegen[p];[b][p]paletteuse"};
     } else if (ext == ".png") {
-      format = "-update 1 -frames:v 1";  // overwritten by every frame: the last one stays
+      format = {"-update", "1", "-frames:v", "1"};  // overwritten by every frame: the last stays
     } else {
       CHER_THROW_UNLESS(false, "--out ", out, ": the extension must be .mp4, .gif or .png");
     }
-    std::ostringstream command;
-    command << "ffmpeg -loglevel error -y -f rawvideo -pix_fmt rgb24 -s " << width << "x" << height
-            << " -r " << fps << " -i - " << format << " '" << out << "'";
+    std::ostringstream size, rate;
+    size << width << "x" << height;
+    rate << fps;
+    ProgramSpec spec;
+    spec.argv = {"ffmpeg",   "-nostdin", "-loglevel", "error", "-y",
+                 "-f",       "rawvideo", "-pix_fmt",  "rgb24", "-s",
+                 size.str(), "-r",       rate.str(),  "-i",    "pipe:0"};
+    spec.argv.insert(spec.argv.end(), format.begin(), format.end());
+    spec.argv.push_back("file:" + out);
     still_ = ext == ".png";
-    pipe_ = ::popen(command.str().c_str(), "w");
-    CHER_THROW_UNLESS(pipe_ != nullptr, "cannot start ffmpeg");
-  }
-  ~Encoder() {
-    if (pipe_ != nullptr) ::pclose(pipe_);
+    ffmpeg_ = std::make_unique<ProgramPipe>(spec);
   }
   // a still keeps only the newest frame, handed over at Finish
   void Add(const std::vector<uint8_t>& rgb) {
@@ -77,18 +82,27 @@ class Encoder {
   }
   void Finish() {
     if (still_ && !last_.empty()) Write(last_);
-    const int status = ::pclose(pipe_);
-    pipe_ = nullptr;
-    CHER_THROW_UNLESS(WIFEXITED(status) && WEXITSTATUS(status) == 0, "ffmpeg failed (exit status ",
-                      status, ")");
+    const ProgramResult result = ffmpeg_->Finish();
+    CHER_THROW_UNLESS(result.ok(), "ffmpeg could not write ", out_, " (", result.Describe(), ")",
+                      Said(result));
   }
 
  private:
   void Write(const std::vector<uint8_t>& rgb) {
-    CHER_THROW_UNLESS(std::fwrite(rgb.data(), 1, rgb.size(), pipe_) == rgb.size(),
-                      "ffmpeg stopped reading frames");
+    if (ffmpeg_->Write(rgb)) return;
+    // ffmpeg stopped reading: it exited, saying why (most often: the file cannot be written)
+    const ProgramResult result = ffmpeg_->Finish();
+    CHER_THROW_UNLESS(false, "ffmpeg could not write ", out_, ": it stopped reading frames (",
+                      result.Describe(), ")", Said(result));
   }
-  FILE* pipe_ = nullptr;
+  // what ffmpeg said, if anything
+  static std::string Said(const ProgramResult& result) {
+    std::string text = result.output;
+    while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) text.pop_back();
+    return text.empty() ? std::string() : ": " + text;
+  }
+  std::string out_;
+  std::unique_ptr<ProgramPipe> ffmpeg_;
   bool still_ = false;
   std::vector<uint8_t> last_;
 };

@@ -1,11 +1,15 @@
 #include "coordinator/report.h"
 
+#include <unistd.h>
 #include <algorithm>
+
 #include <array>
 #include <cctype>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -15,6 +19,7 @@
 
 #include "common/util/check.h"
 #include "common/util/csv.h"
+#include "common/util/run_program.h"
 #include "coordinator/report_tables.h"
 #include "coordinator/trajectory_figures.h"
 
@@ -60,11 +65,12 @@ std::string Slug(const std::string& label) {
 }
 
 void WriteData(const fs::path& path, const std::vector<std::array<double, 6>>& rows) {
-  std::ofstream out(path);
+  std::ostringstream out;
   out << "# steps mean std runs min max\n";
   for (const auto& r : rows) {
     out << r[0] << " " << r[1] << " " << r[2] << " " << r[3] << " " << r[4] << " " << r[5] << "\n";
   }
+  WriteReportFile(path, out.str());
 }
 
 // one curve of a plot: a data file with (steps, mean, std, runs, min, max) rows
@@ -89,34 +95,35 @@ void Plot(const fs::path& png, const std::string& title, const std::string& ylab
           YScale scale, const std::string& xlabel = "environment steps") {
   if (curves.empty()) return;
   const fs::path script = fs::path(png).replace_extension(".gp");
-  {
-    std::ofstream gp(script);
-    gp << "set terminal " << GnuplotTerminal() << " size 900,540\n"
-       << "set output " << GnuplotQuoted(png.string()) << "\n"
-       << "set title " << GnuplotQuoted(title) << " noenhanced\n"
-       << "set xlabel " << GnuplotQuoted(xlabel) << "\nset ylabel " << GnuplotQuoted(ylabel)
-       << " noenhanced\n"
-       << "set grid\nset key below noenhanced\nset format x '%.1s%c'\n"
-       << "set style fill transparent solid 0.2 noborder\n";
-    if (scale == YScale::kLog) gp << "set logscale y\nset format y '%.0e'\n";
-    std::string plot = "plot ";
-    for (size_t i = 0; i < curves.size(); ++i) {
-      const std::string file = GnuplotQuoted(curves[i].data.string());
-      const int color = static_cast<int>(i % 8) + 1;
-      if (bands && !curves[i].dashed) {
-        plot += file + " using 1:5:6 with filledcurves lc " + std::to_string(color) + " notitle, ";
-      }
-      plot += file + " using 1:2 with " +
-              (curves[i].dashed ? "lines dt 2 lw 2" : "linespoints lw 2 pt 7 ps 0.5") + " lc " +
-              std::to_string(color) + " title " + GnuplotQuoted(curves[i].title) + ", ";
+  // gnuplot runs in the report's folder (RunGnuplot): the files are named from there
+  const fs::path here = script.parent_path();
+  std::ostringstream gp;
+  gp << "set terminal " << GnuplotTerminal() << " size 900,540\n"
+     << "set output " << GnuplotFile(here, png) << "\n"
+     << "set title " << GnuplotQuoted(title) << " noenhanced\n"
+     << "set xlabel " << GnuplotQuoted(xlabel) << "\nset ylabel " << GnuplotQuoted(ylabel)
+     << " noenhanced\n"
+     << "set grid\nset key below noenhanced\nset format x '%.1s%c'\n"
+     << "set style fill transparent solid 0.2 noborder\n";
+  if (scale == YScale::kLog) gp << "set logscale y\nset format y '%.0e'\n";
+  std::string plot = "plot ";
+  for (size_t i = 0; i < curves.size(); ++i) {
+    const std::string file = GnuplotFile(here, curves[i].data);
+    const int color = static_cast<int>(i % 8) + 1;
+    if (bands && !curves[i].dashed) {
+      plot += file + " using 1:5:6 with filledcurves lc " + std::to_string(color) + " notitle, ";
     }
-    for (const Level& level : levels) {
-      plot +=
-          Num(level.value, 6) + " with lines dt 2 lw 2 title " + GnuplotQuoted(level.title) + ", ";
-    }
-    plot.resize(plot.size() - 2);
-    gp << plot << "\n";
+    plot += file + " using 1:2 with " +
+            (curves[i].dashed ? "lines dt 2 lw 2" : "linespoints lw 2 pt 7 ps 0.5") + " lc " +
+            std::to_string(color) + " title " + GnuplotQuoted(curves[i].title) + ", ";
   }
+  for (const Level& level : levels) {
+    plot +=
+        Num(level.value, 6) + " with lines dt 2 lw 2 title " + GnuplotQuoted(level.title) + ", ";
+  }
+  plot.resize(plot.size() - 2);
+  gp << plot << "\n";
+  WriteReportFile(script, gp.str());
   RunGnuplot(script, png);
 }
 
@@ -241,27 +248,72 @@ std::vector<Curve> LambdaCurves(std::vector<Curve> curves, YScale* scale) {
 
 std::string GnuplotTerminal() {
   static const std::string terminal = [] {
-    CHER_THROW_UNLESS(std::system("command -v gnuplot > /dev/null 2>&1") == 0,
+    CHER_THROW_UNLESS(FindProgram("gnuplot").has_value(),
                       "gnuplot is not installed (Debian: apt-get install gnuplot-nox)");
-    const int rc = std::system("gnuplot -e 'set terminal pngcairo' > /dev/null 2>&1");
-    return std::string(rc == 0 ? "pngcairo" : "png");
+    const ProgramResult probe = RunProgram({{"gnuplot", "-e", "set terminal pngcairo"}, "", ""});
+    return std::string(probe.ok() ? "pngcairo" : "png");
   }();
   return terminal;
 }
 
 std::string GnuplotQuoted(const std::string& s) {
   std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("''") : std::string(1, c);
+  for (char c : s) {
+    if (c == '\'') {
+      out += "''";
+    } else if (c == '\n' || c == '\r') {
+      out += ' ';  // a single-quoted string ends at its line
+    } else {
+      out += c;
+    }
+  }
   return out + "'";
 }
 
+std::string GnuplotFile(const fs::path& from, const fs::path& file) {
+  std::error_code ec;
+  const fs::path dir = fs::absolute(from, ec).lexically_normal();
+  const fs::path target = fs::absolute(file, ec).lexically_normal();
+  fs::path named = target.lexically_relative(dir);
+  if (named.empty()) named = target;
+  const std::string text = named.string();
+  // A single-quoted gnuplot string cannot hold a line break, and a double-quoted one runs what
+  // stands between backquotes as a shell command: such a name is refused.
+  CHER_THROW_UNLESS(text.find_first_of("\n\r") == std::string::npos, "gnuplot cannot read ",
+                    file.string(), ": its path from ", from.string(),
+                    " holds a line break, which no gnuplot string can carry; rename the folder");
+  std::string out = "'";
+  for (char c : text) out += c == '\'' ? std::string("''") : std::string(1, c);
+  return out + "'";
+}
+
+void WriteReportFile(const fs::path& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << text;
+  out.close();
+  CHER_THROW_UNLESS(out.good(), "cannot write ", path.string(), ": ", std::strerror(errno));
+}
+
 void RunGnuplot(const fs::path& script, const fs::path& png) {
-  const std::string command = "gnuplot " + GnuplotQuoted(script.string()) + " > " +
-                              GnuplotQuoted(script.string() + ".log") + " 2>&1";
-  const int rc = std::system(command.c_str());
-  CHER_THROW_UNLESS(rc == 0 && fs::exists(png), "gnuplot failed drawing ", png.string(), " (see ",
-                    script.string(), ".log)");
-  fs::remove(script.string() + ".log");
+  // an argument vector, no shell: the script is named from its folder, gnuplot's working
+  // directory, so no path a user gave is parsed by anything
+  const fs::path dir = script.parent_path().empty() ? fs::path(".") : script.parent_path();
+  const std::string log = script.string() + ".log";
+  const ProgramResult result =
+      RunProgram({{"gnuplot", "./" + script.filename().string()}, dir.string(), log});
+  std::error_code ec;
+  const bool drawn = fs::exists(png, ec);
+  if (!result.ok() || !drawn) {
+    std::ifstream in(log);
+    std::stringstream text;
+    text << in.rdbuf();
+    std::string tail = text.str();
+    if (tail.size() > 2000) tail = "…" + tail.substr(tail.size() - 2000);
+    CHER_THROW_UNLESS(false, "gnuplot failed drawing ", png.string(), " (", result.Describe(),
+                      drawn ? "" : ", no picture", "; see ", log, ")",
+                      tail.empty() ? std::string() : ":\n" + tail);
+  }
+  fs::remove(log, ec);
 }
 
 std::string ConfigurationLabel(const RunSnapshot& run) {
@@ -300,8 +352,6 @@ std::vector<std::array<double, 6>> MeanStdOverRuns(const std::vector<Series>& se
   }
   return rows;
 }
-
-namespace {}  // namespace
 
 namespace {
 
@@ -467,16 +517,27 @@ void WriteCaveats(const std::vector<RunSnapshot>& runs, const std::vector<std::s
 
 }  // namespace
 
-std::string WriteReport(const std::string& dir) {
+namespace {
+
+std::string WriteReportOf(const std::string& dir) {
   const std::vector<std::string> run_dirs = FindRunDirs(dir);
   CHER_THROW_UNLESS(!run_dirs.empty(), "'", dir, "' holds no run (no config.toml in it or its ",
                     "subdirectories)");
   const bool single = IsRunDir(dir);
-  const fs::path report = fs::path(dir) / "report";
-  fs::create_directories(report / "data");
   std::vector<RunSnapshot> runs;
   std::vector<std::string> unreadable;
   const RunsByEnv by_env = GroupRuns(run_dirs, single, &runs, &unreadable);
+  // a run directory that cannot be read is the error itself: nothing is drawn for it
+  CHER_THROW_UNLESS(!single || unreadable.empty(), "cannot read the run ", unreadable.front());
+  // a folder that cannot be written (a read-only run directory, a file named report) is said
+  // once, here, before any figure
+  const fs::path report = fs::path(dir) / "report";
+  std::error_code ec;
+  fs::create_directories(report / "data", ec);
+  if (!ec && ::access((report / "data").c_str(), W_OK) != 0) {
+    ec.assign(errno, std::generic_category());
+  }
+  CHER_THROW_UNLESS(!ec, "cannot write the report into ", report.string(), ": ", ec.message());
 
   std::ostringstream md;
   md << "# cher report: " << fs::path(dir).lexically_normal().filename().string() << "\n\n";
@@ -503,10 +564,28 @@ std::string WriteReport(const std::string& dir) {
   }
   WriteCaveats(runs, unreadable, md);
   const fs::path readme = report / "README.md";
-  std::ofstream out(readme);
-  out << md.str();
-  CHER_THROW_UNLESS(out.good(), "cannot write ", readme.string());
+  WriteReportFile(readme, md.str());
+  // the report of the others is written; the runs left out make it a failure all the same
+  if (!unreadable.empty()) {
+    std::string which;
+    for (const std::string& line : unreadable) which += "\n  " + line;
+    CHER_THROW_UNLESS(false, unreadable.size(), " of ", run_dirs.size(),
+                      " runs could not be read; the report in ", readme.string(),
+                      " lists them and leaves them out:", which);
+  }
   return readme.string();
+}
+
+}  // namespace
+
+std::string WriteReport(const std::string& dir) {
+  try {
+    return WriteReportOf(dir);
+  } catch (const fs::filesystem_error& e) {
+    // what the file system refused is an error with its path, never an abort
+    CHER_THROW_UNLESS(false, "report of ", dir, ": ", e.what());
+  }
+  return {};
 }
 
 }  // namespace cher::coordinator

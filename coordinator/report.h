@@ -16,7 +16,11 @@
 namespace cher::coordinator {
 
 /// Writes DIR/report/ (README.md, *.png, data/*.dat) for the run or runs in `dir`.
-/// @returns the path of README.md. @throws cher::Error when `dir` holds no run or gnuplot fails.
+/// @returns the path of README.md. @throws cher::Error when `dir` holds no run, DIR/report cannot
+/// be written (a read-only run directory), gnuplot fails, the run directory `dir` cannot be read
+/// (its config.toml, or a finished run's damaged files: run_files.h), or, once the report of a
+/// directory of runs is written, when some of its runs could not be read (the error names them;
+/// the report lists them and leaves them out).
 std::string WriteReport(const std::string& dir);
 
 /// The label of a run's configuration: "env algo" plus "λ=…", "δ=…" or "ρ=…" where set.
@@ -32,11 +36,24 @@ std::vector<std::array<double, 6>> MeanStdOverRuns(
 /// @throws cher::Error when gnuplot is not installed.
 std::string GnuplotTerminal();
 
-/// `s` as a gnuplot single-quoted string.
+/// Text (a title, a label) as a gnuplot single-quoted string: quotes doubled, line breaks made
+/// spaces (such a string ends at its line). Never double quotes: gnuplot runs what stands between
+/// backquotes in those as a shell command.
 std::string GnuplotQuoted(const std::string& s);
 
-/// Runs gnuplot on `script`, which draws `png`. @throws cher::Error, naming the script's log,
-/// when gnuplot fails or draws nothing.
+/// The file `file` as a gnuplot single-quoted string naming it from `from`, the folder gnuplot
+/// runs in (RunGnuplot's script's): relative to it where the two share a root, so the path of
+/// the run directory a user gave never stands in a script. @throws cher::Error when that name
+/// holds a line break, which no gnuplot string can carry.
+std::string GnuplotFile(const std::filesystem::path& from, const std::filesystem::path& file);
+
+/// Writes `text` to `path` (a report's script, data or page). @throws cher::Error naming the
+/// path and the reason when it cannot (a read-only or full file system).
+void WriteReportFile(const std::filesystem::path& path, const std::string& text);
+
+/// Runs gnuplot on `script`, which draws `png`: an argument vector (run_program.h), in the
+/// script's folder, its output in `script`.log. @throws cher::Error, with the log's end, when
+/// gnuplot fails or draws nothing.
 void RunGnuplot(const std::filesystem::path& script, const std::filesystem::path& png);
 
 }  // namespace cher::coordinator

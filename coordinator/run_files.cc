@@ -18,6 +18,7 @@
 #include "common/util/check.h"
 #include "common/util/csv.h"
 #include "common/util/process.h"
+#include "coordinator/divergence.h"
 
 namespace cher::coordinator {
 namespace fs = std::filesystem;
@@ -52,7 +53,112 @@ int RestartsBefore(const EarlierSegments& earlier, const std::string& name) {
   return it == earlier.restarts.end() ? 0 : it->second;
 }
 
+// a field of a damaged file as a message shows it: printable, and short
+std::string Shown(const std::string& field) {
+  std::string out;
+  for (unsigned char c : field.substr(0, 40)) {
+    if (c >= 0x20 && c < 0x7f) {
+      out += static_cast<char>(c);
+    } else {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "\\x%02x", c);
+      out += hex;
+    }
+  }
+  return field.size() > 40 ? out + "…" : out;
+}
+
+// Summary.json, when the run has one. @throws cher::Error when it is there but not JSON.
+std::optional<json> ReadSummary(const fs::path& root) {
+  const fs::path path = root / "summary.json";
+  std::ifstream in(path);
+  if (!in.good()) return std::nullopt;
+  try {
+    return json::parse(in);
+  } catch (const json::exception& e) {
+    CHER_THROW_UNLESS(false, path.string(), " is damaged (not JSON: ", e.what(), ")");
+  }
+  return std::nullopt;
+}
+
+bool Close(double a, double b) { return std::abs(a - b) <= 1e-9 * std::max(1.0, std::abs(a)); }
+
+// The final figures summary.json recorded when the run finished must still be what eval.csv
+// and progress.csv say: a bit flipped in a figure since, or a row lost, is named.
+void CheckAgainstSummary(const fs::path& root, const json& summary, const CsvTable& eval,
+                         const CsvTable& progress, int64_t target_steps) {
+  const std::string eval_path = (root / "eval.csv").string();
+  if (const auto steps = summary.find("steps"); steps != summary.end() && steps->is_number()) {
+    const std::optional<double> last = progress.Last("steps");
+    CHER_THROW_UNLESS(last && Close(*last, steps->get<double>()), (root / "progress.csv").string(),
+                      " ends at step ", last ? Fixed(*last, 0) : std::string("(none)"),
+                      " where summary.json records ", Fixed(steps->get<double>(), 0),
+                      ": the file was changed after the run finished, or is damaged");
+  }
+  const auto final_eval = summary.find("final_eval");
+  if (final_eval == summary.end() || !final_eval->is_object()) return;
+  const std::optional<size_t> row = FinalEvalRow(eval, progress, target_steps);
+  CHER_THROW_UNLESS(row.has_value(), eval_path,
+                    " holds no final evaluation where summary.json records one (step ",
+                    Fixed(final_eval->value("steps", 0.0), 0),
+                    "): the file was changed after the run finished, or is damaged");
+  for (const char* column :
+       {"steps", "weights_version", "episodes", "success_rate", "average_return"}) {
+    const auto recorded = final_eval->find(column);
+    if (recorded == final_eval->end() || !recorded->is_number()) continue;
+    const double in_file = eval.Numbers(column)[*row];
+    CHER_THROW_UNLESS(Close(in_file, recorded->get<double>()), eval_path,
+                      "'s final evaluation (row ", *row + 1, ") has ", column, " ",
+                      std::isfinite(in_file) ? Fixed(in_file, 6) : std::string("(none)"),
+                      " where summary.json records ", Fixed(recorded->get<double>(), 6),
+                      ": the file was changed after the run finished, or is damaged");
+  }
+}
+
 }  // namespace
+
+CsvTable ReadCompleteCsv(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in.good()) return {};
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  const std::string text = buffer.str();
+  if (text.empty()) return {};
+  // cher's writers end every row with a newline: a last line without one was cut mid-write
+  if (text.back() != '\n') {
+    const size_t last_break = text.find_last_of('\n');
+    const size_t from = last_break == std::string::npos ? 0 : last_break + 1;
+    CHER_THROW_UNLESS(false, path, " is cut at byte ", text.size(), ": its last row (from byte ",
+                      from, ", '", Shown(text.substr(from)),
+                      "') has no newline, a row torn mid-write");
+  }
+  std::vector<std::string> header;
+  size_t line_number = 0;
+  for (size_t offset = 0; offset < text.size();) {
+    const size_t end = text.find('\n', offset);
+    const std::string line = text.substr(offset, end - offset);
+    ++line_number;
+    if (!line.empty() && line != "\r") {
+      const std::vector<std::string> fields = SplitCsvLine(line);
+      if (header.empty()) {
+        header = fields;
+      } else {
+        CHER_THROW_UNLESS(fields.size() == header.size(), path, " is damaged at byte ", offset,
+                          " (line ", line_number, "): ", fields.size(),
+                          " fields where its header has ", header.size());
+        for (size_t i = 0; i < fields.size(); ++i) {
+          CHER_THROW_UNLESS(fields[i].empty() || ParseNumber(fields[i]).has_value(), path,
+                            " is damaged at byte ", offset, " (line ", line_number,
+                            "): ", Shown(header[i]), " is '", Shown(fields[i]), "', not a number");
+        }
+      }
+    }
+    offset = end + 1;
+  }
+  return CsvTable::Parse(text);
+}
+
+namespace {}  // namespace
 
 std::optional<double> RunSnapshot::eta_s() const {
   if (finished || !steps || !steps_per_s || *steps_per_s <= 0) return std::nullopt;
@@ -75,34 +181,6 @@ std::vector<std::string> FindRunDirs(const std::string& dir) {
   }
   std::sort(runs.begin(), runs.end());
   return runs;
-}
-
-std::optional<std::pair<double, std::string>> FindDivergence(const CsvTable& progress,
-                                                             bool hierarchical) {
-  const std::vector<double> steps = progress.Numbers("steps");
-  const std::vector<double> q_worker = progress.Numbers("q_worker");
-  // an absent column reads NaN in every row: only a column present can diverge
-  std::vector<std::pair<std::string, std::vector<double>>> values;
-  for (const char* column : {"critic_loss_worker", "critic_loss_manager", "actor_loss_worker",
-                             "actor_loss_manager", "q_worker"}) {
-    if (progress.Find(column)) values.emplace_back(column, progress.Numbers(column));
-  }
-  for (size_t row = 0; row < steps.size(); ++row) {
-    for (const auto& [column, v] : values) {
-      if (!std::isfinite(v[row])) {
-        return std::make_pair(steps[row], column + " is " + std::to_string(v[row]) + " at step " +
-                                              Fixed(steps[row], 0));
-      }
-    }
-    if (hierarchical && q_worker[row] > kWorkerValueMargin) {
-      return std::make_pair(steps[row], "q_worker is " + Fixed(q_worker[row], 1) + " at step " +
-                                            Fixed(steps[row], 0) +
-                                            ", above its bound 0 (the worker's rewards are <= 0) "
-                                            "by more than " +
-                                            Fixed(kWorkerValueMargin, 1));
-    }
-  }
-  return std::nullopt;
 }
 
 std::optional<FinalEvalSummary> ReadFinalEval(const std::string& dir,
@@ -160,12 +238,21 @@ RunSnapshot ReadRunSnapshot(const std::string& dir) {
   s.coop_ratio = c.cooperation.coop_ratio;
   s.notes = config::PaperRangeNotes(c);
 
-  const CsvTable progress = CsvTable::Read((root / "progress.csv").string());
+  // A finished run's files are complete: a row cut mid-write or a field that is no number is
+  // damage, named. While a learner may still append, a last line without its newline is the
+  // row being written (or the one a kill cut, which a resume sets aside), and left out.
+  const std::optional<json> summary = ReadSummary(root);
+  auto read_csv = [&](const char* name) {
+    const std::string path = (root / name).string();
+    return summary ? ReadCompleteCsv(path) : CsvTable::Read(path);
+  };
+  const CsvTable progress = read_csv("progress.csv");
   s.steps = progress.Last("steps");
   s.steps_per_s = progress.Last("steps_per_s");
   s.return_mean100 = progress.Last("return_mean100");
   s.lambda = progress.Last("lambda");
-  const CsvTable eval = CsvTable::Read((root / "eval.csv").string());
+  const CsvTable eval = read_csv("eval.csv");
+  if (summary) CheckAgainstSummary(root, *summary, eval, progress, c.run.steps);
   s.eval_success = eval.Last("success_rate");
   s.eval_return = eval.Last("average_return");
   s.has_final_eval = FinalEvalRow(eval, progress, c.run.steps).has_value();
@@ -173,8 +260,7 @@ RunSnapshot ReadRunSnapshot(const std::string& dir) {
   if (s.has_success) s.eval_targets = c.task.eval_targets;
   for (const std::string& name : c.task.eval_extras)
     s.eval_extras.emplace_back(name, eval.Last(name));
-  const bool hierarchical = c.algo.algo != rl::Algo::kTd3;
-  if (const auto divergence = FindDivergence(progress, hierarchical)) {
+  if (const auto divergence = FindDivergence(progress, BoundsOf(c))) {
     s.diverged_at_step = divergence->first;
     s.diverged = divergence->second;
   }
@@ -196,7 +282,7 @@ RunSnapshot ReadRunSnapshot(const std::string& dir) {
       s.processes.push_back(entry);
     }
   }
-  if (std::optional<json> summary = ReadJson(root / "summary.json")) {
+  if (summary) {
     s.finished = true;
     if (s.diverged.empty() && c.eval.enabled && eval.rows().empty()) {
       s.diverged = "finished without an evaluation (eval.csv has no row)";

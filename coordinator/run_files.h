@@ -36,11 +36,6 @@ struct FinalEvalSummary {
   std::vector<std::pair<std::string, double>> extras;
 };
 
-/// The margin above 0 that a hierarchical worker's q_worker (the mean of Q_w¹ + r_w) may reach
-/// before the run counts as diverged: its intrinsic rewards are ≤ 0, so its true value is ≤ 0,
-/// and a critic that estimates more than one unit of that reward above it has left the bound.
-inline constexpr double kWorkerValueMargin = 1.0;
-
 /// What a run directory says about its run right now.
 struct RunSnapshot {
   std::string dir;
@@ -95,13 +90,19 @@ bool IsRunDir(const std::string& dir);
 /// `dir` itself when it is a run directory, else its immediate subdirectories that are, sorted.
 std::vector<std::string> FindRunDirs(const std::string& dir);
 
-/// Reads what `dir` holds. @throws cher::Error when its config.toml is unreadable.
+/// Reads what `dir` holds. A finished run's files (summary.json present) are complete, so they
+/// are read strictly (ReadCompleteCsv) and must still agree with what summary.json recorded at
+/// the finish; an unfinished run's last CSV line without its newline is the row being written,
+/// and left out. @throws cher::Error naming the file when its config.toml is unreadable, its
+/// summary.json is not JSON, or a finished run's progress.csv or eval.csv is torn, holds a field
+/// that is no number, or disagrees with summary.json (its steps, its final evaluation).
 RunSnapshot ReadRunSnapshot(const std::string& dir);
 
-/// Where progress.csv shows a run diverged: the first row with a non-finite loss or value, or,
-/// for a hierarchical algorithm, a q_worker above kWorkerValueMargin. @returns (step, why).
-std::optional<std::pair<double, std::string>> FindDivergence(const CsvTable& progress,
-                                                             bool hierarchical);
+/// A CSV file no writer appends to any more (a finished run's): every line ends in a newline
+/// (cher's writers end every row with one), every row has the header's field count, and every
+/// field is a number or empty. An absent or empty file is an empty table. @throws cher::Error
+/// naming the file, the byte offset and the line of the first damage.
+CsvTable ReadCompleteCsv(const std::string& path);
 
 /// final_eval.csv of `dir`, if any. @throws cher::Error for a malformed one (no rows, a row
 /// whose episode set or policy steps differ from the first's).

@@ -2,8 +2,10 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <ostream>
 
+#include "common/util/check.h"
 #include "coordinator/run_files.h"
 
 namespace cher::coordinator {
@@ -19,23 +21,44 @@ std::string Cell(const std::optional<double>& v, int digits) {
 }  // namespace
 
 int PrintStatus(const std::string& dir, std::ostream& out) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::file_status what = fs::status(dir, ec);
+  const bool missing = !ec || ec == std::errc::no_such_file_or_directory;
+  CHER_THROW_UNLESS(fs::exists(what), dir,
+                    missing ? std::string(" does not exist") : " cannot be read: " + ec.message());
+  CHER_THROW_UNLESS(fs::is_directory(what), dir, " is not a directory");
   const std::vector<std::string> runs = FindRunDirs(dir);
   if (runs.empty()) {
     out << "no runs in " << dir << "\n";
     return 0;
   }
+  // every run read first: a run directory that cannot be read is the error itself
+  std::vector<std::optional<RunSnapshot>> snapshots;
+  std::vector<std::string> reasons;
+  for (const std::string& run_dir : runs) {
+    try {
+      snapshots.push_back(ReadRunSnapshot(run_dir));
+      reasons.emplace_back();
+    } catch (const std::exception& e) {
+      snapshots.push_back(std::nullopt);
+      reasons.push_back(e.what());
+    }
+  }
+  CHER_THROW_UNLESS(!IsRunDir(dir) || snapshots.front().has_value(), "cannot read the run ", dir,
+                    ": ", reasons.front());
   char line[512];
   std::snprintf(line, sizeof line, "%-36s %-9s %-22s %12s %8s %9s %6s %8s  %s\n", "run", "state",
                 "where", "steps", "steps/s", "return", "eval", "ETA", "processes");
   out << line;
-  for (const std::string& run_dir : runs) {
-    RunSnapshot s;
-    try {
-      s = ReadRunSnapshot(run_dir);
-    } catch (const std::exception& e) {
-      out << run_dir << ": unreadable: " << e.what() << "\n";
+  int unreadable = 0;
+  for (size_t i = 0; i < runs.size(); ++i) {
+    if (!snapshots[i]) {
+      out << runs[i] << ": unreadable: " << reasons[i] << "\n";
+      ++unreadable;
       continue;
     }
+    const RunSnapshot& s = *snapshots[i];
     std::string state = s.finished ? "finished" : s.coordinator_alive ? "running" : "stopped";
     std::string where = s.host.empty() ? "-" : s.host + ":" + std::to_string(s.port);
     std::string processes;
@@ -60,6 +83,9 @@ int PrintStatus(const std::string& dir, std::ostream& out) {
                   processes.c_str());
     out << line;
   }
+  // every run is listed; those that could not be read make the listing a failure
+  CHER_THROW_UNLESS(unreadable == 0, unreadable, " of ", runs.size(), " runs in ", dir,
+                    " could not be read (listed above as unreadable)");
   return static_cast<int>(runs.size());
 }
 

@@ -28,10 +28,12 @@ nlohmann::json ReadTrace(const TracedRun& run) {
   return {};
 }
 
-std::string File(const TracedRun& run, const std::string& name) {
+// a trace file named from `from`, gnuplot's working directory (the figure's folder)
+std::string File(const TracedRun& run, const std::string& name, const fs::path& from) {
   const fs::path path = fs::path(run.dir) / "trajectories" / name;
-  CHER_THROW_UNLESS(fs::exists(path), "trace file ", path.string(), " is missing");
-  return GnuplotQuoted(path.string());
+  std::error_code ec;
+  CHER_THROW_UNLESS(fs::exists(path, ec), "trace file ", path.string(), " is missing");
+  return GnuplotFile(from, path);
 }
 
 std::string Fixed(double v, int digits) {
@@ -57,8 +59,9 @@ std::set<std::string> LayoutKinds(const TracedRun& run) {
 
 // the path (lines) and the manager's goals at period starts (circles), per traced episode,
 // over the walls, targets and Gather's objects
-void MazePanel(const TracedRun& run, const nlohmann::json& trace, std::ostream& gp) {
-  const std::string layout = File(run, "layout.csv");
+void MazePanel(const TracedRun& run, const nlohmann::json& trace, const fs::path& from,
+               std::ostream& gp) {
+  const std::string layout = File(run, "layout.csv", from);
   gp << "set title "
      << GnuplotQuoted(run.label + " (policy of step " + std::to_string(trace.value("steps", 0)) +
                       ")")
@@ -80,7 +83,7 @@ void MazePanel(const TracedRun& run, const nlohmann::json& trace, std::ostream& 
   }
   int color = 1;
   for (const auto& episode : trace["episodes"]) {
-    const std::string file = File(run, episode["file"].get<std::string>());
+    const std::string file = File(run, episode["file"].get<std::string>(), from);
     const int target = episode.value("target", -1);
     const std::string name = target >= 0 ? "target " + std::to_string(target) : "episode";
     const std::string lc = " lc " + std::to_string(color++);
@@ -132,11 +135,12 @@ void DrawTrajectoryFigure(const std::vector<TracedRun>& runs, const fs::path& pn
   const bool ring = traces.front().value("env", "") == "ring";
   const int panels = static_cast<int>(runs.size()) + (ring ? 1 : 0);
   const fs::path script = fs::path(png).replace_extension(".gp");
+  const fs::path from = script.parent_path();  // gnuplot's working directory (RunGnuplot)
   {
-    std::ofstream gp(script);
+    std::ostringstream gp;
     gp << "set terminal " << GnuplotTerminal() << " size " << 560 * panels << ","
        << (ring ? 480 : 620) << "\n"
-       << "set output " << GnuplotQuoted(png.string()) << "\n"
+       << "set output " << GnuplotFile(from, png) << "\n"
        << "set datafile separator ','\nset grid\nset key below noenhanced\n"
        << "set multiplot layout 1," << panels << "\n";
     if (ring) {
@@ -151,20 +155,21 @@ void DrawTrajectoryFigure(const std::vector<TracedRun>& runs, const fs::path& pn
       CHER_THROW_UNLESS(human != nullptr, runs.front().dir, "/trajectories/trace.json has no ",
                         "all-human episode");
       RingPanel("all human, same episode (" + SpeedsOf(*human) + ")",
-                File(runs.front(), "final-space-time-human.csv"), false, gp);
+                File(runs.front(), "final-space-time-human.csv", from), false, gp);
       for (size_t i = 0; i < runs.size(); ++i) {
         for (const auto& e : traces[i]["episodes"]) {
           if (e.value("all_human", false)) continue;
           RingPanel(runs[i].label + " (step " + std::to_string(traces[i].value("steps", 0)) + "; " +
                         SpeedsOf(e) + ")",
-                    File(runs[i], e["file"].get<std::string>()), true, gp);
+                    File(runs[i], e["file"].get<std::string>(), from), true, gp);
         }
       }
     } else {
       gp << "set size ratio -1\nset xlabel 'x'\nset ylabel 'y'\n";
-      for (size_t i = 0; i < runs.size(); ++i) MazePanel(runs[i], traces[i], gp);
+      for (size_t i = 0; i < runs.size(); ++i) MazePanel(runs[i], traces[i], from, gp);
     }
     gp << "unset multiplot\n";
+    WriteReportFile(script, gp.str());
   }
   RunGnuplot(script, png);
 }

@@ -10,6 +10,7 @@
 #include "common/transport/event_log.h"
 #include "common/transport/wire_types.h"
 #include "common/util/check.h"
+#include "inspect/log_summary.h"
 
 namespace cher::inspect {
 namespace {
@@ -109,6 +110,7 @@ ActionStats SummarizeActions(const std::string& journal, int64_t window) {
     config = JournalConfig(reader, journal);
     const std::string channel = t::ChannelName(config.run.run_id, t::Stream::kTransitions);
     while (auto event = reader.Next()) total += event->channel == channel;
+    stats.damage = reader.damage();
   }
   CHER_THROW_UNLESS(total > 0, journal, " holds no chunk of run ", config.run.run_id);
   stats.run_id = config.run.run_id;
@@ -126,7 +128,10 @@ ActionStats SummarizeActions(const std::string& journal, int64_t window) {
   JournalConfig(reader, journal);
   const std::string channel = t::ChannelName(config.run.run_id, t::Stream::kTransitions);
   int64_t index = 0;
-  while (auto event = reader.Next()) {
+  // the chunks counted above (a live journal grows meanwhile), or to the damage they stopped at
+  while (index < total) {
+    auto event = reader.Next();
+    if (!event) break;
     if (event->channel != channel) continue;
     auto chunk = t::Decode<TransitionChunk>(event->data, expect);
     CHER_THROW_UNLESS(chunk.ok(), journal, ": chunk at byte ", event->offset,
@@ -135,6 +140,11 @@ ActionStats SummarizeActions(const std::string& journal, int64_t window) {
     if (index >= last.first_chunk) Accumulate(chunk.value(), task, &last);
     ++index;
   }
+  if (index < total) {
+    // the file changed between the two reads
+    stats.chunks = index;
+    stats.damage = reader.damage();
+  }
   stats.first = FinishWindow(first, task);
   stats.last = FinishWindow(last, task);
   return stats;
@@ -142,7 +152,10 @@ ActionStats SummarizeActions(const std::string& journal, int64_t window) {
 
 std::string FormatActionStats(const ActionStats& stats) {
   std::ostringstream out;
-  out << stats.run_id << ": " << stats.chunks << " chunks\n";
+  if (stats.damage) out << DescribeLogStop(*stats.damage, "the summary") << "\n";
+  out << stats.run_id << ": " << stats.chunks << " chunks";
+  if (stats.damage) out << " before byte " << stats.damage->offset;
+  out << "\n";
   char line[256];
   for (const WindowStats* w : {&stats.first, &stats.last}) {
     out << (w == &stats.first ? "first " : "last ") << w->chunks << " chunks (from chunk "

@@ -6,8 +6,11 @@
 /// only the exploration noise left) shows as a small spread and a large share at one bound.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
+
+#include "common/transport/event_log.h"
 
 namespace cher::inspect {
 
@@ -34,14 +37,20 @@ struct ActionStats {
   std::string run_id;
   int64_t chunks = 0;
   WindowStats first, last;
+  /// Where the journal could not be read further (its seals checked): the chunks counted, and
+  /// the last window, end there. A torn tail (a write cut short: its learner still writes, or
+  /// was killed) is how a live journal ends; anything else is damage inside it.
+  std::optional<transport::LogDamage> damage;
 };
 
 /// Reads `journal` (a learner's journal.lcm: its first event is the run's CONFIG) twice, counting
-/// then summarising. @throws cher::Error when the file is not a journal, holds no chunk, or a
-/// chunk does not decode (naming its byte offset).
+/// then summarising, up to its end or the first damage (ActionStats::damage). @throws cher::Error
+/// when the file is not a journal, holds no chunk, or a chunk does not decode (naming its byte
+/// offset).
 ActionStats SummarizeActions(const std::string& journal, int64_t window);
 
-/// A plain-text table of both windows.
+/// A plain-text table of both windows; where the journal stopped early, a first line says at
+/// which byte and why, and that the last window ends there.
 std::string FormatActionStats(const ActionStats& stats);
 
 }  // namespace cher::inspect

@@ -173,10 +173,7 @@ ExportCounts ExportChannelCsv(const std::string& path, const std::string& channe
     out << '\n';
     ++counts.rows;
   }
-  if (reader.damage()) {
-    std::fprintf(stderr, "cher-inspect: the log stopped at byte %lld: %s\n",
-                 static_cast<long long>(reader.damage()->offset), reader.damage()->reason.c_str());
-  }
+  counts.damage = reader.damage();
   return counts;
 }
 

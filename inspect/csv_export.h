@@ -5,8 +5,11 @@
 /// or with `expand` one column per element (`obs[0]`, `obs[1]`, ...).
 
 #include <cstdint>
+#include <optional>
 #include <ostream>
 #include <string>
+
+#include "common/transport/event_log.h"
 
 namespace cher::inspect {
 
@@ -14,9 +17,12 @@ namespace cher::inspect {
 struct ExportCounts {
   int64_t rows = 0;
   int64_t skipped = 0;  ///< messages on the channel that failed the safe wire walk
+  /// Where the log could not be read further (seals checked): the rows end there.
+  std::optional<transport::LogDamage> damage;
 };
 
-/// Writes the messages of `channel` in the log at `path` to `out` as CSV.
+/// Writes the messages of `channel` in the log at `path` to `out` as CSV, up to its end or the
+/// first damage (ExportCounts::damage).
 /// @throws cher::Error when the log cannot be opened or the channel carries no cher type.
 ExportCounts ExportChannelCsv(const std::string& path, const std::string& channel, bool expand,
                               std::ostream& out);

@@ -217,6 +217,19 @@ nlohmann::json ToJson(const LogSummary& s) {
   return out;
 }
 
+std::string DescribeLogStop(const transport::LogDamage& damage, const std::string& what) {
+  std::ostringstream out;
+  if (damage.torn_tail()) {
+    out << "the log is cut at byte " << damage.offset << ", after " << damage.events_read
+        << " events (a write cut short: its writer is still writing, or was killed); " << what
+        << " stops there";
+  } else {
+    out << "the log is damaged at byte " << damage.offset << ", after " << damage.events_read
+        << " events: " << damage.reason << "; " << what << " covers only the events before it";
+  }
+  return out.str();
+}
+
 std::string ToText(const LogSummary& s) {
   std::ostringstream out;
   char line[512];

@@ -70,4 +70,11 @@ nlohmann::json ToJson(const LogSummary& summary);
 /// The summary for people.
 std::string ToText(const LogSummary& summary);
 
+/// One sentence on where a log stopped being read and what `what` ("the summary", "the export")
+/// covers: for a torn tail, that the log is cut at byte X (a write cut short: its writer still
+/// writes, or was killed) and `what` stops there; for damage inside the log (a seal that does not
+/// match, a header that cannot be an event's), that it is damaged at byte X, why, and that `what`
+/// covers only the events before it.
+std::string DescribeLogStop(const transport::LogDamage& damage, const std::string& what);
+
 }  // namespace cher::inspect

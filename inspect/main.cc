@@ -28,6 +28,17 @@ int Fail(int code, const std::string& message) {
   return code;
 }
 
+// Where a log was not read to its end, says so. @returns the exit code: 1 for damage inside it
+// (a seal that does not match, a header that cannot be an event's), 0 for a torn tail, how a
+// live journal ends, whose sealed prefix is what was written.
+int StoppedEarly(const std::string& path, const std::optional<cher::transport::LogDamage>& damage,
+                 const std::string& what) {
+  if (!damage) return 0;
+  std::fprintf(stderr, "cher-inspect: %s: %s\n", path.c_str(),
+               cher::inspect::DescribeLogStop(*damage, what).c_str());
+  return damage->torn_tail() ? 0 : 1;
+}
+
 // Runs cher-actor, which sits beside this binary, in place of this process.
 int RunActor(const std::vector<std::string>& args) {
   std::error_code error;
@@ -88,10 +99,11 @@ struct LogCommand {
     if (!export_channel.empty()) {
       if (!csv) return Fail(2, "--export needs --csv (the only export format)");
       const auto counts = cher::inspect::ExportChannelCsv(path, export_channel, expand, std::cout);
+      std::cout.flush();
       std::fprintf(stderr, "cher-inspect: %lld rows from %s (%lld unreadable messages skipped)\n",
                    static_cast<long long>(counts.rows), export_channel.c_str(),
                    static_cast<long long>(counts.skipped));
-      return 0;
+      return StoppedEarly(path, counts.damage, "the export");
     }
     if (csv || expand) return Fail(2, "--csv and --expand go with --export CHANNEL");
     const auto summary = cher::inspect::SummarizeLog(path);
@@ -124,8 +136,9 @@ struct ActionsCommand {
         ->check(CLI::PositiveNumber);
   }
   int Run() const {
-    std::cout << cher::inspect::FormatActionStats(cher::inspect::SummarizeActions(journal, window));
-    return 0;
+    const auto stats = cher::inspect::SummarizeActions(journal, window);
+    std::cout << cher::inspect::FormatActionStats(stats) << std::flush;
+    return StoppedEarly(journal, stats.damage, "the summary");
   }
 };
 

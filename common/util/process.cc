@@ -20,7 +20,15 @@ extern "C" void HandleStopSignal(int) {
 
 volatile sig_atomic_t g_scoped_stop = 0;
 
-extern "C" void RaiseScopedStop(int) { g_scoped_stop = 1; }
+extern "C" void RaiseScopedStop(int signal) {
+  if (g_scoped_stop == 0) g_scoped_stop = signal;
+}
+
+// whether SIGHUP is ignored now: a process started by nohup keeps ignoring it
+bool HangupIgnored() {
+  struct sigaction current {};
+  return ::sigaction(SIGHUP, nullptr, &current) == 0 && current.sa_handler == SIG_IGN;
+}
 
 }  // namespace
 
@@ -38,12 +46,15 @@ void OnStopSignal(void (*request_stop)()) {
   sigemptyset(&action.sa_mask);
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);
+  // a hangup (the terminal closed, the ssh session dropped) is a stop like SIGTERM
+  if (!HangupIgnored()) sigaction(SIGHUP, &action, nullptr);
   // a supervisor starts cher processes with these blocked (ChildSpec::unblocks_stop_signals): one
   // that came while this process started is delivered now, to the handler
   sigset_t stop;
   sigemptyset(&stop);
   sigaddset(&stop, SIGINT);
   sigaddset(&stop, SIGTERM);
+  sigaddset(&stop, SIGHUP);
   sigprocmask(SIG_UNBLOCK, &stop, nullptr);
 }
 
@@ -54,14 +65,19 @@ ScopedStopSignals::ScopedStopSignals() {
   sigemptyset(&action.sa_mask);
   sigaction(SIGINT, &action, &old_int_);
   sigaction(SIGTERM, &action, &old_term_);
+  hup_handled_ = !HangupIgnored();
+  if (hup_handled_) sigaction(SIGHUP, &action, &old_hup_);
 }
 
 ScopedStopSignals::~ScopedStopSignals() {
   sigaction(SIGINT, &old_int_, nullptr);
   sigaction(SIGTERM, &old_term_, nullptr);
+  if (hup_handled_) sigaction(SIGHUP, &old_hup_, nullptr);
 }
 
 bool ScopedStopSignals::requested() { return g_scoped_stop != 0; }
+
+int ScopedStopSignals::signal_number() { return g_scoped_stop; }
 
 int64_t NowUtime() {
   return std::chrono::duration_cast<std::chrono::microseconds>(

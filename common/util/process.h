@@ -1,7 +1,7 @@
 #pragma once
 /// @file
-/// Process lifecycle shared by every cher binary: die with the parent, and turn SIGINT/SIGTERM
-/// into a stop request.
+/// Process lifecycle shared by every cher binary: die with the parent, and turn SIGINT, SIGTERM
+/// and SIGHUP (a closed terminal, a dropped ssh session) into a stop request.
 
 #include <signal.h>
 
@@ -23,14 +23,16 @@ inline constexpr int kExitWillRecur = 3;
 /// exits at once if the parent is already gone.
 void DieWithParent();
 
-/// Calls `request_stop` (which must only set a flag) on SIGINT and SIGTERM, and unblocks both
-/// (a supervisor blocks them while its child starts: one that came meanwhile is handled now).
+/// Calls `request_stop` (which must only set a flag) on SIGINT, SIGTERM and SIGHUP, and unblocks
+/// them (a supervisor blocks them while its child starts: one that came meanwhile is handled
+/// now). A SIGHUP this process was started ignoring (nohup) stays ignored.
 void OnStopSignal(void (*request_stop)());
 
-/// While an instance lives, SIGINT and SIGTERM only raise a flag (requested()), and the handlers
-/// it replaced come back when it goes. For loops that stop their children before they stop
-/// themselves: the coordinator's train and sweep, the live view. Not nested within one thread of
-/// control: each new instance clears the flag.
+/// While an instance lives, SIGINT, SIGTERM and SIGHUP only raise a flag (requested()), and the
+/// handlers they replaced come back when it goes; an ignored SIGHUP (nohup) stays ignored. For
+/// loops that stop their children before they stop themselves: the coordinator's train and
+/// sweep, the live view. Not nested within one thread of control: each new instance clears the
+/// flag.
 class ScopedStopSignals {
  public:
   ScopedStopSignals();
@@ -38,12 +40,16 @@ class ScopedStopSignals {
   ScopedStopSignals(const ScopedStopSignals&) = delete;
   ScopedStopSignals& operator=(const ScopedStopSignals&) = delete;
 
-  /// Whether SIGINT or SIGTERM arrived since the newest instance was made.
+  /// Whether SIGINT, SIGTERM or SIGHUP arrived since the newest instance was made.
   static bool requested();
+  /// The first of them that arrived (SIGINT, SIGTERM or SIGHUP), 0 when none did.
+  static int signal_number();
 
  private:
   struct sigaction old_int_ {};
   struct sigaction old_term_ {};
+  struct sigaction old_hup_ {};
+  bool hup_handled_ = false;
 };
 
 /// Microseconds since the Unix epoch (the `utime` of every message).

@@ -1,16 +1,11 @@
 #include "common/util/supervisor.h"
 
-#include <fcntl.h>
 #include <signal.h>
-#include <sys/prctl.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <cerrno>
 #include <chrono>
-#include <cstring>
-#include <iostream>
 #include <limits>
 #include <thread>
 
@@ -21,39 +16,6 @@ namespace cher {
 double MonotonicSeconds() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
-
-int ExitCodeOf(int status) {
-  if (WIFEXITED(status)) return WEXITSTATUS(status);
-  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
-  return -1;
-}
-
-std::string DescribeWaitStatus(int status) {
-  if (WIFEXITED(status)) return "exit " + std::to_string(WEXITSTATUS(status));
-  if (WIFSIGNALED(status)) {
-    const int sig = WTERMSIG(status);
-    const char* name = ::strsignal(sig);
-    return "signal " + std::to_string(sig) + (name ? std::string(" (") + name + ")" : "");
-  }
-  return "status " + std::to_string(status);
-}
-
-namespace {
-
-[[noreturn]] void RunBodyAndExit(const std::function<int()>& body) {
-  int code = 1;
-  try {
-    code = body();
-  } catch (const std::exception& e) {
-    std::cerr << "error: " << e.what() << "\n";
-  } catch (...) {
-  }
-  std::cout.flush();
-  std::cerr.flush();
-  ::_exit(code);
-}
-
-}  // namespace
 
 Supervisor::~Supervisor() {
   for (Child& child : children_) {
@@ -80,65 +42,13 @@ void Supervisor::Start(ChildSpec spec) {
 
 void Supervisor::Spawn(Child* child, const std::vector<std::string>& argv) {
   // everything the child needs is prepared before fork: no allocation between fork and exec
-  std::vector<char*> args;
-  for (const std::string& arg : argv) args.push_back(const_cast<char*>(arg.c_str()));
-  args.push_back(nullptr);
-  const std::string& log = child->spec.log_path;
-  sigset_t child_mask;  // what the child starts with: nothing blocked, or the stop signals
-  sigemptyset(&child_mask);
-  if (child->spec.unblocks_stop_signals) {
-    sigaddset(&child_mask, SIGINT);
-    sigaddset(&child_mask, SIGTERM);
-  }
-  if (child->spec.body) {
-    // what the parent has buffered is written once, by the parent, not again by the child
-    std::cout.flush();
-    std::cerr.flush();
-  }
-  const pid_t parent = ::getpid();
-  // The stop signals are blocked across fork, so the child starts with them blocked: one sent
-  // right after Start (a stop during start-up) waits, pending, until the child has its own
-  // dispositions, instead of meeting the parent's handler or the default action first.
-  sigset_t stop_signals, parent_mask;
-  sigemptyset(&stop_signals);
-  sigaddset(&stop_signals, SIGINT);
-  sigaddset(&stop_signals, SIGTERM);
-  ::pthread_sigmask(SIG_BLOCK, &stop_signals, &parent_mask);
-  const pid_t pid = ::fork();
-  if (pid != 0) ::pthread_sigmask(SIG_SETMASK, &parent_mask, nullptr);
-  CHER_THROW_UNLESS(pid >= 0, "fork for '", child->spec.name, "' failed: ", std::strerror(errno));
-  if (pid == 0) {
-    // die with the coordinator; if it died before prctl took effect, go now
-    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
-    if (::getppid() != parent) ::_exit(127);
-    // own process group: a terminal's Ctrl-C reaches only the coordinator, which stops us politely
-    ::setpgid(0, 0);
-    const int null_fd = ::open("/dev/null", O_RDONLY);
-    if (null_fd >= 0) ::dup2(null_fd, STDIN_FILENO);
-    if (!log.empty()) {
-      const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-      if (fd >= 0) {
-        ::dup2(fd, STDOUT_FILENO);
-        ::dup2(fd, STDERR_FILENO);
-      }
-    }
-    // signals the coordinator blocks or ignores must not leak into the child
-    // the default actions first, then the mask: a stop already pending is delivered to them
-    ::signal(SIGINT, SIG_DFL);
-    ::signal(SIGTERM, SIG_DFL);
-    ::signal(SIGPIPE, SIG_DFL);
-    ::sigprocmask(SIG_SETMASK, &child_mask, nullptr);
-    if (child->spec.body) RunBodyAndExit(child->spec.body);
-    ::execv(args[0], args.data());
-    const char* why = std::strerror(errno);
-    const char* what = "cher-coordinator: cannot execute ";
-    [[maybe_unused]] ssize_t n = ::write(STDERR_FILENO, what, std::strlen(what));
-    n = ::write(STDERR_FILENO, args[0], std::strlen(args[0]));
-    n = ::write(STDERR_FILENO, ": ", 2);
-    n = ::write(STDERR_FILENO, why, std::strlen(why));
-    n = ::write(STDERR_FILENO, "\n", 1);
-    ::_exit(127);
-  }
+  internal::ChildLaunch launch;
+  for (const std::string& arg : argv) launch.argv.push_back(const_cast<char*>(arg.c_str()));
+  launch.argv.push_back(nullptr);
+  if (child->spec.body) launch.body = &child->spec.body;
+  launch.log_path = child->spec.log_path.c_str();
+  launch.stop_signals_blocked = child->spec.unblocks_stop_signals;
+  const pid_t pid = internal::ForkChild(launch);
   child->status.pid = pid;
   child->status.state = ChildState::kRunning;
   child->status.started_at_s = MonotonicSeconds();

@@ -1,9 +1,10 @@
 #pragma once
 /// @file
 /// Starting and supervising child processes: a run's processes (DESIGN.md §1), a sweep's runs,
-/// a benchmark's programs. Every child dies with its parent (PR_SET_PDEATHSIG), writes its output
-/// to its own log file, and is restarted when it dies abnormally, up to a limit; each start is a
-/// new incarnation.
+/// a benchmark's programs. Every child is started as run_program.h starts a program (an argument
+/// vector, never a shell; it dies with its parent, PR_SET_PDEATHSIG), writes its output to its
+/// own log file, and is restarted when it dies abnormally, up to a limit; each start is a new
+/// incarnation.
 
 #include <sys/types.h>
 
@@ -11,6 +12,8 @@
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "common/util/run_program.h"
 
 namespace cher {
 
@@ -29,10 +32,10 @@ struct ChildSpec {
   int max_restarts = 0;  ///< restarts allowed after abnormal exits
   /// Exit codes that are final (no restart), besides 0: e.g. 2 (bad arguments).
   std::vector<int> final_exit_codes = {2};
-  /// The program unblocks SIGINT and SIGTERM once its handlers are in place (every cher process
-  /// does, in util::OnStopSignal): they are blocked from fork until then, so a stop that comes
-  /// while the child still starts (its libraries load, its config is read) is handled, not fatal.
-  /// Leave it false for other programs, which would keep them blocked.
+  /// The program unblocks SIGINT, SIGTERM and SIGHUP once its handlers are in place (every cher
+  /// process does, in util::OnStopSignal): they are blocked from fork until then, so a stop that
+  /// comes while the child still starts (its libraries load, its config is read) is handled, not
+  /// fatal. Leave it false for other programs, which would keep them blocked.
   bool unblocks_stop_signals = false;
 };
 
@@ -121,11 +124,5 @@ class Supervisor {
 
 /// Seconds on the monotonic clock.
 double MonotonicSeconds();
-
-/// The exit code of a raw wait status, or 128 + the signal that ended the process.
-int ExitCodeOf(int status);
-
-/// "exit 1", "signal 9 (Killed)" for a raw wait status.
-std::string DescribeWaitStatus(int status);
 
 }  // namespace cher

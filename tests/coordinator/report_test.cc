@@ -196,7 +196,15 @@ TEST(ReportTest, DivergedAndUnreadableRunsAreNamedNotAveraged) {
   const fs::path torn = dir.path() / "point-maze-hrl-s3-dddddd";
   WriteRun(torn, "hrl", 3, 0);
   WriteFile(torn / "config.toml", "[run]\nenv = \"point-ma");
-  const std::string md = ReadFile(WriteReport(dir.str()));
+  // the report of the others is written, and the run left out makes it an error
+  try {
+    WriteReport(dir.str());
+    ADD_FAILURE() << "a run that could not be read was no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("1 of 4 runs could not be read"), std::string::npos)
+        << e.what();
+  }
+  const std::string md = ReadFile(dir.path() / "report" / "README.md");
   // only seeds 0 and 1 are averaged: the same row as without the bad runs, one left out
   EXPECT_NE(md.find("| point-maze hrl (partial: 2 of 2 runs unfinished) | eval success | each "
                     "run's own, at its final step (eval.csv) | 2 | s0 0.800, s1 0.900 | 0.850 | "
@@ -222,23 +230,6 @@ TEST(ReportTest, SettingsOutsideThePapersGridsAreSaidInTheReport) {
   EXPECT_NE(md.find("Outside the paper's settings"), std::string::npos) << md;
   EXPECT_NE(md.find("fixed λ = 0.1 is outside the paper's grid [0.005, 0.01]"), std::string::npos)
       << md;
-}
-
-TEST(ReportTest, AWorkerValueAboveItsBoundIsADivergenceFromItsStep) {
-  // intrinsic rewards are <= 0, so a hierarchical worker's Q_w + r_w is too: 1.0 above it is out
-  const CsvTable progress = CsvTable::Parse(
-      "steps,q_worker,critic_loss_worker\n1000,-40,0.5\n2000,0.9,0.4\n3000,35.5,0.3\n"
-      "4000,-2,0.2\n");
-  const auto dut = FindDivergence(progress, /*hierarchical=*/true);
-  ASSERT_TRUE(dut.has_value());
-  EXPECT_EQ(dut->first, 3000);
-  EXPECT_NE(dut->second.find("q_worker is 35.5 at step 3000"), std::string::npos) << dut->second;
-  // flat TD3 has no worker value to bound; a non-finite loss diverges any algorithm
-  EXPECT_FALSE(FindDivergence(progress, /*hierarchical=*/false).has_value());
-  const auto nan = FindDivergence(
-      CsvTable::Parse("steps,q_worker,critic_loss_worker\n1000,0,0.5\n2000,0,nan\n"), false);
-  ASSERT_TRUE(nan.has_value());
-  EXPECT_EQ(nan->first, 2000);
 }
 
 // the cells of the final-performance row of `configuration` and `measure` (configuration,

@@ -25,7 +25,7 @@ set_target_properties(durability_test PROPERTIES
 add_dependencies(durability_test cher-learner cher-actor cher-inspect cher-coordinator)
 
 # cher-actor --trace and the report's trajectory figures (no LCM: a checkpoint written here).
-cher_add_test(trace_test SOURCES trace_test.cc test_run.cc
+cher_add_test(trace_test SOURCES trace_test.cc test_run.cc user_paths_test.cc
   LIBS cher::config cher::envs cher::rl cher::transport nlohmann_json::nlohmann_json TIMEOUT 180)
 target_compile_definitions(trace_test PRIVATE CHER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(trace_test cher-actor cher-coordinator cher-inspect)

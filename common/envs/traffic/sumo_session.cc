@@ -1,8 +1,5 @@
 #include "common/envs/traffic/sumo_session.h"
 
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -15,8 +12,7 @@
 #include <libsumo/libsumo.h>
 
 #include "common/util/check.h"
-
-extern char** environ;
+#include "common/util/run_program.h"
 
 namespace cher::envs::traffic::internal {
 namespace {
@@ -71,27 +67,17 @@ std::string FindSumoTool(const std::string& name) {
 
 void RunTool(const std::vector<std::string>& args, const std::string& log_path) {
   CHER_DEMAND(!args.empty());
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log_path.c_str(),
-                                   O_WRONLY | O_CREAT | O_APPEND, 0644);
-  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
-  std::vector<char*> argv;
-  for (const auto& arg : args) argv.push_back(const_cast<char*>(arg.c_str()));
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  const int spawned = ::posix_spawn(&pid, args[0].c_str(), &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
   std::string command;
   for (const auto& arg : args) command += (command.empty() ? "" : " ") + arg;
-  CHER_THROW_UNLESS(spawned == 0, "cannot start '", command, "': ", std::strerror(spawned),
-                    "; the traffic environments need the Debian package 'sumo'");
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  ProgramResult result;
+  try {
+    result = RunProgram({args, "", log_path});
+  } catch (const std::exception& e) {
+    CHER_THROW_UNLESS(false, "cannot start '", command, "': ", e.what(),
+                      "; the traffic environments need the Debian package 'sumo'");
   }
-  CHER_THROW_UNLESS(WIFEXITED(status) && WEXITSTATUS(status) == 0, "'", command,
-                    "' failed (status ", status, "); its log ", log_path, " ends:\n",
-                    Tail(log_path, 2000));
+  CHER_THROW_UNLESS(result.ok(), "'", command, "' failed (", result.Describe(), "); its log ",
+                    log_path, " ends:\n", Tail(log_path, 2000));
 }
 
 void WriteTextFile(const std::string& path, const std::string& text) {

@@ -29,8 +29,9 @@ class TempDir {
 /// @throws cher::Error naming the Debian package `sumo` when it is not found.
 std::string FindSumoTool(const std::string& name);
 
-/// Runs `args` (args[0] is the program's path) with standard output and error appended to
-/// `log_path`. @throws cher::Error with the command and the log's tail when it fails.
+/// Runs `args` (args[0] is the program's path) as an argument vector (run_program.h: no shell,
+/// the child dies with this process) with standard output and error appended to `log_path`.
+/// @throws cher::Error with the command and the log's tail when it cannot start or fails.
 void RunTool(const std::vector<std::string>& args, const std::string& log_path);
 
 /// Writes `text` to `path`, replacing it. @throws cher::Error when the file cannot be written.
