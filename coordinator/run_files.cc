@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -249,6 +250,13 @@ RunSnapshot ReadRunSnapshot(const std::string& dir) {
   const CsvTable progress = read_csv("progress.csv");
   s.steps = progress.Last("steps");
   s.steps_per_s = progress.Last("steps_per_s");
+  std::error_code ec;
+  const auto written = fs::last_write_time(root / "progress.csv", ec);
+  if (!ec) {
+    s.progress_age_s =
+        std::chrono::duration<double>(fs::file_time_type::clock::now() - written).count();
+  }
+  s.silent_after_s = 3 * c.learner.log_interval_s;
   s.return_mean100 = progress.Last("return_mean100");
   s.lambda = progress.Last("lambda");
   const CsvTable eval = read_csv("eval.csv");

@@ -55,7 +55,12 @@ struct RunSnapshot {
   std::optional<double> eval_success;  ///< newest eval.csv row
   std::optional<double> eval_return;
   std::optional<double> wall_s;  ///< from summary.json, else pids.json
-  std::string host;              ///< where the coordinator runs (pids.json)
+  /// Seconds since the learner last wrote progress.csv (none before its first row).
+  std::optional<double> progress_age_s;
+  /// After how long without a progress row the learner counts as silent: three of its log
+  /// intervals (a row comes every one).
+  double silent_after_s = 0.0;
+  std::string host;  ///< where the coordinator runs (pids.json)
   pid_t coordinator_pid = 0;
   bool coordinator_alive = false;
   std::string stop_reason;  ///< pids.json's, once a coordinator stopped the run

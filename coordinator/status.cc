@@ -59,7 +59,13 @@ int PrintStatus(const std::string& dir, std::ostream& out) {
       continue;
     }
     const RunSnapshot& s = *snapshots[i];
-    std::string state = s.finished ? "finished" : s.coordinator_alive ? "running" : "stopped";
+    // a learner whose progress rows stopped coming while its run goes on is silent: no ETA
+    const bool silent = s.coordinator_alive && !s.finished && s.progress_age_s &&
+                        *s.progress_age_s > s.silent_after_s;
+    std::string state = s.finished             ? "finished"
+                        : !s.coordinator_alive ? "stopped"
+                        : silent               ? "silent"
+                                               : "running";
     std::string where = s.host.empty() ? "-" : s.host + ":" + std::to_string(s.port);
     std::string processes;
     int alive = 0;
@@ -74,8 +80,12 @@ int PrintStatus(const std::string& dir, std::ostream& out) {
     } else if (!s.finished && !s.stop_reason.empty()) {
       processes = "(" + s.stop_reason + ")";
     }
+    if (silent) {
+      processes +=
+          " (the learner has written no progress for " + FormatDuration(*s.progress_age_s) + ")";
+    }
     const std::string steps = Cell(s.steps, 0) + "/" + std::to_string(s.target_steps);
-    const std::optional<double> eta = s.coordinator_alive ? s.eta_s() : std::nullopt;
+    const std::optional<double> eta = s.coordinator_alive && !silent ? s.eta_s() : std::nullopt;
     std::snprintf(line, sizeof line, "%-36s %-9s %-22s %12s %8s %9s %6s %8s  %s\n",
                   s.run_id.c_str(), state.c_str(), where.c_str(), steps.c_str(),
                   Cell(s.steps_per_s, 0).c_str(), Cell(s.return_mean100, 2).c_str(),

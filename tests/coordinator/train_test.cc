@@ -361,6 +361,15 @@ TEST_F(TrainTest, AStalledLearnerIsNamedAndTheRunStopsBeforeItsActorsAreBlamed) 
   ASSERT_GT(learner, 0);
   ASSERT_TRUE(WaitUntil([&] { return CountLines(run / "progress.csv") >= 3; }, 10.0));
   ASSERT_EQ(::kill(learner, SIGSTOP), 0);
+  // meanwhile status says the learner is silent, with no ETA to promise
+  EXPECT_TRUE(WaitUntil(
+      [&] {
+        std::ostringstream status;
+        PrintStatus(run.string(), status);
+        return status.str().find("silent") != std::string::npos &&
+               status.str().find("the learner has written no progress for") != std::string::npos;
+      },
+      10.0));
   coordinator.join();
   ::kill(learner, SIGCONT);  // in case it outlived the run
   EXPECT_EQ(result.exit_code, 1);
