@@ -1,5 +1,5 @@
 set terminal pngcairo size 900,540
-set output 'results/paper-ant-gather-code/report/ant-gather_eval_fell.png'
+set output 'ant-gather_eval_fell.png'
 set title 'ant-gather: evaluation fell' noenhanced
 set xlabel 'environment steps'
 set ylabel 'fell' noenhanced
@@ -7,4 +7,4 @@ set grid
 set key below noenhanced
 set format x '%.1s%c'
 set style fill transparent solid 0.2 noborder
-plot 'results/paper-ant-gather-code/report/data/ant-gather_cher_0.0100.fell.dat' using 1:5:6 with filledcurves lc 1 notitle, 'results/paper-ant-gather-code/report/data/ant-gather_cher_0.0100.fell.dat' using 1:2 with linespoints lw 2 pt 7 ps 0.5 lc 1 title 'ant-gather cher λ=0.0100 (3 seeds)'
+plot 'data/ant-gather_cher_0.0100.fell.dat' using 1:5:6 with filledcurves lc 1 notitle, 'data/ant-gather_cher_0.0100.fell.dat' using 1:2 with linespoints lw 2 pt 7 ps 0.5 lc 1 title 'ant-gather cher λ=0.0100 (3 seeds)'

@@ -1,5 +1,5 @@
 set terminal pngcairo size 900,540
-set output 'results/paper-ant-gather-period-end/report/ant-gather_eval_bombs.png'
+set output 'ant-gather_eval_bombs.png'
 set title 'ant-gather: evaluation bombs' noenhanced
 set xlabel 'environment steps'
 set ylabel 'bombs' noenhanced
@@ -7,4 +7,4 @@ set grid
 set key below noenhanced
 set format x '%.1s%c'
 set style fill transparent solid 0.2 noborder
-plot 'results/paper-ant-gather-period-end/report/data/ant-gather_cher_0.0100.bombs.dat' using 1:5:6 with filledcurves lc 1 notitle, 'results/paper-ant-gather-period-end/report/data/ant-gather_cher_0.0100.bombs.dat' using 1:2 with linespoints lw 2 pt 7 ps 0.5 lc 1 title 'ant-gather cher λ=0.0100 (2 seeds)', 'results/paper-ant-gather-period-end/report/data/ant-gather_hrl.bombs.dat' using 1:5:6 with filledcurves lc 2 notitle, 'results/paper-ant-gather-period-end/report/data/ant-gather_hrl.bombs.dat' using 1:2 with linespoints lw 2 pt 7 ps 0.5 lc 2 title 'ant-gather hrl (2 seeds)'
+plot 'data/ant-gather-cher-s0-ed1f05.bombs.dat' using 1:2 with lines dt 2 lw 2 lc 1 title 'ant-gather cher λ=0.0100 s0, diverged at step 556850', 'data/ant-gather-cher-s1-430346.bombs.dat' using 1:2 with lines dt 2 lw 2 lc 2 title 'ant-gather cher λ=0.0100 s1, diverged at step 720000', 'data/ant-gather_hrl.bombs.dat' using 1:5:6 with filledcurves lc 3 notitle, 'data/ant-gather_hrl.bombs.dat' using 1:2 with linespoints lw 2 pt 7 ps 0.5 lc 3 title 'ant-gather hrl', 'data/ant-gather-hrl-s1-1ff125.bombs.dat' using 1:2 with lines dt 2 lw 2 lc 4 title 'ant-gather hrl s1, diverged at step 513100'

@@ -1,5 +1,5 @@
 set terminal pngcairo size 900,540
-set output 'results/paper-ring-dynamic/report/ring_eval_episode_speed_std_mps.png'
+set output 'ring_eval_episode_speed_std_mps.png'
 set title 'ring: evaluation episode_speed_std_mps' noenhanced
 set xlabel 'environment steps'
 set ylabel 'episode_speed_std_mps' noenhanced
@@ -7,4 +7,4 @@ set grid
 set key below noenhanced
 set format x '%.1s%c'
 set style fill transparent solid 0.2 noborder
-plot 'results/paper-ring-dynamic/report/data/ring_cher_0.250.episode_speed_std_mps.dat' using 1:5:6 with filledcurves lc 1 notitle, 'results/paper-ring-dynamic/report/data/ring_cher_0.250.episode_speed_std_mps.dat' using 1:2 with linespoints lw 2 pt 7 ps 0.5 lc 1 title 'ring cher ρ=0.250 (3 seeds)'
+plot 'data/ring_cher_0.250.episode_speed_std_mps.dat' using 1:5:6 with filledcurves lc 1 notitle, 'data/ring_cher_0.250.episode_speed_std_mps.dat' using 1:2 with linespoints lw 2 pt 7 ps 0.5 lc 1 title 'ring cher ρ=0.250 (3 seeds)'

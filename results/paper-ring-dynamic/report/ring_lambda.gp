@@ -1,5 +1,5 @@
 set terminal pngcairo size 900,540
-set output 'results/paper-ring-dynamic/report/ring_lambda.png'
+set output 'ring_lambda.png'
 set title 'ring: λ over time (log axis)' noenhanced
 set xlabel 'environment steps'
 set ylabel 'λ' noenhanced
@@ -9,4 +9,4 @@ set format x '%.1s%c'
 set style fill transparent solid 0.2 noborder
 set logscale y
 set format y '%.0e'
-plot 'results/paper-ring-dynamic/report/data/ring_cher_0.250.lambda.dat' using 1:5:6 with filledcurves lc 1 notitle, 'results/paper-ring-dynamic/report/data/ring_cher_0.250.lambda.dat' using 1:2 with linespoints lw 2 pt 7 ps 0.5 lc 1 title 'ring cher ρ=0.250 (3 seeds)'
+plot 'data/ring_cher_0.250.lambda.dat' using 1:5:6 with filledcurves lc 1 notitle, 'data/ring_cher_0.250.lambda.dat' using 1:2 with linespoints lw 2 pt 7 ps 0.5 lc 1 title 'ring cher ρ=0.250 (3 seeds)'

@@ -1,5 +1,5 @@
 set terminal pngcairo size 900,540
-set output 'results/paper-ring-dynamic/report/ring_q_worker.png'
+set output 'ring_q_worker.png'
 set title 'ring: worker value q_worker (Q_w + r_w) and its target δ' noenhanced
 set xlabel 'environment steps'
 set ylabel 'q_worker' noenhanced
@@ -7,4 +7,4 @@ set grid
 set key below noenhanced
 set format x '%.1s%c'
 set style fill transparent solid 0.2 noborder
-plot 'results/paper-ring-dynamic/report/data/ring_cher_0.250.q_worker.dat' using 1:5:6 with filledcurves lc 1 notitle, 'results/paper-ring-dynamic/report/data/ring_cher_0.250.q_worker.dat' using 1:2 with linespoints lw 2 pt 7 ps 0.5 lc 1 title 'ring cher ρ=0.250 (3 seeds)', -423.758758 with lines dt 2 lw 2 title 'δ ring cher ρ=0.250'
+plot 'data/ring_cher_0.250.q_worker.dat' using 1:5:6 with filledcurves lc 1 notitle, 'data/ring_cher_0.250.q_worker.dat' using 1:2 with linespoints lw 2 pt 7 ps 0.5 lc 1 title 'ring cher ρ=0.250 (3 seeds)', -423.758758 with lines dt 2 lw 2 title 'δ ring cher ρ=0.250'

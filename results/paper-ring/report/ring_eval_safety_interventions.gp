@@ -1,5 +1,5 @@
 set terminal pngcairo size 900,540
-set output 'results/paper-ring/report/ring_eval_safety_interventions.png'
+set output 'ring_eval_safety_interventions.png'
 set title 'ring: evaluation safety_interventions' noenhanced
 set xlabel 'environment steps'
 set ylabel 'safety_interventions' noenhanced
@@ -7,4 +7,4 @@ set grid
 set key below noenhanced
 set format x '%.1s%c'
 set style fill transparent solid 0.2 noborder
-plot 'results/paper-ring/report/data/ring_cher_0.0100.safety_interventions.dat' using 1:5:6 with filledcurves lc 1 notitle, 'results/paper-ring/report/data/ring_cher_0.0100.safety_interventions.dat' using 1:2 with linespoints lw 2 pt 7 ps 0.5 lc 1 title 'ring cher λ=0.0100 (3 seeds)', 'results/paper-ring/report/data/ring_hrl.safety_interventions.dat' using 1:5:6 with filledcurves lc 2 notitle, 'results/paper-ring/report/data/ring_hrl.safety_interventions.dat' using 1:2 with linespoints lw 2 pt 7 ps 0.5 lc 2 title 'ring hrl (3 seeds)', 'results/paper-ring/report/data/ring_td3.safety_interventions.dat' using 1:5:6 with filledcurves lc 3 notitle, 'results/paper-ring/report/data/ring_td3.safety_interventions.dat' using 1:2 with linespoints lw 2 pt 7 ps 0.5 lc 3 title 'ring td3 (3 seeds)'
+plot 'data/ring_cher_0.0100.safety_interventions.dat' using 1:5:6 with filledcurves lc 1 notitle, 'data/ring_cher_0.0100.safety_interventions.dat' using 1:2 with linespoints lw 2 pt 7 ps 0.5 lc 1 title 'ring cher λ=0.0100 (3 seeds)', 'data/ring_hrl.safety_interventions.dat' using 1:5:6 with filledcurves lc 2 notitle, 'data/ring_hrl.safety_interventions.dat' using 1:2 with linespoints lw 2 pt 7 ps 0.5 lc 2 title 'ring hrl (3 seeds)', 'data/ring_td3.safety_interventions.dat' using 1:5:6 with filledcurves lc 3 notitle, 'data/ring_td3.safety_interventions.dat' using 1:2 with linespoints lw 2 pt 7 ps 0.5 lc 3 title 'ring td3 (3 seeds)'

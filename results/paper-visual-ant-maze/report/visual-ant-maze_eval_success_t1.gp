@@ -1,5 +1,5 @@
 set terminal pngcairo size 900,540
-set output 'results/paper-visual-ant-maze/report/visual-ant-maze_eval_success_t1.png'
+set output 'visual-ant-maze_eval_success_t1.png'
 set title 'visual-ant-maze: evaluation success at target (16, 16)' noenhanced
 set xlabel 'environment steps'
 set ylabel 'success rate' noenhanced
@@ -7,4 +7,4 @@ set grid
 set key below noenhanced
 set format x '%.1s%c'
 set style fill transparent solid 0.2 noborder
-plot 'results/paper-visual-ant-maze/report/data/visual-ant-maze_cher_0.0050.success_t1.dat' using 1:5:6 with filledcurves lc 1 notitle, 'results/paper-visual-ant-maze/report/data/visual-ant-maze_cher_0.0050.success_t1.dat' using 1:2 with linespoints lw 2 pt 7 ps 0.5 lc 1 title 'visual-ant-maze cher λ=0.0050', 'results/paper-visual-ant-maze/report/data/visual-ant-maze_hiro.success_t1.dat' using 1:5:6 with filledcurves lc 2 notitle, 'results/paper-visual-ant-maze/report/data/visual-ant-maze_hiro.success_t1.dat' using 1:2 with linespoints lw 2 pt 7 ps 0.5 lc 2 title 'visual-ant-maze hiro'
+plot 'data/visual-ant-maze_cher_0.0050.success_t1.dat' using 1:5:6 with filledcurves lc 1 notitle, 'data/visual-ant-maze_cher_0.0050.success_t1.dat' using 1:2 with linespoints lw 2 pt 7 ps 0.5 lc 1 title 'visual-ant-maze cher λ=0.0050', 'data/visual-ant-maze_hiro.success_t1.dat' using 1:5:6 with filledcurves lc 2 notitle, 'data/visual-ant-maze_hiro.success_t1.dat' using 1:2 with linespoints lw 2 pt 7 ps 0.5 lc 2 title 'visual-ant-maze hiro'
