@@ -31,27 +31,7 @@ std::string WriteSealedJournal(const std::string& name, std::vector<int64_t>* of
   const std::string path =
       (fs::temp_directory_path() / ("cher-" + name + "-" + std::to_string(::getpid()) + ".lcm"))
           .string();
-  envs::EnvSpec spec;
-  spec.name = "point-maze";
-  spec.obs_dim = 4;
-  spec.context_dim = 2;
-  spec.action_low = {-1.0, -1.0};
-  spec.action_high = {1.0, 1.0};
-  spec.goal_indices = {0, 1};
-  spec.goal_low = {-4.0, -4.0};
-  spec.goal_high = {4.0, 4.0};
-  spec.horizon = 50;
-  spec.info_names = {"success"};
-  config::RunConfig c;
-  c.run.env = "point-maze";
-  c.run.algo = "cher";
-  c.run.run_id = kRun;
-  c.algo.algo = rl::Algo::kCher;
-  config::Resolve(spec, &c);
-  ConfigMessage config;
-  config.run_id = kRun;
-  config.config_toml = config::ToToml(c);
-  config.config_hash = config::ConfigHash(c);
+  const ConfigMessage config = testing::PointTaskConfig(kRun);
   testing::LogWriter log(path);
   int64_t eventnum = 0;
   auto sealed = [&](const std::string& channel, const std::vector<uint8_t>& bytes, int64_t utime) {

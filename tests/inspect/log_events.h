@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "common/config/run_config.h"
 #include "common/transport/channels.h"
 #include "common/transport/codec.h"
 #include "common/util/check.h"
@@ -53,6 +54,33 @@ inline TransitionChunk Chunk(const std::string& run, int32_t actor, int64_t inca
   c.action_dim = 2;
   c.Resize(5, 0);
   return c;
+}
+
+/// The CONFIG message of a CHER run `run` on the point task's sizes (those of Chunk: obs 4,
+/// context 2, goal 2 within ±4, action 2 within ±1), as a learner journals it first.
+inline ConfigMessage PointTaskConfig(const std::string& run) {
+  envs::EnvSpec spec;
+  spec.name = "point-maze";
+  spec.obs_dim = 4;
+  spec.context_dim = 2;
+  spec.action_low = {-1.0, -1.0};
+  spec.action_high = {1.0, 1.0};
+  spec.goal_indices = {0, 1};
+  spec.goal_low = {-4.0, -4.0};
+  spec.goal_high = {4.0, 4.0};
+  spec.horizon = 50;
+  spec.info_names = {"success"};
+  config::RunConfig c;
+  c.run.env = "point-maze";
+  c.run.algo = "cher";
+  c.run.run_id = run;
+  c.algo.algo = rl::Algo::kCher;
+  config::Resolve(spec, &c);
+  ConfigMessage config;
+  config.run_id = run;
+  config.config_toml = config::ToToml(c);
+  config.config_hash = config::ConfigHash(c);
+  return config;
 }
 
 inline Metrics SomeMetrics(const std::string& run, int64_t steps) {
