@@ -166,7 +166,7 @@ std::optional<TrainResult> SetUpResume(const TrainOptions& options, const Progra
     config.learner.threads = config::AutoLearnerThreads(options.concurrent_runs);
     setup->config_changed = true;
   }
-    config::CheckLearnerThreads(config);
+  config::CheckLearnerThreads(config);
   // a run resumed on a smaller machine than the one it started on
   config::CheckLearnerMemory(config, config::MachineMemoryBytes(),
                              (run_dir / "config.toml").string());

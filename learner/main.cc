@@ -121,7 +121,7 @@ int main(int argc, char** argv) {
     } else {
       lock = cher::DirectoryLock::Acquire(lock_path, "cher-learner");
     }
-        cher::config::CheckLearnerThreads(config);
+    cher::config::CheckLearnerThreads(config);
     cher::config::CheckLearnerMemory(config, cher::config::MachineMemoryBytes(), config_path);
     cher::nn::SetThreads(config.learner.threads > 0 ? config.learner.threads
                                                     : cher::config::AutoLearnerThreads());

@@ -284,7 +284,14 @@ TEST(DurabilityTest, AFullDiskStopsTheRunCleanlyAndItResumesOnceThereIsSpace) {
   if (::unshare(CLONE_NEWNS) != 0) {
     GTEST_SKIP() << "no private mount namespace here: " << std::strerror(errno);
   }
-  ASSERT_EQ(::mount("none", "/", nullptr, MS_REC | MS_PRIVATE, nullptr), 0) << std::strerror(errno);
+  // the small disk must not propagate to the host's mounts: this namespace's mounts made private.
+  // Where "/" is no mount point (a chroot), that cannot be done without reaching the host's own
+  // mount, so the test says so and steps aside
+  if (::mount("none", "/", nullptr, MS_REC | MS_PRIVATE, nullptr) != 0) {
+    GTEST_SKIP() << "cannot make this mount namespace private (" << std::strerror(errno)
+                 << (errno == EINVAL ? ": / is no mount point here, as in a chroot" : "")
+                 << "); the small disk would reach the host's mounts";
+  }
   const fs::path root =
       fs::temp_directory_path() / ("cher-full-disk-" + std::to_string(::getpid()));
   const fs::path disk = root / "disk";
