@@ -1,0 +1,10 @@
+set terminal pngcairo size 900,540
+set output 'ant-four-rooms_eval_success_t0.png'
+set title 'ant-four-rooms: evaluation success at target (0, 20)' noenhanced
+set xlabel 'environment steps'
+set ylabel 'success rate' noenhanced
+set grid
+set key below noenhanced
+set format x '%.1s%c'
+set style fill transparent solid 0.2 noborder
+plot 'data/ant-four-rooms_cher_0.0050.success_t0.dat' using 1:5:6 with filledcurves lc 1 notitle, 'data/ant-four-rooms_cher_0.0050.success_t0.dat' using 1:2 with linespoints lw 2 pt 7 ps 0.5 lc 1 title 'ant-four-rooms cher λ=0.0050', 'data/ant-four-rooms_hrl.success_t0.dat' using 1:5:6 with filledcurves lc 2 notitle, 'data/ant-four-rooms_hrl.success_t0.dat' using 1:2 with linespoints lw 2 pt 7 ps 0.5 lc 2 title 'ant-four-rooms hrl'
