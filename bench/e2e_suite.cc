@@ -21,7 +21,7 @@
 #include "common/config/run_config.h"
 #include "common/envs/registry.h"
 #include "common/util/thread_pool.h"
-#include "learner/replay.h"
+#include "learner/journal_replay.h"
 #include "support/inprocess_driver.h"
 
 namespace cher::bench {

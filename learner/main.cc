@@ -18,7 +18,7 @@
 #include "common/util/process.h"
 #include "learner/learner_process.h"
 #include "learner/policy_export.h"
-#include "learner/replay.h"
+#include "learner/journal_replay.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"cher-learner: ingests transitions over LCM, trains, broadcasts weights"};

@@ -59,10 +59,14 @@ struct RlConfig {
   /// exploration.random_steps unless set (h-baselines: no updates during the random steps).
   int64_t learning_starts = 1000;
   double updates_per_step = 1.0;  ///< worker critic updates per ingested environment step
-  int worker_actor_every = 2;     ///< worker actor and targets every this many critic updates
-  int manager_critic_every = 10;  ///< manager critic every this many environment steps
-  /// Manager actor and targets every this many steps: 10, as the authors' code ran (its flag
-  /// bug); the paper says 20 (docs/FIDELITY.md).
+  int worker_actor_every = 2;     ///< worker actor and targets every this many worker updates
+  /// Manager critic (and λ) every this many worker updates, as the other two periods: at
+  /// updates_per_step = 1 that is every 10 environment steps (the paper's); at 2, twice as
+  /// often, the rate of h-baselines' meta_update_freq, whose every rollout iteration runs
+  /// nb_train_steps updates with the same flags (rla:1147-1178 at HEAD).
+  int manager_critic_every = 10;
+  /// Manager actor and targets every this many worker updates: 10, as the authors' code ran (its
+  /// flag bug); the paper says 20 (docs/FIDELITY.md).
   int manager_actor_every = 10;
   double reward_scale = 1.0;  ///< applied once to the environment reward
   /// The goal-conditioned worker keeps its bootstrap at environment terminations (h-baselines;

@@ -1,4 +1,4 @@
-#include "learner/replay.h"
+#include "learner/journal_replay.h"
 
 #include <chrono>
 #include <cstdio>
