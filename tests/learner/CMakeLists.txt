@@ -14,3 +14,4 @@ cher_add_test(learner_checkpointing_test SOURCES checkpointing_test.cc ../common
   LIBS cher::learner_core_process cher::support)
 cher_add_test(learner_eval_schedule_test SOURCES eval_schedule_test.cc
   LIBS cher::learner_core_process)
+cher_add_test(learner_inbox_test SOURCES inbox_test.cc LIBS cher::learner_core_process cher::support)
