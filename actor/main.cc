@@ -22,7 +22,7 @@ int RunReplay(const char* flag, F&& write) {
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "cher-actor %s: %s\n", flag, e.what());
-    return 1;
+    return cher::kExitFailure;
   }
 }
 
@@ -89,17 +89,17 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return e.get_exit_code() == 0 ? app.exit(e) : (app.exit(e), 2);
+    return e.get_exit_code() == 0 ? app.exit(e) : (app.exit(e), cher::kExitUsage);
   }
   if (!checkpoint.empty() && trace_opt->count() == 0 && video_opt->count() == 0) {
     std::fprintf(stderr, "cher-actor: --checkpoint needs --trace or --video\n");
-    return 2;
+    return cher::kExitUsage;
   }
   trace.checkpoint = video.checkpoint = checkpoint;
   if (final_opt->count() > 0) {
     if (!checkpoint.empty() || !config_path.empty()) {
       std::fprintf(stderr, "cher-actor: --final-eval takes the policy alone\n");
-      return 2;
+      return cher::kExitUsage;
     }
     return RunReplay("--final-eval", [&] { cher::actor::WriteFinalEval(final_eval); });
   }
@@ -107,7 +107,7 @@ int main(int argc, char** argv) {
   if (trace_opt->count() > 0) return RunReplay("--trace", [&] { cher::actor::WriteTraces(trace); });
   if (config_path.empty()) {
     std::fprintf(stderr, "cher-actor: --config (or --trace / --video RUN_DIR) is required\n");
-    return 2;
+    return cher::kExitUsage;
   }
   cher::DieWithParent();
   cher::OnStopSignal(&cher::actor::ActorProcess::RequestStop);
@@ -117,7 +117,7 @@ int main(int argc, char** argv) {
     cher::config::TaskOf(config);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "cher-actor: %s\n", e.what());
-    return 2;
+    return cher::kExitUsage;
   }
   try {
     cher::transport::LcmTransport transport(config.run.lcm_url);
@@ -125,6 +125,6 @@ int main(int argc, char** argv) {
     return actor.Run();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "cher-actor: %s\n", e.what());
-    return 1;
+    return cher::kExitFailure;
   }
 }

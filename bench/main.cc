@@ -13,6 +13,7 @@
 #include "bench/suites.h"
 #include "cher/build_info.h"
 #include "common/nn/kernels.h"
+#include "common/util/process.h"
 #include "common/util/thread_pool.h"
 
 namespace cher::bench {
@@ -202,6 +203,6 @@ int main(int argc, char** argv) {
     return cher::bench::Main(argc, argv);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "cher-bench: %s\n", e.what());
-    return 1;
+    return cher::kExitFailure;
   }
 }

@@ -21,6 +21,7 @@
 
 #include "common/envs/traffic/ring_road_env.h"
 #include "common/rl/policy.h"
+#include "common/util/process.h"
 #include "common/util/rng.h"
 
 namespace {
@@ -96,7 +97,7 @@ int main(int argc, char** argv) {
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "cher-ring-baselines: %s\n", e.what());
-    return 1;
+    return cher::kExitFailure;
   }
   return 0;
 }

@@ -4,16 +4,9 @@
 #include <cstdio>
 #include <vector>
 
+#include "coordinator/display.h"
+
 namespace cher::coordinator {
-namespace {
-
-std::string Fixed(double value, int digits) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.*f", digits, value);
-  return buffer;
-}
-
-}  // namespace
 
 ValueBounds BoundsOf(const config::RunConfig& c) {
   ValueBounds b;
@@ -56,7 +49,7 @@ std::optional<std::pair<double, std::string>> FindDivergence(const CsvTable& pro
     bound({"q_manager", bounds.manager, true, "k r_max/(1 - gamma) of the manager's rewards"});
   }
   for (size_t row = 0; row < steps.size(); ++row) {
-    const std::string at = " at step " + Fixed(steps[row], 0);
+    const std::string at = " at step " + Decimal(steps[row], 0);
     for (const auto& [column, v] : values) {
       if (!std::isfinite(v[row])) {
         return std::make_pair(steps[row], column + " is " + std::to_string(v[row]) + at);
@@ -65,10 +58,10 @@ std::optional<std::pair<double, std::string>> FindDivergence(const CsvTable& pro
     for (const auto& [b, v] : bounded) {
       const double x = b.absolute ? std::abs(v[row]) : v[row];
       if (!(x > b.limit)) continue;
-      return std::make_pair(steps[row], std::string(b.column) + " is " + Fixed(v[row], 1) + at +
+      return std::make_pair(steps[row], std::string(b.column) + " is " + Decimal(v[row], 1) + at +
                                             ", beyond " + b.why + " by more than its margin (" +
                                             (b.absolute ? "|value| <= " : "value <= ") +
-                                            Fixed(b.limit, 1) + ")");
+                                            Decimal(b.limit, 1) + ")");
     }
   }
   return std::nullopt;

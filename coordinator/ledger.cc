@@ -9,6 +9,7 @@
 #include <toml++/toml.h>
 
 #include "common/util/check.h"
+#include "coordinator/display.h"
 #include "coordinator/report.h"
 #include "coordinator/report_tables.h"
 #include "coordinator/run_files.h"
@@ -17,15 +18,6 @@
 namespace cher::coordinator {
 namespace fs = std::filesystem;
 namespace {
-
-std::string Num(double v, int digits) {
-  if (!std::isfinite(v)) return "-";
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.*f", digits, v);
-  return buffer;
-}
-
-std::string P(double p) { return !std::isfinite(p) ? "-" : p < 0.001 ? "< 0.001" : Num(p, 3); }
 
 // one side of a claim: a configuration of a committed sweep
 struct Side {
@@ -131,10 +123,11 @@ std::string LedgerTable(const std::string& ledger_file, const std::string& root)
             ? ", " + std::to_string(a.diverged + b.diverged) + " diverged left out"
             : "";
     md << a.measure << " (" << a.episodes << ") | " << c.a.configuration << " " << p.n_a << " / "
-       << c.b.configuration << " " << p.n_b << left_out << " | " << Num(p.mean_difference, 3)
-       << " | " << (p.has_welch ? P(p.welch_p) : "-") << " | " << P(p.permutation_p) << " | "
-       << Num(p.probability_of_improvement, 2) << " [" << Num(p.probability_of_improvement_low, 2)
-       << ", " << Num(p.probability_of_improvement_high, 2) << "] | "
+       << c.b.configuration << " " << p.n_b << left_out << " | " << Decimal(p.mean_difference, 3)
+       << " | " << (p.has_welch ? PValue(p.welch_p) : "-") << " | " << PValue(p.permutation_p)
+       << " | " << Decimal(p.probability_of_improvement, 2) << " ["
+       << Decimal(p.probability_of_improvement_low, 2) << ", "
+       << Decimal(p.probability_of_improvement_high, 2) << "] | "
        << Verdict(c.direction, p.mean_difference, p.permutation_p) << " | " << c.section << " |\n";
   }
   return md.str();

@@ -14,6 +14,7 @@
 #include "common/envs/registry.h"
 #include "common/rl/config.h"
 #include "common/util/check.h"
+#include "common/util/process.h"
 #include "coordinator/evaluate.h"
 #include "coordinator/ledger.h"
 #include "coordinator/report.h"
@@ -176,7 +177,7 @@ struct TrainCommand {
     if (!options.resume_dir.empty() && flags.AnyConfigFlag()) {
       std::cerr << "cher-coordinator: --resume continues a run with its own config.toml; it "
                    "takes no config flags\n";
-      return 2;
+      return cher::kExitUsage;
     }
     options.terminal = terminal;
     return Train(flags.Request(), options, RegistrySpec, std::cout, std::cerr).exit_code;
@@ -316,7 +317,7 @@ int main(int argc, char** argv) {
   if (argc >= 2 && argv[1][0] != '-' && known.count(argv[1]) == 0) {
     std::cerr << "cher-coordinator: unknown subcommand '" << argv[1] << "'; known: " << kSubcommands
               << "\n";
-    return 2;
+    return cher::kExitUsage;
   }
   CLI::App app{"cher-coordinator: runs, sweeps, supervision, results and reports"};
   app.require_subcommand(1);
@@ -350,7 +351,7 @@ int main(int argc, char** argv) {
     if (*quickstart.app) return quickstart.Run(terminal);
   } catch (const cher::Error& e) {
     std::cerr << "cher-coordinator: " << e.what() << "\n";
-    return 1;
+    return cher::kExitFailure;
   }
-  return 2;
+  return cher::kExitUsage;
 }

@@ -20,6 +20,7 @@
 #include "common/util/check.h"
 #include "common/util/csv.h"
 #include "common/util/run_program.h"
+#include "coordinator/display.h"
 #include "coordinator/report_tables.h"
 #include "coordinator/trajectory_figures.h"
 
@@ -38,17 +39,6 @@ Series ReadSeries(const fs::path& csv, const char* x_name, const char* y_name) {
     if (std::isfinite(x[i]) && std::isfinite(y[i])) out.emplace_back(x[i], y[i]);
   }
   return out;
-}
-
-std::string Num(double v, int digits = 3) {
-  if (!std::isfinite(v)) return "-";
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.*f", digits, v);
-  return buffer;
-}
-
-std::string Opt(const std::optional<double>& v, int digits = 3) {
-  return v ? Num(*v, digits) : std::string("-");
 }
 
 // a file-name-safe form of a label
@@ -118,8 +108,8 @@ void Plot(const fs::path& png, const std::string& title, const std::string& ylab
             std::to_string(color) + " title " + GnuplotQuoted(curves[i].title) + ", ";
   }
   for (const Level& level : levels) {
-    plot +=
-        Num(level.value, 6) + " with lines dt 2 lw 2 title " + GnuplotQuoted(level.title) + ", ";
+    plot += Decimal(level.value, 6) + " with lines dt 2 lw 2 title " + GnuplotQuoted(level.title) +
+            ", ";
   }
   plot.resize(plot.size() - 2);
   gp << plot << "\n";
@@ -173,7 +163,7 @@ std::vector<Curve> GroupCurves(const std::vector<Group>& groups, const fs::path&
     for (const RunSnapshot& run : group.runs) {
       if (run.diverged.empty()) continue;
       const std::string at =
-          run.diverged_at_step ? " at step " + Num(*run.diverged_at_step, 0) : std::string();
+          run.diverged_at_step ? " at step " + Decimal(*run.diverged_at_step, 0) : std::string();
       add({ReadSeries(fs::path(run.dir) / csv, "steps", y)}, bin, run.run_id,
           group.label + " s" + std::to_string(run.seed) + ", diverged" + at, true);
     }
@@ -319,11 +309,11 @@ void RunGnuplot(const fs::path& script, const fs::path& png) {
 std::string ConfigurationLabel(const RunSnapshot& run) {
   std::string label = run.env + " " + run.algo;
   if (run.coop_ratio) {
-    label += " ρ=" + Num(*run.coop_ratio, 3);
+    label += " ρ=" + Decimal(*run.coop_ratio, 3);
   } else if (run.delta) {
-    label += " δ=" + Num(*run.delta, 3);
+    label += " δ=" + Decimal(*run.delta, 3);
   } else if (run.fixed_lambda && run.algo == "cher") {
-    label += " λ=" + Num(*run.fixed_lambda, 4);
+    label += " λ=" + Decimal(*run.fixed_lambda, 4);
   }
   return label;
 }
@@ -491,9 +481,10 @@ void WriteRunsTable(const std::vector<RunSnapshot>& runs, std::ostringstream& md
         "return_mean100 | wall | state |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const RunSnapshot& r : runs) {
     md << "| " << r.run_id << " | " << r.env << " | " << r.algo << " | " << r.seed << " | "
-       << Opt(r.fixed_lambda, 4) << " | " << Opt(r.delta) << " | " << Opt(r.coop_ratio) << " | "
-       << Opt(r.steps, 0) << " | " << Opt(r.eval_success) << " | " << Opt(r.eval_return) << " | "
-       << Opt(r.return_mean100) << " | " << (r.wall_s ? FormatDuration(*r.wall_s) : "-") << " | "
+       << Decimal(r.fixed_lambda, 4) << " | " << Decimal(r.delta) << " | " << Decimal(r.coop_ratio)
+       << " | " << Decimal(r.steps, 0) << " | " << Decimal(r.eval_success) << " | "
+       << Decimal(r.eval_return) << " | " << Decimal(r.return_mean100) << " | "
+       << (r.wall_s ? FormatDuration(*r.wall_s) : "-") << " | "
        << (r.finished ? "finished" : "unfinished") << " |\n";
   }
 }

@@ -10,24 +10,12 @@
 
 #include "common/util/check.h"
 #include "common/util/csv.h"
+#include "coordinator/display.h"
 #include "coordinator/statistics.h"
 
 namespace cher::coordinator {
 namespace fs = std::filesystem;
 namespace {
-
-std::string Num(double v, int digits = 3) {
-  if (!std::isfinite(v)) return "-";
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.*f", digits, v);
-  return buffer;
-}
-
-// a p-value as a reader wants it: three digits, or "< 0.001"
-std::string P(double p) {
-  if (!std::isfinite(p)) return "-";
-  return p < 0.001 ? "< 0.001" : Num(p, 3);
-}
 
 using Field = std::function<std::optional<double>(const RunSnapshot&)>;
 
@@ -107,7 +95,7 @@ std::string StepsAndWall(const ConfigurationRuns& config) {
     }
   }
   if (lo > hi) return "- | -";
-  const std::string steps = lo == hi ? Num(hi, 0) : Num(lo, 0) + "–" + Num(hi, 0);
+  const std::string steps = lo == hi ? Decimal(hi, 0) : Decimal(lo, 0) + "–" + Decimal(hi, 0);
   return steps + " | " + (finished ? FormatDuration(wall / finished) : "-");
 }
 
@@ -188,15 +176,15 @@ void WriteFinalTables(const std::map<std::string, std::vector<ConfigurationRuns>
         std::string per_seed, seeds, values;
         for (size_t i = 0; i < m.values.size(); ++i) {
           per_seed += (i ? ", " : "") + std::string("s") + std::to_string(m.seeds[i]) + " " +
-                      Num(m.values[i]);
+                      Decimal(m.values[i]);
           seeds += (i ? ";" : "") + std::to_string(m.seeds[i]);
           values += (i ? ";" : "") + Cell(m.values[i]);
         }
         const std::string interval =
-            s.has_interval ? "[" + Num(s.low) + ", " + Num(s.high) + "]" : "-";
+            s.has_interval ? "[" + Decimal(s.low) + ", " + Decimal(s.high) + "]" : "-";
         md << "| " << shown << " | " << m.measure << " | " << m.episodes << " | " << s.n << " | "
-           << per_seed << " | " << Num(s.mean) << " | " << Num(s.iqm) << " | " << interval << " | "
-           << s.method << " | " << m.diverged << " | " << steps_and_wall << " |\n";
+           << per_seed << " | " << Decimal(s.mean) << " | " << Decimal(s.iqm) << " | " << interval
+           << " | " << s.method << " | " << m.diverged << " | " << steps_and_wall << " |\n";
         final_csv << CsvLine({env, config.label, m.measure, m.episodes, std::to_string(s.n), seeds,
                               values, Cell(s.mean), Cell(s.iqm), s.has_interval ? Cell(s.low) : "",
                               s.has_interval ? Cell(s.high) : "", s.method,
@@ -213,12 +201,12 @@ void WriteFinalTables(const std::map<std::string, std::vector<ConfigurationRuns>
             const PairComparison c = ComparePair(x.values, y.values);
             comparisons << "| " << configs[a].label << " | " << configs[b].label << " | "
                         << x.measure << " | " << c.n_a << " / " << c.n_b << " | "
-                        << Num(c.mean_difference) << " | "
-                        << (c.has_welch ? P(c.welch_p) : std::string("-")) << " | "
-                        << P(c.permutation_p) << " (" << c.permutation_method << ") | "
-                        << Num(c.probability_of_improvement, 2) << " ["
-                        << Num(c.probability_of_improvement_low, 2) << ", "
-                        << Num(c.probability_of_improvement_high, 2) << "] |\n";
+                        << Decimal(c.mean_difference) << " | "
+                        << (c.has_welch ? PValue(c.welch_p) : std::string("-")) << " | "
+                        << PValue(c.permutation_p) << " (" << c.permutation_method << ") | "
+                        << Decimal(c.probability_of_improvement, 2) << " ["
+                        << Decimal(c.probability_of_improvement_low, 2) << ", "
+                        << Decimal(c.probability_of_improvement_high, 2) << "] |\n";
             pairs_csv << CsvLine({env, x.measure, configs[a].label, configs[b].label,
                                   std::to_string(c.n_a), std::to_string(c.n_b), Cell(c.mean_a),
                                   Cell(c.mean_b), Cell(c.mean_difference),

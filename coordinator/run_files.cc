@@ -19,6 +19,7 @@
 #include "common/util/check.h"
 #include "common/util/csv.h"
 #include "common/util/process.h"
+#include "coordinator/display.h"
 #include "coordinator/divergence.h"
 
 namespace cher::coordinator {
@@ -41,12 +42,6 @@ std::optional<json> ReadJson(const fs::path& path) {
 
 json Optional(const std::optional<double>& value) {
   return value && std::isfinite(*value) ? json(*value) : json(nullptr);
-}
-
-std::string Fixed(double value, int digits) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.*f", digits, value);
-  return buffer;
 }
 
 int RestartsBefore(const EarlierSegments& earlier, const std::string& name) {
@@ -92,8 +87,8 @@ void CheckAgainstSummary(const fs::path& root, const json& summary, const CsvTab
   if (const auto steps = summary.find("steps"); steps != summary.end() && steps->is_number()) {
     const std::optional<double> last = progress.Last("steps");
     CHER_THROW_UNLESS(last && Close(*last, steps->get<double>()), (root / "progress.csv").string(),
-                      " ends at step ", last ? Fixed(*last, 0) : std::string("(none)"),
-                      " where summary.json records ", Fixed(steps->get<double>(), 0),
+                      " ends at step ", last ? Decimal(*last, 0) : std::string("(none)"),
+                      " where summary.json records ", Decimal(steps->get<double>(), 0),
                       ": the file was changed after the run finished, or is damaged");
   }
   const auto final_eval = summary.find("final_eval");
@@ -101,7 +96,7 @@ void CheckAgainstSummary(const fs::path& root, const json& summary, const CsvTab
   const std::optional<size_t> row = FinalEvalRow(eval, progress, target_steps);
   CHER_THROW_UNLESS(row.has_value(), eval_path,
                     " holds no final evaluation where summary.json records one (step ",
-                    Fixed(final_eval->value("steps", 0.0), 0),
+                    Decimal(final_eval->value("steps", 0.0), 0),
                     "): the file was changed after the run finished, or is damaged");
   for (const char* column :
        {"steps", "weights_version", "episodes", "success_rate", "average_return"}) {
@@ -110,8 +105,8 @@ void CheckAgainstSummary(const fs::path& root, const json& summary, const CsvTab
     const double in_file = eval.Numbers(column)[*row];
     CHER_THROW_UNLESS(Close(in_file, recorded->get<double>()), eval_path,
                       "'s final evaluation (row ", *row + 1, ") has ", column, " ",
-                      std::isfinite(in_file) ? Fixed(in_file, 6) : std::string("(none)"),
-                      " where summary.json records ", Fixed(recorded->get<double>(), 6),
+                      std::isfinite(in_file) ? Decimal(in_file, 6) : std::string("(none)"),
+                      " where summary.json records ", Decimal(recorded->get<double>(), 6),
                       ": the file was changed after the run finished, or is damaged");
   }
 }
@@ -158,8 +153,6 @@ CsvTable ReadCompleteCsv(const std::string& path) {
   }
   return CsvTable::Parse(text);
 }
-
-namespace {}  // namespace
 
 std::optional<double> RunSnapshot::eta_s() const {
   if (finished || !steps || !steps_per_s || *steps_per_s <= 0) return std::nullopt;
@@ -318,7 +311,7 @@ std::string FormatDuration(double seconds) {
 
 std::string ProgressLine(const RunSnapshot& s) {
   auto or_dash = [](const std::optional<double>& v, int digits) {
-    return v && std::isfinite(*v) ? Fixed(*v, digits) : std::string("-");
+    return v && std::isfinite(*v) ? Decimal(*v, digits) : std::string("-");
   };
   std::string line = "steps " + or_dash(s.steps, 0) + "/" + std::to_string(s.target_steps);
   line += "  " + or_dash(s.steps_per_s, 0) + " steps/s";

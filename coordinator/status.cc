@@ -6,19 +6,10 @@
 #include <ostream>
 
 #include "common/util/check.h"
+#include "coordinator/display.h"
 #include "coordinator/run_files.h"
 
 namespace cher::coordinator {
-namespace {
-
-std::string Cell(const std::optional<double>& v, int digits) {
-  if (!v || !std::isfinite(*v)) return "-";
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.*f", digits, *v);
-  return buffer;
-}
-
-}  // namespace
 
 int PrintStatus(const std::string& dir, std::ostream& out) {
   namespace fs = std::filesystem;
@@ -84,12 +75,12 @@ int PrintStatus(const std::string& dir, std::ostream& out) {
       processes +=
           " (the learner has written no progress for " + FormatDuration(*s.progress_age_s) + ")";
     }
-    const std::string steps = Cell(s.steps, 0) + "/" + std::to_string(s.target_steps);
+    const std::string steps = Decimal(s.steps, 0) + "/" + std::to_string(s.target_steps);
     const std::optional<double> eta = s.coordinator_alive && !silent ? s.eta_s() : std::nullopt;
     std::snprintf(line, sizeof line, "%-36s %-9s %-22s %12s %8s %9s %6s %8s  %s\n",
                   s.run_id.c_str(), state.c_str(), where.c_str(), steps.c_str(),
-                  Cell(s.steps_per_s, 0).c_str(), Cell(s.return_mean100, 2).c_str(),
-                  Cell(s.eval_success, 2).c_str(), eta ? FormatDuration(*eta).c_str() : "-",
+                  Decimal(s.steps_per_s, 0).c_str(), Decimal(s.return_mean100, 2).c_str(),
+                  Decimal(s.eval_success, 2).c_str(), eta ? FormatDuration(*eta).c_str() : "-",
                   processes.c_str());
     out << line;
   }

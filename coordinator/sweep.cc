@@ -1,8 +1,6 @@
 #include "coordinator/sweep.h"
 
-#include <fcntl.h>
 #include <signal.h>
-#include <sys/file.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -24,6 +22,8 @@
 
 #include "common/config/toml_text.h"
 #include "common/util/check.h"
+#include "common/util/csv.h"
+#include "common/util/dir_lock.h"
 #include "common/util/process.h"
 #include "coordinator/report.h"
 #include "coordinator/run_files.h"
@@ -72,29 +72,6 @@ std::string Short(double v) {
   std::snprintf(buffer, sizeof buffer, "%g", v);
   return buffer;
 }
-
-std::string Cell(const std::optional<double>& v) {
-  if (!v || !std::isfinite(*v)) return "";
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.10g", *v);
-  return buffer;
-}
-
-// an flock held for a scope
-class DirLock {
- public:
-  explicit DirLock(const fs::path& path) {
-    fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-    CHER_THROW_UNLESS(fd_ >= 0, "cannot open lock '", path.string(), "'");
-    ::flock(fd_, LOCK_EX);
-  }
-  ~DirLock() { ::close(fd_); }
-  DirLock(const DirLock&) = delete;
-  DirLock& operator=(const DirLock&) = delete;
-
- private:
-  int fd_ = -1;
-};
 
 // The paper's ρ for the sweep's environments (EnvSpec::default_coop_ratio), which must agree.
 double PaperCoopRatio(const std::vector<std::string>& envs, const std::string& source) {
@@ -277,7 +254,9 @@ std::map<std::string, std::string> AssignRunIds(const std::string& sweep_dir,
                                                 const std::vector<SweepPoint>& points) {
   const fs::path dir(sweep_dir);
   fs::create_directories(dir);
-  DirLock lock(dir / ".runs.lock");
+  // a sweep's array tasks bind their run ids in turn
+  const DirectoryLock lock =
+      DirectoryLock::AcquireWaiting((dir / ".runs.lock").string(), "cher-coordinator sweep");
   std::map<std::string, std::string> ids;
   const fs::path file = dir / "runs.json";
   if (fs::exists(file)) {
@@ -433,10 +412,15 @@ int WriteResultsCsv(const std::string& sweep_dir, const std::vector<SweepPoint>&
     std::optional<double> lambda;
     if (c.algo.algo == rl::Algo::kHrl) lambda = 0.0;
     if (c.algo.algo == rl::Algo::kCher && !c.algo.delta) lambda = c.algo.lambda;
-    csv << s.run_id << "," << s.env << "," << s.algo << "," << s.seed << "," << Cell(lambda) << ","
-        << Cell(c.algo.delta) << "," << Cell(c.cooperation.coop_ratio) << "," << Cell(s.steps)
-        << "," << Cell(s.eval_success) << "," << Cell(s.eval_return) << ","
-        << Cell(s.return_mean100) << "," << Cell(s.wall_s) << "\n";
+    // an absent or non-finite figure is an empty cell
+    auto cell = [](const std::optional<double>& v) {
+      return v && std::isfinite(*v) ? Cell(*v) : std::string();
+    };
+    csv << CsvLine({s.run_id, s.env, s.algo, std::to_string(s.seed), cell(lambda),
+                    cell(c.algo.delta), cell(c.cooperation.coop_ratio), cell(s.steps),
+                    cell(s.eval_success), cell(s.eval_return), cell(s.return_mean100),
+                    cell(s.wall_s)})
+        << "\n";
     ++rows;
   }
   WriteFileAtomically((fs::path(sweep_dir) / "results.csv").string(), csv.str());

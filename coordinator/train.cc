@@ -24,6 +24,7 @@
 #include "common/util/dir_lock.h"
 #include "common/util/process.h"
 #include "common/util/supervisor.h"
+#include "coordinator/display.h"
 #include "coordinator/report.h"
 #include "coordinator/run_files.h"
 #include "coordinator/run_seal.h"
@@ -489,13 +490,6 @@ void WindDown(const Outcome& outcome, Supervisor& supervisor, const TrainOptions
   }
 }
 
-std::string Show(const std::optional<double>& v, int digits) {
-  if (!v || !std::isfinite(*v)) return "-";
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.*f", digits, *v);
-  return buffer;
-}
-
 // Phase 6: the summary marks the run finished; the report is drawn from its files.
 // @returns the exit code: 1 for a run that ended without the final evaluation it owed.
 int Finish(const RunSetup& setup, const Outcome& outcome, double wall_s,
@@ -521,14 +515,14 @@ int Finish(const RunSetup& setup, const Outcome& outcome, double wall_s,
   }
   const bool final_missing = owed_final && !final_state.has_final_eval;
   out << "finished " << setup.config.run.run_id << " (" << stop_reason
-      << "): " << Show(final_state.steps, 0) << " steps in " << FormatDuration(wall_s);
+      << "): " << Decimal(final_state.steps, 0) << " steps in " << FormatDuration(wall_s);
   if (final_missing) {
     out << ", no final evaluation";
   } else {
-    out << ", final eval success " << Show(final_state.eval_success, 3) << ", eval return "
-        << Show(final_state.eval_return, 3);
+    out << ", final eval success " << Decimal(final_state.eval_success, 3) << ", eval return "
+        << Decimal(final_state.eval_return, 3);
   }
-  out << ", return_mean100 " << Show(final_state.return_mean100, 3) << "\n"
+  out << ", return_mean100 " << Decimal(final_state.return_mean100, 3) << "\n"
       << "summary: " << (setup.run_dir / "summary.json").string() << "\n";
   if (!report_path.empty()) out << "report: " << report_path << "\n";
   return final_missing ? kExitFailure : 0;

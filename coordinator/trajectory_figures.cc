@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/util/check.h"
+#include "coordinator/display.h"
 #include "coordinator/report.h"
 
 namespace cher::coordinator {
@@ -34,12 +35,6 @@ std::string File(const TracedRun& run, const std::string& name, const fs::path& 
   std::error_code ec;
   CHER_THROW_UNLESS(fs::exists(path, ec), "trace file ", path.string(), " is missing");
   return GnuplotFile(from, path);
-}
-
-std::string Fixed(double v, int digits) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%.*f", digits, v);
-  return buffer;
 }
 
 double Info(const nlohmann::json& episode, const char* name) {
@@ -87,9 +82,9 @@ void MazePanel(const TracedRun& run, const nlohmann::json& trace, const fs::path
     const int target = episode.value("target", -1);
     const std::string name = target >= 0 ? "target " + std::to_string(target) : "episode";
     const std::string lc = " lc " + std::to_string(color++);
-    std::string about = "return " + Fixed(episode.value("return", 0.0), 1);
+    std::string about = "return " + Decimal(episode.value("return", 0.0), 1);
     if (episode.contains("goal_miss_mean")) {
-      about += ", goals missed by " + Fixed(episode["goal_miss_mean"].get<double>(), 2);
+      about += ", goals missed by " + Decimal(episode["goal_miss_mean"].get<double>(), 2);
     }
     plot += ", " + file + " skip 1 using 2:3 with lines lw 2" + lc + " title " +
             GnuplotQuoted(name + ": path (" + about + ")");
@@ -118,8 +113,8 @@ void RingPanel(const std::string& title, const std::string& file, bool draw_cont
 }
 
 std::string SpeedsOf(const nlohmann::json& episode) {
-  return "mean speed " + Fixed(Info(episode, "episode_speed_mean_mps"), 2) + " m/s, spread " +
-         Fixed(Info(episode, "episode_speed_std_mps"), 2);
+  return "mean speed " + Decimal(Info(episode, "episode_speed_mean_mps"), 2) + " m/s, spread " +
+         Decimal(Info(episode, "episode_speed_std_mps"), 2);
 }
 
 }  // namespace

@@ -13,6 +13,7 @@
 #include <CLI/CLI.hpp>
 
 #include "common/config/run_config.h"
+#include "common/util/process.h"
 #include "inspect/action_stats.h"
 #include "inspect/csv_export.h"
 #include "inspect/live_view.h"
@@ -116,7 +117,7 @@ struct LogCommand {
     if (summary.damage) {
       std::fprintf(stderr, "cher-inspect: %s is damaged at byte %lld: %s\n", path.c_str(),
                    static_cast<long long>(summary.damage->offset), summary.damage->reason.c_str());
-      return 1;
+      return cher::kExitFailure;
     }
     return 0;
   }
@@ -222,7 +223,7 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return e.get_exit_code() == 0 ? app.exit(e) : (app.exit(e), 2);
+    return e.get_exit_code() == 0 ? app.exit(e) : (app.exit(e), cher::kExitUsage);
   }
   if (*video.app) return video.Run();
   try {

@@ -16,9 +16,9 @@
 #include "common/util/check.h"
 #include "common/util/dir_lock.h"
 #include "common/util/process.h"
+#include "learner/journal_replay.h"
 #include "learner/learner_process.h"
 #include "learner/policy_export.h"
-#include "learner/journal_replay.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"cher-learner: ingests transitions over LCM, trains, broadcasts weights"};
@@ -48,12 +48,12 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return e.get_exit_code() == 0 ? app.exit(e) : (app.exit(e), 2);
+    return e.get_exit_code() == 0 ? app.exit(e) : (app.exit(e), cher::kExitUsage);
   }
   if (!write_policy.empty()) {
     if (!replay_journal.empty() || !config_path.empty() || !run_dir.empty() || resume) {
       std::fprintf(stderr, "cher-learner: --write-policy takes the run directory alone\n");
-      return 2;
+      return cher::kExitUsage;
     }
     try {
       const int64_t steps = cher::learner::WritePolicyFromCheckpoint(write_policy);
@@ -62,13 +62,13 @@ int main(int argc, char** argv) {
       return 0;
     } catch (const std::exception& e) {
       std::fprintf(stderr, "cher-learner: %s\n", e.what());
-      return 1;
+      return cher::kExitFailure;
     }
   }
   if (!replay_journal.empty()) {
     if (replay_out.empty() || !config_path.empty() || !run_dir.empty() || resume) {
       std::fprintf(stderr, "cher-learner: --replay takes --out DIR [--until-step N] only\n");
-      return 2;
+      return cher::kExitUsage;
     }
     try {
       const auto result = cher::learner::ReplayJournal(
@@ -84,7 +84,7 @@ int main(int argc, char** argv) {
       return 0;
     } catch (const std::exception& e) {
       std::fprintf(stderr, "cher-learner: %s\n", e.what());
-      return 1;
+      return cher::kExitFailure;
     }
   }
   if (config_path.empty() || run_dir.empty() || until_step >= 0 || !replay_out.empty() ||
@@ -92,7 +92,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr,
                  "cher-learner: training needs --config and --run-dir (--out, --until-step and "
                  "--threads go with --replay; a run's threads are its learner.threads)\n");
-    return 2;
+    return cher::kExitUsage;
   }
   cher::DieWithParent();
   cher::OnStopSignal(&cher::learner::LearnerProcess::RequestStop);
@@ -102,7 +102,7 @@ int main(int argc, char** argv) {
     cher::config::TaskOf(config);  // the config must be resolved
   } catch (const std::exception& e) {
     std::fprintf(stderr, "cher-learner: %s\n", e.what());
-    return 2;
+    return cher::kExitUsage;
   }
   // a start that fails fails again on a restart (exit 3: not retried); a failure while running
   // may not (exit 1)

@@ -66,9 +66,22 @@ bool DirectoryLock::IsHeld(const std::string& lock_path) {
 }
 
 DirectoryLock DirectoryLock::Acquire(const std::string& lock_path, const std::string& role) {
+  return Take(lock_path, role, /*wait=*/false);
+}
+
+DirectoryLock DirectoryLock::AcquireWaiting(const std::string& lock_path, const std::string& role) {
+  return Take(lock_path, role, /*wait=*/true);
+}
+
+DirectoryLock DirectoryLock::Take(const std::string& lock_path, const std::string& role,
+                                  bool wait) {
   const int fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   CHER_THROW_UNLESS(fd >= 0, "cannot open lock file ", lock_path, ": ", std::strerror(errno));
-  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+  int taken = 0;
+  do {
+    taken = ::flock(fd, LOCK_EX | (wait ? 0 : LOCK_NB));
+  } while (taken != 0 && wait && errno == EINTR);
+  if (taken != 0) {
     const int error = errno;
     ::close(fd);
     CHER_THROW_UNLESS(error != EWOULDBLOCK, lock_path, " is held by ",

@@ -27,6 +27,11 @@ class DirectoryLock {
   /// cannot be created or locked.
   static DirectoryLock Acquire(const std::string& lock_path, const std::string& role);
 
+  /// The same, waiting for the holder to let go instead of refusing: for the short critical
+  /// sections several writers of one directory take in turn (a sweep's array tasks binding
+  /// their run ids). @throws cher::Error when the file cannot be created, locked or written.
+  static DirectoryLock AcquireWaiting(const std::string& lock_path, const std::string& role);
+
   /// The holder named in `lock_path`, if the file exists and names one. Says nothing of whether
   /// that process still holds the lock: see IsHeld().
   static std::optional<LockHolder> ReadHolder(const std::string& lock_path);
@@ -44,6 +49,7 @@ class DirectoryLock {
 
  private:
   DirectoryLock(int fd, std::string path) : fd_(fd), path_(std::move(path)) {}
+  static DirectoryLock Take(const std::string& lock_path, const std::string& role, bool wait);
   int fd_ = -1;
   std::string path_;
 };
