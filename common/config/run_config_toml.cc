@@ -157,7 +157,6 @@ std::string ToToml(const RunConfig& c) {
         << "reward_scale = " << Number(t.reward_scale) << "\n"
         << "default_lambda = " << Number(t.default_lambda) << "\n"
         << "default_coop_ratio = " << Number(t.default_coop_ratio) << "\n"
-        << "reward_bound = " << Number(t.reward_bound) << "\n"
         << "has_success = " << (t.has_success ? "true" : "false") << "\n"
         << "eval_extras = " << List(t.eval_extras) << "\n"
         << "info_names = " << List(t.info_names) << "\n"
@@ -166,6 +165,9 @@ std::string ToToml(const RunConfig& c) {
       out << (i ? ", " : "") << List(t.eval_targets[i]);
     }
     out << "]\n";
+    // written only where known, so a config resolved before tasks stated it reads back (and
+    // hashes, and replays its journal) as it was written
+    if (t.reward_bound > 0) out << "reward_bound = " << Number(t.reward_bound) << "\n";
     // only the visual tasks have these, so every other task's resolved config (and hash) is as it
     // was before they existed
     if (t.image_bytes() > 0) {

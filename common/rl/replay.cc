@@ -228,16 +228,18 @@ void HierarchicalReplay::PickWorkerStep(Rng& rng, int64_t* period, int* step) co
   } while (*step >= WorkerSteps(*period));
 }
 
+void HierarchicalReplay::SizeWorkerBatch(int state_dim, int batch_size, WorkerBatch* b) const {
+  b->state.resize(state_dim, batch_size);
+  b->next_state.resize(state_dim, batch_size);
+  b->action.resize(shape_.action_dim, batch_size);
+  b->reward.resize(1, batch_size);
+  b->not_done.resize(1, batch_size);
+}
+
 void HierarchicalReplay::SampleWorker(int batch_size, Rng& rng, WorkerBatch* b) const {
   CHER_DEMAND(size_transitions_ > 0);
   const TaskShape& s = shape_;
-  const int extra = s.goal_dim > 0 ? s.goal_dim : s.context_dim;
-  const int state_dim = s.obs_dim + extra;
-  b->state.resize(state_dim, batch_size);
-  b->next_state.resize(state_dim, batch_size);
-  b->action.resize(s.action_dim, batch_size);
-  b->reward.resize(1, batch_size);
-  b->not_done.resize(1, batch_size);
+  SizeWorkerBatch(s.obs_dim + (s.goal_dim > 0 ? s.goal_dim : s.context_dim), batch_size, b);
   for (int col = 0; col < batch_size; ++col) {
     int64_t p;
     int i;
@@ -264,11 +266,7 @@ void HierarchicalReplay::SampleWorkerHindsight(int batch_size, double fraction, 
                                                WorkerBatch* b) const {
   CHER_DEMAND(size_transitions_ > 0 && shape_.goal_dim > 0);
   const TaskShape& s = shape_;
-  b->state.resize(s.obs_dim + s.goal_dim, batch_size);
-  b->next_state.resize(s.obs_dim + s.goal_dim, batch_size);
-  b->action.resize(s.action_dim, batch_size);
-  b->reward.resize(1, batch_size);
-  b->not_done.resize(1, batch_size);
+  SizeWorkerBatch(s.obs_dim + s.goal_dim, batch_size, b);
   for (int col = 0; col < batch_size; ++col) {
     int64_t p;
     int i;

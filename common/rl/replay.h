@@ -152,6 +152,8 @@ class HierarchicalReplay {
   // the steps of period p the worker draws from: its first WorkerSteps(p)
   int WorkerSteps(int64_t period) const;
   // a (period, step) pair uniform over those the worker draws from
+  // a worker batch of `batch_size` columns whose states have `state_dim` rows
+  void SizeWorkerBatch(int state_dim, int batch_size, WorkerBatch* b) const;
   void PickWorkerStep(Rng& rng, int64_t* period, int* step) const;
 
   TaskShape shape_;

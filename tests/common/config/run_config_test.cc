@@ -4,8 +4,11 @@
 #include <sched.h>
 
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -425,6 +428,49 @@ TEST(RunConfigTest, RunIdFormat) {
   EXPECT_EQ(id.rfind("ant-four-rooms-cher-s12-", 0), 0u);
   EXPECT_EQ(id.size(), std::string("ant-four-rooms-cher-s12-").size() + 6);
   EXPECT_NE(MakeRunId(dut, 8), id);
+}
+
+}  // namespace
+}  // namespace cher::config
+
+namespace cher::config {
+namespace {
+
+std::vector<std::string> LinesOf(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+
+// A journal carries the hash of its run's config as ToToml wrote it then; a newer build must
+// write the parsed file back with every line it had, unchanged and in order, or that run's
+// journal no longer replays. Keys a later build added are the one allowed difference (a run
+// from before the key existed cannot replay its journal: its hash covered fewer lines).
+TEST(RunConfigTest, EveryCommittedRunsConfigWritesBackEveryLineItHad) {
+  int checked = 0;
+  int identical = 0;
+  for (const auto& entry :
+       std::filesystem::recursive_directory_iterator(CHER_SOURCE_DIR "/results")) {
+    if (entry.path().filename() != "config.toml") continue;
+    std::ifstream in(entry.path());
+    std::stringstream text;
+    text << in.rdbuf();
+    const std::string rewritten = ToToml(ParseRunConfig(text.str(), entry.path().string()));
+    const auto before = LinesOf(text.str());
+    const auto after = LinesOf(rewritten);
+    size_t next = 0;
+    for (const auto& line : after) {
+      if (next < before.size() && line == before[next]) ++next;
+    }
+    EXPECT_EQ(next, before.size()) << entry.path() << ": line " << next + 1 << " ("
+                                   << (next < before.size() ? before[next] : "") << ") is lost";
+    if (rewritten == text.str()) ++identical;
+    ++checked;
+  }
+  EXPECT_GT(checked, 30);
+  // the runs written since every key of today's config existed come back byte for byte
+  EXPECT_GE(identical, 13);
 }
 
 }  // namespace
