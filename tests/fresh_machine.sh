@@ -12,8 +12,8 @@ usage: tests/fresh_machine.sh [--root DIR] [--keep] [REPO]
 
 As root: builds a minimal Debian bookworm root in DIR (default /var/tmp/cher-fresh-root, must not
 exist yet), clones REPO (a git checkout; default: the one holding this script) into it, and runs
-inside it, timed: deploy/cher build, bash .ci/run, deploy/cher quickstart (the last in a private
-network namespace, tests/netns_run.sh, for LCM's multicast route). Prints the packages deploy/cher
+inside it, timed: deploy/cher quickstart (its install and build with the network, its training in
+a private network namespace, tests/netns_run.sh, for LCM's multicast route), then bash .ci/run. Prints the packages deploy/cher
 installed and the times. The mirror is the one this machine's apt uses for bookworm.
 
   --root DIR   where to build the root
@@ -62,7 +62,7 @@ mounted_under() {
 }
 
 created=0
-rc_build=skipped rc_test=skipped rc_quickstart=skipped t_build=0 t_test=0 t_quickstart=0
+rc_setup=skipped rc_test=skipped rc_quickstart=skipped t_setup=0 t_test=0 t_quickstart=0
 logs=$(mktemp -d /tmp/fresh_machine.XXXXXX)
 cleanup() {
   local rc=$?
@@ -145,12 +145,17 @@ step() {
   echo "== $cmd: exit $rc after $(fmt $((SECONDS - t)))"
 }
 
-step build "deploy/cher build"
-if [ "$rc_build" -eq 0 ]; then
-  step test "bash .ci/run"
+# The quickstart first, on the fresh clone, as a newcomer meets it, in two steps: what it installs
+# and builds needs the network, its training a private network namespace (where apt has none).
+# The first step is exactly what the quickstart does before it trains; the second then finds the
+# packages and the programs in place. Then the suite, which builds everything else.
+quickstart_programs="cher-coordinator cher-learner cher-actor"
+step setup "deploy/cher build $quickstart_programs"
+if [ "$rc_setup" -eq 0 ]; then
   step quickstart "tests/netns_run.sh deploy/cher quickstart"
+  step test "bash .ci/run"
 else
-  echo "== build failed: test and quickstart skipped"
+  echo "== install or build failed: quickstart and test skipped"
 fi
 
 in_root "dpkg-query -W -f='\${Package}\n' | sort" >"$logs/after"
@@ -158,16 +163,22 @@ comm -13 "$logs/before" "$logs/after" >"$logs/added"
 
 tests_line=$(grep -E 'tests passed|tests failed out of' "$logs/test.log" 2>/dev/null | tail -n 1 || true)
 quickstart_line=$(grep -v '^[[:space:]]*$' "$logs/quickstart.log" 2>/dev/null | tail -n 1 || true)
-asked=$(grep -h '^cher: installing ' "$logs/build.log" 2>/dev/null | sed 's/^cher: installing //' || true)
+asked=$(grep -h '^cher: installing ' "$logs/setup.log" 2>/dev/null | sed 's/^cher: installing //' || true)
+# the quickstart's split, from the lines deploy/cher and the coordinator print
+installed=$(grep -h '^cher: installed ' "$logs/setup.log" 2>/dev/null | sed 's/^cher: //' || true)
+built=$(grep -h '^cher: configured and built ' "$logs/setup.log" 2>/dev/null | sed 's/^cher: configured and //' || true)
+trained=$(grep -h '^finished ' "$logs/quickstart.log" 2>/dev/null | grep -oE '[0-9]+ steps in [0-9hms]+' || true)
 
 echo
 echo "== fresh machine summary (bookworm minbase + git, ca-certificates; $(nproc) cores)"
 echo "commit:                   $(git -C "$root/root/cher" log -1 --format='%h %s')"
 echo "debootstrap:              $(fmt "$t_debootstrap")"
-echo "package install + build:  $(fmt "$t_build") (exit $rc_build)"
+echo "quickstart from clone:    $(fmt $((t_setup + t_quickstart))) (exit $rc_setup, $rc_quickstart)${quickstart_line:+: $quickstart_line}"
+echo "  install:                ${installed:-nothing installed}"
+echo "  build:                  ${built:-?}"
+echo "  train:                  ${trained:-?}"
 echo "test (bash .ci/run):      $(fmt "$t_test") (exit $rc_test)${tests_line:+: $tests_line}"
-echo "quickstart:               $(fmt "$t_quickstart") (exit $rc_quickstart)${quickstart_line:+: $quickstart_line}"
 echo "deploy/cher asked for:    ${asked:-nothing}"
 echo "packages added:           $(wc -l <"$logs/added") (with dependencies):"
 fold -s -w 100 <<<"$(tr '\n' ' ' <"$logs/added")" | sed 's/^/  /'
-[ "$rc_build" = 0 ] && [ "$rc_test" = 0 ] && [ "$rc_quickstart" = 0 ]
+[ "$rc_setup" = 0 ] && [ "$rc_test" = 0 ] && [ "$rc_quickstart" = 0 ]
