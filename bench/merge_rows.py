@@ -1,6 +1,10 @@
 #!/usr/bin/python3
 """Merges cher-bench's CSV with torch_reference.py's CSV into benchmark,ours,reference,ratio,unit.
 
+With --machine, --date and --commit, the CSV gains those three columns after unit, the same on
+every row: a saved CSV then says where and from what it was measured, and bench/perf_table.py
+draws docs/PERFORMANCE.md's table from such files.
+
 A row whose reference cher-bench measured itself keeps it; an empty one takes PyTorch's figure of
 the same name. ratio = ours/reference for per_s, reference/ours for times and costs (DESIGN.md §4).
 Given several rounds (files alternating ours, reference, ours, reference, ...), each figure is the
@@ -37,6 +41,9 @@ def main():
                         help="cher-bench --csv output, then torch_reference.py output; repeated "
                         "once per round")
     parser.add_argument("--csv", action="store_true", help="CSV instead of an aligned table")
+    parser.add_argument("--machine", help="with --csv: the machine column's value")
+    parser.add_argument("--date", help="with --csv: the date column's value, YYYY-MM-DDTHH:MMZ")
+    parser.add_argument("--commit", help="with --csv: the commit column's value")
     args = parser.parse_args()
     if len(args.files) % 2:
         sys.exit("merge_rows.py: expects pairs of files (ours, reference)")
@@ -67,8 +74,15 @@ def main():
     cells = [(name, decimal(ours), "" if ref is None else decimal(ref),
               "" if rat is None else decimal(rat), unit) for name, ours, ref, rat, unit in rows]
     if args.csv:
+        header = ["benchmark", "ours", "reference", "ratio", "unit"]
+        provenance = [args.machine, args.date, args.commit]
+        if any(v is not None for v in provenance):
+            if not all(provenance):
+                sys.exit("merge_rows.py: --machine, --date and --commit go together")
+            header += ["machine", "date", "commit"]
+            cells = [row + tuple(provenance) for row in cells]
         writer = csv.writer(sys.stdout, lineterminator="\n")
-        writer.writerow(["benchmark", "ours", "reference", "ratio", "unit"])
+        writer.writerow(header)
         writer.writerows(cells)
         return
     header = ("benchmark", "ours", "reference", "ratio", "unit")

@@ -56,3 +56,11 @@ find_package(Java COMPONENTS Development QUIET)
 # Headless rendering (the videos of trained policies): Mesa's off-screen GL, no X server, no GPU
 cher_system_library(osmesa OSMesa GL/osmesa.h
   "OSMesa not found: install the Debian package 'libosmesa6-dev'")
+
+# python3 runs the benchmark's scripts (bench/*.py) and their tests; Debian's sumo depends on it,
+# so deploy/cher's packages bring it.
+find_package(Python3 COMPONENTS Interpreter)
+if(NOT Python3_Interpreter_FOUND)
+  message(FATAL_ERROR "python3 not found: install the Debian package 'python3' "
+                      "(deploy/cher does this when run as root)")
+endif()

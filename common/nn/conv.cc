@@ -183,8 +183,8 @@ void ConvStack::AccumulateWeightGrads(const Layer& layer, int columns, float* we
   // its transpose, dWᵀ += cols·δᵀ, the product's vectors run down the patches (long, contiguous
   // in cols) instead of the 16 filters, and δ's column for a position is one cache line of
   // broadcasts (with the depth passes, the weight gradient's time in the visual critic's update
-  // fell from ≈ 4.4 to ≈ 3.1 ms, perf; docs/PERFORMANCE.md). Each element adds the same products
-  // in the same order either way, so the bits are those of the direct product.
+  // fell from ≈ 4.4 to ≈ 3.1 ms, perf; docs/history/PERFORMANCE-history.md). Each element adds
+  // the same products in the same order either way, so the bits are those of the direct product.
   const int filters = layer.out.channels;
   const auto patch = static_cast<int>(layer.patch());
   const size_t l = static_cast<size_t>(&layer - layers_.data());
