@@ -1,8 +1,8 @@
-// Integration test of inspect/ and learner/journal_replay.cc against a real run: learner, two actors and
-// an eval actor in a private network namespace, lcm-logger and `cher-inspect live` beside them.
-// The run's journal must be summarised exactly as the learner counted it (transport.csv), the
-// bus log as heard, the live view must show every process soon after it starts, and replaying
-// the journal must rebuild the learner's final parameters bit for bit.
+// Integration test of inspect/ and learner/journal_replay.cc against a real run: learner, two
+// actors and an eval actor in a private network namespace, lcm-logger and `cher-inspect live`
+// beside them. The run's journal must be summarised exactly as the learner counted it
+// (transport.csv), the bus log as heard, the live view must show every process soon after it
+// starts, and replaying the journal must rebuild the learner's final parameters bit for bit.
 #include <signal.h>
 
 #include <chrono>
