@@ -2,83 +2,43 @@
 
 #include <algorithm>
 #include <cmath>
-#include <iostream>
 
 #include <libsumo/libsumo.h>
 
 #include "common/util/check.h"
 
 namespace cher::envs::traffic {
-namespace {
-
-constexpr double kVehicleLengthM = 5.0;
-// a leader this far ahead stands for "no leader" in the IDM (free road)
-constexpr double kFreeRoadGapM = 1.0e4;
-// h-baselines' stopping penalty: 5 for a slotted vehicle at 1 m/s or less
-constexpr double kStoppedSpeedMps = 1.0;
-constexpr double kStoppingPenalty = 5.0;
-// h-baselines' reward weight: 0.1·mean(v)²
-constexpr double kSpeedRewardScale = 0.1;
-
-enum InfoIndex {
-  kSuccess,
-  kSpeedMean,
-  kSpeedStd,
-  kSpeedMin,
-  kEpisodeSpeedMean,
-  kEpisodeSpeedStd,
-  kEpisodeSpeedMin,
-  kOutflow,
-  kCollisions,
-  kEmergencyBrakes,
-  kTeleports,
-  kSafetyInterventions,
-  kVehicles,
-  kControlledInZone,
-  kUnslottedSteps,
-  kInfoCount,
-};
-
-const std::vector<std::string> kInfoNames = {"success",
-                                             "speed_mean_mps",
-                                             "speed_std_mps",
-                                             "speed_min_mps",
-                                             "episode_speed_mean_mps",
-                                             "episode_speed_std_mps",
-                                             "episode_speed_min_mps",
-                                             "outflow_veh_per_h",
-                                             "collisions",
-                                             "emergency_brakes",
-                                             "teleports",
-                                             "safety_interventions",
-                                             "vehicles",
-                                             "controlled_in_zone",
-                                             "unslotted_controlled_steps"};
-
-}  // namespace
 
 HighwayConfig HighwayConfig::FromOptions(const EnvOptions& options) {
   HighwayConfig c;
   internal::ParamReader params(options.params, "highway");
   c.inflow_veh_per_h = params.Get("inflow_veh_per_h", c.inflow_veh_per_h, 1.0, 5000.0);
-  c.warmup_steps = params.GetInt("warmup_steps", c.warmup_steps, 0, 1000000);
-  c.noise_std = params.Get("noise_std", c.noise_std, 0.0, 10.0);
-  c.acceleration_penalty = params.GetFlag("acceleration_penalty", c.acceleration_penalty);
-  c.stopping_penalty = params.GetFlag("stopping_penalty", c.stopping_penalty);
-  c.controlled_as_human = params.GetFlag("controlled_as_human", c.controlled_as_human);
-  c.record_space_time = params.GetFlag("record_space_time", c.record_space_time);
-  c.record_warmup = params.GetFlag("record_warmup", c.record_warmup);
-  c.sumo_verbose = params.GetFlag("sumo_verbose", c.sumo_verbose);
-  params.Finish();
-  if (options.horizon) c.horizon = *options.horizon;
-  CHER_THROW_UNLESS(c.horizon > 0, "highway horizon is ", c.horizon, ", expected > 0");
+  internal::ReadSharedOptions(options, params, c);
   return c;
 }
 
+namespace {
+
+// a leader this far ahead stands for "no leader" in the IDM (free road)
+constexpr double kFreeRoadGapM = 1.0e4;
+// h-baselines' reward weight: 0.1·mean(v)²
+constexpr double kSpeedRewardScale = 0.1;
+
+// The highway's own info values (LayOutInfo): the outflow after the base's speed values, the
+// rest after its event counters.
+enum InfoIndex {
+  kOutflow = TrafficEnvironment::kSpeedInfoCount,
+  kVehicles = kOutflow + 1 + TrafficEnvironment::kEventInfoCount,
+  kControlledInZone,
+  kUnslottedSteps,
+  kInfoCount,
+};
+
+}  // namespace
+
 HighwayEnv::HighwayEnv(const EnvOptions& options)
-    : config_(HighwayConfig::FromOptions(options)), dir_("cher-highway-") {
+    : TrafficEnvironment("highway"), config_(HighwayConfig::FromOptions(options)) {
   const int slots = config_.slots;
-  spec_.name = "highway";
   spec_.obs_dim = slots * kSlotSize;
   spec_.context_dim = 0;
   spec_.action_low.assign(slots, -config_.max_accel_mps2);
@@ -93,22 +53,18 @@ HighwayEnv::HighwayEnv(const EnvOptions& options)
   // 0.1·mean(v)² at the road's top speed, or every slot's penalties: Σa² and stopping
   {
     const double top = config_.layout.highway_speed_mps;
-    spec_.reward_bound =
-        std::max(kSpeedRewardScale * top * top,
-                 slots * (config_.max_accel_mps2 * config_.max_accel_mps2 + kStoppingPenalty));
+    spec_.reward_bound = std::max(
+        kSpeedRewardScale * top * top,
+        slots * (config_.max_accel_mps2 * config_.max_accel_mps2 + internal::kStoppingPenalty));
   }
-  spec_.info_names = kInfoNames;
-  // scored by return and speeds; "success" only marks an episode without a simulator fault
-  spec_.has_success = false;
-  spec_.eval_extras = {"episode_speed_mean_mps", "episode_speed_std_mps", "safety_interventions"};
-  CHER_DEMAND(static_cast<int>(kInfoNames.size()) == kInfoCount);
-  info_.assign(kInfoCount, 0.0);
+  LayOutInfo({"outflow_veh_per_h"},
+             {"vehicles", "controlled_in_zone", "unslotted_controlled_steps"});
+  CHER_DEMAND(static_cast<int>(info_.size()) == kInfoCount);
 
   const std::string netconvert = internal::FindSumoTool("netconvert");
-  log_path_ = dir_.path() + "/sumo.log";
-  net_path_ = internal::HighwayNetwork(dir_.path(), config_.layout, netconvert,
-                                       dir_.path() + "/netconvert.log");
-  additional_path_ = internal::HighwayAdditional(dir_.path());
+  net_path_ = internal::HighwayNetwork(work_dir(), config_.layout, netconvert,
+                                       work_dir() + "/netconvert.log");
+  additional_path_ = internal::HighwayAdditional(work_dir());
 
   // every vehicle an episode can insert, named once so that stepping builds no strings
   headway_s_ = 3600.0 / config_.inflow_veh_per_h;
@@ -133,26 +89,13 @@ HighwayEnv::HighwayEnv(const EnvOptions& options)
   frames_.assign(static_cast<size_t>(capacity_) * kSlotSize, 0.0);
 }
 
-HighwayEnv::~HighwayEnv() {
-  try {
-    FinishEpisode();
-  } catch (const std::exception& e) {
-    std::cerr << "cher highway: " << e.what() << "\n";
-  }
-}
-
-void HighwayEnv::Reset(uint64_t seed, Observation* obs) {
-  FinishEpisode();
-  episode_live_ = false;
-  pending_fault_ = nullptr;
-  noise_rng_ = Rng(seed, 1);
-
+void HighwayEnv::LoadEpisode(uint64_t seed) {
   std::vector<std::string> args =
-      internal::CommonSumoArgs(config_.step_length_s, seed, log_path_, config_.sumo_verbose);
+      internal::CommonSumoArgs(config_.step_length_s, seed, log_path(), config_.sumo_verbose);
   // Flow's SumoParams(use_ballistic=True): positions advance by the mean of old and new speed
   args.insert(args.end(), {"--net-file", net_path_, "--additional-files", additional_path_,
                            "--step-method.ballistic", "true"});
-  session_.Load(args);
+  LoadSumo(args);
 
   // an empty road; vehicles arrive with the inflow during the warm-up
   first_ = departed_ = added_ = 0;
@@ -165,20 +108,16 @@ void HighwayEnv::Reset(uint64_t seed, Observation* obs) {
   last_penalty_ = 0.0;
   next_insert_s_ = 0.0;
   time_s_ = libsumo::Simulation::getTime();
-  events_ = {};
   step_speeds_.Clear();
   controlled_in_zone_ = 0;
 
-  record_now_ = config_.record_space_time && config_.record_warmup;
-  record_written_ = false;
-  if (config_.record_space_time) {
-    // the road holds at most one vehicle per (length + s0) metres
-    const double road_m = config_.layout.highway_length_m + config_.layout.slow_length_m;
-    const int most = static_cast<int>(road_m / (kVehicleLengthM + config_.idm.min_gap_m)) + 1;
-    recorder_.Start(static_cast<size_t>(most) *
-                    (static_cast<size_t>(config_.horizon) * config_.sims_per_step +
-                     (config_.record_warmup ? config_.warmup_steps : 0) + 1));
-  }
+  // the road holds at most one vehicle per (length + s0) metres
+  const int most =
+      static_cast<int>(road_length_m() / (internal::kVehicleLengthM + config_.idm.min_gap_m)) + 1;
+  StartRecord(
+      {config_.record_space_time, config_.record_warmup},
+      static_cast<size_t>(most) * (static_cast<size_t>(config_.horizon) * config_.sims_per_step +
+                                   (config_.record_warmup ? config_.warmup_steps : 0) + 1));
   // everyone drives as a human; the controlled vehicles' frames are taken every sims_per_step
   // SUMO steps, counted back from the warm-up's end, so the first observation has its history
   for (int w = 0; w < config_.warmup_steps && pending_fault_ == nullptr; ++w) {
@@ -186,16 +125,9 @@ void HighwayEnv::Reset(uint64_t seed, Observation* obs) {
     if ((config_.warmup_steps - 1 - w) % config_.sims_per_step == 0) PushFrames();
   }
   if (pending_fault_ == nullptr) UpdateSlots();
-  record_now_ = config_.record_space_time;
-  episode_step_ = 0;
-  episode_live_ = true;
   episode_start_s_ = time_s_;
   episode_arrived_ = 0;
   unslotted_steps_ = 0;
-  episode_speeds_.Clear();
-  for (int k = first_; k < departed_; ++k) episode_speeds_.Add(speed_[k]);
-  FillInfo();
-  FillObservation(obs);
 }
 
 void HighwayEnv::InsertDue() {
@@ -225,7 +157,7 @@ const char* HighwayEnv::Advance(std::span<const double> accel, bool as_human, bo
       } else {
         const bool has_leader = k > first_;
         const double gap_m =
-            has_leader ? pos_m_[k - 1] - pos_m_[k] - kVehicleLengthM : kFreeRoadGapM;
+            has_leader ? pos_m_[k - 1] - pos_m_[k] - internal::kVehicleLengthM : kFreeRoadGapM;
         const double leader_speed = has_leader ? speed_[k - 1] : speed_[k];
         // Flow's IDMController: v0 30 on every edge, noise σ·√dt, then the failsafe
         // obey_speed_limit caps the next speed at the limit of the vehicle's edge
@@ -240,13 +172,7 @@ const char* HighwayEnv::Advance(std::span<const double> accel, bool as_human, bo
     }
     InsertDue();
     libsumo::Simulation::step();
-
-    const int teleports = libsumo::Simulation::getStartingTeleportNumber();
-    events_.teleports += teleports;
-    if (teleports > 0) return "teleport";
-    const int colliding = libsumo::Simulation::getCollidingVehiclesNumber();
-    events_.collisions += colliding;
-    if (colliding > 0) return "collision";
+    if (const char* fault = CountTeleportsAndCollisions()) return fault;
 
     // arrivals leave from the front, departures join at the back (single lane, FIFO)
     const int arrived = libsumo::Simulation::getArrivedNumber();
@@ -269,23 +195,16 @@ const char* HighwayEnv::Advance(std::span<const double> accel, bool as_human, bo
         start_pos_m_[k] = libsumo::Vehicle::getLanePosition(ids_[k]);
         libsumo::Vehicle::setSpeedMode(ids_[k], internal::kSpeedModeAllChecks);
       } else if (count_events) {
-        if ((speed_[k] - v) / dt > internal::kEmergencyDecelMps2) ++events_.emergency_brakes;
-        if (std::abs(v - command_[k]) > internal::kInterventionToleranceMps) {
-          ++events_.safety_interventions;
-        }
+        events_.CountSpeedChange(speed_[k], v, command_[k], dt);
       }
       speed_[k] = v;
       pos_m_[k] = start_pos_m_[k] + libsumo::Vehicle::getDistance(ids_[k]);
       step_speeds_.Add(v);
       if (count_events) episode_speeds_.Add(v);
-      if (record_now_) recorder_.Add({time_s_, k, pos_m_[k], v, controlled_[k] != 0});
+      if (recording()) Record({time_s_, k, pos_m_[k], v, controlled_[k] != 0});
     }
   } catch (const std::exception& e) {
-    std::cerr << "cher highway: SUMO error at t=" << time_s_ << " s: " << e.what() << "\n";
-    // a vehicle that vanished makes the next call on it fail: name that, not the symptom
-    const bool lost =
-        libsumo::Simulation::isLoaded() && libsumo::Vehicle::getIDCount() != departed_ - first_;
-    return lost ? "vehicle_lost" : "simulator_error";
+    return SumoErrorFault(e, departed_ - first_);
   }
   last_penalty_ = penalty;
   return nullptr;
@@ -340,17 +259,14 @@ void HighwayEnv::PushFrames() {
     f[0] = speed_[k];
     const bool has_leader = k > first_;
     f[1] = has_leader ? speed_[k - 1] : none_speed;
-    f[2] = has_leader ? pos_m_[k - 1] - pos_m_[k] - kVehicleLengthM : none_gap;
+    f[2] = has_leader ? pos_m_[k - 1] - pos_m_[k] - internal::kVehicleLengthM : none_gap;
     const bool has_follower = k + 1 < departed_;
     f[3] = has_follower ? speed_[k + 1] : none_speed;
-    f[4] = has_follower ? pos_m_[k] - pos_m_[k + 1] - kVehicleLengthM : none_gap;
+    f[4] = has_follower ? pos_m_[k] - pos_m_[k + 1] - internal::kVehicleLengthM : none_gap;
   }
 }
 
 void HighwayEnv::FillObservation(Observation* obs) const {
-  CHER_THROW_UNLESS(obs != nullptr && static_cast<int>(obs->worker.size()) == spec_.obs_dim,
-                    "highway observation must hold ", spec_.obs_dim, " worker values, got ",
-                    obs == nullptr ? 0 : obs->worker.size());
   std::fill(obs->worker.begin(), obs->worker.end(), 0.0);
   for (int s = 0; s < slotted_; ++s) {
     const double* f = frames_.data() + static_cast<size_t>(slot_vehicle_[s]) * kSlotSize;
@@ -359,70 +275,34 @@ void HighwayEnv::FillObservation(Observation* obs) const {
 }
 
 void HighwayEnv::FillInfo() {
-  const bool faulted = events_.collisions > 0 || events_.teleports > 0 || pending_fault_ != nullptr;
   const double elapsed_s = time_s_ - episode_start_s_;
-  info_[kSuccess] = faulted ? 0.0 : 1.0;
-  info_[kSpeedMean] = step_speeds_.mean();
-  info_[kSpeedStd] = step_speeds_.stddev();
-  info_[kSpeedMin] = step_speeds_.minimum();
-  info_[kEpisodeSpeedMean] = episode_speeds_.mean();
-  info_[kEpisodeSpeedStd] = episode_speeds_.stddev();
-  info_[kEpisodeSpeedMin] = episode_speeds_.minimum();
+  FillSharedInfo();
   info_[kOutflow] =
       elapsed_s > 0.0 ? 3600.0 * static_cast<double>(episode_arrived_) / elapsed_s : 0.0;
-  info_[kCollisions] = static_cast<double>(events_.collisions);
-  info_[kEmergencyBrakes] = static_cast<double>(events_.emergency_brakes);
-  info_[kTeleports] = static_cast<double>(events_.teleports);
-  info_[kSafetyInterventions] = static_cast<double>(events_.safety_interventions);
   info_[kVehicles] = departed_ - first_;
   info_[kControlledInZone] = controlled_in_zone_;
   info_[kUnslottedSteps] = static_cast<double>(unslotted_steps_);
 }
 
-StepOutcome HighwayEnv::Step(std::span<const double> action, Observation* obs) {
-  CHER_THROW_UNLESS(static_cast<int>(action.size()) == config_.slots, "highway action has ",
-                    action.size(), " values, expected ", config_.slots);
-  for (double a : action) {
-    CHER_THROW_UNLESS(std::isfinite(a), "highway action value ", a, " is not finite");
-  }
-  CHER_THROW_UNLESS(episode_live_, "highway Step without a live episode: call Reset first");
-  CHER_THROW_UNLESS(session_.owns(),
-                    "another traffic environment in this process took over libsumo (one "
-                    "simulation per process); call Reset before stepping this one");
-  // clip, and keep only the occupied slots' actions (an empty slot's action is ignored: slots
-  // change only between actions, so it reaches no vehicle)
+const char* HighwayEnv::Simulate(std::span<const double> action) {
+  // keep only the occupied slots' actions (an empty slot's action is ignored: slots change only
+  // between actions, so it reaches no vehicle)
   for (int s = 0; s < config_.slots; ++s) {
-    double a = action[s];
-    if (a < spec_.action_low[s] || a > spec_.action_high[s]) {
-      ++clipped_actions_;
-      a = std::clamp(a, spec_.action_low[s], spec_.action_high[s]);
-    }
-    slot_accel_[s] = s < slotted_ && !config_.controlled_as_human ? a : 0.0;
+    slot_accel_[s] = s < slotted_ && !config_.controlled_as_human ? action[s] : 0.0;
   }
-
   // Flow's Env.step: the same action in each of the sims_per_step SUMO steps
-  StepOutcome out;
-  const char* fault = pending_fault_;
   last_penalty_ = 0.0;
+  const char* fault = nullptr;
   for (int sim = 0; sim < config_.sims_per_step && fault == nullptr; ++sim) {
     fault = Advance(slot_accel_, config_.controlled_as_human, true);
   }
-  ++episode_step_;
-  if (fault != nullptr) {
-    pending_fault_ = fault;
-    ++simulator_faults_;
-    out.truncated = true;
-    out.truncation_reason = fault;
-    std::cerr << "cher highway: episode truncated (" << fault << ") at step " << episode_step_
-              << ", t=" << time_s_ << " s; SUMO log " << log_path_ << "\n";
-  } else if (episode_step_ >= spec_.horizon) {
-    out.truncated = true;
-    out.truncation_reason = "horizon";
-  }
+  return fault;
+}
 
-  // h-baselines' AVOpenEnv.compute_reward over the vehicles with 500 <= x <= 2300 (0 after a
-  // fault or with nobody there): 0.1·mean(v)², minus Σa² of the slots' applied accelerations in
-  // the last SUMO step (highway-v1), minus 5 per slot at <= 1 m/s if asked (highway-v0)
+double HighwayEnv::Reward() const {
+  // h-baselines' AVOpenEnv.compute_reward over the vehicles with 500 <= x <= 2300 (0 with nobody
+  // there): 0.1·mean(v)², minus Σa² of the slots' applied accelerations in the last SUMO step
+  // (highway-v1), minus 5 per slot at <= 1 m/s if asked (highway-v0)
   double sum_v = 0.0;
   int in_zone = 0;
   for (int k = first_; k < departed_; ++k) {
@@ -430,43 +310,27 @@ StepOutcome HighwayEnv::Step(std::span<const double> action, Observation* obs) {
     sum_v += speed_[k];
     ++in_zone;
   }
-  if (fault == nullptr && in_zone > 0) {
-    const double mean_v = sum_v / in_zone;
-    out.reward = kSpeedRewardScale * mean_v * mean_v;
-    if (config_.acceleration_penalty) out.reward -= last_penalty_;
-    if (config_.stopping_penalty) {
-      for (int s = 0; s < slotted_; ++s) {
-        if (speed_[slot_vehicle_[s]] <= kStoppedSpeedMps) out.reward -= kStoppingPenalty;
+  if (in_zone == 0) return 0.0;
+  const double mean_v = sum_v / in_zone;
+  double reward = kSpeedRewardScale * mean_v * mean_v;
+  if (config_.acceleration_penalty) reward -= last_penalty_;
+  if (config_.stopping_penalty) {
+    for (int s = 0; s < slotted_; ++s) {
+      if (speed_[slot_vehicle_[s]] <= internal::kStoppedSpeedMps) {
+        reward -= internal::kStoppingPenalty;
       }
     }
   }
+  return reward;
+}
 
-  if (fault == nullptr) {
+void HighwayEnv::AfterStep(bool faulted) {
+  // the slots and frames move on from a sound state only
+  if (!faulted) {
     UpdateSlots();
     PushFrames();
   }
   unslotted_steps_ += controlled_in_zone_ - slotted_;
-
-  FillInfo();
-  FillObservation(obs);
-  if (out.truncated || out.done) {
-    episode_live_ = false;
-    FinishEpisode();
-  }
-  return out;
-}
-
-void HighwayEnv::FinishEpisode() {
-  if (config_.record_space_time && !record_written_ && !space_time_path_.empty() &&
-      !recorder_.samples().empty()) {
-    record_written_ = true;
-    recorder_.WriteCsv(space_time_path_);
-  }
-}
-
-void HighwayEnv::SetEvalTarget(int index) {
-  CHER_THROW_UNLESS(index == -1, "highway has no evaluation targets; index ", index,
-                    " is out of range (only -1, the training distribution)");
 }
 
 }  // namespace cher::envs::traffic

@@ -11,11 +11,8 @@
 
 #include "common/envs/env.h"
 #include "common/envs/traffic/idm.h"
-#include "common/envs/traffic/space_time_recorder.h"
-#include "common/envs/traffic/sumo_session.h"
-#include "common/envs/traffic/traffic_common.h"
+#include "common/envs/traffic/traffic_environment.h"
 #include "common/envs/traffic/traffic_networks.h"
-#include "common/util/rng.h"
 
 namespace cher::envs::traffic {
 
@@ -70,7 +67,7 @@ struct HighwayConfig {
 /// or after a fault; "stopping_penalty" adds −5 per slot at ≤ 1 m/s). Humans: IDM (v0 30) plus
 /// noise σ·√dt, the next speed capped at the limit of the vehicle's edge (Flow's failsafe
 /// obey_speed_limit); SUMO's checks stay on and it updates positions ballistically (as Flow did).
-class HighwayEnv final : public Environment {
+class HighwayEnv final : public TrafficEnvironment {
  public:
   /// Values of one frame: own speed, leader speed, leader gap, follower speed, follower gap.
   static constexpr int kFrameSize = 5;
@@ -81,22 +78,6 @@ class HighwayEnv final : public Environment {
 
   /// Builds the task. @throws cher::Error for a bad option or when SUMO is not installed.
   explicit HighwayEnv(const EnvOptions& options = {});
-  ~HighwayEnv() override;
-
-  const EnvSpec& spec() const override { return spec_; }
-  void Reset(uint64_t seed, Observation* obs) override;
-  StepOutcome Step(std::span<const double> action, Observation* obs) override;
-  std::span<const double> info() const override { return info_; }
-  void SetEvalTarget(int index) override;
-  int64_t clipped_actions() const override { return clipped_actions_; }
-  int64_t simulator_faults() const override { return simulator_faults_; }
-
-  /// Writes each episode's space-time record to `path` when it ends (option
-  /// "record_space_time" = 1).
-  void SetSpaceTimePath(std::string path) { space_time_path_ = std::move(path); }
-
-  /// The current episode's space-time record.
-  const std::vector<SpaceTimeSample>& space_time() const { return recorder_.samples(); }
 
   /// The settings in force.
   const HighwayConfig& config() const { return config_; }
@@ -112,13 +93,22 @@ class HighwayEnv final : public Environment {
   int active_vehicles() const { return departed_ - first_; }
 
  private:
+  void LoadEpisode(uint64_t seed) override;
+  const char* Simulate(std::span<const double> action) override;
+  double Reward() const override;
+  void AfterStep(bool faulted) override;
+  std::span<const double> road_speeds() const override {
+    return std::span<const double>(speed_).subspan(first_, departed_ - first_);
+  }
+  void FillInfo() override;
+  void FillObservation(Observation* obs) const override;
+
+  // One SUMO step: the slotted vehicles take `accel` (unless `as_human`), the rest drive by IDM;
+  // returns the fault that ended the episode, or nullptr.
   const char* Advance(std::span<const double> accel, bool as_human, bool count_events);
   void InsertDue();
   void UpdateSlots();
   void PushFrames();
-  void FillObservation(Observation* obs) const;
-  void FillInfo();
-  void FinishEpisode();
   double road_length_m() const {
     return config_.layout.highway_length_m + config_.layout.slow_length_m;
   }
@@ -128,13 +118,8 @@ class HighwayEnv final : public Environment {
   }
 
   HighwayConfig config_;
-  EnvSpec spec_;
-  internal::TempDir dir_;
-  internal::SumoSession session_;
   std::string net_path_;
   std::string additional_path_;
-  std::string log_path_;
-  std::string space_time_path_;
   double headway_s_ = 0.0;
 
   // vehicles by insertion index; [first_, departed_) are on the road, [departed_, added_)
@@ -157,26 +142,11 @@ class HighwayEnv final : public Environment {
   int departed_ = 0;
   int added_ = 0;
   double next_insert_s_ = 0.0;
-  double time_s_ = 0.0;
-  Rng noise_rng_;
 
-  int episode_step_ = 0;
-  bool episode_live_ = false;
-  const char* pending_fault_ = nullptr;
   double episode_start_s_ = 0.0;
   int64_t episode_arrived_ = 0;
   int controlled_in_zone_ = 0;
   int64_t unslotted_steps_ = 0;
-  internal::SpeedStats step_speeds_;
-  internal::SpeedStats episode_speeds_;
-  internal::EventCounters events_;
-  std::vector<double> info_;
-  SpaceTimeRecorder recorder_;
-  bool record_now_ = false;
-  bool record_written_ = false;
-
-  int64_t clipped_actions_ = 0;
-  int64_t simulator_faults_ = 0;
 };
 
 }  // namespace cher::envs::traffic

@@ -5,17 +5,14 @@
 
 #include <array>
 #include <cstdint>
-#include <memory>
+#include <iosfwd>
 #include <span>
 #include <string>
 #include <vector>
 
 #include "common/envs/env.h"
 #include "common/envs/traffic/idm.h"
-#include "common/envs/traffic/space_time_recorder.h"
-#include "common/envs/traffic/sumo_session.h"
-#include "common/envs/traffic/traffic_common.h"
-#include "common/util/rng.h"
+#include "common/envs/traffic/traffic_environment.h"
 
 namespace cher::envs::traffic {
 
@@ -56,7 +53,7 @@ struct RingRoadConfig {
 /// while the controlled vehicle's speed is at most 1 m/s (h-baselines' penalties), and 0 in a
 /// step the simulator faulted. The goal is the controlled vehicle's desired speed (index 0) in
 /// [0, 10] m/s, absolute.
-class RingRoadEnv final : public Environment {
+class RingRoadEnv final : public TrafficEnvironment {
  public:
   /// Number of values in one observation frame.
   static constexpr int kFrameSize = 5;
@@ -65,22 +62,6 @@ class RingRoadEnv final : public Environment {
 
   /// Builds the task. @throws cher::Error for a bad option or when SUMO is not installed.
   explicit RingRoadEnv(const EnvOptions& options = {});
-  ~RingRoadEnv() override;
-
-  const EnvSpec& spec() const override { return spec_; }
-  void Reset(uint64_t seed, Observation* obs) override;
-  StepOutcome Step(std::span<const double> action, Observation* obs) override;
-  std::span<const double> info() const override { return info_; }
-  void SetEvalTarget(int index) override;
-  int64_t clipped_actions() const override { return clipped_actions_; }
-  int64_t simulator_faults() const override { return simulator_faults_; }
-
-  /// Writes each episode's space-time record to `path` when the episode ends (needs the option
-  /// "record_space_time" = 1); an empty path writes nothing.
-  void SetSpaceTimePath(std::string path) { space_time_path_ = std::move(path); }
-
-  /// The current episode's space-time record.
-  const std::vector<SpaceTimeSample>& space_time() const { return recorder_.samples(); }
 
   /// The settings in force.
   const RingRoadConfig& config() const { return config_; }
@@ -90,22 +71,22 @@ class RingRoadEnv final : public Environment {
   std::span<const double> speeds_mps() const { return speed_; }
 
  private:
+  void LoadEpisode(uint64_t seed) override;
+  const char* Simulate(std::span<const double> action) override;
+  double Reward() const override;
+  std::span<const double> road_speeds() const override { return speed_; }
+  void FillInfo() override;
+  void FillObservation(Observation* obs) const override;
+  void DescribeFault(std::ostream& out) const override;
+
   // One simulation step with the controlled vehicle's acceleration `accel` (or IDM when
   // `as_human`); returns the fault that ended the episode, or nullptr.
   const char* Advance(double accel, bool as_human, bool count_events);
   void WriteFrame();
-  void FillObservation(Observation* obs) const;
-  void FillInfo();
-  void FinishEpisode();
 
   RingRoadConfig config_;
-  EnvSpec spec_;
-  internal::TempDir dir_;
-  internal::SumoSession session_;
   std::string netconvert_;
   std::string additional_path_;
-  std::string log_path_;
-  std::string space_time_path_;
 
   int n_ = 0;  // vehicles
   std::vector<std::string> ids_;
@@ -113,27 +94,13 @@ class RingRoadEnv final : public Environment {
   std::vector<double> pos_m_;
   std::vector<double> speed_;
   std::vector<double> command_;
+  double speed_before_step_ = 0.0;  // the controlled vehicle's, for its commanded acceleration
   double length_m_ = 0.0;
-  double time_s_ = 0.0;
-  Rng noise_rng_;
 
   std::array<std::array<double, kFrameSize>, kFrames> frames_{};
   int newest_frame_ = 0;
 
-  int episode_step_ = 0;
-  bool episode_live_ = false;
-  const char* pending_fault_ = nullptr;  // a fault met during warm-up, reported by Step
-  internal::SpeedStats step_speeds_;
-  internal::SpeedStats episode_speeds_;
-  internal::EventCounters events_;
-  std::vector<double> info_;
-  SpaceTimeRecorder recorder_;
-  bool record_now_ = false;
-  bool record_written_ = false;
   int64_t record_tick_ = 0;  // steps since the record started, for record_every_steps
-
-  int64_t clipped_actions_ = 0;
-  int64_t simulator_faults_ = 0;
 };
 
 }  // namespace cher::envs::traffic

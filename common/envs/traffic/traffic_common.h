@@ -1,7 +1,7 @@
 #pragma once
 /// @file
-/// Small pieces the Ring Road and the Highway share: option parsing, speed statistics and the
-/// SUMO settings both load with.
+/// Small pieces the Ring Road and the Highway share: option parsing, speed statistics, event
+/// counters and the SUMO settings both load with.
 
 #include <algorithm>
 #include <cmath>
@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "common/envs/env.h"
 #include "common/util/check.h"
 
 namespace cher::envs::traffic::internal {
@@ -60,11 +61,35 @@ class ParamReader {
                       "; known: ", known);
   }
 
+  /// The environment the options are for.
+  const std::string& env_name() const { return env_name_; }
+
  private:
   const std::map<std::string, double>& params_;
   std::string env_name_;
   std::set<std::string> known_;
 };
+
+/// Reads the options every traffic task has into `config`, whose fields hold the task's defaults:
+/// the warm-up, the drivers' noise, the controlled vehicles' penalties and human driving, the
+/// space-time record and SUMO's verbosity. Then rejects any option nobody read and applies
+/// EnvOptions::horizon, so a task reads its own options first. @throws cher::Error for an unknown
+/// or bad option or a horizon below 1.
+template <typename Config>
+void ReadSharedOptions(const EnvOptions& options, ParamReader& params, Config& config) {
+  config.warmup_steps = params.GetInt("warmup_steps", config.warmup_steps, 0, 1000000);
+  config.noise_std = params.Get("noise_std", config.noise_std, 0.0, 10.0);
+  config.controlled_as_human = params.GetFlag("controlled_as_human", config.controlled_as_human);
+  config.acceleration_penalty = params.GetFlag("acceleration_penalty", config.acceleration_penalty);
+  config.stopping_penalty = params.GetFlag("stopping_penalty", config.stopping_penalty);
+  config.record_space_time = params.GetFlag("record_space_time", config.record_space_time);
+  config.record_warmup = params.GetFlag("record_warmup", config.record_warmup);
+  config.sumo_verbose = params.GetFlag("sumo_verbose", config.sumo_verbose);
+  params.Finish();
+  if (options.horizon) config.horizon = *options.horizon;
+  CHER_THROW_UNLESS(config.horizon > 0, params.env_name(), " horizon is ", config.horizon,
+                    ", expected > 0");
+}
 
 /// Mean, spread and minimum of speeds pooled over vehicles (and steps).
 struct SpeedStats {
@@ -90,14 +115,6 @@ struct SpeedStats {
   double minimum() const { return count > 0 ? min : 0.0; }
 };
 
-/// Episode counters of unsafe or unusual events.
-struct EventCounters {
-  int64_t collisions = 0;            ///< SUMO-detected collisions
-  int64_t emergency_brakes = 0;      ///< vehicle-steps braking harder than kEmergencyDecelMps2
-  int64_t teleports = 0;             ///< SUMO teleports (disabled, so a fault when seen)
-  int64_t safety_interventions = 0;  ///< vehicle-steps where SUMO's checks changed our command
-};
-
 /// A deceleration beyond this counts as an emergency brake: SUMO's default passenger-car
 /// deceleration; IDM's comfortable deceleration is 2 m/s².
 inline constexpr double kEmergencyDecelMps2 = 4.5;
@@ -106,9 +123,32 @@ inline constexpr double kEmergencyDecelMps2 = 4.5;
 /// intervention of its safety checks.
 inline constexpr double kInterventionToleranceMps = 1e-3;
 
+/// Episode counters of unsafe or unusual events.
+struct EventCounters {
+  int64_t collisions = 0;            ///< SUMO-detected collisions
+  int64_t emergency_brakes = 0;      ///< vehicle-steps braking harder than kEmergencyDecelMps2
+  int64_t teleports = 0;             ///< SUMO teleports (disabled, so a fault when seen)
+  int64_t safety_interventions = 0;  ///< vehicle-steps where SUMO's checks changed our command
+
+  /// Counts one vehicle's SUMO step of `dt` s, in which its speed went from `before` to `after`
+  /// where `commanded` was asked: an emergency brake, an intervention of SUMO's checks.
+  void CountSpeedChange(double before, double after, double commanded, double dt) {
+    if ((before - after) / dt > kEmergencyDecelMps2) ++emergency_brakes;
+    if (std::abs(after - commanded) > kInterventionToleranceMps) ++safety_interventions;
+  }
+};
+
+/// h-baselines' stopping penalty: 5 for a controlled vehicle at 1 m/s or less (the ring's
+/// default, the highway's option).
+inline constexpr double kStoppedSpeedMps = 1.0;
+inline constexpr double kStoppingPenalty = 5.0;
+
 /// Speed mode of every commanded vehicle: all of SUMO's checks on (safe speed, maximum
 /// acceleration and deceleration, right of way, red lights).
 inline constexpr int kSpeedModeAllChecks = 31;
+
+/// Every vehicle's length, m: the `length` of VehicleTypesXml (gaps are front to front less it).
+inline constexpr double kVehicleLengthM = 5.0;
 
 /// Vehicle types shared by both networks. Krauss with sigma 0 is only SUMO's safety envelope
 /// (its safe speed lets a vehicle stop behind its leader at 7.5 m/s²): the speeds themselves are
