@@ -1,17 +1,21 @@
 // cher-bench learner: one worker TD3 update and one manager CHER update at batch 128 with the Ant
 // shapes, at 1 and 2 nn threads (or the counts --learner-threads names), beside the same math in
-// PyTorch at the same number of intra-op threads (bench/torch_learner.py). With 2 CPUs, also what
+// PyTorch at the same number of intra-op threads (bench/torch_learner.py); where the CPU runs bf16,
+// both again with the networks' passes at bf16 (…_b128_bf16_<N>threads, the peer under
+// torch.autocast to bfloat16). With 2 CPUs, also what
 // sharing a network's parameters between two cores costs on this machine (shared_params_rewrite_*,
 // local_params_rewrite_*).
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <memory>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "bench/suites.h"
 #include "bench/timing.h"
+#include "common/nn/precision.h"
 #include "common/nn/threads.h"
 #include "common/rl/learner_core.h"
 #include "common/util/check.h"
@@ -60,17 +64,52 @@ void Fill(rl::LearnerCore& core, int steps) {
   }
 }
 
-// The rows at `threads` nn threads, named with the `_<N>threads` suffix.
-void AddRowsAtThreads(const BenchOptions& options, int threads, std::vector<BenchRow>* rows) {
-  nn::SetThreads(threads);
+// The learner core the rows time: the Ant task's CHER hierarchy, its networks at `precision`,
+// its replay filled.
+std::unique_ptr<rl::LearnerCore> FilledCore(nn::Precision precision) {
   rl::RlConfig config;
   config.algo = rl::Algo::kCher;
   config.batch_size = 128;
   config.lambda = 0.005;
   // the form bench/torch_learner.py writes, so both columns do the same math
   config.cg_form = rl::CooperativeGradientForm::kPaper;
-  rl::LearnerCore core(config, AntTask());
-  Fill(core, 20000);
+  config.worker.precision = precision;
+  config.manager.precision = precision;
+  auto core = std::make_unique<rl::LearnerCore>(config, AntTask());
+  Fill(*core, 20000);
+  return core;
+}
+
+// One full TD3 step of the worker: sample, both critics, actor, targets.
+void WorkerUpdate(rl::LearnerCore& core, rl::WorkerBatch* wb) {
+  core.replay().SampleWorker(core.config().batch_size, core.rng(), wb);
+  core.worker().UpdateCritics(wb->state, wb->action, wb->reward, wb->next_state, wb->not_done,
+                              core.rng());
+  core.worker().UpdateActor(wb->state);
+  core.worker().UpdateTargets();
+}
+
+// Updates per second of the manager: sample, both manager critics, the CHER actor step (paper
+// form), targets.
+double ManagerUpdatesPerSecond(rl::LearnerCore& core, const BenchOptions& timing) {
+  rl::ManagerBatch mb;
+  rl::Td3& manager = *core.manager();
+  const int batch = core.config().batch_size;
+  return 1.0 / MedianSecondsPerCall(timing, [&] {
+           core.replay().SampleManager(batch, core.rng(), &mb);
+           manager.UpdateCritics(mb.state, mb.goal, mb.reward, mb.next_state, mb.not_done,
+                                 core.rng());
+           core.ManagerActorLoss(mb, core.config().lambda, /*with_grad=*/true);
+           manager.ApplyActorGrads();
+           manager.UpdateTargets();
+         });
+}
+
+// The rows at `threads` nn threads, named with the `_<N>threads` suffix; the bf16 rows
+// (`…_b128_bf16_<N>threads`) where this CPU runs bf16.
+void AddRowsAtThreads(const BenchOptions& options, int threads, std::vector<BenchRow>* rows) {
+  nn::SetThreads(threads);
+  const std::unique_ptr<rl::LearnerCore> core = FilledCore(nn::Precision::kFp32);
   // appended, not `"_" + to_string(…)`: GCC 12 warns falsely (-Wrestrict) on that form
   std::string suffix = "_";
   suffix += std::to_string(threads);
@@ -85,45 +124,41 @@ void AddRowsAtThreads(const BenchOptions& options, int threads, std::vector<Benc
 
   std::fprintf(stderr, "cher-bench learner: worker_update_b128%s\n", suffix.c_str());
   rl::WorkerBatch wb;
-  const auto worker_update = [&] {
-    // one full TD3 step: sample, both critics, actor, targets
-    core.replay().SampleWorker(config.batch_size, core.rng(), &wb);
-    core.worker().UpdateCritics(wb.state, wb.action, wb.reward, wb.next_state, wb.not_done,
-                                core.rng());
-    core.worker().UpdateActor(wb.state);
-    core.worker().UpdateTargets();
-  };
+  const auto worker_update = [&] { WorkerUpdate(*core, &wb); };
   const double worker_s = MedianSecondsPerCall(timing, worker_update);
   rows->push_back({"worker_update_b128" + suffix, 1.0 / worker_s, std::nullopt, Unit::kPerS});
   if (threads > 1) {
     // the tuner's pick above, and each schedule forced (no reference: ours against ours)
     std::fprintf(stderr, "cher-bench learner: the tuner kept the %s schedule\n",
-                 rl::UpdateScheduleName(core.worker().tuner().chosen()));
+                 rl::UpdateScheduleName(core->worker().tuner().chosen()));
     for (const rl::UpdateSchedule schedule :
          {rl::UpdateSchedule::kSplit, rl::UpdateSchedule::kOwned}) {
       const std::string name =
           "worker_update_b128" + suffix + "_" + rl::UpdateScheduleName(schedule);
       std::fprintf(stderr, "cher-bench learner: %s\n", name.c_str());
-      core.worker().ForceSchedule(schedule);
+      core->worker().ForceSchedule(schedule);
       rows->push_back(
           {name, 1.0 / MedianSecondsPerCall(timing, worker_update), std::nullopt, Unit::kPerS});
     }
-    core.worker().ForceSchedule(std::nullopt);
+    core->worker().ForceSchedule(std::nullopt);
   }
 
   std::fprintf(stderr, "cher-bench learner: manager_cher_update_b128%s\n", suffix.c_str());
-  rl::ManagerBatch mb;
-  rl::Td3& manager = *core.manager();
-  const double manager_s = MedianSecondsPerCall(timing, [&] {
-    // sample, both manager critics, the CHER actor step (paper form), targets
-    core.replay().SampleManager(config.batch_size, core.rng(), &mb);
-    manager.UpdateCritics(mb.state, mb.goal, mb.reward, mb.next_state, mb.not_done, core.rng());
-    core.ManagerActorLoss(mb, config.lambda, /*with_grad=*/true);
-    manager.ApplyActorGrads();
-    manager.UpdateTargets();
-  });
-  rows->push_back(
-      {"manager_cher_update_b128" + suffix, 1.0 / manager_s, std::nullopt, Unit::kPerS});
+  rows->push_back({"manager_cher_update_b128" + suffix, ManagerUpdatesPerSecond(*core, timing),
+                   std::nullopt, Unit::kPerS});
+
+  if (!nn::Bf16Available()) {
+    std::fprintf(stderr, "cher-bench learner: no bf16 products here; the _bf16 rows left out\n");
+  } else {
+    const std::unique_ptr<rl::LearnerCore> bf16 = FilledCore(nn::Precision::kBf16);
+    std::fprintf(stderr, "cher-bench learner: worker_update_b128_bf16%s\n", suffix.c_str());
+    const double bf16_worker_s = MedianSecondsPerCall(timing, [&] { WorkerUpdate(*bf16, &wb); });
+    rows->push_back(
+        {"worker_update_b128_bf16" + suffix, 1.0 / bf16_worker_s, std::nullopt, Unit::kPerS});
+    std::fprintf(stderr, "cher-bench learner: manager_cher_update_b128_bf16%s\n", suffix.c_str());
+    rows->push_back({"manager_cher_update_b128_bf16" + suffix,
+                     ManagerUpdatesPerSecond(*bf16, timing), std::nullopt, Unit::kPerS});
+  }
   nn::SetThreads(1);
 }
 

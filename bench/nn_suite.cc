@@ -6,6 +6,7 @@
 #include "bench/timing.h"
 #include "common/nn/adam.h"
 #include "common/nn/mlp.h"
+#include "common/nn/precision.h"
 #include "common/util/rng.h"
 
 namespace cher::bench {
@@ -54,11 +55,12 @@ nn::Matrix Filled(int rows, int cols, Rng& rng) {
 }
 
 // Updates per second of zero-grad, forward, backward from a fixed dL/doutput (parameter
-// gradients only, as in a TD3 update) and one Adam step.
-double UpdatesPerSecond(const nn::MlpShape& shape, int batch, const BenchOptions& options,
-                        Rng& rng) {
+// gradients only, as in a TD3 update) and one Adam step, the passes at `precision`.
+double UpdatesPerSecond(const nn::MlpShape& shape, int batch, const BenchOptions& options, Rng& rng,
+                        nn::Precision precision = nn::Precision::kFp32) {
   nn::Mlp net(shape);
   net.Initialize(rng);
+  net.SetPrecision(precision);
   nn::Adam adam(net.num_params());
   const nn::Matrix input = Filled(shape.input_dim, batch, rng);
   // dL/dq of a mean-squared loss is of the order 1/batch; the values do not change the cost
@@ -71,6 +73,21 @@ double UpdatesPerSecond(const nn::MlpShape& shape, int batch, const BenchOptions
     adam.Step(net.grads(), net.params());
   });
   return 1.0 / seconds;
+}
+
+// The critic's update with its passes at bf16 (its peer: torch.autocast to bfloat16), where this
+// CPU runs them.
+void AddBf16CriticRow(const BenchOptions& options, Rng& rng, std::vector<BenchRow>* rows) {
+  if (!nn::Bf16Available()) {
+    std::fprintf(stderr,
+                 "cher-bench nn: no bf16 products here; critic_fwd_bwd_adam_b128_bf16 "
+                 "left out\n");
+    return;
+  }
+  std::fprintf(stderr, "cher-bench nn: critic_fwd_bwd_adam_b128_bf16\n");
+  rows->push_back({"critic_fwd_bwd_adam_b128_bf16",
+                   UpdatesPerSecond(CriticShape(), 128, options, rng, nn::Precision::kBf16),
+                   std::nullopt, Unit::kPerS});
 }
 
 }  // namespace
@@ -113,6 +130,7 @@ std::vector<BenchRow> RunNnSuite(const BenchOptions& options) {
     rows.push_back({"critic_fwd_bwd_adam" + suffix,
                     UpdatesPerSecond(CriticShape(), batch, options, rng), std::nullopt,
                     Unit::kPerS});
+    if (batch == 128) AddBf16CriticRow(options, rng, &rows);
     std::fprintf(stderr, "cher-bench nn: actor_fwd_bwd_adam%s\n", suffix.c_str());
     rows.push_back({"actor_fwd_bwd_adam" + suffix,
                     UpdatesPerSecond(ActorShape(), batch, options, rng), std::nullopt,

@@ -97,8 +97,10 @@ class ImageMlp(torch.nn.Module):
 IMAGE_INPUT = 3 * IMAGE_SIDE * IMAGE_SIDE + IMAGE_FLAT
 
 
-def updates_per_second(net, input_dim, output_dim, batch, min_time_s, repetitions):
-    """zero_grad, forward, backward from a fixed dL/doutput, Adam step: as cher's rows."""
+def updates_per_second(net, input_dim, output_dim, batch, min_time_s, repetitions, bf16=False):
+    """zero_grad, forward, backward from a fixed dL/doutput, Adam step: as cher's rows. With bf16
+    the forward runs under torch.autocast to bfloat16 (every Linear, the output layer's too, where
+    cher keeps its output layer float), the parameters and Adam float, as cher's _bf16 rows."""
     optimizer = torch.optim.Adam(net.parameters(), lr=3e-4)
     x = torch.randn(batch, input_dim)
     grad_output = torch.randn(batch, output_dim) / batch
@@ -109,7 +111,14 @@ def updates_per_second(net, input_dim, output_dim, batch, min_time_s, repetition
         out.backward(grad_output)
         optimizer.step()
 
-    return 1.0 / median_seconds_per_call(step, min_time_s, repetitions)
+    def step_bf16():
+        optimizer.zero_grad()
+        with torch.autocast("cpu", dtype=torch.bfloat16):
+            out = net(x)
+        out.float().backward(grad_output)
+        optimizer.step()
+
+    return 1.0 / median_seconds_per_call(step_bf16 if bf16 else step, min_time_s, repetitions)
 
 
 def nn_suite(min_time_s, repetitions):
@@ -147,6 +156,11 @@ def nn_suite(min_time_s, repetitions):
             net = mlp(input_dim, output_dim, tanh_scaled)
             rows.append((row, updates_per_second(net, input_dim, output_dim, batch, min_time_s,
                                                  repetitions), "per_s"))
+            if name == "critic" and batch == 128:
+                print(f"torch_reference nn: {row}_bf16", file=sys.stderr)
+                rows.append((f"{row}_bf16", updates_per_second(
+                    net, input_dim, output_dim, batch, min_time_s, repetitions, bf16=True),
+                    "per_s"))
     return rows
 
 

@@ -12,6 +12,14 @@
 #include "common/util/check.h"
 #include "common/util/thread_pool.h"
 
+// the bf16 products where the build holds them (CHER_NN_DISPATCH_BF16) beside the x86 kernels,
+// whose dispatch they share
+#if CHER_NN_DISPATCH_BF16 && CHER_NN_AVX2
+#define CHER_NN_BF16 1
+#else
+#define CHER_NN_BF16 0
+#endif
+
 namespace cher::nn::internal {
 
 #if !CHER_NN_AVX2
@@ -132,6 +140,17 @@ const KernelSet& Chosen() {
 }
 #else
 
+#if CHER_NN_BF16
+// kernels_bf16.cc's products
+namespace bf16 {
+void GemmPanels(bool trans_a, bool pack, int m, int n, int k, const float* a, int lda,
+                uint16_t* packed, const float* b, int ldb, float* c, int ldc, Epilogue epilogue,
+                const float* aux, int ldaux);
+void GemmNTAccumulate(int m, int n, int k, const float* a, int lda, const float* b, int ldb,
+                      float* c, int ldc);
+}  // namespace bf16
+#endif
+
 // The sets kernels_x86.cc is compiled into: `base` with the build's flags, and `avx512` for
 // x86-64-v4 when the build is x86-64-v3 (CHER_NN_DISPATCH_AVX512).
 #define CHER_NN_DECLARE_KERNEL_SET(ns)                                                           \
@@ -174,7 +193,9 @@ const KernelSet& Avx512() {
       &avx512::Gemv,  &avx512::GemmNNPanels, &avx512::GemmTNPanels};
   return set;
 }
+#endif
 
+#if CHER_NN_DISPATCH_AVX512 || CHER_NN_BF16
 bool CpuHasAvx512() {
   __builtin_cpu_init();
   return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
@@ -182,18 +203,26 @@ bool CpuHasAvx512() {
 }
 #endif
 
-// Chosen once: the widest set the CPU runs, unless CHER_NN_KERNELS=avx2 asks for the base one
-// (to compare them, or to rule the AVX-512 copy out).
-const KernelSet& Chosen() {
-  static const KernelSet& chosen = []() -> const KernelSet& {
+// Whether CHER_NN_KERNELS=avx2 asks for the base set (to compare the sets, or to rule the AVX-512
+// copy and the bf16 products out), read once.
+bool Avx512RuledOut() {
+  static const bool ruled_out = [] {
     const char* asked = std::getenv("CHER_NN_KERNELS");
     const bool base_asked = asked != nullptr && std::strcmp(asked, "avx2") == 0;
     if (asked != nullptr && !base_asked && std::strcmp(asked, "avx512") != 0) {
       std::fprintf(stderr, "cher: CHER_NN_KERNELS='%s' is neither avx2 nor avx512; ignored\n",
                    asked);
     }
+    return base_asked;
+  }();
+  return ruled_out;
+}
+
+// Chosen once: the widest set the CPU runs, unless Avx512RuledOut().
+const KernelSet& Chosen() {
+  static const KernelSet& chosen = []() -> const KernelSet& {
 #if CHER_NN_DISPATCH_AVX512
-    if (!base_asked && CpuHasAvx512()) return Avx512();
+    if (!Avx512RuledOut() && CpuHasAvx512()) return Avx512();
 #endif
     return Base();
   }();
@@ -334,6 +363,79 @@ void GemmNTAccumulate(int m, int n, int k, const float* a, int lda, const float*
 void Gemv(int m, int k, const float* w, int ldw, const float* x, const float* bias, bool relu,
           float* y) {
   Chosen().gemv(m, k, w, ldw, x, bias, relu, y);
+}
+
+const char* Bf16Unavailable() {
+#if CHER_NN_BF16
+  if (Avx512RuledOut()) return "CHER_NN_KERNELS=avx2 rules the AVX-512 kernels out";
+  static const bool cpu_has = [] {
+    __builtin_cpu_init();
+    return CpuHasAvx512() && __builtin_cpu_supports("avx512bf16");
+  }();
+  return cpu_has ? nullptr : "this CPU lacks it";
+#else
+  return "this build holds no bf16 kernels (an x86 build whose compiler takes -mavx512bf16 does)";
+#endif
+}
+
+bool Bf16Available() { return Bf16Unavailable() == nullptr; }
+
+#if CHER_NN_BF16
+namespace {
+
+// A bf16 panel product split by rows of C, each part rounding, or reading, its own rows' panels.
+void GemmPanelsBf16(bool trans_a, bool pack, int m, int n, int k, const float* a, int lda,
+                    uint16_t* packed, const float* b, int ldb, float* c, int ldc, Epilogue epilogue,
+                    const float* aux, int ldaux) {
+  CHER_DEMAND(Bf16Available() && k >= 1 && k <= kMaxBf16Depth);
+  // C's rows are A's rows, or with trans_a A's columns
+  const int64_t row_step = trans_a ? lda : 1;
+  SplitRows(m, n, k, [&](int first, int rows) {
+    bf16::GemmPanels(trans_a, pack, rows, n, k, a + first * row_step, lda,
+                     packed + PackedPanelsSizeBf16(first, k), b, ldb, c + first, ldc, epilogue,
+                     AuxAt(aux, epilogue, first), ldaux);
+  });
+}
+
+}  // namespace
+#endif
+
+void GemmNNPanelsBf16(bool pack, int m, int n, int k, const float* a, int lda, uint16_t* packed,
+                      const float* b, int ldb, float* c, int ldc, Epilogue epilogue,
+                      const float* aux, int ldaux) {
+#if CHER_NN_BF16
+  GemmPanelsBf16(false, pack, m, n, k, a, lda, packed, b, ldb, c, ldc, epilogue, aux, ldaux);
+#else
+  CHER_DEMAND(Bf16Available());
+#endif
+}
+
+void GemmTNPanelsBf16(bool pack, int m, int n, int k, const float* a, int lda, uint16_t* packed,
+                      const float* b, int ldb, float* c, int ldc, Epilogue epilogue,
+                      const float* aux, int ldaux) {
+#if CHER_NN_BF16
+  GemmPanelsBf16(true, pack, m, n, k, a, lda, packed, b, ldb, c, ldc, epilogue, aux, ldaux);
+#else
+  CHER_DEMAND(Bf16Available());
+#endif
+}
+
+int64_t PackedPanelsSizeBf16(int m, int k) {
+  const int64_t rows = (int64_t{m} + kPartRows - 1) / kPartRows * kPartRows;
+  return rows * ((int64_t{k} + 1) / 2 * 2);
+}
+
+void GemmNTAccumulateBf16(int m, int n, int k, const float* a, int lda, const float* b, int ldb,
+                          float* c, int ldc, float* row_sums, const float* sums_of, int sums_k) {
+#if CHER_NN_BF16
+  CHER_DEMAND(Bf16Available());
+  SplitRows(m, n, k, [&](int first, int rows) {
+    bf16::GemmNTAccumulate(rows, n, k, a + first, lda, b, ldb, c + first, ldc);
+    if (row_sums != nullptr) AddRowSums(rows, sums_k, sums_of + first, lda, row_sums + first);
+  });
+#else
+  CHER_DEMAND(Bf16Available());
+#endif
 }
 
 const char* KernelVariant() { return Chosen().name; }

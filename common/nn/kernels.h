@@ -7,7 +7,9 @@
 // The x86 SIMD kernels (kernels_x86.cc: AVX2 + FMA, or AVX-512 where targeted) replace the
 // portable ones (kernels.cc) when the instruction set allows; the default build (x86-64-v3) and
 // -march=native do. The default build also holds an AVX-512 copy of them and uses it on CPUs that
-// have AVX-512 (F, BW, DQ, VL), unless the environment says CHER_NN_KERNELS=avx2.
+// have AVX-512 (F, BW, DQ, VL), unless the environment says CHER_NN_KERNELS=avx2. x86 builds
+// also hold bfloat16 products (kernels_bf16.cc) for CPUs with AVX512_BF16, which Mlp uses at
+// Precision::kBf16.
 #if defined(__AVX2__) && defined(__FMA__)
 #define CHER_NN_AVX2 1
 #else
@@ -64,6 +66,42 @@ int64_t PackedPanelsSize(int m, int k);
 /// of δ another wrote.
 void GemmNTAccumulate(int m, int n, int k, const float* a, int lda, const float* b, int ldb,
                       float* c, int ldc, float* row_sums = nullptr);
+
+/// Whether the bf16 products below run here: this build holds them (kernels_bf16.cc, x86 builds
+/// whose compiler takes -mavx512bf16), the CPU has AVX512_BF16 beside AVX-512 F, BW, DQ and VL,
+/// and CHER_NN_KERNELS=avx2 does not rule the AVX-512 kernels out.
+bool Bf16Available();
+/// Why they do not, for an error message (nullptr where they do).
+const char* Bf16Unavailable();
+
+/// Deepest product the bf16 forward and input-gradient kernels take (their B is rounded into a
+/// stack buffer a column at least at a time).
+inline constexpr int kMaxBf16Depth = 32768;
+
+/// GemmNNPanels and GemmTNPanels with A and B rounded to bfloat16 (to nearest even) and their
+/// products summed in float, as vdpbf16ps does: two depths at a time, an odd k ending with a
+/// zero pair. `packed` holds PackedPanelsSizeBf16(m, k) values: A's panels, rounded into it when
+/// `pack`, else read as an earlier call with the same A, m and k left them. B is rounded on each
+/// call. Each element of C is the same bits however the rows are split. k ≤ kMaxBf16Depth;
+/// only where Bf16Available().
+void GemmNNPanelsBf16(bool pack, int m, int n, int k, const float* a, int lda, uint16_t* packed,
+                      const float* b, int ldb, float* c, int ldc, Epilogue epilogue,
+                      const float* aux, int ldaux);
+void GemmTNPanelsBf16(bool pack, int m, int n, int k, const float* a, int lda, uint16_t* packed,
+                      const float* b, int ldb, float* c, int ldc, Epilogue epilogue,
+                      const float* aux, int ldaux);
+/// bf16 values of the packed panels of an m × k A for the bf16 products (rows rounded up to 32,
+/// k to even).
+int64_t PackedPanelsSizeBf16(int m, int k);
+
+/// GemmNTAccumulate with A and B rounded to bfloat16 and the products summed in float, two
+/// depths at a time (an odd k ending with a zero pair); k may be 0. With `row_sums`, also
+/// row_sums += the float row sums of `sums_of` (m × sums_k, lda): the bias gradient, from the
+/// unrounded δ, whose columns may differ from the product's (Mlp's pieces pair columns across
+/// them). Only where Bf16Available().
+void GemmNTAccumulateBf16(int m, int n, int k, const float* a, int lda, const float* b, int ldb,
+                          float* c, int ldc, float* row_sums = nullptr,
+                          const float* sums_of = nullptr, int sums_k = 0);
 
 /// y (m) = W (m×k, ldw) · x (k) + bias, then max(·, 0) when `relu`: single-sample inference.
 void Gemv(int m, int k, const float* w, int ldw, const float* x, const float* bias, bool relu,

@@ -120,6 +120,27 @@ void Mlp::Initialize(Rng& rng) {
   }
 }
 
+void Mlp::SetPrecision(Precision precision) {
+  CheckPrecisionAvailable(precision);
+  precision_ = precision;
+  int64_t size = 0;
+  for (size_t l = 0; l < layers_.size(); ++l) {
+    Layer& layer = layers_[l];
+    // the output layer stays float (mlp.h); the bf16 kernels take depths up to kMaxBf16Depth
+    layer.bf16 = precision == Precision::kBf16 && l + 1 < layers_.size() &&
+                 std::max(layer.in, layer.out) <= internal::kMaxBf16Depth;
+    if (!layer.bf16) continue;
+    layer.forward_panels_bf16 = size;
+    size += internal::PackedPanelsSizeBf16(layer.out, layer.in);
+    layer.backward_panels_bf16 = size;
+    size += internal::PackedPanelsSizeBf16(layer.in, layer.out);
+  }
+  panels_bf16_.resize(size);
+  // the next pieces pack their panels again, in the new form
+  forward_packed_ = false;
+  for (Layer& layer : layers_) layer.backward_packed = false;
+}
+
 void Mlp::Reserve(int batch) {
   if (batch <= capacity_) return;
   activations_[0].resize(layers_[0].in, batch);
@@ -208,7 +229,12 @@ void Mlp::ForwardLayers(int first, int cols) {
     const float* x = activations_[l].data() + int64_t{first} * layer.in;
     const auto product = [&](float* out, Epilogue epilogue) {
       float* c = out + int64_t{first} * layer.out;
-      if (whole) {
+      if (layer.bf16) {
+        // packed by the batch's first pass over the layer, whole or a piece
+        internal::GemmNNPanelsBf16(pack, layer.out, cols, layer.in, w, layer.out,
+                                   panels_bf16_.data() + layer.forward_panels_bf16, x, layer.in, c,
+                                   layer.out, epilogue, b, 0);
+      } else if (whole) {
         internal::GemmNN(layer.out, cols, layer.in, w, layer.out, x, layer.in, c, layer.out,
                          epilogue, b, 0);
       } else {
@@ -275,6 +301,13 @@ const Matrix& Mlp::BackwardColumns(const Eigen::Ref<const Matrix>& grad_output, 
     // Wᵀ·δ into `out` (ld = layer.in), through `epilogue`
     // (the whole batch packs as it goes, as the forward pass does)
     const auto input_product = [&](int n, float* out, Epilogue epilogue, const float* mask) {
+      if (layer.bf16) {
+        internal::GemmTNPanelsBf16(!layer.backward_packed, layer.in, n, layer.out, w, layer.out,
+                                   panels_bf16_.data() + layer.backward_panels_bf16, delta,
+                                   layer.out, out, layer.in, epilogue, mask, layer.in);
+        layer.backward_packed = true;
+        return;
+      }
       if (n == batch) {
         internal::GemmTN(layer.in, n, layer.out, w, layer.out, delta, layer.out, out, layer.in,
                          epilogue, mask, layer.in);
@@ -285,7 +318,18 @@ const Matrix& Mlp::BackwardColumns(const Eigen::Ref<const Matrix>& grad_output, 
                              epilogue, mask, layer.in);
       layer.backward_packed = true;
     };
-    if (want_params) {
+    if (want_params && layer.bf16) {
+      // the products pair the batch's columns (0, 1), (2, 3), …: a piece that ends at an odd
+      // column leaves it to the next, whose δ and input it still finds in the workspaces
+      const int pairs_first = first / 2 * 2;
+      const int pairs_end = first + cols == batch ? batch : (first + cols) / 2 * 2;
+      const int64_t from = pairs_first;
+      internal::GemmNTAccumulateBf16(layer.out, layer.in, pairs_end - pairs_first,
+                                     deltas_[l].data() + from * layer.out, layer.out,
+                                     activations_[l].data() + from * layer.in, layer.in,
+                                     grads_.data() + layer.weight_offset, layer.out,
+                                     grads_.data() + layer.bias_offset, delta, cols);
+    } else if (want_params) {
       internal::GemmNTAccumulate(
           layer.out, layer.in, cols, delta, layer.out, at(activations_[l], layer.in), layer.in,
           grads_.data() + layer.weight_offset, layer.out, grads_.data() + layer.bias_offset);

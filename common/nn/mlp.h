@@ -2,7 +2,8 @@
 /// @file
 /// A float32 multilayer perceptron on Eigen: batched forward with cached activations, backward
 /// giving parameter and input gradients, and a flat parameter vector (what Adam, Polyak averaging,
-/// checkpoints and the weights payload act on).
+/// checkpoints and the weights payload act on). Its batched products may run on bfloat16
+/// operands with float sums (SetPrecision).
 
 #include <cstdint>
 #include <optional>
@@ -12,6 +13,7 @@
 #include <Eigen/Core>
 
 #include "common/nn/conv.h"
+#include "common/nn/precision.h"
 #include "common/util/rng.h"
 
 namespace cher::nn {
@@ -103,6 +105,18 @@ class Mlp {
   /// @throws cher::Error when the sizes are not input_dim and output_dim.
   void Infer(std::span<const float> input, std::span<float> output) const;
 
+  /// Sets the arithmetic of Forward, Backward and their pieces from the next batch on (the
+  /// default is kFp32). At kBf16 every layer but the output layer multiplies bf16 operands with
+  /// float sums; the output layer stays float (its one row, or few, leave the bf16 kernels idle,
+  /// and a critic's value would carry the rounding of every weight straight into the TD error).
+  /// An image encoder's convolutions stay float too. Infer is float at either. At kBf16 the
+  /// pieces give the whole pass's bits as at kFp32: a weight gradient sums the batch's columns
+  /// in pairs (0, 1), (2, 3), …, so a piece that ends at an odd column leaves that column to the
+  /// next piece's sum (the bias gradient still takes each piece's own columns).
+  /// @throws cher::Error where the precision cannot run (CheckPrecisionAvailable).
+  void SetPrecision(Precision precision);
+  Precision precision() const { return precision_; }
+
   /// Sets grads() to zero.
   void ZeroGrad() { grads_.setZero(); }
 
@@ -122,9 +136,12 @@ class Mlp {
     int out = 0;
     int64_t weight_offset = 0;  // into params_/grads_
     int64_t bias_offset = 0;
-    int64_t forward_panels = 0;    // its weights packed for the forward product, in panels_
-    int64_t backward_panels = 0;   // their transpose packed for the input-gradient product
-    bool backward_packed = false;  // whether those hold the weights of this batch's backward
+    int64_t forward_panels = 0;       // its weights packed for the forward product, in panels_
+    int64_t backward_panels = 0;      // their transpose packed for the input-gradient product
+    bool backward_packed = false;     // whether those hold the weights of this batch's backward
+    bool bf16 = false;                // whether its products are bf16 (SetPrecision)
+    int64_t forward_panels_bf16 = 0;  // the bf16 forms of its panels, in panels_bf16_
+    int64_t backward_panels_bf16 = 0;
   };
   // Makes the internal workspaces hold at least `batch` columns (they never shrink, so
   // alternating batch sizes does not reallocate them).
@@ -148,8 +165,11 @@ class Mlp {
   Vector params_;
   Vector grads_;
   Vector panels_;  // every layer's packed weights (kernels.h GemmNNPanels), once in pieces
-  int64_t panels_size_ = 0;          // the floats panels_ takes once made
-  bool forward_packed_ = false;      // whether panels_ hold this batch's forward weights
+  int64_t panels_size_ = 0;      // the floats panels_ takes once made
+  bool forward_packed_ = false;  // whether panels_ hold this batch's forward weights
+  Precision precision_ = Precision::kFp32;
+  // the bf16 layers' packed weights (kernels.h GemmNNPanelsBf16), for every batch at kBf16
+  Eigen::Matrix<uint16_t, Eigen::Dynamic, 1> panels_bf16_;
   Vector out_scale_;                 // (high − low)/2 per output, kTanhScaled
   Vector out_center_;                // (high + low)/2 per output, kTanhScaled
   std::vector<Matrix> activations_;  // activations_[0] = the first dense layer's input, then

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "common/nn/precision.h"
+
 namespace cher::rl {
 
 /// The largest fixed λ accepted: far past any the paper tried ([0.005, 0.01]), but a bound, so a
@@ -46,6 +48,9 @@ struct Td3Config {
   float target_noise = 0.2f;       ///< target policy smoothing σ, as a fraction of the half-range
   float target_noise_clip = 0.5f;  ///< its clip, as a fraction of the half-range
   float huber_delta = 1.0f;        ///< Huber loss threshold of the critic loss
+  /// How the level's networks (actor, critics, targets) multiply in their batched passes
+  /// (nn::Mlp::SetPrecision); the actors' single-sample inference is float at either.
+  nn::Precision precision = nn::Precision::kFp32;
 };
 
 /// The whole learning core.

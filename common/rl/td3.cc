@@ -79,7 +79,12 @@ Td3::Td3(const std::string& name, int state_dim, std::vector<float> action_low,
       critic2_target_(critic2_),
       actor_opt_(actor_.num_params(), {config.actor_lr}),
       critic1_opt_(critic1_.num_params(), {config.critic_lr}),
-      critic2_opt_(critic2_.num_params(), {config.critic_lr}) {}
+      critic2_opt_(critic2_.num_params(), {config.critic_lr}) {
+  for (nn::Mlp* net :
+       {&actor_, &critic1_, &critic2_, &actor_target_, &critic1_target_, &critic2_target_}) {
+    net->SetPrecision(config.precision);
+  }
+}
 
 void Td3::Concat(const nn::Matrix& top, const nn::Matrix& bottom, nn::Matrix* out) const {
   out->resize(top.rows() + bottom.rows(), top.cols());

@@ -37,6 +37,8 @@ class Td3 {
   /// Builds and initialises (the authors' initialisation) every network; targets start equal.
   /// With `conv`, the state begins with an image and every network (actor, critics, targets)
   /// has its own encoder in front, as h-baselines builds them; state_dim counts the image.
+  /// Every network runs its batched passes at config.precision.
+  /// @throws cher::Error where that precision cannot run (nn::CheckPrecisionAvailable).
   Td3(const std::string& name, int state_dim, std::vector<float> action_low,
       std::vector<float> action_high, const Td3Config& config, Rng& init_rng,
       const std::optional<nn::ConvShape>& conv = std::nullopt);

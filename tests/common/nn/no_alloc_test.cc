@@ -181,5 +181,28 @@ TEST_P(NoAllocTest, PiecesInAPipelineAllocateNothingOnceSized) {
             0);
 }
 
+TEST_P(NoAllocTest, Bf16PassesAndPiecesAllocateNothingOnceSized) {
+  // the bf16 panels are made by SetPrecision, the rest on the stack
+  if (!Bf16Available()) GTEST_SKIP() << "this CPU or build has no bf16 products";
+  Rng rng(3);
+  MlpShape shape;
+  shape.input_dim = 38;
+  shape.output_dim = 1;
+  Mlp dut(shape);
+  dut.Initialize(rng);
+  dut.SetPrecision(Precision::kBf16);
+  const Matrix x = Filled(38, 128, rng), g = Filled(1, 128, rng);
+  const auto passes = [&] {
+    dut.ZeroGrad();
+    dut.Forward(x);
+    dut.Backward(g, kParamGrads | kInputGrads);
+    dut.BeginForward(128);
+    for (int p = 0; p < 4; ++p) dut.ForwardColumns(x, 32 * p, 32);
+    for (int p = 0; p < 4; ++p) dut.BackwardColumns(g, 32 * p, 32, kParamGrads | kInputGrads);
+  };
+  passes();
+  EXPECT_EQ(AllocationsDuring(passes), 0);
+}
+
 }  // namespace
 }  // namespace cher::nn
