@@ -17,6 +17,7 @@
 #include <thread>
 
 #include "common/config/learner_memory.h"
+#include "common/nn/precision.h"
 #include "common/rl/checkpoint_file.h"
 #include "common/rl/policy_file.h"
 #include "common/util/check.h"
@@ -171,6 +172,8 @@ std::optional<TrainResult> SetUpResume(const TrainOptions& options, const Progra
   // a run resumed on a smaller machine than the one it started on
   config::CheckLearnerMemory(config, config::MachineMemoryBytes(),
                              (run_dir / "config.toml").string());
+  // a bf16 run resumed on a CPU without the bf16 products
+  nn::CheckPrecisionAvailable(config.algo.worker.precision);
   if (fs::exists(run_dir / "summary.json")) {
     out << run_dir.string() << "\n";
     log.Line("run " + config.run.run_id + " is already finished (summary.json exists)");

@@ -13,6 +13,7 @@
 
 #include "common/config/learner_memory.h"
 #include "common/config/toml_text.h"
+#include "common/nn/precision.h"
 #include "common/util/check.h"
 #include "common/util/rng.h"
 #include "common/util/thread_pool.h"
@@ -279,6 +280,11 @@ void ReadLearner(Section learner, RunConfig* c) {
   learner.Finish();
 }
 
+void ReadNn(Section nn, RunConfig* c) {
+  nn.Get("precision", &c->nn.precision);
+  nn.Finish();
+}
+
 void ReadEval(Section eval, RunConfig* c) {
   eval.Get("enabled", &c->eval.enabled);
   eval.Get("every_steps", &c->eval.every_steps);
@@ -344,11 +350,13 @@ RunConfig ParseRunConfig(const std::string& text, const std::string& source) {
   ReadExploration(top.Sub("exploration"), learning_starts_set, &c);
   ReadActor(top.Sub("actor"), &c);
   ReadLearner(top.Sub("learner"), &c);
+  ReadNn(top.Sub("nn"), &c);
   ReadEval(top.Sub("eval"), &c);
   ReadCooperation(top.Sub("cooperation"), &c);
   ReadTask(top.Sub("task"), source, &c);
   top.Finish();
   Validate(c, source);
+  c.algo.worker.precision = c.algo.manager.precision = nn::ParsePrecision(c.nn.precision);
   return c;
 }
 
@@ -563,6 +571,10 @@ void Validate(const RunConfig& c, const std::string& source) {
   check.Count("learner.credit_steps", c.learner.credit_steps, c.actor.chunk_steps, 1'000'000);
   check.Count("learner.ingest_queue", c.learner.ingest_queue, 16, 1'000'000);
   check.Count("learner.threads", c.learner.threads, 0, kMaxLearnerThreads);
+  // [nn]: the precisions there are kernels for (whether this CPU runs them is Resolve's check)
+  CHER_THROW_UNLESS(c.nn.precision == "fp32" || c.nn.precision == "bf16", source,
+                    ": 'nn.precision' must be \"fp32\" or \"bf16\", got '",
+                    c.nn.precision.substr(0, kMaxNameChars), "'");
   // [eval]: an evaluation is episodes × targets × horizon steps
   check.Count("eval.every_steps", c.eval.every_steps, 1, rl::kMaxSteps);
   check.Count("eval.episodes", c.eval.episodes, 1, 1000);
@@ -589,6 +601,7 @@ void Resolve(const envs::EnvSpec& spec, RunConfig* c) {
   c->algo.seed = c->run.seed;
   Validate(*c, "resolved config");
   CheckLearnerMemory(*c, MachineMemoryBytes());
+  nn::CheckPrecisionAvailable(c->algo.worker.precision);
 }
 
 TransitionChunk ChunkHeaderOf(const RunConfig& config) {

@@ -79,6 +79,15 @@ struct LearnerSection {
   int threads = 0;
 };
 
+/// [nn]: how the learner's networks compute.
+struct NnSection {
+  /// "fp32", or "bf16": the dense products with bfloat16 operands and fp32 sums (AVX512_BF16;
+  /// Resolve and a resume refuse it on a CPU without). Parsing sets algo.worker.precision and
+  /// algo.manager.precision from it. The master weights, Adam and the actors' own inference stay
+  /// fp32 either way.
+  std::string precision = "fp32";
+};
+
 /// [eval]: the evaluation actor's budget.
 struct EvalSection {
   bool enabled = true;
@@ -103,6 +112,7 @@ struct RunConfig {
   rl::ExplorationConfig exploration;
   ActorSection actor;
   LearnerSection learner;
+  NnSection nn;
   EvalSection eval;
   CooperationSection cooperation;
   /// The environment's facts ([task]); filled by Resolve, read by the learner.
@@ -119,7 +129,8 @@ RunConfig LoadRunConfig(const std::string& path);
 
 /// Applies the environment's facts and defaults: [task] from `spec`, reward scale, horizon and
 /// the fixed-λ default where the config is silent, then checks that this machine can hold the
-/// learner (CheckLearnerMemory against MachineMemoryBytes, learner_memory.h).
+/// learner (CheckLearnerMemory against MachineMemoryBytes, learner_memory.h) and run its
+/// nn.precision (nn::CheckPrecisionAvailable).
 /// @throws cher::Error on impossible values, or a learner larger than the machine's memory.
 void Resolve(const envs::EnvSpec& spec, RunConfig* config);
 

@@ -129,6 +129,9 @@ std::string ToToml(const RunConfig& c) {
       << "threads = "
       << (c.learner.threads == 0 ? std::string("\"auto\"") : std::to_string(c.learner.threads))
       << "\n";
+  // written only for bf16, so every fp32 config (and its hash, and its journal) is as it was
+  // before there was a choice
+  if (c.nn.precision != "fp32") out << "\n[nn]\nprecision = " << Quoted(c.nn.precision) << "\n";
   out << "\n[eval]\n"
       << "enabled = " << (c.eval.enabled ? "true" : "false") << "\n"
       << "every_steps = " << c.eval.every_steps << "\n"

@@ -343,6 +343,27 @@ TEST(RunConfigTest, LearnerThreadsAreAutoOrACountTheCpusAllow) {
   EXPECT_NE(ToToml(ParseRunConfig("", "x")).find("threads = \"auto\"\n"), std::string::npos);
 }
 
+TEST(RunConfigTest, PrecisionIsFp32OrBf16AndOnlyBf16IsWrittenOut) {
+  EXPECT_EQ(ParseRunConfig("", "x").nn.precision, "fp32");
+  const RunConfig bf16 = ParseRunConfig("[nn]\nprecision = \"bf16\"\n", "x");
+  EXPECT_EQ(bf16.nn.precision, "bf16");
+  // both levels' networks take it (the learner builds them from algo)
+  EXPECT_EQ(bf16.algo.worker.precision, nn::Precision::kBf16);
+  EXPECT_EQ(bf16.algo.manager.precision, nn::Precision::kBf16);
+  EXPECT_EQ(ParseRunConfig("", "x").algo.manager.precision, nn::Precision::kFp32);
+  ExpectRejected("[nn]\nprecision = \"fp16\"\n", {"my.toml", "nn.precision", "\"bf16\"", "fp16"});
+  ExpectRejected("[nn]\nprecision = 16\n", {"nn.precision"});
+  ExpectRejected("[nn]\nthreads = 2\n", {"unknown key", "nn.threads"});
+  // config.toml records bf16 and reads it back; an fp32 config has no [nn] section at all, so it
+  // is (and hashes) as configs were before the choice existed
+  EXPECT_NE(ToToml(bf16).find("\n[nn]\nprecision = \"bf16\"\n"), std::string::npos);
+  EXPECT_EQ(ParseRunConfig(ToToml(bf16), "x").nn.precision, "bf16");
+  const RunConfig fp32 = ParseRunConfig("[nn]\nprecision = \"fp32\"\n", "x");
+  EXPECT_EQ(ToToml(fp32).find("[nn]"), std::string::npos);
+  EXPECT_EQ(ConfigHash(fp32), ConfigHash(ParseRunConfig("", "x")));
+  EXPECT_NE(ConfigHash(bf16), ConfigHash(fp32));
+}
+
 // Runs `fn` on a thread of its own whose affinity mask holds only the first CPU of this one's, as
 // under `taskset -c 0` or a one-CPU batch allocation (a mask is per thread: the test's stays).
 template <typename Fn>
