@@ -142,6 +142,9 @@ void ActorProcess::MaybeHeartbeat(const char* state, bool force) {
   hb.weights_version = weights_ ? weights_->version : -1;
   hb.rss_mb = ResidentMb();
   transport_->Publish(t::ChannelName(config_.run.run_id, t::Stream::kHeartbeat), t::Encode(hb));
+  // the refused sends, at the heartbeat's cadence and the report's bounded rate: a refused chunk
+  // reaches the learner's transport.csv as lost, the rest only this log
+  if (auto line = refusal_report_.Poll(transport_->refusals(), now)) Log(*line);
 }
 
 int64_t ActorProcess::CreditLimit() const {
@@ -214,6 +217,7 @@ int ActorProcess::Run() {
       std::to_string(rejected_messages_) +
       (reassembler_.last_problem().empty() ? ""
                                            : "; last problem: " + reassembler_.last_problem()));
+  if (auto totals = t::RefusalReport::Totals(transport_->refusals())) Log(*totals);
   return code;
 }
 

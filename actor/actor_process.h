@@ -13,6 +13,7 @@
 #include "common/envs/env.h"
 #include "common/rl/chunk_builder.h"
 #include "common/rl/policy.h"
+#include "common/transport/refusal_report.h"
 #include "common/transport/transport.h"
 #include "common/transport/weights.h"
 
@@ -76,6 +77,7 @@ class ActorProcess {
   std::unique_ptr<rl::ChunkBuilder> builder_;
   Rng rng_;
   int64_t rejected_messages_ = 0;
+  transport::RefusalReport refusal_report_;
   Clock::duration acting_{};  // time in the training loop's steps
   std::atomic<bool> stop_{false};
   static std::atomic<bool> stop_requested_;

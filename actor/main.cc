@@ -121,6 +121,8 @@ int main(int argc, char** argv) {
   }
   try {
     cher::transport::LcmTransport transport(config.run.lcm_url);
+    // refused for as long as it waits for a silent learner, it is as good as cut off
+    transport.SetRefusalLimit(config.actor.learner_timeout_s);
     cher::actor::ActorProcess actor(config, actor_id, eval, &transport);
     return actor.Run();
   } catch (const std::exception& e) {

@@ -396,6 +396,8 @@ void WriteSummaryJson(const std::string& run_dir, const config::RunConfig& confi
   out["delta"] = config.algo.delta ? json(*config.algo.delta) : json(nullptr);
   out["learner_threads"] = config.learner.threads;
   out["precision"] = config.nn.precision;  // runs of one comparison share it
+  // the learner's sends the system refused; the actors' refused chunks are the transport's lost
+  out["publish_refused_learner"] = Optional(progress.Last("publish_refused"));
   // the final evaluation is the one at the final step (or, for a run that stopped early on its
   // success, the evaluation that stopped it); a run without it says so
   const std::optional<size_t> final_row = FinalEvalRow(eval, progress, config.run.steps);

@@ -330,8 +330,11 @@ void LearnerProcess::PublishConfig() {
 
 void LearnerProcess::WriteProgress() {
   const rl::LearnerMetrics& m = core_.metrics();
-  const ProgressFigures figures = recorder_.WriteProgress(
-      m, broadcaster_.version(), core_.replay().size_transitions(), core_.q_manager());
+  const t::PublishRefusals refusals = transport_->refusals();
+  if (auto line = refusal_report_.Poll(refusals, std::chrono::steady_clock::now())) Log(*line);
+  const ProgressFigures figures =
+      recorder_.WriteProgress(m, broadcaster_.version(), core_.replay().size_transitions(),
+                              core_.q_manager(), refusals.total);
   journal_.Flush();
 
   Metrics metrics;
@@ -356,8 +359,9 @@ void LearnerProcess::WriteProgress() {
     metrics.names.push_back("eval_success");
     metrics.values.push_back(recorder_.last_eval_success());
   }
-  metrics.names.insert(metrics.names.end(), {"rss_mb", "inbox_pending"});
-  metrics.values.insert(metrics.values.end(), {figures.rss_mb, double(inbox_->pending())});
+  metrics.names.insert(metrics.names.end(), {"rss_mb", "inbox_pending", "publish_refused"});
+  metrics.values.insert(metrics.values.end(),
+                        {figures.rss_mb, double(inbox_->pending()), double(refusals.total)});
   broadcaster_.Publish(t::Stream::kMetrics, metrics);
 }
 
@@ -392,6 +396,7 @@ void LearnerProcess::FinishRun(const std::string& why, bool run_ended) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   PublishHeartbeat("stopping");
+  if (auto totals = t::RefusalReport::Totals(transport_->refusals())) Log(*totals);
   inbox_->Stop();
 }
 

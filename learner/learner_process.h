@@ -12,6 +12,7 @@
 #include "common/config/run_config.h"
 #include "common/rl/learner_core.h"
 #include "common/transport/channels.h"
+#include "common/transport/refusal_report.h"
 #include "common/transport/transport.h"
 #include "learner/actor_table.h"
 #include "learner/broadcaster.h"
@@ -85,6 +86,7 @@ class LearnerProcess {
   Checkpointing checkpointing_;
   Journal journal_;
   EvalSchedule eval_schedule_;
+  transport::RefusalReport refusal_report_;  // refused sends, logged at a bounded rate
 
   int64_t updates_at_last_weights_ = 0;
   int64_t ingest_record_index_ = 0;

@@ -126,6 +126,8 @@ int main(int argc, char** argv) {
     cher::nn::SetThreads(config.learner.threads > 0 ? config.learner.threads
                                                     : cher::config::AutoLearnerThreads());
     transport.emplace(config.run.lcm_url);
+    // refused for as long as the actors wait for a silent learner, it is dead to them anyway
+    transport->SetRefusalLimit(config.actor.learner_timeout_s);
     learner.emplace(config, run_dir, resume, &*transport);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "cher-learner: %s\n", e.what());

@@ -16,7 +16,9 @@ const std::vector<std::string>& ProgressColumns() {
       "weights_version", "replay_size", "updates_per_s", "eval_return",
       // the critics' own values, which the report
       // bounds by what the rewards allow
-      "q_worker_critic", "q_manager"};
+      "q_worker_critic", "q_manager",
+      // the learner's sends the system refused (a full send queue, a firewall), over the segments
+      "publish_refused"};
   return columns;
 }
 
@@ -43,8 +45,11 @@ int64_t Recorder::SupersedeAfter(int64_t steps) {
   recorded_eval_steps_.erase(recorded_eval_steps_.upper_bound(steps), recorded_eval_steps_.end());
   // progress.csv's wall_s goes on from the segment continued (its time after the checkpoint is
   // not part of this run's history, as its rows are not)
-  const std::optional<double> wall = CsvTable::Read(run_dir_ + "/progress.csv").Last("wall_s");
+  const CsvTable kept = CsvTable::Read(run_dir_ + "/progress.csv");
+  const std::optional<double> wall = kept.Last("wall_s");
   wall_before_ = wall && std::isfinite(*wall) ? *wall : 0.0;
+  const std::optional<double> refused = kept.Last("publish_refused");
+  refused_before_ = refused && std::isfinite(*refused) ? static_cast<int64_t>(*refused) : 0;
   return moved;
 }
 
@@ -147,7 +152,8 @@ void Recorder::StartClock(int64_t steps, int64_t updates_worker) {
 }
 
 ProgressFigures Recorder::WriteProgress(const rl::LearnerMetrics& m, int64_t weights_version,
-                                        int64_t replay_size, double q_manager) {
+                                        int64_t replay_size, double q_manager,
+                                        int64_t publish_refused) {
   const auto now = Clock::now();
   ProgressFigures figures;
   const double interval_s = std::chrono::duration<double>(now - time_at_last_row_).count();
@@ -185,7 +191,8 @@ ProgressFigures Recorder::WriteProgress(const rl::LearnerMetrics& m, int64_t wei
        Cell(figures.updates_per_s),
        Cell(last_eval_return_),
        Cell(m.q_worker_critic),
-       Cell(q_manager)});
+       Cell(q_manager),
+       Cell(refused_before_ + publish_refused)});
   progress_.Flush();
   episodes_.Flush();
   return figures;

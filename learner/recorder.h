@@ -72,9 +72,11 @@ class Recorder {
   void StartClock(int64_t steps, int64_t updates_worker);
 
   /// Writes one progress.csv row and flushes the tables; the rates are since the row before
-  /// (or the clock's start). `q_manager` is LearnerCore::q_manager.
+  /// (or the clock's start). `q_manager` is LearnerCore::q_manager; `publish_refused` the sends
+  /// this learner incarnation's transport was refused (the column adds the earlier segments').
   ProgressFigures WriteProgress(const rl::LearnerMetrics& metrics, int64_t weights_version,
-                                int64_t replay_size, double q_manager = 0.0);
+                                int64_t replay_size, double q_manager = 0.0,
+                                int64_t publish_refused = 0);
 
   /// Rewrites transport.csv (atomically): the rows earlier learner incarnations of the run wrote
   /// (read when the recorder was made), then the actor table's `rows` of this one, each ending
@@ -129,6 +131,7 @@ class Recorder {
   std::set<int64_t> recorded_eval_steps_;
   CsvTable earlier_transport_;  // transport.csv as the run's earlier segments left it
   double wall_before_ = 0.0;    // the learner wall time of the segments this one continues
+  int64_t refused_before_ = 0;  // and their refused sends
   Clock::time_point start_, time_at_last_row_;
   int64_t steps_at_last_row_ = 0, updates_at_last_row_ = 0;
 };

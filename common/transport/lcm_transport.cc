@@ -50,7 +50,17 @@ std::string NormalizeLcmUrl(std::string_view url) {
 
 LcmTransport::LcmTransport(std::string_view url) : url_(NormalizeLcmUrl(url)) {
   lcm_ = std::make_unique<lcm::LCM>(url_);
-  if (lcm_->good()) return;
+  // udpm starts its receiving side, with a self test (a datagram to itself), only when first
+  // asked for its socket: asked here, so a host whose multicast is refused or unroutable hears
+  // it now, in words, instead of LCM aborting in its first handleTimeout on a descriptor of -1
+  if (lcm_->good()) {
+    if (lcm_->getFileno() >= 0) return;
+    lcm_.reset();
+    CHER_THROW_UNLESS(false, "LCM's self test on '", url_,
+                      "' failed: a datagram it sent to itself did not come back (a firewall that "
+                      "refuses or drops this host's multicast, or a multicast route to nowhere; "
+                      "LCM printed its own words on stderr)");
+  }
   lcm_.reset();
   if (url_.starts_with("udpm://")) {
     CHER_THROW_UNLESS(false, "LCM could not open '", url_,
@@ -66,12 +76,38 @@ LcmTransport::LcmTransport(std::string_view url) : url_(NormalizeLcmUrl(url)) {
 
 LcmTransport::~LcmTransport() = default;
 
+std::string ErrnoText(int error) {
+  return error == 0 ? std::string("no errno")
+                    : "errno " + std::to_string(error) + ", " + std::strerror(error);
+}
+
 void LcmTransport::Publish(const std::string& channel, std::span<const uint8_t> bytes) {
   CHER_THROW_UNLESS(bytes.size() <= static_cast<size_t>(std::numeric_limits<int32_t>::max()),
                     "message on ", channel, " is ", bytes.size(), " bytes, over LCM's limit");
+  errno = 0;
   const int rc = lcm_->publish(channel, bytes.data(), static_cast<unsigned int>(bytes.size()));
-  CHER_THROW_UNLESS(rc == 0, "LCM publish of ", bytes.size(), " bytes on '", channel, "' via ",
-                    url_, " failed (", rc, ")");
+  const int error = errno;  // LCM returns sendmsg's failure with its errno intact
+  const auto now = std::chrono::steady_clock::now();
+  std::lock_guard<std::mutex> lock(refusals_mutex_);
+  if (rc == 0) {
+    refused_since_.reset();
+    return;
+  }
+  ++refusals_.total;
+  const size_t slash = channel.rfind('/');
+  ++refusals_.by_stream[slash == std::string::npos ? channel : channel.substr(slash + 1)];
+  refusals_.last_errno = error;
+  if (!refused_since_) refused_since_ = now;
+  const double refusing_s = std::chrono::duration<double>(now - *refused_since_).count();
+  CHER_THROW_UNLESS(refusing_s < refusal_limit_s_, "every LCM publish via ", url_,
+                    " has been refused for ", refusing_s, " s (", refusals_.total,
+                    " refused in all; the last, ", bytes.size(), " bytes on '", channel,
+                    "': ", ErrnoText(error), "); nothing this process sends gets out");
+}
+
+PublishRefusals LcmTransport::refusals() const {
+  std::lock_guard<std::mutex> lock(refusals_mutex_);
+  return refusals_;
 }
 
 SubscriptionId LcmTransport::DoSubscribe(const std::string& channel_regex, Handler handler,

@@ -2,10 +2,14 @@
 /// @file
 /// The real Transport: LCM 1.3.1 over any URL (`memq://` in unit tests, `udpm://...` in runs).
 
+#include <chrono>
 #include <cstdint>
 #include <exception>
+#include <limits>
 #include <map>
 #include <memory>
+#include <mutex>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -25,6 +29,9 @@ inline constexpr int64_t kRecvBufSize = 8388608;
 /// Adds `recv_buf_size=8388608` to a `udpm://` URL that does not set it; other URLs are
 /// returned unchanged.
 std::string NormalizeLcmUrl(std::string_view url);
+
+/// "errno 1, Operation not permitted", or "no errno" for 0.
+std::string ErrnoText(int error);
 
 /// Transport over a real `lcm::LCM`. Handlers run inside HandleTimeout, on the calling thread;
 /// an exception a handler throws is caught there (LCM calls handlers from C) and rethrown once
@@ -46,6 +53,12 @@ class LcmTransport final : public Transport {
 
   /// @copydoc Transport::Publish
   void Publish(const std::string& channel, std::span<const uint8_t> bytes) override;
+  /// @copydoc Transport::refusals
+  PublishRefusals refusals() const override;
+  /// How long every publish may be refused, none getting through, before Publish throws (the
+  /// process then stops, the errno in its reason): a process nobody hears from for that long is
+  /// dead to its peers anyway. Default: never.
+  void SetRefusalLimit(double seconds) { refusal_limit_s_ = seconds; }
   /// @copydoc Transport::Unsubscribe
   /// @throws cher::Error when called from inside a handler (LCM is iterating its handlers).
   void Unsubscribe(SubscriptionId id) override;
@@ -68,6 +81,12 @@ class LcmTransport final : public Transport {
   std::unique_ptr<lcm::LCM> lcm_;
   std::map<SubscriptionId, std::unique_ptr<Entry>> entries_;
   SubscriptionId next_id_ = 1;
+  // the refusals, and since when every publish has been refused (a success clears it); Publish
+  // may run on several threads
+  mutable std::mutex refusals_mutex_;
+  PublishRefusals refusals_;
+  std::optional<std::chrono::steady_clock::time_point> refused_since_;
+  double refusal_limit_s_ = std::numeric_limits<double>::infinity();
   std::exception_ptr handler_error_;
   int64_t suppressed_handler_errors_ = 0;
   bool dispatching_ = false;

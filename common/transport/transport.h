@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <span>
 #include <string>
 
@@ -27,14 +28,29 @@ struct SubscribeOptions {
   int queue_capacity = kLcmDefaultQueueCapacity;
 };
 
+/// The sends the system refused (UDP: sendmsg failed — a full send queue, a firewall rule), each
+/// dropped like a datagram lost on the wire.
+struct PublishRefusals {
+  int64_t total = 0;
+  /// By the channel's last part (`WEIGHTS` for CHER/<run>/WEIGHTS; a channel without '/' whole).
+  std::map<std::string, int64_t> by_stream;
+  int last_errno = 0;  ///< the last refusal's errno (0: none yet)
+};
+
 /// Publishes and receives raw message bytes on named channels. One thread calls HandleTimeout;
 /// Publish may be called from any thread.
 class Transport {
  public:
   virtual ~Transport() = default;
 
-  /// Sends `bytes` on `channel`. @throws cher::Error when the transport refuses the message.
+  /// Sends `bytes` on `channel`. A send the system refuses is counted (refusals()) and dropped:
+  /// LCM promises no delivery, so every receiver already lives with a lost message.
+  /// @throws cher::Error for a message no transport could send (over LCM's size limit), or once
+  /// every publish has been refused for the transport's refusal limit (LcmTransport).
   virtual void Publish(const std::string& channel, std::span<const uint8_t> bytes) = 0;
+
+  /// What the system refused so far (nothing, for a transport that cannot be refused).
+  virtual PublishRefusals refusals() const { return {}; }
 
   /// Calls `handler` for every message on a channel matching `channel_regex` (a regular
   /// expression implicitly anchored at both ends), from within HandleTimeout.

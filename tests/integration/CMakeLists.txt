@@ -29,3 +29,11 @@ cher_add_test(trace_test SOURCES trace_test.cc test_run.cc user_paths_test.cc
   LIBS cher::config cher::envs cher::rl cher::transport nlohmann_json::nlohmann_json TIMEOUT 180)
 target_compile_definitions(trace_test PRIVATE CHER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(trace_test cher-actor cher-coordinator cher-inspect)
+
+# Network faults injected with nftables in the test's namespace: refused sends (docs/RELIABILITY.md).
+cher_add_test(network_fault_test SOURCES network_fault_test.cc test_run.cc
+  LIBS cher::config cher::envs cher::transport SERIAL TIMEOUT 300)
+target_compile_definitions(network_fault_test PRIVATE CHER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+set_target_properties(network_fault_test PROPERTIES
+  CROSSCOMPILING_EMULATOR ${CMAKE_SOURCE_DIR}/tests/netns_run.sh)
+add_dependencies(network_fault_test cher-learner cher-actor)

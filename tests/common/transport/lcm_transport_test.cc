@@ -17,6 +17,7 @@
 #include "common/transport/channels.h"
 #include "common/transport/codec.h"
 #include "common/util/check.h"
+#include "tests/common/transport/private_network.h"
 #include "tests/common/transport/sample_messages.h"
 
 namespace cher::transport {
@@ -147,35 +148,6 @@ TEST(LcmTransportTest, UnknownProviderGivesAClearError) {
   }
 }
 
-/// Runs `body` in a forked child inside a fresh network namespace; returns its exit status and
-/// what it wrote. Status 77 means namespaces are not permitted here.
-std::pair<int, std::string> InPrivateNetwork(int (*body)(FILE* report)) {
-  int fds[2];
-  if (pipe(fds) != 0) return {-1, "pipe failed"};
-  const pid_t pid = fork();
-  if (pid == 0) {
-    close(fds[0]);
-    FILE* report = fdopen(fds[1], "w");
-    if (unshare(CLONE_NEWNET) != 0) {
-      std::fprintf(report, "unshare(CLONE_NEWNET) not permitted");
-      std::fclose(report);
-      _exit(77);
-    }
-    const int status = body(report);
-    std::fclose(report);
-    _exit(status);
-  }
-  close(fds[1]);
-  std::string text;
-  char buf[512];
-  ssize_t n;
-  while ((n = read(fds[0], buf, sizeof(buf))) > 0) text.append(buf, static_cast<size_t>(n));
-  close(fds[0]);
-  int status = 0;
-  waitpid(pid, &status, 0);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, text};
-}
-
 /// In a namespace with no multicast route: udpm must fail, naming the route to add. With lo up
 /// and the route added: a heartbeat must travel over udpm on loopback.
 int UdpmWithAndWithoutRoute(FILE* report) {
@@ -190,10 +162,7 @@ int UdpmWithAndWithoutRoute(FILE* report) {
       return 2;
     }
   }
-  if (std::system("ip link set lo up multicast on && ip route add 224.0.0.0/4 dev lo") != 0) {
-    std::fprintf(report, "could not set up loopback multicast");
-    return 3;
-  }
+  if (!testing::LoopbackMulticast(report)) return 3;
   try {
     LcmTransport dut(url);
     if (dut.url() != url + "&recv_buf_size=8388608") {
@@ -222,18 +191,15 @@ int UdpmWithAndWithoutRoute(FILE* report) {
 }
 
 TEST(LcmTransportTest, UdpmNeedsAMulticastRouteAndSaysSo) {
-  const auto [status, report] = InPrivateNetwork(&UdpmWithAndWithoutRoute);
-  if (status == 77) GTEST_SKIP() << report;
+  const auto [status, report] = testing::InPrivateNetwork(&UdpmWithAndWithoutRoute);
+  if (status == testing::kNoNamespace) GTEST_SKIP() << report;
   EXPECT_EQ(status, 0) << report;
 }
 
 /// Publishes more messages than LCM's default queue holds before handling any, on a default and
 /// an unlimited subscription of the same channel, and reports both counts.
 int QueueCapacityOverUdpm(FILE* report) {
-  if (std::system("ip link set lo up multicast on && ip route add 224.0.0.0/4 dev lo") != 0) {
-    std::fprintf(report, "could not set up loopback multicast");
-    return 3;
-  }
+  if (!testing::LoopbackMulticast(report)) return 3;
   try {
     LcmTransport dut("udpm://239.255.76.67:7667?ttl=0");
     int bounded = 0, unlimited = 0;
@@ -255,8 +221,8 @@ int QueueCapacityOverUdpm(FILE* report) {
 }
 
 TEST(LcmTransportTest, UnlimitedQueueKeepsWhatTheDefaultQueueDrops) {
-  const auto [status, report] = InPrivateNetwork(&QueueCapacityOverUdpm);
-  if (status == 77) GTEST_SKIP() << report;
+  const auto [status, report] = testing::InPrivateNetwork(&QueueCapacityOverUdpm);
+  if (status == testing::kNoNamespace) GTEST_SKIP() << report;
   EXPECT_EQ(status, 0) << report;
   std::cout << "udpm queue: " << report << "\n";
 }
