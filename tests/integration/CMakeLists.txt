@@ -32,6 +32,7 @@ add_dependencies(trace_test cher-actor cher-coordinator cher-inspect)
 
 # Network faults injected with nftables in the test's namespace: refused sends (docs/RELIABILITY.md).
 cher_add_test(network_fault_test SOURCES network_fault_test.cc test_run.cc
+  ../common/transport/private_network.cc
   LIBS cher::config cher::envs cher::transport SERIAL TIMEOUT 300)
 target_compile_definitions(network_fault_test PRIVATE CHER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 set_target_properties(network_fault_test PROPERTIES

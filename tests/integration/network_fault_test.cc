@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/common/transport/private_network.h"
 #include "tests/integration/test_run.h"
 
 namespace cher::testing {
@@ -17,16 +18,9 @@ namespace {
 // datagrams (every one at 100); removed again at the end.
 class RefusedSends {
  public:
-  explicit RefusedSends(int percent) {
-    const std::string share =
-        percent >= 100 ? "" : "numgen random mod 100 lt " + std::to_string(percent) + " ";
-    const std::string rules =
-        "nft add table inet cher_faults && nft add chain inet cher_faults out "
-        "'{ type filter hook output priority 0; }' && nft add rule inet cher_faults out ip daddr "
-        "224.0.0.0/4 " +
-        share + "drop";
-    ok_ = std::system(rules.c_str()) == 0;
-  }
+  explicit RefusedSends(int percent)
+      : ok_(std::system(
+                transport::testing::RefuseMulticastCommand("cher_faults", percent).c_str()) == 0) {}
   ~RefusedSends() {
     if (ok_) std::system("nft delete table inet cher_faults");
   }

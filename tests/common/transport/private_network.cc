@@ -43,4 +43,12 @@ bool LoopbackMulticast(FILE* report) {
   return false;
 }
 
+std::string RefuseMulticastCommand(const std::string& table, int percent) {
+  const std::string share =
+      percent >= 100 ? "" : "numgen random mod 100 lt " + std::to_string(percent) + " ";
+  return "nft add table inet " + table + " && nft add chain inet " + table +
+         " out '{ type filter hook output priority 0; }' && nft add rule inet " + table +
+         " out ip daddr 224.0.0.0/4 " + share + "drop";
+}
+
 }  // namespace cher::transport::testing

@@ -20,4 +20,9 @@ std::pair<int, std::string> InPrivateNetwork(int (*body)(FILE* report));
 /// says so in `report` and returns false.
 bool LoopbackMulticast(FILE* report);
 
+/// The nft command that adds table `table` with an output rule refusing `percent` % of the
+/// namespace's multicast datagrams (every one at 100): sendmsg then fails with EPERM, as under a
+/// host firewall. Only for a private namespace; `nft delete table inet TABLE` lifts it.
+std::string RefuseMulticastCommand(const std::string& table, int percent);
+
 }  // namespace cher::transport::testing

@@ -25,13 +25,7 @@ constexpr const char* kUrl = "udpm://239.255.76.67:7667?ttl=0";
 // An nftables rule on the output hook refusing `percent` % of the multicast datagrams this
 // namespace sends (what a host firewall or a full send queue does: sendmsg fails with EPERM).
 bool RefuseSends(int percent, FILE* report) {
-  const std::string share =
-      percent >= 100 ? "" : "numgen random mod 100 lt " + std::to_string(percent) + " ";
-  const std::string rules =
-      "nft add table inet cher_test && nft add chain inet cher_test out "
-      "'{ type filter hook output priority 0; }' && nft add rule inet cher_test out ip daddr "
-      "224.0.0.0/4 " +
-      share + "drop";
+  const std::string rules = testing::RefuseMulticastCommand("cher_test", percent);
   if (std::system(rules.c_str()) == 0) return true;
   std::fprintf(report, "could not add the rule (Debian's nftables): %s", rules.c_str());
   return false;
