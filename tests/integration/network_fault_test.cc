@@ -1,8 +1,12 @@
 // What a real network does to a run, injected with Debian's nftables inside this test's private
-// network namespace (tests/netns_run.sh): sends the system refuses (an output-hook drop, which
-// sendmsg sees as EPERM) and a host whose every send is refused. Each case runs the real learner
-// and actors to their end and asserts what is counted and what goes on (docs/RELIABILITY.md).
+// network namespace (tests/netns_run.sh): loss in the network (an input-hook drop), datagrams
+// sent twice (an output-hook dup), sends the system refuses (an output-hook drop, which sendmsg
+// sees as EPERM) and a host whose every send is refused. Each case runs the real learner and
+// actors and asserts what is counted and what goes on (docs/RELIABILITY.md).
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
+#include <iostream>
 #include <regex>
 #include <string>
 
@@ -14,15 +18,16 @@
 namespace cher::testing {
 namespace {
 
-// Adds, for the test's life, an output rule refusing `percent` % of the namespace's multicast
-// datagrams (every one at 100); removed again at the end.
-class RefusedSends {
+// Adds, for the test's life, an nftables rule doing `fault` to `percent` % of the namespace's
+// multicast datagrams (every one at 100); removed again at the end.
+class WireFaultRule {
  public:
-  explicit RefusedSends(int percent)
+  WireFaultRule(transport::testing::WireFault fault, int percent)
       : ok_(std::system(
-                transport::testing::RefuseMulticastCommand("cher_faults", percent).c_str()) == 0) {}
-  ~RefusedSends() {
-    if (ok_) std::system("nft delete table inet cher_faults");
+                transport::testing::WireFaultCommand("cher_faults", fault, percent).c_str()) == 0) {
+  }
+  ~WireFaultRule() {
+    if (ok_) std::system(transport::testing::LiftWireFaultCommand("cher_faults").c_str());
   }
   bool ok() const { return ok_; }
 
@@ -50,21 +55,104 @@ int64_t Column(const CsvRows& rows, const std::string& actor, const std::string&
   return sum;
 }
 
-TEST(NetworkFaultTest, WithFivePercentOfSendsRefusedTheRunFinishesAndCountsEveryLostChunk) {
-  const RefusedSends refused(5);
-  ASSERT_TRUE(refused.ok()) << "nft could not add the rule (Debian's nftables)";
-  TestRun run(SmallPointMazeConfig(6000, 5));
+// A small run whose actors send a chunk every 10 steps: enough chunks in a short run (400 in
+// 4 000 steps) to measure a share of them to a percent or two. One evaluation, at the end, of one
+// episode per target: a lost episode is played again after 10 s, and at 20 % loss most
+// evaluations of the usual 6 episodes lose one.
+std::string FineChunkedConfig(int64_t steps, uint64_t seed) {
+  std::string toml = SmallPointMazeConfig(steps, seed);
+  auto replace = [&](const std::string& from, const std::string& to) {
+    ASSERT_NE(toml.find(from), std::string::npos) << from;
+    toml.replace(toml.find(from), from.size(), to);
+  };
+  replace("learner_timeout_s = 20", "learner_timeout_s = 20\nchunk_steps = 10");
+  replace("every_steps = 1000\nepisodes = 2",
+          "every_steps = " + std::to_string(steps) + "\nepisodes = 1");
+  return toml;
+}
+
+// Starts the learner, both training actors and the eval actor, and waits for all to end with 0.
+void RunToTheEnd(TestRun& run) {
   for (const char* name : {"learner", "actor0", "actor1", "eval"}) run.Start(name);
   ASSERT_EQ(run.Wait("learner", 180), 0) << run.Log("learner");
   for (const char* name : {"actor0", "actor1", "eval"}) {
     EXPECT_EQ(run.Wait(name, 30), 0) << run.Log(name);
   }
+}
+
+// Four binomial standard deviations of a share `p` measured on `n` draws: the bound a counted
+// share keeps from the injected one but once in 15 000 runs.
+double FourSigma(double p, int64_t n) {
+  return 4.0 * std::sqrt(p * (1.0 - p) / static_cast<double>(std::max<int64_t>(n, 1)));
+}
+
+class WireLossTest : public ::testing::TestWithParam<int> {};
+
+// Loss in the network (an input-hook rule drops a share of the multicast datagrams arriving, the
+// senders unaware): the run finishes, every process ends with 0, and the learner counts each
+// lost chunk against its actor, the counted share within four σ of the injected one.
+TEST_P(WireLossTest, TheRunFinishesAndCountsItsLostChunksAsInjected) {
+  const int percent = GetParam();
+  const WireFaultRule loss(transport::testing::WireFault::kLoseArrivals, percent);
+  ASSERT_TRUE(loss.ok()) << "nft could not add the rule (Debian's nftables)";
+  TestRun run(FineChunkedConfig(4000, 7));
+  ASSERT_NO_FATAL_FAILURE(RunToTheEnd(run));
+  const CsvRows progress = ReadCsv(run.run_dir() + "/progress.csv");
+  ASSERT_FALSE(progress.empty());
+  EXPECT_EQ(progress.back().at("steps"), "4000");
+  const CsvRows transport = ReadCsv(run.run_dir() + "/transport.csv");
+  int64_t chunks = 0, lost = 0;
+  for (const char* id : {"0", "1"}) {
+    chunks += Column(transport, id, "chunks");
+    lost += Column(transport, id, "lost");
+    EXPECT_EQ(Column(transport, id, "duplicates"), 0);
+  }
+  const int64_t sent = chunks + lost;
+  const double share = static_cast<double>(lost) / static_cast<double>(sent);
+  const double injected = percent / 100.0;
+  EXPECT_NEAR(share, injected, FourSigma(injected, sent)) << lost << " of " << sent << " lost";
+  std::cout << percent << " % lost in the network: " << lost << " of " << sent
+            << " chunks counted lost (" << 100.0 * share << " %)\n";
+  EXPECT_FALSE(ReadCsv(run.run_dir() + "/eval.csv").empty());
+}
+
+INSTANTIATE_TEST_SUITE_P(OneFiveAndTwentyPercent, WireLossTest, ::testing::Values(1, 5, 20));
+
+// Datagrams sent twice (an output-hook dup rule): each second copy of a chunk is counted as a
+// duplicate and not ingested, so the learner's steps are the actors' steps once.
+TEST(NetworkFaultTest, DuplicatedChunksAreCountedAndIngestedOnce) {
+  const WireFaultRule dup(transport::testing::WireFault::kDuplicateSends, 10);
+  ASSERT_TRUE(dup.ok()) << "nft could not add the rule (Debian's nftables)";
+  TestRun run(FineChunkedConfig(4000, 8));
+  ASSERT_NO_FATAL_FAILURE(RunToTheEnd(run));
+  const CsvRows transport = ReadCsv(run.run_dir() + "/transport.csv");
+  int64_t chunks = 0, duplicates = 0, steps = 0;
+  for (const char* id : {"0", "1"}) {
+    chunks += Column(transport, id, "chunks");
+    duplicates += Column(transport, id, "duplicates");
+    steps += Column(transport, id, "steps");
+    EXPECT_EQ(Column(transport, id, "lost"), 0);
+  }
+  EXPECT_EQ(steps, 10 * chunks);  // a chunk's steps counted once, whatever its copies
+  const double share = static_cast<double>(duplicates) / static_cast<double>(chunks);
+  EXPECT_NEAR(share, 0.10, FourSigma(0.10, chunks)) << duplicates << " of " << chunks;
+  std::cout << "10 % sent twice: " << duplicates << " duplicates of " << chunks << " chunks\n";
+  const CsvRows progress = ReadCsv(run.run_dir() + "/progress.csv");
+  ASSERT_FALSE(progress.empty());
+  EXPECT_EQ(progress.back().at("steps"), "4000");
+}
+
+TEST(NetworkFaultTest, WithFivePercentOfSendsRefusedTheRunFinishesAndCountsEveryLostChunk) {
+  const WireFaultRule refused(transport::testing::WireFault::kRefuseSends, 5);
+  ASSERT_TRUE(refused.ok()) << "nft could not add the rule (Debian's nftables)";
+  TestRun run(FineChunkedConfig(4000, 5));
+  ASSERT_NO_FATAL_FAILURE(RunToTheEnd(run));
   // the learner went on past its refused sends, said so at a bounded rate, and counted them
   const std::string learner = run.Log("learner");
   EXPECT_NE(learner.find("LCM refused "), std::string::npos) << learner;
   const CsvRows progress = ReadCsv(run.run_dir() + "/progress.csv");
   ASSERT_FALSE(progress.empty());
-  EXPECT_EQ(progress.back().at("steps"), "6000");
+  EXPECT_EQ(progress.back().at("steps"), "4000");
   EXPECT_GT(std::stoll(progress.back().at("publish_refused")), 0);
   EXPECT_GT(RefusedIn(learner, "WEIGHTS") + RefusedIn(learner, "CONTROL"), 0) << learner;
   // an actor's refused chunk is lost to the learner like one dropped on the wire, and counted
@@ -98,7 +186,7 @@ TEST(NetworkFaultTest, AHostWhoseEverySendIsRefusedStopsAfterTheLimitSayingWhy) 
   // the host cut off: nothing either sends gets out any more. After actor.learner_timeout_s of
   // nothing but refusals each stops, the learner with exit 1 naming the errno (the actor on its
   // own refusals or on the learner it no longer hears, whichever comes first)
-  const RefusedSends refused(100);
+  const WireFaultRule refused(transport::testing::WireFault::kRefuseSends, 100);
   ASSERT_TRUE(refused.ok()) << "nft could not add the rule (Debian's nftables)";
   EXPECT_EQ(run.Wait("learner", 30), 1) << run.Log("learner");
   const std::string learner = run.Log("learner");

@@ -43,12 +43,19 @@ bool LoopbackMulticast(FILE* report) {
   return false;
 }
 
-std::string RefuseMulticastCommand(const std::string& table, int percent) {
+std::string WireFaultCommand(const std::string& table, WireFault fault, int percent) {
   const std::string share =
       percent >= 100 ? "" : "numgen random mod 100 lt " + std::to_string(percent) + " ";
-  return "nft add table inet " + table + " && nft add chain inet " + table +
-         " out '{ type filter hook output priority 0; }' && nft add rule inet " + table +
-         " out ip daddr 224.0.0.0/4 " + share + "drop";
+  const char* hook = fault == WireFault::kLoseArrivals ? "input" : "output";
+  // a duplicate goes to the datagram's own group, out of loopback again
+  const char* action = fault == WireFault::kDuplicateSends ? "dup to ip daddr device lo" : "drop";
+  return "nft add table ip " + table + " && nft add chain ip " + table +
+         " faults '{ type filter hook " + hook + " priority 0; }' && nft add rule ip " + table +
+         " faults ip daddr 224.0.0.0/4 " + share + action;
+}
+
+std::string LiftWireFaultCommand(const std::string& table) {
+  return "nft delete table ip " + table;
 }
 
 }  // namespace cher::transport::testing

@@ -20,9 +20,17 @@ std::pair<int, std::string> InPrivateNetwork(int (*body)(FILE* report));
 /// says so in `report` and returns false.
 bool LoopbackMulticast(FILE* report);
 
-/// The nft command that adds table `table` with an output rule refusing `percent` % of the
-/// namespace's multicast datagrams (every one at 100): sendmsg then fails with EPERM, as under a
-/// host firewall. Only for a private namespace; `nft delete table inet TABLE` lifts it.
-std::string RefuseMulticastCommand(const std::string& table, int percent);
+/// What an nftables rule does to a share of the namespace's multicast datagrams.
+enum class WireFault {
+  kRefuseSends,     ///< output hook drop: sendmsg fails with EPERM, as under a host firewall
+  kLoseArrivals,    ///< input hook drop: the datagram is lost in the network, the sender unaware
+  kDuplicateSends,  ///< output hook dup: the datagram is sent twice
+};
+
+/// The nft command that adds table `table` (family ip) with one rule doing `fault` to `percent` %
+/// of the namespace's multicast datagrams (every one at 100). Only for a private namespace;
+/// LiftWireFaultCommand(table) removes it.
+std::string WireFaultCommand(const std::string& table, WireFault fault, int percent);
+std::string LiftWireFaultCommand(const std::string& table);
 
 }  // namespace cher::transport::testing

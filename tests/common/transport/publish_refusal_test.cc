@@ -25,7 +25,8 @@ constexpr const char* kUrl = "udpm://239.255.76.67:7667?ttl=0";
 // An nftables rule on the output hook refusing `percent` % of the multicast datagrams this
 // namespace sends (what a host firewall or a full send queue does: sendmsg fails with EPERM).
 bool RefuseSends(int percent, FILE* report) {
-  const std::string rules = testing::RefuseMulticastCommand("cher_test", percent);
+  const std::string rules =
+      testing::WireFaultCommand("cher_test", testing::WireFault::kRefuseSends, percent);
   if (std::system(rules.c_str()) == 0) return true;
   std::fprintf(report, "could not add the rule (Debian's nftables): %s", rules.c_str());
   return false;
@@ -100,7 +101,7 @@ int EverySendRefused(FILE* report) {
       }
     }
     // the rule lifted: a send gets out, and the clock starts again
-    if (std::system("nft delete table inet cher_test") != 0) return 3;
+    if (std::system(testing::LiftWireFaultCommand("cher_test").c_str()) != 0) return 3;
     dut.Publish("CHER/r/HEARTBEAT", bytes);
     if (!RefuseSends(100, report)) return 3;
     dut.Publish("CHER/r/HEARTBEAT", bytes);  // refused again, but only just
