@@ -15,6 +15,7 @@
 #include "common/rl/config.h"
 #include "common/util/check.h"
 #include "common/util/process.h"
+#include "coordinator/actor_host.h"
 #include "coordinator/evaluate.h"
 #include "coordinator/ledger.h"
 #include "coordinator/report.h"
@@ -27,7 +28,8 @@ namespace {
 
 using namespace cher::coordinator;
 
-const char* const kSubcommands = "train, sweep, report, status, evaluate, ledger, quickstart";
+const char* const kSubcommands =
+    "train, actors, sweep, report, status, evaluate, ledger, quickstart";
 
 // A CLI11 check that the text is a whole number that fits T in [lo, hi]: out-of-range numbers
 // are errors, never clamped or wrapped (CLI11 alone turns 99999999999999999999 into INT64_MAX).
@@ -184,6 +186,63 @@ struct TrainCommand {
   }
 };
 
+struct ActorsCommand {
+  ActorHostOptions options;
+  std::string ids;
+  CLI::App* app = nullptr;
+
+  void Add(CLI::App& parent) {
+    app = parent.add_subcommand(
+        "actors", "more training actors of a live run, on this host (docs/CLUSTER.md)");
+    app->add_option("--config", options.config_path,
+                    "the run's resolved config.toml, as the learner's host wrote it")
+        ->required()
+        ->check(CLI::ExistingFile);
+    app->add_option("--ids", ids, "actor ids: a range A-B (both included) or a list 1,3,4")
+        ->required();
+    app->add_option("--logs", options.logs_dir,
+                    "where actor-<id>.log go (default: actors-<host> beside the config file)");
+    app->add_option("--max-restarts", options.max_restarts,
+                    "restarts per actor after abnormal exits")
+        ->capture_default_str()
+        ->check(CLI::Range(0, 1000));
+    app->add_option("--listen-s", options.listen_s,
+                    "seconds to listen for the learner and for actors holding the ids (longer "
+                    "than actor.heartbeat_period_s)")
+        ->capture_default_str()
+        ->check(FiniteIn(1.0, 600));
+    app->add_option("--status-s", options.status_s, "seconds between status lines on stderr")
+        ->capture_default_str()
+        ->check(FiniteIn(0.1, 86400));
+    app->footer(
+        "Runs cher-actor --config FILE --actor-id I for each id on this host, supervised as "
+        "train supervises its actors: an actor that exits abnormally is restarted (a new "
+        "incarnation) up to --max-restarts times, its stderr appended to its log.\n"
+        "First it listens on the config's LCM URL, starting nothing and making no folder when: "
+        "no learner of the run is heard (the run is not live); a live actor of the run (its "
+        "HEARTBEAT) holds one of the ids; the learner runs another config; or the URL has ttl=0 "
+        "and the learner is on another host (named by its heartbeat, or, when nothing is heard, "
+        "by the pids.json of the run directory the config sits in).\n"
+        "It ends when the learner stops the run (the actors exit by themselves), when the "
+        "learner has been silent for actor.learner_timeout_s (the actors give it up), when the "
+        "actors have failed past their restarts, or on SIGINT, SIGTERM or SIGHUP, which stop "
+        "the actors politely.\n"
+        "Exit codes: 0 every actor ended because the learner stopped the run; 1 actors failed "
+        "past their restarts, the learner fell silent, or a signal stopped them; 2 bad "
+        "arguments, a config that cannot be read, a run that is not live, ids in use, or ttl=0 "
+        "away from the learner's host.");
+  }
+  int Run() {
+    try {
+      options.ids = ParseActorIds(ids);
+    } catch (const cher::Error& e) {
+      std::cerr << "cher-coordinator actors: " << e.what() << "\n";
+      return cher::kExitUsage;
+    }
+    return RunActorHost(options, std::cerr);
+  }
+};
+
 struct SweepCommand {
   std::string file;
   SweepOptions options;
@@ -312,8 +371,8 @@ struct QuickstartCommand {
 
 int main(int argc, char** argv) {
   // an unknown subcommand lists the known ones (DESIGN.md §4)
-  static const std::set<std::string> known = {"train",    "sweep",  "report",    "status",
-                                              "evaluate", "ledger", "quickstart"};
+  static const std::set<std::string> known = {"train",  "actors",   "sweep",  "report",
+                                              "status", "evaluate", "ledger", "quickstart"};
   if (argc >= 2 && argv[1][0] != '-' && known.count(argv[1]) == 0) {
     std::cerr << "cher-coordinator: unknown subcommand '" << argv[1] << "'; known: " << kSubcommands
               << "\n";
@@ -323,6 +382,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   const bool terminal = ::isatty(STDERR_FILENO) != 0;
   TrainCommand train;
+  ActorsCommand actors;
   SweepCommand sweep;
   ReportCommand report;
   StatusCommand status;
@@ -330,6 +390,7 @@ int main(int argc, char** argv) {
   LedgerCommand ledger;
   QuickstartCommand quickstart;
   train.Add(app);
+  actors.Add(app);
   sweep.Add(app);
   report.Add(app);
   status.Add(app);
@@ -343,6 +404,7 @@ int main(int argc, char** argv) {
   }
   try {
     if (*train.app) return train.Run(terminal);
+    if (*actors.app) return actors.Run();
     if (*sweep.app) return sweep.Run();
     if (*report.app) return report.Run();
     if (*status.app) return status.Run();

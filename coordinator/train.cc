@@ -27,6 +27,7 @@
 #include "common/util/supervisor.h"
 #include "coordinator/display.h"
 #include "coordinator/report.h"
+#include "coordinator/run_children.h"
 #include "coordinator/run_files.h"
 #include "coordinator/run_seal.h"
 
@@ -123,9 +124,7 @@ struct Programs {
 };
 
 Programs FindPrograms(const TrainOptions& options) {
-  const fs::path bin =
-      options.bin_dir.empty() ? fs::path(ExecutableDirectory()) : fs::path(options.bin_dir);
-  return {(bin / "cher-learner").string(), (bin / "cher-actor").string()};
+  return {ProgramPath(options.bin_dir, "cher-learner"), ProgramPath(options.bin_dir, "cher-actor")};
 }
 
 // What phase 1 settles: the run's config and its directory, held by this process.
@@ -289,14 +288,11 @@ std::vector<std::string> StartProcesses(const RunSetup& setup, const Programs& p
                                         Supervisor& supervisor) {
   const fs::path& run_dir = setup.run_dir;
   const std::string config_path = (run_dir / "config.toml").string();
+  auto log_of = [&](const std::string& name) {
+    return (run_dir / "logs" / (name + ".log")).string();
+  };
   auto child = [&](const std::string& name, std::vector<std::string> argv) {
-    ChildSpec spec;
-    spec.name = name;
-    spec.argv = std::move(argv);
-    spec.log_path = (run_dir / "logs" / (name + ".log")).string();
-    spec.max_restarts = options.max_restarts;
-    spec.unblocks_stop_signals = true;
-    return spec;
+    return RunProcessSpec(name, std::move(argv), log_of(name), options.max_restarts);
   };
   const std::vector<std::string> learner_argv = {programs.learner, "--config",
                                                  config_path,      "--run-dir",
@@ -315,9 +311,9 @@ std::vector<std::string> StartProcesses(const RunSetup& setup, const Programs& p
 
   std::vector<std::string> actor_names;
   for (int i = 0; i < setup.config.run.actors; ++i) {
-    actor_names.push_back("actor-" + std::to_string(i));
-    supervisor.Start(child(actor_names.back(), {programs.actor, "--config", config_path,
-                                                "--actor-id", std::to_string(i)}));
+    actor_names.push_back(TrainingActorName(i));
+    supervisor.Start(TrainingActorSpec(programs.actor, config_path, i, log_of(actor_names.back()),
+                                       options.max_restarts));
   }
   if (setup.config.eval.enabled) {
     supervisor.Start(

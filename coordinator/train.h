@@ -9,6 +9,7 @@
 #include <string>
 
 #include "coordinator/port_lock.h"
+#include "coordinator/run_children.h"
 #include "coordinator/run_setup.h"
 
 namespace cher::coordinator {
@@ -20,8 +21,8 @@ struct TrainOptions {
   std::string run_id;           ///< use this run id (a sweep chooses it); empty: a fresh one
   std::string transfer_worker;  ///< a checkpoint whose worker the learner starts from
   bool log = false;             ///< record the bus with lcm-logger into log.lcm
-  int max_restarts = 5;         ///< restarts per process after abnormal exits
-  std::string bin_dir;          ///< where cher-learner and cher-actor are; empty: beside this exe
+  int max_restarts = kDefaultMaxRestarts;  ///< restarts per process after abnormal exits
+  std::string bin_dir;  ///< where cher-learner and cher-actor are; empty: beside this exe
   std::string lcm_logger = "/usr/bin/lcm-logger";
   std::string port_lock_dir = kPortLockDir;
   int port_range = 200;  ///< ports tried from the config's port upwards

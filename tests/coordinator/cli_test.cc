@@ -35,7 +35,7 @@ TEST(CliTest, UnknownSubcommandListsTheKnownOnes) {
   const Outcome dut = RunCoordinator("frobnicate");
   EXPECT_EQ(dut.code, 2);
   EXPECT_NE(dut.output.find("unknown subcommand 'frobnicate'"), std::string::npos);
-  EXPECT_NE(dut.output.find("train, sweep, report, status, evaluate, ledger, quickstart"),
+  EXPECT_NE(dut.output.find("train, actors, sweep, report, status, evaluate, ledger, quickstart"),
             std::string::npos);
 }
 
