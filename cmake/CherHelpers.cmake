@@ -25,13 +25,20 @@ function(cher_add_library name)
   target_link_libraries(cher_${name} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
 endfunction()
 
-# cher_add_test(NAME SOURCES... LIBS ... [SERIAL] [TIMEOUT s]): one GoogleTest executable whose
-# tests ctest discovers one by one. SERIAL marks multi-process tests that must not overlap.
+# cher_add_test(NAME SOURCES... LIBS ... [SERIAL] [TIMEOUT s] [EMULATOR COMMAND...]): one
+# GoogleTest executable whose tests ctest discovers one by one. SERIAL marks multi-process tests
+# that must not overlap. EMULATOR runs the discovery and every test under COMMAND (a private
+# network namespace: tests/netns_run.sh). It must be given here: gtest_discover_tests reads the
+# target's CROSSCOMPILING_EMULATOR when it is called, so one set on the target afterwards is
+# silently not used.
 function(cher_add_test name)
-  cmake_parse_arguments(ARG "SERIAL" "TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "SERIAL" "TIMEOUT" "SOURCES;LIBS;EMULATOR" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  if(ARG_EMULATOR)
+    set_target_properties(${name} PROPERTIES CROSSCOMPILING_EMULATOR "${ARG_EMULATOR}")
+  endif()
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 120)
   endif()

@@ -29,8 +29,7 @@ endforeach()
 # `cher-coordinator actors` beside a real learner, in a private network namespace (netns_run.sh
 # runs the test discovery and every test there).
 cher_add_test(actor_host_test SOURCES actor_host_test.cc ../integration/test_run.cc
-  LIBS cher::coordinator cher::config cher::envs cher::util SERIAL TIMEOUT 180)
+  LIBS cher::coordinator cher::config cher::envs cher::util SERIAL TIMEOUT 180
+  EMULATOR ${CMAKE_SOURCE_DIR}/tests/netns_run.sh)
 target_compile_definitions(actor_host_test PRIVATE CHER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
-set_target_properties(actor_host_test PROPERTIES
-  CROSSCOMPILING_EMULATOR ${CMAKE_SOURCE_DIR}/tests/netns_run.sh)
 add_dependencies(actor_host_test cher-coordinator cher-learner cher-actor)

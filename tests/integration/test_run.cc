@@ -25,6 +25,9 @@ namespace cher::testing {
 
 namespace fs = std::filesystem;
 
+// iproute2's ip, where Debian installs it
+constexpr const char* kIpProgram = "/usr/sbin/ip";
+
 std::string SmallPointMazeConfig(int64_t steps, uint64_t seed, const std::string& extra) {
   return "[run]\nenv = \"point-maze\"\nalgo = \"cher\"\nseed = " + std::to_string(seed) +
          "\nsteps = " + std::to_string(steps) + R"(
@@ -101,7 +104,7 @@ TestRun::~TestRun() {
 }
 
 void TestRun::Start(const std::string& name, const std::vector<std::string>& extra,
-                    const std::string& config) {
+                    const std::string& config, const std::string& netns) {
   const std::string config_file = config.empty() ? config_path() : config;
   std::vector<std::string> args;
   if (name == "learner") {
@@ -115,6 +118,7 @@ void TestRun::Start(const std::string& name, const std::vector<std::string>& ext
             name.substr(5)};
   }
   args.insert(args.end(), extra.begin(), extra.end());
+  if (!netns.empty()) args.insert(args.begin(), {kIpProgram, "netns", "exec", netns});
   StartProgram(name, args, "");
 }
 

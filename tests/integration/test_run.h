@@ -37,9 +37,11 @@ class TestRun {
   std::string config_path() const { return run_dir_ + "/config.toml"; }
 
   /// Starts a process by name: "learner", "actor0", "actor1", ..., "eval"; its stderr goes to
-  /// logs/<name>.log. `extra` arguments are appended; `config` replaces the run's config file.
+  /// logs/<name>.log. `extra` arguments are appended; `config` replaces the run's config file;
+  /// `netns`, when given, is the network namespace it runs in (`ip netns exec`, which keeps the
+  /// pid: Signal and Wait reach the program itself), a host of tests/net_hosts.sh.
   void Start(const std::string& name, const std::vector<std::string>& extra = {},
-             const std::string& config = "");
+             const std::string& config = "", const std::string& netns = "");
   /// Starts any program (`args[0]` is its path) under `name`, like Start: its stderr goes to
   /// logs/<name>.log, and its stdout to `stdout_path` (or the same log when empty).
   void StartProgram(const std::string& name, const std::vector<std::string>& args,
