@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "common/config/run_config.h"
+#include "common/nn/precision.h"
 #include "common/nn/threads.h"
 #include "common/rl/checkpoint_file.h"
 #include "common/rl/learner_core.h"
@@ -281,6 +282,7 @@ ReplayResult ReplayJournal(const std::string& journal, const std::string& out_di
   result.steps = core.metrics().steps;
   result.updates_worker = core.metrics().updates_worker;
   result.params = rl::HashParams(core);
+  result.precision = nn::PrecisionName(core.worker().critic1().precision());
   fs::create_directories(out_dir + "/checkpoints");
   std::ostringstream out;
   core.Save(out, jc.config.learner.checkpoint_replay);

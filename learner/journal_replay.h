@@ -30,7 +30,9 @@ struct ReplayResult {
   /// Seconds spent in the learner's own work (LearnerCore::Ingest and RunDueUpdates), without
   /// reading or decoding the journal: the learner's rate measured alone (cher-bench e2e).
   double learn_s = 0.0;
-  int threads = 1;        ///< threads the products used
+  int threads = 1;  ///< threads the products used
+  /// How the worker's critic multiplied (nn::PrecisionName), as its run's nn.precision says.
+  std::string precision = "fp32";
   rl::ParamsHash params;  ///< hash of the rebuilt learner's parameters
 };
 

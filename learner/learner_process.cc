@@ -5,6 +5,7 @@
 #include <thread>
 
 #include "common/config/run_identity.h"
+#include "common/nn/precision.h"
 #include "common/rl/policy_file.h"
 #include "common/transport/channels.h"
 #include "common/util/check.h"
@@ -66,7 +67,8 @@ LearnerProcess::LearnerProcess(const config::RunConfig& config, const std::strin
   recorder_.StartClock(core_.metrics().steps, core_.metrics().updates_worker);
   for (const std::string& note : config::PaperRangeNotes(config_)) Log("note: " + note);
   Log("incarnation " + std::to_string(incarnation_) + " on " + transport_->url() + ", run " +
-      config.run.run_id +
+      config.run.run_id + ", " + nn::PrecisionName(core_.worker().critic1().precision()) +
+      " products" +
       (resume ? " (resumed at step " + std::to_string(core_.metrics().steps) + ")" : ""));
 }
 

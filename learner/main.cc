@@ -76,11 +76,12 @@ int main(int argc, char** argv) {
           until_step >= 0 ? std::optional<int64_t>(until_step) : std::nullopt, threads);
       std::printf(
           "replayed %lld chunks (%lld ingest records checked, %lld resumes) of run %s: %lld "
-          "steps, %lld worker updates at %d thread%s\n%s",
+          "steps, %lld worker updates at %d thread%s, %s products\n%s",
           static_cast<long long>(result.chunks), static_cast<long long>(result.records),
           static_cast<long long>(result.resumes), result.run_id.c_str(),
           static_cast<long long>(result.steps), static_cast<long long>(result.updates_worker),
-          result.threads, result.threads == 1 ? "" : "s", cher::rl::ToText(result.params).c_str());
+          result.threads, result.threads == 1 ? "" : "s", result.precision.c_str(),
+          cher::rl::ToText(result.params).c_str());
       return 0;
     } catch (const std::exception& e) {
       std::fprintf(stderr, "cher-learner: %s\n", e.what());

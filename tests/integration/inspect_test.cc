@@ -16,6 +16,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "common/nn/precision.h"
 #include "common/transport/channels.h"
 #include "common/transport/codec.h"
 #include "common/transport/lcm_transport.h"
@@ -254,7 +255,7 @@ TEST(InspectTest, LoggedRunIsSummarisedWatchedAndReplayed) {
                      "/replay-1thread --threads 1",
                  &code);
   ASSERT_EQ(code, 0) << one_thread;
-  EXPECT_NE(one_thread.find("at 1 thread\n"), std::string::npos) << one_thread;
+  EXPECT_NE(one_thread.find("at 1 thread, fp32 products\n"), std::string::npos) << one_thread;
   EXPECT_EQ(ParamsLine(one_thread), ParamsLine(live_params)) << one_thread << live_params;
   // ... and the hash sees a difference: half the journal gives other parameters
   const std::string half =
@@ -299,6 +300,42 @@ TEST(InspectTest, LoggedRunIsSummarisedWatchedAndReplayed) {
   }
   EXPECT_TRUE(learner_metrics);
   EXPECT_TRUE(counted_rejection);
+}
+
+// A run whose networks multiply at bf16 (nn.precision), its learner on 2 threads: its journal
+// replays at bf16 to the live learner's final parameters bit for bit, at 1 thread and at 2.
+TEST(InspectTest, ABf16RunsJournalReplaysToItsWeightsAtOneAndTwoThreads) {
+  if (!nn::Bf16Available()) GTEST_SKIP() << "this CPU has no avx512_bf16";
+  if (AvailableCpus() < 2) GTEST_SKIP() << "one CPU: no 2-thread learner to compare";
+  // the small networks: the bf16 products run in every layer but the output one at any width
+  std::string toml = SmallPointMazeConfig(2000, /*seed=*/4, "[nn]\nprecision = \"bf16\"\n");
+  const std::string one_thread = "[learner]\nthreads = 1\n";
+  ASSERT_NE(toml.find(one_thread), std::string::npos);
+  toml.replace(toml.find(one_thread), one_thread.size(), "[learner]\nthreads = 2\n");
+  TestRun run(toml);
+  for (const char* name : {"learner", "actor0", "actor1", "eval"}) run.Start(name);
+  ASSERT_EQ(run.Wait("learner", 150), 0) << run.Log("learner");
+  EXPECT_NE(run.Log("learner").find(", bf16 products"), std::string::npos) << run.Log("learner");
+  const std::string dir = run.run_dir();
+  int code = 0;
+  const std::string live =
+      RunCommand(Bin("cher-inspect") + " params " + dir + "/checkpoints/latest.ckpt", &code);
+  ASSERT_EQ(code, 0) << live;
+  for (const int threads : {1, 2}) {
+    const std::string out = dir + "/replay-" + std::to_string(threads);
+    const std::string replay =
+        RunCommand(Bin("cher-learner") + " --replay " + dir + "/journal.lcm --out " + out +
+                       " --threads " + std::to_string(threads),
+                   &code);
+    ASSERT_EQ(code, 0) << replay;
+    EXPECT_NE(replay.find(", bf16 products"), std::string::npos) << replay;
+    EXPECT_EQ(ParamsLine(replay), ParamsLine(live)) << threads << " threads\n" << replay << live;
+  }
+  // the run's config.toml says how it was computed
+  std::ifstream config_file(dir + "/config.toml");
+  const std::string config_text((std::istreambuf_iterator<char>(config_file)),
+                                std::istreambuf_iterator<char>());
+  EXPECT_NE(config_text.find("[nn]\nprecision = \"bf16\"\n"), std::string::npos) << config_text;
 }
 
 }  // namespace
