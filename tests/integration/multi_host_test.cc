@@ -2,9 +2,14 @@
 // tests/net_hosts.sh builds around this test (its CTest emulator): the learner and the eval actor
 // on the learner host, training actors 0 and 1 on the two actor hosts from copies of the run's
 // resolved config.toml, everything over LCM multicast with ttl=1 across the hosts' bridge.
+#include <signal.h>
+
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <iostream>
 #include <string>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -79,6 +84,91 @@ TEST(MultiHostTest, ActorsOnTwoOtherHostsFeedTheLearnerOverTtlOne) {
   EXPECT_GE(steps, 4000);
   // and the eval actor on the learner's host evaluated the run's grid
   EXPECT_FALSE(ReadCsv(run.run_dir() + "/eval.csv").empty());
+}
+
+// What transport.csv says of `actor` now (the learner rewrites it every log interval), summed
+// over its incarnations; `rows` gets how many incarnations it has.
+int64_t Now(const TestRun& run, const std::string& actor, const std::string& column,
+            size_t* rows = nullptr) {
+  const CsvRows transport = ReadCsv(run.run_dir() + "/transport.csv");
+  if (rows != nullptr) {
+    *rows = 0;
+    for (const auto& row : transport) *rows += row.at("actor") == actor ? 1 : 0;
+  }
+  return Column(transport, actor, column);
+}
+
+// Cuts host `port` (its switch port, "p-<host>") off the LAN, or heals it: a bridge rule in the
+// switch's namespace drops every frame to or from that port, as a pulled cable would; the host
+// itself notices nothing (its sends succeed).
+bool CutOff(const std::string& switch_ns, const std::string& port, bool cut) {
+  const std::string in_switch = "/usr/sbin/ip netns exec " + switch_ns + " ";
+  const std::string command =
+      cut ? in_switch + "nft add table bridge cher_cut && " + in_switch +
+                "nft add chain bridge cher_cut forward '{ type filter hook forward priority 0; }' "
+                "&& " +
+                in_switch + "nft add rule bridge cher_cut forward iifname " + port + " drop && " +
+                in_switch + "nft add rule bridge cher_cut forward oifname " + port + " drop"
+          : in_switch + "nft delete table bridge cher_cut";
+  return std::system(command.c_str()) == 0;
+}
+
+// An actor host cut off the LAN for 10 s, less than its actor waits for a silent learner
+// (actor.learner_timeout_s = 20): the run goes on with the other host meanwhile; the cut actor
+// acts on until its credit runs out, and what it sent into the cut is lost; healed, the same
+// incarnation's chunks are accepted again, the gap counted as lost against it, and it takes the
+// learner's newer weights (docs/RELIABILITY.md).
+TEST(MultiHostTest, AnActorHostCutOffForTenSecondsRejoinsWithItsGapCounted) {
+  if (const char* why = std::getenv("CHER_HOSTS_UNAVAILABLE")) {
+    GTEST_SKIP() << "tests/net_hosts.sh could not make the hosts: " << why;
+  }
+  const std::string learner_host = Host("CHER_HOST_LEARNER");
+  const std::string switch_ns = Host("CHER_HOST_SWITCH");
+  const std::string actor_hosts[] = {Host("CHER_HOST_ACTOR_A"), Host("CHER_HOST_ACTOR_B")};
+  if (learner_host.empty() || switch_ns.empty() || actor_hosts[0].empty()) {
+    GTEST_SKIP() << "not run under tests/net_hosts.sh (ctest runs it there)";
+  }
+  // a budget the test never reaches: it stops the run itself once actor 0 is back
+  std::string toml = SmallPointMazeConfig(100000000, 9);
+  toml.replace(toml.find("[run]\n"), 6, "[run]\nlcm_url = \"" + std::string(kLanUrl) + "\"\n");
+  TestRun run(toml);
+  run.Start("learner", {}, "", learner_host);
+  for (int id = 0; id < 2; ++id) {
+    const fs::path copy =
+        fs::path(run.run_dir()).parent_path() / ("actor-host-" + std::to_string(id) + ".toml");
+    fs::copy_file(run.config_path(), copy);
+    run.Start("actor" + std::to_string(id), {}, copy.string(), actor_hosts[id]);
+  }
+  ASSERT_TRUE(run.WaitFor([&] { return Now(run, "0", "chunks") >= 20; }, 60)) << run.Log("learner");
+
+  ASSERT_TRUE(CutOff(switch_ns, "p-actor-a", true)) << "nft could not add the bridge rule";
+  std::this_thread::sleep_for(std::chrono::seconds(1));  // what was on its way has arrived
+  const int64_t chunks_at_cut = Now(run, "0", "chunks");
+  const int64_t version_at_cut = Now(run, "0", "last_version");
+  const int64_t other_at_cut = Now(run, "1", "chunks");
+  std::this_thread::sleep_for(std::chrono::seconds(9));
+  EXPECT_EQ(Now(run, "0", "chunks"), chunks_at_cut) << "a chunk crossed the cut";
+  EXPECT_GT(Now(run, "1", "chunks"), other_at_cut + 10) << "the run stopped with the cut host";
+  ASSERT_TRUE(CutOff(switch_ns, "p-actor-a", false));
+
+  // healed: the same incarnation feeds the learner again, on newer weights
+  EXPECT_TRUE(run.WaitFor([&] { return Now(run, "0", "chunks") >= chunks_at_cut + 20; }, 30))
+      << run.Log("actor0");
+  EXPECT_TRUE(run.WaitFor([&] { return Now(run, "0", "last_version") > version_at_cut; }, 10));
+  run.Signal("learner", SIGINT);
+  ASSERT_EQ(run.Wait("learner", 60), 0) << run.Log("learner");
+  for (const char* name : {"actor0", "actor1"}) {
+    EXPECT_EQ(run.Wait(name, 30), 0) << name << "\n" << run.Log(name);
+  }
+  size_t incarnations = 0;
+  const int64_t lost = Now(run, "0", "lost", &incarnations);
+  EXPECT_EQ(incarnations, 1u) << "the cut actor was restarted, not healed";
+  // what it sent into the cut: at most its credit's worth (credit_steps 200, chunks of 50) and
+  // the chunk in flight; none where it was waiting for credit when the cut came
+  EXPECT_LE(lost, 200 / 50 + 1);
+  std::cout << "cut 10 s: actor 0 lost " << lost << " chunks, " << chunks_at_cut
+            << " before the cut and " << Now(run, "0", "chunks") - chunks_at_cut << " after\n";
+  EXPECT_EQ(Now(run, "1", "lost"), 0);
 }
 
 }  // namespace
