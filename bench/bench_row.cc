@@ -22,6 +22,8 @@ const char* UnitName(Unit unit) {
       return "bytes";
     case Unit::kCount:
       return "count";
+    case Unit::kPpm:
+      return "ppm";
   }
   return "?";
 }

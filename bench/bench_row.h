@@ -10,8 +10,10 @@
 
 namespace cher::bench {
 
-/// A figure's unit; decides which way the ratio goes.
-enum class Unit { kPerS, kUs, kMs, kS, kPct, kBytes, kCount };
+/// A figure's unit; decides which way the ratio goes. kPpm is a relative error in parts per
+/// million (a cost: cher-bench prints six decimals, which would round an fp32 error of 1e-7 to
+/// nothing as a plain fraction).
+enum class Unit { kPerS, kUs, kMs, kS, kPct, kBytes, kCount, kPpm };
 
 /// One row: our figure, and where one exists the reference measured in the same run.
 struct BenchRow {
@@ -30,8 +32,8 @@ struct BenchOptions {
   bool thread_cpu_time = false;
   /// e2e: environment steps per training run (0: the suite's default).
   int64_t run_steps = 0;
-  /// e2e: which runs to make.
-  enum class E2ePart { kAll, kActors, kThreads };
+  /// e2e: which runs to make (kPrecision: the 2-actor runs at bf16 beside fp32).
+  enum class E2ePart { kAll, kActors, kThreads, kPrecision };
   E2ePart e2e_part = E2ePart::kAll;
   /// learner: the nn thread counts to time, increasing (`--learner-threads`, checked against the
   /// affinity mask when read). The default's 2 is left out on a 1-CPU mask.
@@ -46,7 +48,7 @@ std::vector<int> ParseThreadCounts(const std::string& text, int cpus);
 /// A suite: measures its figures and returns their rows (progress goes to standard error).
 using SuiteFunction = std::vector<BenchRow> (*)(const BenchOptions&);
 
-/// Unit name as in the CSV: per_s, us, ms, s, pct, bytes, count.
+/// Unit name as in the CSV: per_s, us, ms, s, pct, bytes, count, ppm.
 const char* UnitName(Unit unit);
 
 /// How many times better ours is: ours/reference for rates, reference/ours for times and costs;

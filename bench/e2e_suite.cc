@@ -10,6 +10,9 @@
 // count changes) and over the whole run, chunk loss, and what a step cost the actors while they
 // acted. Every 2-thread figure depends on what moving a cache line between the cores costs, which
 // on some VMs changes by 4x from hour to hour: the suite measures it before and after those runs.
+// Last, where the CPU runs bf16, the same three 2-actor runs at one learner thread with the
+// learner's networks at bf16 ([nn] precision = "bf16") beside the same run at fp32 right before
+// it: the same figures but the actors' (whose single-sample inference is float at either).
 #include <cstdio>
 #include <filesystem>
 #include <optional>
@@ -20,6 +23,7 @@
 #include "bench/suites.h"
 #include "common/config/run_config.h"
 #include "common/envs/registry.h"
+#include "common/nn/precision.h"
 #include "common/util/thread_pool.h"
 #include "learner/journal_replay.h"
 #include "support/inprocess_driver.h"
@@ -139,6 +143,30 @@ void AddThreadsRows(int64_t steps, const ScratchDir& scratch, std::vector<BenchR
   AddParamsRewriteRows("e2e_after_threads_", rows);
 }
 
+// The learner's networks at bf16 against fp32 ([nn] precision), 2 actors, 1 learner thread
+void AddPrecisionRows(int64_t steps, const ScratchDir& scratch, std::vector<BenchRow>* rows) {
+  if (!nn::Bf16Available()) {
+    std::fprintf(stderr, "cher-bench e2e: no bf16 products here; the _bf16 rows are left out\n");
+    return;
+  }
+  for (const std::string env : {"ring", "point-maze", "ant-maze"}) {
+    const std::string name = "e2e_" + env + "_2actors";
+    // the fp32 run right before its bf16 one, as the 1-thread run before its 2-thread one
+    std::fprintf(stderr, "cher-bench e2e: %s, fp32 networks\n", name.c_str());
+    const fs::path fp32 = Train(scratch.path() / (name + "_fp32"), env, 2, steps, Sets(1));
+    std::fprintf(stderr, "cher-bench e2e: %s, bf16 networks\n", name.c_str());
+    std::vector<std::string> sets = Sets(1);
+    sets.emplace_back("nn.precision=\"bf16\"");
+    const fs::path run = Train(scratch.path() / (name + "_bf16"), env, 2, steps, sets);
+    rows->push_back({name + "_bf16_steps_per_s",
+                     WindowRates(run, steps, kLearningFraction).steps_per_s,
+                     WindowRates(fp32, steps, kLearningFraction).steps_per_s, Unit::kPerS});
+    rows->push_back({name + "_bf16_whole_run_steps_per_s", WholeRunRates(run, steps).steps_per_s,
+                     WholeRunRates(fp32, steps).steps_per_s, Unit::kPerS});
+    rows->push_back({name + "_bf16_chunk_loss_pct", ChunkLossPct(run), std::nullopt, Unit::kPct});
+  }
+}
+
 }  // namespace
 
 std::vector<BenchRow> RunE2eSuite(const BenchOptions& options) {
@@ -146,8 +174,12 @@ std::vector<BenchRow> RunE2eSuite(const BenchOptions& options) {
   ScratchDir scratch;
   std::vector<BenchRow> rows;
   using Part = BenchOptions::E2ePart;
-  if (options.e2e_part != Part::kThreads) AddActorRows(steps, scratch, &rows);
-  if (options.e2e_part != Part::kActors) AddThreadsRows(steps, scratch, &rows);
+  const auto runs = [&](Part part) {
+    return options.e2e_part == Part::kAll || options.e2e_part == part;
+  };
+  if (runs(Part::kActors)) AddActorRows(steps, scratch, &rows);
+  if (runs(Part::kThreads)) AddThreadsRows(steps, scratch, &rows);
+  if (runs(Part::kPrecision)) AddPrecisionRows(steps, scratch, &rows);
   return rows;
 }
 

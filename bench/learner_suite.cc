@@ -13,6 +13,7 @@
 #include <thread>
 #include <vector>
 
+#include "bench/ant_learner.h"
 #include "bench/suites.h"
 #include "bench/timing.h"
 #include "common/nn/precision.h"
@@ -22,10 +23,7 @@
 #include "common/util/thread_pool.h"
 
 namespace cher::bench {
-namespace {
 
-// The Ant task as the learner sees it: worker obs 30, manager extras 2 (target), goal = qpos[0:15]
-// with DESIGN.md §7's ranges, 8 motors at ±30.
 rl::TaskSpec AntTask() {
   rl::TaskSpec task;
   task.shape = {/*obs_dim=*/30, /*context_dim=*/2, /*goal_dim=*/15, /*action_dim=*/8};
@@ -40,7 +38,6 @@ rl::TaskSpec AntTask() {
   return task;
 }
 
-// Synthetic chunks of the right shape, whole periods of 10, so the replay holds `steps` steps.
 void Fill(rl::LearnerCore& core, int steps) {
   const rl::TaskShape& s = core.task().shape;
   Rng rng(1);
@@ -64,8 +61,6 @@ void Fill(rl::LearnerCore& core, int steps) {
   }
 }
 
-// The learner core the rows time: the Ant task's CHER hierarchy, its networks at `precision`,
-// its replay filled.
 std::unique_ptr<rl::LearnerCore> FilledCore(nn::Precision precision) {
   rl::RlConfig config;
   config.algo = rl::Algo::kCher;
@@ -80,7 +75,6 @@ std::unique_ptr<rl::LearnerCore> FilledCore(nn::Precision precision) {
   return core;
 }
 
-// One full TD3 step of the worker: sample, both critics, actor, targets.
 void WorkerUpdate(rl::LearnerCore& core, rl::WorkerBatch* wb) {
   core.replay().SampleWorker(core.config().batch_size, core.rng(), wb);
   core.worker().UpdateCritics(wb->state, wb->action, wb->reward, wb->next_state, wb->not_done,
@@ -88,6 +82,8 @@ void WorkerUpdate(rl::LearnerCore& core, rl::WorkerBatch* wb) {
   core.worker().UpdateActor(wb->state);
   core.worker().UpdateTargets();
 }
+
+namespace {
 
 // Updates per second of the manager: sample, both manager critics, the CHER actor step (paper
 // form), targets.

@@ -1,6 +1,7 @@
 // cher-bench: runs benchmark suites and prints their rows as a table or as CSV (DESIGN.md §4).
 #include <malloc.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
@@ -26,16 +27,17 @@ struct Suite {
 
 // Every suite, in the order `all` runs them. Adding a suite: one line here.
 constexpr Suite kSuites[] = {
-    {"nn", &RunNnSuite},       {"learner", &RunLearnerSuite},
-    {"envs", &RunEnvsSuite},   {"transport", &RunTransportSuite},
-    {"codec", &RunCodecSuite}, {"e2e", &RunE2eSuite},
+    {"nn", &RunNnSuite},     {"learner", &RunLearnerSuite},     {"precision", &RunPrecisionSuite},
+    {"envs", &RunEnvsSuite}, {"transport", &RunTransportSuite}, {"codec", &RunCodecSuite},
+    {"e2e", &RunE2eSuite},
 };
 
 void Usage(std::FILE* out) {
   std::fprintf(
       out,
       "usage: cher-bench SUITE [--csv] [--min-time SECONDS] [--repetitions N] [--cpu-time]\n"
-      "                  [--run-steps N] [--e2e-part actors|threads] [--learner-threads LIST]\n"
+      "                  [--run-steps N] [--e2e-part actors|threads|precision]\n"
+      "                  [--learner-threads LIST]\n"
       "  SUITE          all, or one of:");
   for (const Suite& suite : kSuites) std::fprintf(out, " %s", suite.name);
   std::fprintf(
@@ -48,8 +50,9 @@ void Usage(std::FILE* out) {
       "  --cpu-time     time with the thread's CPU clock instead of steady_clock, which\n"
       "                 leaves out time other processes held the core (shared machines)\n"
       "  --run-steps N  e2e: environment steps per training run (default 6000)\n"
-      "  --e2e-part P   e2e: only the runs at 1, 2 and 4 actors (actors) or only those at\n"
-      "                 1 and 2 learner threads (threads); both by default\n"
+      "  --e2e-part P   e2e: only the runs at 1, 2 and 4 actors (actors), only those at\n"
+      "                 1 and 2 learner threads (threads) or only those at bf16 and fp32\n"
+      "                 (precision); all three by default\n"
       "  --learner-threads LIST\n"
       "                 learner: the nn thread counts to time, e.g. 1,2,4,8 (default 1,2), each\n"
       "                 at most the affinity mask's CPUs; beside 1, each count N gives a\n"
@@ -85,10 +88,12 @@ void PrintCsv(const std::vector<BenchRow>& rows) {
 }
 
 void PrintTable(const std::vector<BenchRow>& rows) {
-  std::printf("%-40s %14s %14s %8s  %s\n", "benchmark", "ours", "reference", "ratio", "unit");
+  int width = 40;  // the names' column: at least 40, as wide as the longest name
+  for (const BenchRow& row : rows) width = std::max(width, static_cast<int>(row.name.size()));
+  std::printf("%-*s %14s %14s %8s  %s\n", width, "benchmark", "ours", "reference", "ratio", "unit");
   for (const BenchRow& row : rows) {
     const std::optional<double> ratio = Ratio(row);
-    std::printf("%-40s %14s %14s %8s  %s\n", row.name.c_str(), Decimal(row.ours).c_str(),
+    std::printf("%-*s %14s %14s %8s  %s\n", width, row.name.c_str(), Decimal(row.ours).c_str(),
                 row.reference ? Decimal(*row.reference).c_str() : "-",
                 ratio ? Decimal(*ratio).c_str() : "-", UnitName(row.unit));
   }
@@ -139,8 +144,10 @@ int Main(int argc, char** argv) {
         options.e2e_part = BenchOptions::E2ePart::kActors;
       } else if (text == "threads") {
         options.e2e_part = BenchOptions::E2ePart::kThreads;
+      } else if (text == "precision") {
+        options.e2e_part = BenchOptions::E2ePart::kPrecision;
       } else {
-        BadArguments("--e2e-part takes actors or threads, got '" + text + "'");
+        BadArguments("--e2e-part takes actors, threads or precision, got '" + text + "'");
       }
     } else if (arg == "--learner-threads") {
       try {

@@ -1,10 +1,16 @@
-// The nn suite: the shapes of TD3 (DESIGN.md §6) at the batch sizes the learner uses.
+// The nn suite: the shapes of TD3 (DESIGN.md §6) at the batch sizes the learner uses; then this
+// core's fp32 FMA and bf16 dot-product peaks (register-only loops, bench/peak_loops.h) and the
+// GFLOP/s the batch-128 critic update reaches at fp32 and at bf16 against them.
 #include <cstdio>
+#include <cstring>
+#include <optional>
 #include <vector>
 
+#include "bench/peak_loops.h"
 #include "bench/suites.h"
 #include "bench/timing.h"
 #include "common/nn/adam.h"
+#include "common/nn/kernels.h"
 #include "common/nn/mlp.h"
 #include "common/nn/precision.h"
 #include "common/util/rng.h"
@@ -76,18 +82,92 @@ double UpdatesPerSecond(const nn::MlpShape& shape, int batch, const BenchOptions
 }
 
 // The critic's update with its passes at bf16 (its peer: torch.autocast to bfloat16), where this
-// CPU runs them.
-void AddBf16CriticRow(const BenchOptions& options, Rng& rng, std::vector<BenchRow>* rows) {
+// CPU runs them; returns its rate.
+std::optional<double> AddBf16CriticRow(const BenchOptions& options, Rng& rng,
+                                       std::vector<BenchRow>* rows) {
   if (!nn::Bf16Available()) {
     std::fprintf(stderr,
                  "cher-bench nn: no bf16 products here; critic_fwd_bwd_adam_b128_bf16 "
                  "left out\n");
-    return;
+    return std::nullopt;
   }
   std::fprintf(stderr, "cher-bench nn: critic_fwd_bwd_adam_b128_bf16\n");
-  rows->push_back({"critic_fwd_bwd_adam_b128_bf16",
-                   UpdatesPerSecond(CriticShape(), 128, options, rng, nn::Precision::kBf16),
-                   std::nullopt, Unit::kPerS});
+  const double rate = UpdatesPerSecond(CriticShape(), 128, options, rng, nn::Precision::kBf16);
+  rows->push_back({"critic_fwd_bwd_adam_b128_bf16", rate, std::nullopt, Unit::kPerS});
+  return rate;
+}
+
+// The flops of the products in one UpdatesPerSecond call of a dense `shape` at `batch`: every
+// layer's forward product W·x and weight-gradient product δ·xᵀ, and every layer's input-gradient
+// product Wᵀ·δ but the first's (Backward with kParamGrads computes none for the first layer),
+// 2·in·out·batch each. Biases, activations, their derivatives and Adam are not counted.
+double UpdateFlops(const nn::MlpShape& shape, int batch) {
+  double flops = 0.0;
+  int in = shape.input_dim;
+  std::vector<int> outs = shape.hidden;
+  outs.push_back(shape.output_dim);
+  for (size_t l = 0; l < outs.size(); ++l) {
+    const double product = 2.0 * in * outs[l] * batch;
+    flops += (l == 0 ? 2.0 : 3.0) * product;
+    in = outs[l];
+  }
+  return flops;
+}
+
+// The GFLOP/s of a register-only loop that runs `flops_per_round` a round.
+template <typename Loop>
+double PeakGflops(const BenchOptions& options, Loop loop, double flops_per_round) {
+  // ~10 µs a call at a few GHz; x is read at run time, so nothing folds
+  constexpr int64_t kRounds = 2048;
+  volatile float x = 0.5f;
+  const float seed = x;
+  const double seconds = MedianSecondsPerCall(options, [&] { DoNotOptimize(loop(kRounds, seed)); });
+  return kRounds * flops_per_round / seconds * 1e-9;
+}
+
+// This core's fp32 FMA peak at the width of the nn kernels in use (zmm with the AVX-512 set, ymm
+// with the AVX2 one) and its bf16 dot-product peak (vdpbf16ps) where it runs bf16: rows
+// `fp32_fma_peak_1core_gflop_per_s` and `bf16_dot_peak_1core_gflop_per_s`, each left out, with a
+// line on stderr, where this build or CPU cannot run its loop.
+struct Peaks {
+  std::optional<double> fp32, bf16;
+};
+Peaks AddPeakRows(const BenchOptions& options, std::vector<BenchRow>* rows) {
+  Peaks peaks;
+  const char* kernels = nn::internal::KernelVariant();
+#if CHER_BENCH_PEAK_AVX512
+  if (std::strcmp(kernels, "avx512") == 0) {
+    std::fprintf(stderr, "cher-bench nn: fp32_fma_peak_1core_gflop_per_s (zmm)\n");
+    peaks.fp32 = PeakGflops(options, Fp32FmaLoop512, kPeakChains512 * 32.0);
+  }
+#endif
+#if defined(__AVX2__) && defined(__FMA__)
+  if (!peaks.fp32 && std::strcmp(kernels, "avx2-fma") == 0) {
+    std::fprintf(stderr, "cher-bench nn: fp32_fma_peak_1core_gflop_per_s (ymm)\n");
+    peaks.fp32 = PeakGflops(options, Fp32FmaLoop256, kPeakChains256 * 16.0);
+  }
+#endif
+  if (peaks.fp32) {
+    rows->push_back({"fp32_fma_peak_1core_gflop_per_s", *peaks.fp32, std::nullopt, Unit::kPerS});
+  } else {
+    std::fprintf(stderr,
+                 "cher-bench nn: no FMA loop for the %s kernels in this build; "
+                 "fp32_fma_peak_1core_gflop_per_s left out\n",
+                 kernels);
+  }
+#if CHER_BENCH_PEAK_AVX512
+  if (nn::Bf16Available()) {
+    std::fprintf(stderr, "cher-bench nn: bf16_dot_peak_1core_gflop_per_s\n");
+    peaks.bf16 = PeakGflops(options, Bf16DotLoop512, kPeakChains512 * 64.0);
+    rows->push_back({"bf16_dot_peak_1core_gflop_per_s", *peaks.bf16, std::nullopt, Unit::kPerS});
+  }
+#endif
+  if (!peaks.bf16) {
+    std::fprintf(stderr,
+                 "cher-bench nn: no bf16 dot products here; bf16_dot_peak_1core_gflop_per_s "
+                 "left out\n");
+  }
+  return peaks;
 }
 
 }  // namespace
@@ -124,17 +204,31 @@ std::vector<BenchRow> RunNnSuite(const BenchOptions& options) {
   rows.push_back({"image_critic_fwd_bwd_adam_b128",
                   UpdatesPerSecond(WithImage(CriticShape()), 128, options, rng), std::nullopt,
                   Unit::kPerS});
+  std::optional<double> critic_rate, critic_bf16_rate;  // batch 128
   for (int batch : {128, 256}) {
     const std::string suffix = "_b" + std::to_string(batch);
     std::fprintf(stderr, "cher-bench nn: critic_fwd_bwd_adam%s\n", suffix.c_str());
-    rows.push_back({"critic_fwd_bwd_adam" + suffix,
-                    UpdatesPerSecond(CriticShape(), batch, options, rng), std::nullopt,
-                    Unit::kPerS});
-    if (batch == 128) AddBf16CriticRow(options, rng, &rows);
+    const double rate = UpdatesPerSecond(CriticShape(), batch, options, rng);
+    rows.push_back({"critic_fwd_bwd_adam" + suffix, rate, std::nullopt, Unit::kPerS});
+    if (batch == 128) {
+      critic_rate = rate;
+      critic_bf16_rate = AddBf16CriticRow(options, rng, &rows);
+    }
     std::fprintf(stderr, "cher-bench nn: actor_fwd_bwd_adam%s\n", suffix.c_str());
     rows.push_back({"actor_fwd_bwd_adam" + suffix,
                     UpdatesPerSecond(ActorShape(), batch, options, rng), std::nullopt,
                     Unit::kPerS});
+  }
+
+  // the products' GFLOP/s of the batch-128 critic updates above (from their rates), each beside
+  // the peak of its arithmetic on this core: the ratio is the share of the peak reached
+  const Peaks peaks = AddPeakRows(options, &rows);
+  const double flops = UpdateFlops(CriticShape(), 128);
+  rows.push_back({"critic_fwd_bwd_adam_b128_gflop_per_s", *critic_rate * flops * 1e-9, peaks.fp32,
+                  Unit::kPerS});
+  if (critic_bf16_rate) {
+    rows.push_back({"critic_fwd_bwd_adam_b128_bf16_gflop_per_s", *critic_bf16_rate * flops * 1e-9,
+                    peaks.bf16, Unit::kPerS});
   }
   return rows;
 }

@@ -27,7 +27,7 @@ BEGIN = "<!-- perf table begin -->"
 END = "<!-- perf table end -->"
 COLUMNS = ["benchmark", "ours", "reference", "ratio", "unit", "machine", "date", "commit"]
 # bench/bench_row.cc's UnitName: a new unit there is one more here, so none is shown unexplained
-UNITS = {"per_s", "us", "ms", "s", "pct", "bytes", "count"}
+UNITS = {"per_s", "us", "ms", "s", "pct", "bytes", "count", "ppm"}
 DATE_FORMAT = "%Y-%m-%dT%H:%MZ"  # bench/run's `date -u +%Y-%m-%dT%H:%MZ`
 DECIMAL = re.compile(r"-?[0-9]+(\.[0-9]+)?")  # cher-bench prints plain decimals (DESIGN.md §4)
 NONE = "—"  # a cell with no figure: the row has no reference
@@ -40,7 +40,7 @@ INTRO = [  # lines of at most 100 characters, as the documents' prose
     "Drawn by `bench/perf_table.py` from the CSVs in `bench/results/`, each row's latest",
     "figure; not edited by hand. ratio = how many times better ours is: ours/reference for",
     f"`per_s`, reference/ours for times and costs (> 1: ours wins); {NONE} where a row has no",
-    "reference.",
+    "reference. `ppm` is a relative error in parts per million, a cost as a time is.",
 ]
 EMPTY = ("No figures yet: `bench/results/` holds no CSV. Save one as below, then run "
          "`bench/perf_table.py`.")

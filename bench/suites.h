@@ -17,6 +17,11 @@ std::vector<BenchRow> RunNnSuite(const BenchOptions& options);
 /// (bench/learner_suite.cc).
 std::vector<BenchRow> RunLearnerSuite(const BenchOptions& options);
 
+/// How far the Ant worker's products are from double-precision sums at bf16 and at fp32, layer
+/// by layer at batch 128 and 256, and a trained worker critic's Q and TD error on a replay batch
+/// at bf16 against fp32 (bench/precision_suite.cc). Rows only where the CPU runs bf16.
+std::vector<BenchRow> RunPrecisionSuite(const BenchOptions& options);
+
 /// What rewriting a network's parameters costs right after another core read them, and again
 /// from this core's own cache (rows `<prefix>shared_params_rewrite_320KiB` and
 /// `<prefix>local_params_rewrite_320KiB`, µs): the cost of a line moving between this machine's
@@ -38,7 +43,8 @@ std::vector<BenchRow> RunTransportSuite(const BenchOptions& options);
 std::vector<BenchRow> RunCodecSuite(const BenchOptions& options);
 
 /// Whole runs of real processes beside the in-process driver and the learner alone, and one actor
-/// beside the bare environment loop (bench/e2e_suite.cc). Needs a multicast route.
+/// beside the bare environment loop; 2-actor runs at 2 learner threads beside 1, and at bf16
+/// beside fp32 (bench/e2e_suite.cc). Needs a multicast route.
 std::vector<BenchRow> RunE2eSuite(const BenchOptions& options);
 
 }  // namespace cher::bench
