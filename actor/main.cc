@@ -42,7 +42,8 @@ int main(int argc, char** argv) {
   auto* trace_opt = app.add_option(
       "--trace", trace.run_dir,
       "write RUN_DIR/trajectories/: one deterministic evaluation episode of the checkpointed "
-      "policy per target (path and goals; the ring's space-time samples beside all-human)");
+      "policy per target (path and goals; on the ring and the highway every vehicle's "
+      "space-time samples, beside all-human driving on the same episode)");
   app.add_option("--trace-out", trace.out_dir, "with --trace: the folder instead of trajectories/")
       ->needs(trace_opt);
   auto* video_opt = app.add_option(
@@ -83,7 +84,8 @@ int main(int argc, char** argv) {
   video_opt->excludes(trace_opt);
   config_opt->excludes(video_opt);
   app.add_option("--space-time-every", trace.space_time_every,
-                 "with --trace on the ring: sample every N steps (default 5, 1 s)")
+                 "with --trace on the ring or the highway: sample every N steps (default 5: 1 s "
+                 "on the ring, 6 s on the highway)")
       ->needs(trace_opt);
   config_opt->excludes(trace_opt);
   try {

@@ -16,7 +16,10 @@
 #include "common/envs/mujoco/ant_env.h"
 #include "common/envs/mujoco/mujoco_environment.h"
 #include "common/envs/registry.h"
+#include "common/envs/traffic/highway_env.h"
 #include "common/envs/traffic/ring_road_env.h"
+#include "common/envs/traffic/space_time_recorder.h"
+#include "common/envs/traffic/traffic_environment.h"
 #include "common/rl/checkpoint_file.h"
 #include "common/rl/learner_core.h"
 #include "common/rl/policy.h"
@@ -146,30 +149,65 @@ void TraceMujoco(const config::RunConfig& config, const rl::TaskSpec& task,
   }
 }
 
+// SUMO steps per environment step: the highway's action holds for several, the ring's for one
+int SumoStepsPerStep(const envs::Environment& env) {
+  if (const auto* highway = dynamic_cast<const envs::traffic::HighwayEnv*>(&env)) {
+    return highway->config().sims_per_step;
+  }
+  CHER_DEMAND(dynamic_cast<const envs::traffic::RingRoadEnv*>(&env) != nullptr);
+  return 1;
+}
+
+// the samples of every `every`-th environment step, each at its last SUMO step (the state the
+// step's observation sees): steps 1, 1 + every, ... of the episode. On the ring this keeps what
+// its own record_every_steps would, so its traces are as before.
+envs::traffic::SpaceTimeRecorder EveryNthStep(
+    const std::vector<envs::traffic::SpaceTimeSample>& all, int every, int sims_per_step) {
+  envs::traffic::SpaceTimeRecorder kept;
+  kept.Start(all.size() / static_cast<size_t>(every) + 1);
+  const int64_t period = static_cast<int64_t>(every) * sims_per_step;
+  int64_t sumo_step = -1;  // the index of a sample's SUMO step in the record
+  for (size_t i = 0; i < all.size(); ++i) {
+    if (i == 0 || all[i].time_s != all[i - 1].time_s) ++sumo_step;
+    if (sumo_step % period == sims_per_step - 1) kept.Add(all[i]);
+  }
+  return kept;
+}
+
 // every vehicle's space-time samples under the policy, and under all-human driving, on the
-// run's first evaluation episode
-void TraceRing(const config::RunConfig& config, const rl::TaskSpec& task,
-               const CheckpointedPolicy& loaded, const fs::path& out, int every,
-               nlohmann::json* summary) {
+// run's first evaluation episode (Ring Road, Highway)
+void TraceTraffic(const config::RunConfig& config, const rl::TaskSpec& task,
+                  const CheckpointedPolicy& loaded, const fs::path& out, int every,
+                  nlohmann::json* summary) {
   Rng rng(config.run.seed, rl::kEvalStream);
   const uint64_t seed = rng.NextU64();
   for (const bool human : {false, true}) {
     envs::EnvOptions options = config.env;
     options.params["record_space_time"] = 1;
-    options.params["record_every_steps"] = every;
+    // the trace thins the record itself (the highway has no record_every_steps)
+    options.params.erase("record_every_steps");
     options.params["controlled_as_human"] = human ? 1 : 0;
     auto env = envs::MakeEnvironment(config.run.env, options);
-    auto* ring = dynamic_cast<envs::traffic::RingRoadEnv*>(env.get());
-    CHER_DEMAND(ring != nullptr);
+    auto* traffic = dynamic_cast<envs::traffic::TrafficEnvironment*>(env.get());
+    CHER_DEMAND(traffic != nullptr);
+    if (const auto* highway = dynamic_cast<const envs::traffic::HighwayEnv*>(env.get())) {
+      // the road the diagram's positions lie on, for the report's axes
+      const envs::traffic::internal::HighwayLayout& road = highway->config().layout;
+      (*summary)["road"] = {{"length_m", road.highway_length_m + road.slow_length_m},
+                            {"slow_from_m", road.highway_length_m},
+                            {"speed_limit_mps", road.highway_speed_mps},
+                            {"slow_speed_mps", road.slow_speed_mps}};
+    }
     const std::string name = human ? "final-space-time-human.csv" : "final-space-time.csv";
-    // the environment writes the samples when the episode ends; moved into place after
-    const fs::path partial = out / (name + ".partial");
-    ring->SetSpaceTimePath(partial.string());
     rl::ActingPolicy policy(config.algo, task, config.exploration);
     policy.SetWeights(loaded.weights);
     rl::EvaluationRollout rollout(env.get(), &policy);
     const rl::RolloutEpisode episode = rollout.Run(seed, rng);
-    CHER_THROW_UNLESS(fs::exists(partial), "the ring wrote no space-time samples to ", partial);
+    CHER_THROW_UNLESS(!traffic->space_time().empty(), config.run.env,
+                      " recorded no space-time samples");
+    // written whole, then moved into place
+    const fs::path partial = out / (name + ".partial");
+    EveryNthStep(traffic->space_time(), every, SumoStepsPerStep(*env)).WriteCsv(partial.string());
     fs::rename(partial, out / name);
     std::printf("%s: return %.3f, %d steps%s\n", (out / name).c_str(), episode.ret, episode.length,
                 human ? " (all human)" : "");
@@ -201,10 +239,8 @@ void WriteTraces(const TraceOptions& options) {
                             {"checkpoint", loaded.path},
                             {"steps", loaded.steps},
                             {"episodes", nlohmann::json::array()}};
-  CHER_THROW_UNLESS(config.run.env != "highway",
-                    "--trace draws the MuJoCo tasks and the ring; highway has no trace yet");
-  if (config.run.env == "ring") {
-    TraceRing(config, task, loaded, out, options.space_time_every, &summary);
+  if (config.run.env == "ring" || config.run.env == "highway") {
+    TraceTraffic(config, task, loaded, out, options.space_time_every, &summary);
   } else {
     TraceMujoco(config, task, loaded, out, &summary);
   }

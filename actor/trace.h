@@ -3,9 +3,10 @@
 /// `cher-actor --trace RUN_DIR`: one deterministic evaluation episode of a run's checkpointed
 /// policy per evaluation target, written into RUN_DIR/trajectories/ (DESIGN.md §5) for the
 /// report's figures. MuJoCo tasks: the agent's path and the manager's goals in the plane, and the
-/// layout they move in; Ring Road: every vehicle's space-time samples, beside the all-human ring
-/// on the same episode. The episodes are the run's first evaluation episodes (the evaluation
-/// stream of its seed), so every trace of one seed starts from the same states.
+/// layout they move in; the traffic tasks (Ring Road, Highway): every vehicle's space-time
+/// samples, beside the all-human road on the same episode. The episodes are the run's first
+/// evaluation episodes (the evaluation stream of its seed), so every trace of one seed starts from
+/// the same states.
 
 #include <string>
 
@@ -17,7 +18,8 @@ struct TraceOptions {
   std::string out_dir;
   /// The checkpoint whose policy acts; "" is the newest good one (latest, else previous).
   std::string checkpoint;
-  /// Space-time samples every this many steps (Ring Road).
+  /// Space-time samples every this many steps (the traffic tasks; on the highway a step is an
+  /// action of 1.2 s).
   int space_time_every = 5;
 };
 

@@ -459,10 +459,10 @@ class EnvSection {
       }
     }
     if (traced.empty()) return;
-    const bool ring = env_ == "ring";
-    const std::string name = ring ? "space_time" : "goal_trajectories";
-    const std::string title = ring ? "space-time diagram of one evaluation episode"
-                                   : "the manager's goals and the agent's path";
+    const bool traffic = env_ == "ring" || env_ == "highway";
+    const std::string name = traffic ? "space_time" : "goal_trajectories";
+    const std::string title = traffic ? "space-time diagram of one evaluation episode"
+                                      : "the manager's goals and the agent's path";
     const fs::path png = report_ / (prefix_ + name + ".png");
     DrawTrajectoryFigure(traced, png);
     md_ << "![" << env_ << " " << title << "](" << png.filename().string() << ")\n\n";

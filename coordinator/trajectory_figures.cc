@@ -96,9 +96,9 @@ void MazePanel(const TracedRun& run, const nlohmann::json& trace, const fs::path
   gp << plot << "\n";
 }
 
-// positions against time coloured by speed; the policy's vehicle in black
-void RingPanel(const std::string& title, const std::string& file, bool draw_controlled,
-               std::ostream& gp) {
+// positions against time coloured by speed; the policy's vehicles in black
+void SpaceTimePanel(const std::string& title, const std::string& file, bool draw_controlled,
+                    const std::string& controlled, std::ostream& gp) {
   gp << "set title " << GnuplotQuoted(title) << " noenhanced\n"
      << "stats " << file << " skip 1 using 1 nooutput\n"
      << "t0 = STATS_min\n";
@@ -107,7 +107,8 @@ void RingPanel(const std::string& title, const std::string& file, bool draw_cont
   if (draw_controlled) {
     plot += ", " + file +
             " skip 1 using (($5 > 0) ? $1 - t0 : 1/0):3 with points pt 7 ps 0.35 lc rgb 'black' "
-            "title 'controlled vehicle'";
+            "title '" +
+            controlled + "'";
   }
   gp << plot << "\n";
 }
@@ -127,21 +128,43 @@ void DrawTrajectoryFigure(const std::vector<TracedRun>& runs, const fs::path& pn
   CHER_DEMAND(!runs.empty());
   std::vector<nlohmann::json> traces;
   for (const TracedRun& run : runs) traces.push_back(ReadTrace(run));
-  const bool ring = traces.front().value("env", "") == "ring";
-  const int panels = static_cast<int>(runs.size()) + (ring ? 1 : 0);
+  const std::string env = traces.front().value("env", "");
+  const bool ring = env == "ring";
+  // the traffic tasks: space-time diagrams, the all-human one first
+  const bool traffic = ring || env == "highway";
+  const int panels = static_cast<int>(runs.size()) + (traffic ? 1 : 0);
   const fs::path script = fs::path(png).replace_extension(".gp");
   const fs::path from = script.parent_path();  // gnuplot's working directory (RunGnuplot)
   {
     std::ostringstream gp;
-    gp << "set terminal " << GnuplotTerminal() << " size " << 560 * panels << ","
-       << (ring ? 480 : 620) << "\n"
+    // a highway episode is long (1800 s): its panels are wider, for the time axis
+    gp << "set terminal " << GnuplotTerminal() << " size "
+       << (ring || !traffic ? 560 : 720) * panels << "," << (traffic ? 480 : 620) << "\n"
        << "set output " << GnuplotFile(from, png) << "\n"
        << "set datafile separator ','\nset grid\nset key below noenhanced\n"
        << "set multiplot layout 1," << panels << "\n";
-    if (ring) {
-      gp << "set xlabel 'time in the episode (s)'\nset ylabel 'position on the ring (m)'\n"
-         << "set cblabel 'speed (m/s)'\nset cbrange [0:10]\n"
-         << "set palette defined (0 '#b2182b', 3 '#ef8a62', 6 '#fddbc7', 8 '#67a9cf', "
+    if (traffic) {
+      gp << "set xlabel 'time in the episode (s)'\n";
+      if (ring) {
+        gp << "set ylabel 'position on the ring (m)'\n"
+           << "set cblabel 'speed (m/s)'\nset cbrange [0:10]\n";
+      } else {
+        // the open road from its entry: the fast stretch, then the slow one that seeds the waves
+        const nlohmann::json road = traces.front().value("road", nlohmann::json::object());
+        const double length = road.value("length_m", 2800.0);
+        const double slow_from = road.value("slow_from_m", 2500.0);
+        const double top = road.value("speed_limit_mps", 30.0);
+        gp << "set ylabel 'position along the highway (m)'\nset yrange [0:" << Decimal(length, 0)
+           << "]\n"
+           << "set arrow 1 from graph 0, first " << Decimal(slow_from, 0) << " to graph 1, first "
+           << Decimal(slow_from, 0) << " nohead dt 2 lw 1.5 lc rgb '#333333' front\n"
+           << "set style textbox opaque noborder\n"
+           << "set label 1 'slow stretch (" << Decimal(road.value("slow_speed_mps", 6.0), 0)
+           << " m/s)' at graph 0.02, first " << Decimal(slow_from + 0.4 * (length - slow_from), 0)
+           << " front boxed\n"
+           << "set cblabel 'speed (m/s)'\nset cbrange [0:" << Decimal(top, 0) << "]\n";
+      }
+      gp << "set palette defined (0 '#b2182b', 3 '#ef8a62', 6 '#fddbc7', 8 '#67a9cf', "
             "10 '#2166ac')\n";
       const nlohmann::json* human = nullptr;
       for (const auto& e : traces.front()["episodes"]) {
@@ -149,14 +172,15 @@ void DrawTrajectoryFigure(const std::vector<TracedRun>& runs, const fs::path& pn
       }
       CHER_THROW_UNLESS(human != nullptr, runs.front().dir, "/trajectories/trace.json has no ",
                         "all-human episode");
-      RingPanel("all human, same episode (" + SpeedsOf(*human) + ")",
-                File(runs.front(), "final-space-time-human.csv", from), false, gp);
+      const std::string controlled = ring ? "controlled vehicle" : "controlled vehicles";
+      SpaceTimePanel("all human, same episode (" + SpeedsOf(*human) + ")",
+                     File(runs.front(), "final-space-time-human.csv", from), false, controlled, gp);
       for (size_t i = 0; i < runs.size(); ++i) {
         for (const auto& e : traces[i]["episodes"]) {
           if (e.value("all_human", false)) continue;
-          RingPanel(runs[i].label + " (step " + std::to_string(traces[i].value("steps", 0)) + "; " +
-                        SpeedsOf(e) + ")",
-                    File(runs[i], e["file"].get<std::string>(), from), true, gp);
+          SpaceTimePanel(runs[i].label + " (step " + std::to_string(traces[i].value("steps", 0)) +
+                             "; " + SpeedsOf(e) + ")",
+                         File(runs[i], e["file"].get<std::string>(), from), true, controlled, gp);
         }
       }
     } else {

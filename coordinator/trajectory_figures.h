@@ -2,8 +2,9 @@
 /// @file
 /// The report's figures from runs' trajectories/ (written by `cher-actor --trace`): on the MuJoCo
 /// tasks the agent's path and the manager's goals over the layout, one panel per run side by side
-/// (the paper's goal-trajectory figure, HRL beside CHER); on Ring Road the space-time diagram of
-/// each run's policy beside the all-human ring on the same episode (waves dissipated or not).
+/// (the paper's goal-trajectory figure, HRL beside CHER); on Ring Road and the Highway the
+/// space-time diagram of all-human driving on the first run's episode, then each run's policy on
+/// it (waves dissipated or not), each panel titled with its mean speed.
 
 #include <filesystem>
 #include <string>

@@ -1,10 +1,12 @@
 // cher-actor --trace (DESIGN.md §5 trajectories/) and the report's figures drawn from it, and
 // cher-inspect video: a checkpoint written by the learning core, the real binaries, the real
-// point-maze and ring.
+// point-maze, ring and highway.
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -169,6 +171,71 @@ TEST(TraceTest, RingWritesTheSpaceTimeOfThePolicyBesideTheAllHumanRing) {
       RunCommand(kBin + "/cher-coordinator report " + run.run_dir() + " 2>&1", &code);
   ASSERT_EQ(code, 0) << report;
   EXPECT_TRUE(fs::exists(run.run_dir() + "/report/space_time.png")) << report;
+}
+
+TEST(TraceTest, HighwayWritesTheSpaceTimeOfThePolicyBesideTheAllHumanHighway) {
+  // a short episode on a road already filled by the inflow: 60 actions after 600 SUMO steps
+  TestRun run(
+      "[run]\nenv = \"highway\"\nalgo = \"cher\"\nseed = 2\nsteps = 1000\n"
+      "[env]\nhorizon = 60\n[env.params]\nwarmup_steps = 600\n"
+      "[algo.worker]\nhidden = [32, 32]\n[algo.manager]\nhidden = [32, 32]\n");
+  WriteCheckpoint(run, rl::CheckpointPaths(run.run_dir()).latest);
+  int code = -1;
+  const std::string out = Trace(run, &code, "--space-time-every 4");
+  ASSERT_EQ(code, 0) << out;
+  const std::string dir = run.run_dir() + "/trajectories";
+  const nlohmann::json trace = ReadJson(dir + "/trace.json");
+  EXPECT_EQ(trace["env"], "highway");
+  EXPECT_EQ(trace["road"]["length_m"].get<double>(), 2800.0);
+  ASSERT_EQ(trace["episodes"].size(), 2u);
+  EXPECT_EQ(trace["episodes"][0]["file"], "final-space-time.csv");
+  EXPECT_EQ(trace["episodes"][0]["all_human"], false);
+  EXPECT_EQ(trace["episodes"][1]["file"], "final-space-time-human.csv");
+  EXPECT_EQ(trace["episodes"][1]["all_human"], true);
+  for (const auto& episode : trace["episodes"]) {
+    EXPECT_EQ(episode["seed"], trace["episodes"][0]["seed"]) << "both on the same episode";
+    ASSERT_EQ(episode["length"].get<int>(), 60);
+    const double mean_speed = episode["info"]["episode_speed_mean_mps"].get<double>();
+    EXPECT_GT(mean_speed, 0.0);
+    EXPECT_LE(mean_speed, 30.0);
+    const CsvRows rows = ReadCsv(dir + "/" + episode["file"].get<std::string>());
+    // every 4th action's state (15 of 60), every vehicle on the road then: the times are 4 actions
+    // of 3 SUMO steps of 0.4 s apart, and the vehicles' positions lie on the road
+    std::vector<double> times;
+    int controlled = 0;
+    for (const auto& row : rows) {
+      const double t = std::stod(row.at("time_s"));
+      if (times.empty() || times.back() != t) times.push_back(t);
+      const double x = std::stod(row.at("position_m"));
+      EXPECT_GE(x, 0.0);
+      EXPECT_LE(x, 2800.0 + 1.0);
+      controlled += std::stoi(row.at("controlled"));
+    }
+    ASSERT_EQ(times.size(), 15u);
+    EXPECT_NEAR(times[0], 600 * 0.4 + 3 * 0.4, 1e-6);
+    for (size_t i = 1; i < times.size(); ++i) EXPECT_NEAR(times[i] - times[i - 1], 4.8, 1e-6);
+    EXPECT_GT(rows.size(), 15u * 20) << "the inflow fills the road in the warm-up";
+    EXPECT_GT(controlled, 0) << "1 in 12 vehicles is controlled";
+  }
+  // the all-human episode is not the policy's (its controlled vehicles drive otherwise)
+  EXPECT_NE(ReadText(dir + "/final-space-time.csv"), ReadText(dir + "/final-space-time-human.csv"));
+
+  const std::string report =
+      RunCommand(kBin + "/cher-coordinator report " + run.run_dir() + " 2>&1", &code);
+  ASSERT_EQ(code, 0) << report;
+  EXPECT_TRUE(fs::exists(run.run_dir() + "/report/space_time.png")) << report;
+  const std::string gp = ReadText(run.run_dir() + "/report/space_time.gp");
+  EXPECT_NE(gp.find("set ylabel 'position along the highway (m)'"), std::string::npos) << gp;
+  EXPECT_NE(gp.find("set yrange [0:2800]"), std::string::npos) << gp;
+  EXPECT_NE(gp.find("set cbrange [0:30]"), std::string::npos) << gp;
+  // the all-human panel first, then the policy's, each titled with its mean speed
+  const size_t human = gp.find("set title 'all human, same episode (mean speed ");
+  const size_t policy = gp.find("(step 0; mean speed ");
+  ASSERT_NE(human, std::string::npos) << gp;
+  ASSERT_NE(policy, std::string::npos) << gp;
+  EXPECT_LT(human, policy);
+  EXPECT_NE(ReadText(run.run_dir() + "/report/README.md").find("space_time.png"),
+            std::string::npos);
 }
 
 // `cher-inspect video`, through the cher-actor --video it runs: the encoded files are what their
