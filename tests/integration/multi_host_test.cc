@@ -10,6 +10,7 @@
 #include <iostream>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -169,6 +170,63 @@ TEST(MultiHostTest, AnActorHostCutOffForTenSecondsRejoinsWithItsGapCounted) {
   std::cout << "cut 10 s: actor 0 lost " << lost << " chunks, " << chunks_at_cut
             << " before the cut and " << Now(run, "0", "chunks") - chunks_at_cut << " after\n";
   EXPECT_EQ(Now(run, "1", "lost"), 0);
+}
+
+// The learner's host cut off from every actor for longer than they wait for a silent learner
+// (actor.learner_timeout_s = 3): each actor gives the learner up and exits 1 saying so; the
+// learner, which nothing tells to stop, waits and keeps its files current; healed, an actor
+// started again is a new incarnation of its id and feeds the same run (docs/RELIABILITY.md).
+TEST(MultiHostTest, ALearnerCutOffFromEveryActorWaitsAndTakesTheActorsStartedAgain) {
+  if (const char* why = std::getenv("CHER_HOSTS_UNAVAILABLE")) {
+    GTEST_SKIP() << "tests/net_hosts.sh could not make the hosts: " << why;
+  }
+  const std::string learner_host = Host("CHER_HOST_LEARNER");
+  const std::string switch_ns = Host("CHER_HOST_SWITCH");
+  const std::string actor_hosts[] = {Host("CHER_HOST_ACTOR_A"), Host("CHER_HOST_ACTOR_B")};
+  if (learner_host.empty() || switch_ns.empty() || actor_hosts[0].empty()) {
+    GTEST_SKIP() << "not run under tests/net_hosts.sh (ctest runs it there)";
+  }
+  std::string toml = SmallPointMazeConfig(100000000, 10);
+  toml.replace(toml.find("[run]\n"), 6, "[run]\nlcm_url = \"" + std::string(kLanUrl) + "\"\n");
+  const std::string timeout = "learner_timeout_s = 20";
+  ASSERT_NE(toml.find(timeout), std::string::npos);
+  toml.replace(toml.find(timeout), timeout.size(), "learner_timeout_s = 3");
+  TestRun run(toml);
+  run.Start("learner", {}, "", learner_host);
+  std::vector<std::string> copies;
+  for (int id = 0; id < 2; ++id) {
+    const fs::path copy =
+        fs::path(run.run_dir()).parent_path() / ("actor-host-" + std::to_string(id) + ".toml");
+    fs::copy_file(run.config_path(), copy);
+    copies.push_back(copy.string());
+    run.Start("actor" + std::to_string(id), {}, copy.string(), actor_hosts[id]);
+  }
+  ASSERT_TRUE(run.WaitFor([&] { return Now(run, "0", "chunks") >= 10; }, 60)) << run.Log("learner");
+
+  ASSERT_TRUE(CutOff(switch_ns, "p-learner", true)) << "nft could not add the bridge rule";
+  for (const char* name : {"actor0", "actor1"}) {
+    EXPECT_EQ(run.Wait(name, 15), 1) << name << "\n" << run.Log(name);
+    EXPECT_NE(run.Log(name).find("the learner has been silent for 3"), std::string::npos)
+        << run.Log(name);
+  }
+  // the learner waits, writing its progress rows as ever
+  const size_t rows_when_alone = ReadCsv(run.run_dir() + "/progress.csv").size();
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  EXPECT_TRUE(run.Running("learner")) << run.Log("learner");
+  EXPECT_GT(ReadCsv(run.run_dir() + "/progress.csv").size(), rows_when_alone);
+  ASSERT_TRUE(CutOff(switch_ns, "p-learner", false));
+
+  // healed: actor 0 started again joins as a new incarnation
+  const int64_t chunks_before = Now(run, "0", "chunks");
+  run.Start("actor0", {}, copies[0], actor_hosts[0]);
+  size_t incarnations = 0;
+  EXPECT_TRUE(
+      run.WaitFor([&] { return Now(run, "0", "chunks", &incarnations) >= chunks_before + 10; }, 30))
+      << run.Log("actor0");
+  EXPECT_EQ(incarnations, 2u);
+  run.Signal("learner", SIGINT);
+  ASSERT_EQ(run.Wait("learner", 60), 0) << run.Log("learner");
+  EXPECT_EQ(run.Wait("actor0", 30), 0) << run.Log("actor0");
 }
 
 }  // namespace
