@@ -30,6 +30,51 @@ std::string Host(const char* variable) {
   return name == nullptr ? "" : name;
 }
 
+// The hosts of tests/net_hosts.sh, or why there are none (the test then skips).
+struct Lan {
+  std::string learner, switch_ns, actors[2];
+  std::string why_not;
+};
+
+Lan Hosts() {
+  Lan lan;
+  if (const char* why = std::getenv("CHER_HOSTS_UNAVAILABLE")) {
+    lan.why_not = std::string("tests/net_hosts.sh could not make the hosts: ") + why;
+    return lan;
+  }
+  lan.learner = Host("CHER_HOST_LEARNER");
+  lan.switch_ns = Host("CHER_HOST_SWITCH");
+  lan.actors[0] = Host("CHER_HOST_ACTOR_A");
+  lan.actors[1] = Host("CHER_HOST_ACTOR_B");
+  if (lan.learner.empty() || lan.switch_ns.empty() || lan.actors[0].empty() ||
+      lan.actors[1].empty()) {
+    lan.why_not = "not run under tests/net_hosts.sh (ctest runs it there)";
+  }
+  return lan;
+}
+
+// A small point-maze run on the LAN URL, which goes into [run] where a LAN run's coordinator
+// would write it.
+std::string LanConfig(int64_t steps, uint64_t seed) {
+  std::string toml = SmallPointMazeConfig(steps, seed);
+  toml.replace(toml.find("[run]\n"), 6, "[run]\nlcm_url = \"" + std::string(kLanUrl) + "\"\n");
+  return toml;
+}
+
+// Starts training actors 0 and 1 on the two actor hosts, each from its own copy of the run's
+// resolved config, as scp would bring it; returns the copies' paths.
+std::vector<std::string> StartActorsOnTheirHosts(TestRun& run, const Lan& lan) {
+  std::vector<std::string> copies;
+  for (int id = 0; id < 2; ++id) {
+    const fs::path copy =
+        fs::path(run.run_dir()).parent_path() / ("actor-host-" + std::to_string(id) + ".toml");
+    fs::copy_file(run.config_path(), copy);
+    copies.push_back(copy.string());
+    run.Start("actor" + std::to_string(id), {}, copy.string(), lan.actors[id]);
+  }
+  return copies;
+}
+
 // The sum of `column` over the transport rows of `actor` (one per incarnation).
 int64_t Column(const CsvRows& rows, const std::string& actor, const std::string& column) {
   int64_t sum = 0;
@@ -40,29 +85,13 @@ int64_t Column(const CsvRows& rows, const std::string& actor, const std::string&
 }
 
 TEST(MultiHostTest, ActorsOnTwoOtherHostsFeedTheLearnerOverTtlOne) {
-  if (const char* why = std::getenv("CHER_HOSTS_UNAVAILABLE")) {
-    GTEST_SKIP() << "tests/net_hosts.sh could not make the hosts: " << why;
-  }
-  const std::string learner_host = Host("CHER_HOST_LEARNER");
-  const std::string actor_hosts[] = {Host("CHER_HOST_ACTOR_A"), Host("CHER_HOST_ACTOR_B")};
-  if (learner_host.empty() || actor_hosts[0].empty() || actor_hosts[1].empty()) {
-    GTEST_SKIP() << "not run under tests/net_hosts.sh (ctest runs it there)";
-  }
-
-  // the LAN URL goes into [run], where a LAN run's coordinator would write it
-  std::string toml = SmallPointMazeConfig(4000, 7);
-  toml.replace(toml.find("[run]\n"), 6, "[run]\nlcm_url = \"" + std::string(kLanUrl) + "\"\n");
-  TestRun run(toml);
+  const Lan lan = Hosts();
+  if (!lan.why_not.empty()) GTEST_SKIP() << lan.why_not;
+  TestRun run(LanConfig(4000, 7));
   ASSERT_EQ(run.config().run.lcm_url, kLanUrl);
-  run.Start("learner", {}, "", learner_host);
-  run.Start("eval", {}, "", learner_host);
-  // each actor host gets its own copy of the resolved config, as scp would bring it
-  for (int id = 0; id < 2; ++id) {
-    const fs::path copy =
-        fs::path(run.run_dir()).parent_path() / ("actor-host-" + std::to_string(id) + ".toml");
-    fs::copy_file(run.config_path(), copy);
-    run.Start("actor" + std::to_string(id), {}, copy.string(), actor_hosts[id]);
-  }
+  run.Start("learner", {}, "", lan.learner);
+  run.Start("eval", {}, "", lan.learner);
+  StartActorsOnTheirHosts(run, lan);
 
   ASSERT_EQ(run.Wait("learner", 150), 0) << run.Log("learner");
   for (const char* name : {"actor0", "actor1", "eval"}) {
@@ -120,29 +149,15 @@ bool CutOff(const std::string& switch_ns, const std::string& port, bool cut) {
 // incarnation's chunks are accepted again, the gap counted as lost against it, and it takes the
 // learner's newer weights (docs/RELIABILITY.md).
 TEST(MultiHostTest, AnActorHostCutOffForTenSecondsRejoinsWithItsGapCounted) {
-  if (const char* why = std::getenv("CHER_HOSTS_UNAVAILABLE")) {
-    GTEST_SKIP() << "tests/net_hosts.sh could not make the hosts: " << why;
-  }
-  const std::string learner_host = Host("CHER_HOST_LEARNER");
-  const std::string switch_ns = Host("CHER_HOST_SWITCH");
-  const std::string actor_hosts[] = {Host("CHER_HOST_ACTOR_A"), Host("CHER_HOST_ACTOR_B")};
-  if (learner_host.empty() || switch_ns.empty() || actor_hosts[0].empty()) {
-    GTEST_SKIP() << "not run under tests/net_hosts.sh (ctest runs it there)";
-  }
+  const Lan lan = Hosts();
+  if (!lan.why_not.empty()) GTEST_SKIP() << lan.why_not;
   // a budget the test never reaches: it stops the run itself once actor 0 is back
-  std::string toml = SmallPointMazeConfig(100000000, 9);
-  toml.replace(toml.find("[run]\n"), 6, "[run]\nlcm_url = \"" + std::string(kLanUrl) + "\"\n");
-  TestRun run(toml);
-  run.Start("learner", {}, "", learner_host);
-  for (int id = 0; id < 2; ++id) {
-    const fs::path copy =
-        fs::path(run.run_dir()).parent_path() / ("actor-host-" + std::to_string(id) + ".toml");
-    fs::copy_file(run.config_path(), copy);
-    run.Start("actor" + std::to_string(id), {}, copy.string(), actor_hosts[id]);
-  }
+  TestRun run(LanConfig(100000000, 9));
+  run.Start("learner", {}, "", lan.learner);
+  StartActorsOnTheirHosts(run, lan);
   ASSERT_TRUE(run.WaitFor([&] { return Now(run, "0", "chunks") >= 20; }, 60)) << run.Log("learner");
 
-  ASSERT_TRUE(CutOff(switch_ns, "p-actor-a", true)) << "nft could not add the bridge rule";
+  ASSERT_TRUE(CutOff(lan.switch_ns, "p-actor-a", true)) << "nft could not add the bridge rule";
   std::this_thread::sleep_for(std::chrono::seconds(1));  // what was on its way has arrived
   const int64_t chunks_at_cut = Now(run, "0", "chunks");
   const int64_t version_at_cut = Now(run, "0", "last_version");
@@ -150,7 +165,7 @@ TEST(MultiHostTest, AnActorHostCutOffForTenSecondsRejoinsWithItsGapCounted) {
   std::this_thread::sleep_for(std::chrono::seconds(9));
   EXPECT_EQ(Now(run, "0", "chunks"), chunks_at_cut) << "a chunk crossed the cut";
   EXPECT_GT(Now(run, "1", "chunks"), other_at_cut + 10) << "the run stopped with the cut host";
-  ASSERT_TRUE(CutOff(switch_ns, "p-actor-a", false));
+  ASSERT_TRUE(CutOff(lan.switch_ns, "p-actor-a", false));
 
   // healed: the same incarnation feeds the learner again, on newer weights
   EXPECT_TRUE(run.WaitFor([&] { return Now(run, "0", "chunks") >= chunks_at_cut + 20; }, 30))
@@ -177,33 +192,18 @@ TEST(MultiHostTest, AnActorHostCutOffForTenSecondsRejoinsWithItsGapCounted) {
 // learner, which nothing tells to stop, waits and keeps its files current; healed, an actor
 // started again is a new incarnation of its id and feeds the same run (docs/RELIABILITY.md).
 TEST(MultiHostTest, ALearnerCutOffFromEveryActorWaitsAndTakesTheActorsStartedAgain) {
-  if (const char* why = std::getenv("CHER_HOSTS_UNAVAILABLE")) {
-    GTEST_SKIP() << "tests/net_hosts.sh could not make the hosts: " << why;
-  }
-  const std::string learner_host = Host("CHER_HOST_LEARNER");
-  const std::string switch_ns = Host("CHER_HOST_SWITCH");
-  const std::string actor_hosts[] = {Host("CHER_HOST_ACTOR_A"), Host("CHER_HOST_ACTOR_B")};
-  if (learner_host.empty() || switch_ns.empty() || actor_hosts[0].empty()) {
-    GTEST_SKIP() << "not run under tests/net_hosts.sh (ctest runs it there)";
-  }
-  std::string toml = SmallPointMazeConfig(100000000, 10);
-  toml.replace(toml.find("[run]\n"), 6, "[run]\nlcm_url = \"" + std::string(kLanUrl) + "\"\n");
+  const Lan lan = Hosts();
+  if (!lan.why_not.empty()) GTEST_SKIP() << lan.why_not;
+  std::string toml = LanConfig(100000000, 10);
   const std::string timeout = "learner_timeout_s = 20";
   ASSERT_NE(toml.find(timeout), std::string::npos);
   toml.replace(toml.find(timeout), timeout.size(), "learner_timeout_s = 3");
   TestRun run(toml);
-  run.Start("learner", {}, "", learner_host);
-  std::vector<std::string> copies;
-  for (int id = 0; id < 2; ++id) {
-    const fs::path copy =
-        fs::path(run.run_dir()).parent_path() / ("actor-host-" + std::to_string(id) + ".toml");
-    fs::copy_file(run.config_path(), copy);
-    copies.push_back(copy.string());
-    run.Start("actor" + std::to_string(id), {}, copy.string(), actor_hosts[id]);
-  }
+  run.Start("learner", {}, "", lan.learner);
+  const std::vector<std::string> copies = StartActorsOnTheirHosts(run, lan);
   ASSERT_TRUE(run.WaitFor([&] { return Now(run, "0", "chunks") >= 10; }, 60)) << run.Log("learner");
 
-  ASSERT_TRUE(CutOff(switch_ns, "p-learner", true)) << "nft could not add the bridge rule";
+  ASSERT_TRUE(CutOff(lan.switch_ns, "p-learner", true)) << "nft could not add the bridge rule";
   for (const char* name : {"actor0", "actor1"}) {
     EXPECT_EQ(run.Wait(name, 15), 1) << name << "\n" << run.Log(name);
     EXPECT_NE(run.Log(name).find("the learner has been silent for 3"), std::string::npos)
@@ -214,11 +214,11 @@ TEST(MultiHostTest, ALearnerCutOffFromEveryActorWaitsAndTakesTheActorsStartedAga
   std::this_thread::sleep_for(std::chrono::seconds(2));
   EXPECT_TRUE(run.Running("learner")) << run.Log("learner");
   EXPECT_GT(ReadCsv(run.run_dir() + "/progress.csv").size(), rows_when_alone);
-  ASSERT_TRUE(CutOff(switch_ns, "p-learner", false));
+  ASSERT_TRUE(CutOff(lan.switch_ns, "p-learner", false));
 
   // healed: actor 0 started again joins as a new incarnation
   const int64_t chunks_before = Now(run, "0", "chunks");
-  run.Start("actor0", {}, copies[0], actor_hosts[0]);
+  run.Start("actor0", {}, copies[0], lan.actors[0]);
   size_t incarnations = 0;
   EXPECT_TRUE(
       run.WaitFor([&] { return Now(run, "0", "chunks", &incarnations) >= chunks_before + 10; }, 30))
