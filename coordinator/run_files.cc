@@ -431,11 +431,15 @@ void WriteSummaryJson(const std::string& run_dir, const config::RunConfig& confi
 
   // transport totals: counts summed over (actor, incarnation) rows, staleness as its maximum,
   // weights versions as the first and last heard (a row's −1 says it heard none: the
-  // unattributed row)
+  // unattributed row); the columns that name a row (its actor, incarnations, host) or a time
+  // (last_heard_s) are no counts
   json totals;
   totals["rows"] = transport.rows().size();
   for (const std::string& column : transport.header()) {
-    if (column == "actor" || column == "incarnation" || column == "learner_incarnation") continue;
+    if (column == "actor" || column == "incarnation" || column == "learner_incarnation" ||
+        column == "host" || column == "last_heard_s") {
+      continue;
+    }
     const std::vector<double> values = transport.Numbers(column);
     enum class Fold { kSum, kMax, kMin } fold = Fold::kSum;
     if (column.find("staleness") != std::string::npos || column == "last_version") {

@@ -1,5 +1,7 @@
 #include "learner/actor_table.h"
 
+#include <algorithm>
+#include <cstdio>
 #include <sstream>
 
 #include "learner/run_files.h"
@@ -7,6 +9,19 @@
 namespace cher::learner {
 
 namespace t = cher::transport;
+
+namespace {
+
+// µs since the Unix epoch as seconds to the millisecond ("" for never)
+std::string UnixSeconds(int64_t utime) {
+  if (utime <= 0) return "";
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%lld.%03lld", static_cast<long long>(utime / 1000000),
+                static_cast<long long>(utime % 1000000 / 1000));
+  return buffer;
+}
+
+}  // namespace
 
 ActorTable::ActorTable(const config::RunConfig& config, int64_t config_hash)
     : config_(config), config_hash_(config_hash) {}
@@ -47,7 +62,7 @@ ActorTable::Stream& ActorTable::Register(int32_t actor_id, int64_t incarnation,
   return it->second;
 }
 
-std::optional<std::string> ActorTable::OnHeartbeat(const Heartbeat& hb) {
+std::optional<std::string> ActorTable::OnHeartbeat(const Heartbeat& hb, int64_t heard_utime) {
   if (hb.role != "actor" && hb.role != "eval") return std::nullopt;
   const auto mismatch = CheckConfig(hb.env_name, hb.config_hash, hb.obs_dim, hb.context_dim,
                                     hb.goal_dim, hb.action_dim);
@@ -58,6 +73,8 @@ std::optional<std::string> ActorTable::OnHeartbeat(const Heartbeat& hb) {
   }
   std::string restart;
   Stream& stream = Register(hb.actor_id, hb.incarnation, &restart);
+  if (!hb.hostname.empty()) stream.host = hb.hostname;
+  stream.last_heard_utime = std::max(stream.last_heard_utime, heard_utime);
   if (!stream.acked_from_chunk) stream.acked_actor_steps = hb.steps;
   if (mismatch && !stream.rejected) {
     stream.rejected = true;
@@ -70,15 +87,18 @@ std::optional<std::string> ActorTable::OnHeartbeat(const Heartbeat& hb) {
 }
 
 ChunkVerdict ActorTable::OnChunk(const TransitionChunk& c, int64_t newest_version,
-                                 std::string* log_line) {
+                                 std::string* log_line, int64_t heard_utime) {
   const auto current = current_.find(c.actor_id);
   if (current != current_.end() && current->second != c.actor_incarnation &&
       streams_.count({c.actor_id, c.actor_incarnation}) > 0) {
     // a chunk of a retired incarnation, arriving after its successor announced itself
-    ++streams_[{c.actor_id, c.actor_incarnation}].stats.late;
+    Stream& retired = streams_[{c.actor_id, c.actor_incarnation}];
+    ++retired.stats.late;
+    retired.last_heard_utime = std::max(retired.last_heard_utime, heard_utime);
     return ChunkVerdict::kLate;
   }
   Stream& stream = Register(c.actor_id, c.actor_incarnation, log_line);
+  stream.last_heard_utime = std::max(stream.last_heard_utime, heard_utime);
   if (!stream.rejected) {
     if (const auto mismatch = CheckConfig(c.env_name, c.config_hash, c.obs_dim, c.context_dim,
                                           c.goal_dim, c.action_dim)) {
@@ -150,10 +170,14 @@ std::vector<std::string> ActorTable::Columns() {
   columns.push_back("staleness");
   columns.push_back("first_version");
   columns.push_back("last_version");
+  // where the actor runs and when the learner last heard it (Rows() says how)
+  columns.push_back("host");
+  columns.push_back("last_heard_s");
   return columns;
 }
 
-std::vector<std::vector<std::string>> ActorTable::Rows(const InboxCounters& inbox) const {
+std::vector<std::vector<std::string>> ActorTable::Rows(const InboxCounters& inbox,
+                                                       int64_t now_utime) const {
   std::vector<std::vector<std::string>> rows;
   auto reject_cells = [](const t::RejectCounts& counts, std::vector<std::string>* row) {
     for (int r = 0; r < t::kNumRejectReasons; ++r) {
@@ -176,6 +200,8 @@ std::vector<std::vector<std::string>> ActorTable::Rows(const InboxCounters& inbo
     row.push_back(Cell(s.staleness_count ? s.staleness_sum / s.staleness_count : 0.0));
     row.push_back(Cell(s.first_version));
     row.push_back(Cell(s.last_version));
+    row.push_back(stream.host);
+    row.push_back(UnixSeconds(stream.last_heard_utime));
     rows.push_back(row);
   }
   // rejections blamed on an (actor, incarnation) the learner never otherwise heard
@@ -184,13 +210,15 @@ std::vector<std::vector<std::string>> ActorTable::Rows(const InboxCounters& inbo
     std::vector<std::string> row = {
         Cell(int64_t{key.actor_id}), Cell(key.incarnation), "0", "0", "0", "0", "0", "0"};
     reject_cells(counts, &row);
-    for (const char* cell : {"0", "0", "-1", "-1"}) row.push_back(cell);
+    for (const char* cell : {"0", "0", "-1", "-1", "", ""}) row.push_back(cell);
     rows.push_back(row);
   }
   std::vector<std::string> row = {"unattributed",      "", "0", "0", "0", "0", "0",
                                   Cell(inbox.overflow)};
   reject_cells(inbox.unattributed, &row);
   for (const char* cell : {"0", "0", "-1", "-1"}) row.push_back(cell);
+  row.push_back(host_);
+  row.push_back(UnixSeconds(now_utime));
   rows.push_back(row);
   return rows;
 }

@@ -1,7 +1,8 @@
 #pragma once
 /// @file
 /// The learner's view of its actors: sequence tracking per (actor, incarnation) — gaps, late and
-/// duplicate chunks, restarts — config checks, and the rows of transport.csv.
+/// duplicate chunks, restarts — config checks, where each actor runs and when it was last heard,
+/// and the rows of transport.csv.
 
 #include <cstdint>
 #include <map>
@@ -12,6 +13,7 @@
 
 #include "common/config/run_config.h"
 #include "common/messages/messages.h"
+#include "common/util/process.h"
 #include "learner/inbox.h"
 
 namespace cher::learner {
@@ -50,21 +52,32 @@ class ActorTable {
   /// goes uncounted.
   void JoinStreamsMidway() { join_midway_ = true; }
 
-  /// Checks a heartbeat's environment, dimensions and config hash; registers the actor.
-  /// Returns the one log line for a newly rejected actor.
-  std::optional<std::string> OnHeartbeat(const Heartbeat& heartbeat);
+  /// Checks a heartbeat's environment, dimensions and config hash; registers the actor, the host
+  /// the heartbeat names and `heard_utime` (this host's clock, µs since the Unix epoch) as when
+  /// it was last heard. Returns the one log line for a newly rejected actor.
+  std::optional<std::string> OnHeartbeat(const Heartbeat& heartbeat,
+                                         int64_t heard_utime = NowUtime());
 
-  /// Classifies a chunk (updating the counters) before it is ingested. `newest_version` is the
-  /// newest weights version published, for staleness. `log_line` receives a line for a newly
-  /// rejected actor or a restart.
-  ChunkVerdict OnChunk(const TransitionChunk& chunk, int64_t newest_version, std::string* log_line);
+  /// Classifies a chunk (updating the counters) before it is ingested; whatever the verdict,
+  /// its stream was heard at `heard_utime`. `newest_version` is the newest weights version
+  /// published, for staleness. `log_line` receives a line for a newly rejected actor or a
+  /// restart.
+  ChunkVerdict OnChunk(const TransitionChunk& chunk, int64_t newest_version, std::string* log_line,
+                       int64_t heard_utime = NowUtime());
 
   /// Current incarnations and ingested steps, for CONTROL: credit = the actor's step counter at
   /// its latest ingested chunk + window, or −1 for a rejected actor.
   void FillControl(int64_t credit_window, Control* control) const;
 
-  /// Rows of transport.csv, with the inbox's rejections merged in (columns: see Columns()).
-  std::vector<std::vector<std::string>> Rows(const InboxCounters& inbox) const;
+  /// Rows of transport.csv, with the inbox's rejections merged in (columns: see Columns()),
+  /// written at `now_utime`. Each (actor, incarnation) row ends in the host its heartbeats name
+  /// ("" before one) and when it was last heard (last_heard_s: seconds since the Unix epoch on
+  /// this, the learner's, clock; "" for an actor only the inbox's rejections name); the
+  /// `unattributed` row's are the learner's own host and `now_utime`, so a reader tells how long
+  /// ago an actor was heard from the learner's clock alone (that row's time minus the actor's),
+  /// plus the file's age.
+  std::vector<std::vector<std::string>> Rows(const InboxCounters& inbox,
+                                             int64_t now_utime = NowUtime()) const;
   static std::vector<std::string> Columns();
 
   int64_t restarts() const { return restarts_; }
@@ -82,6 +95,8 @@ class ActorTable {
     int64_t acked_actor_steps = 0;
     bool acked_from_chunk = false;
     bool heard_chunk = false;
+    std::string host;              // as its latest heartbeat names it
+    int64_t last_heard_utime = 0;  // its latest chunk or heartbeat, on the learner's clock
   };
   std::optional<std::string> CheckConfig(const std::string& env, int64_t hash, int obs, int context,
                                          int goal, int action) const;
@@ -89,6 +104,7 @@ class ActorTable {
 
   const config::RunConfig& config_;
   int64_t config_hash_;
+  std::string host_ = HostName();  // the learner's
   std::map<ActorKey, Stream> streams_;
   std::map<int32_t, int64_t> current_;  // actor id → its current incarnation
   int64_t restarts_ = 0;

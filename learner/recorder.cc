@@ -201,12 +201,14 @@ ProgressFigures Recorder::WriteProgress(const rl::LearnerMetrics& m, int64_t wei
 void Recorder::WriteTransport(int64_t learner_incarnation, const std::vector<std::string>& columns,
                               const std::vector<std::vector<std::string>>& rows) const {
   std::string text;
-  auto add_line = [&text](const std::vector<std::string>& cells, const std::string& last) {
-    for (const std::string& cell : cells) text += cell + ",";
-    text += last + "\n";
+  // a cell of text (a host's name) quoted should it hold a comma
+  auto add_line = [&text](std::vector<std::string> cells, const std::string& last) {
+    cells.push_back(last);
+    text += CsvLine(cells) + "\n";
   };
   add_line(columns, "learner_incarnation");
-  // an earlier segment's rows under this header (a file from before the last column: "")
+  // an earlier segment's rows under this header, matched by column name: a column its learner
+  // did not write (learner_incarnation, host, last_heard_s, from before they were) is ""
   const std::optional<size_t> segment = earlier_transport_.Find("learner_incarnation");
   for (const auto& earlier : earlier_transport_.rows()) {
     std::vector<std::string> cells;

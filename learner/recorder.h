@@ -80,7 +80,9 @@ class Recorder {
 
   /// Rewrites transport.csv (atomically): the rows earlier learner incarnations of the run wrote
   /// (read when the recorder was made), then the actor table's `rows` of this one, each ending
-  /// in its learner incarnation, so the file's sums are the run's over every segment.
+  /// in its learner incarnation, so the file's sums are the run's over every segment. The
+  /// earlier rows are matched to `columns` by name: a column a segment did not write (one added
+  /// since, such as host and last_heard_s) is empty in its rows.
   void WriteTransport(int64_t learner_incarnation, const std::vector<std::string>& columns,
                       const std::vector<std::vector<std::string>>& rows) const;
 

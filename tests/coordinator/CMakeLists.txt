@@ -13,8 +13,8 @@ set(coordinator_test_defs
 cher_add_test(coordinator_test
   SOURCES port_lock_test.cc run_setup_test.cc supervisor_test.cc
           report_test.cc paper_settings_test.cc statistics_test.cc ledger_test.cc run_files_damage_test.cc
-          divergence_test.cc
-  LIBS cher::coordinator cher::support)
+          divergence_test.cc status_test.cc
+  LIBS cher::coordinator cher::support nlohmann_json::nlohmann_json)
 cher_add_test(coordinator_process_test
   SOURCES train_test.cc sweep_test.cc hangup_test.cc
   LIBS cher::coordinator cher::support nlohmann_json::nlohmann_json TIMEOUT 60)

@@ -106,6 +106,62 @@ TEST_F(ActorTableTest, AnActorOfAnotherConfigIsRejectedNamingTheDifference) {
   EXPECT_EQ(RowOf(3, 30).at("rejected_config"), "2");
 }
 
+TEST_F(ActorTableTest, EachStreamKeepsTheHostItsHeartbeatsNameAndWhenItWasLastHeard) {
+  // times on the learner's clock, µs since the Unix epoch
+  constexpr int64_t kT0 = 1'700'000'000'000'000;
+  Heartbeat heartbeat;
+  heartbeat.role = "actor";
+  heartbeat.actor_id = 5;
+  heartbeat.incarnation = 50;
+  heartbeat.hostname = "actor-host-a";
+  heartbeat.env_name = config_.run.env;
+  heartbeat.config_hash = hash_;
+  const rl::TaskShape shape = config::TaskOf(config_).shape;
+  heartbeat.obs_dim = shape.obs_dim;
+  heartbeat.context_dim = shape.context_dim;
+  heartbeat.goal_dim = shape.goal_dim;
+  heartbeat.action_dim = shape.action_dim;
+  EXPECT_FALSE(dut_.OnHeartbeat(heartbeat, kT0 + 500'000).has_value());
+  EXPECT_EQ(RowOf(5, 50).at("host"), "actor-host-a");
+  EXPECT_EQ(RowOf(5, 50).at("last_heard_s"), "1700000000.500");
+  // a chunk is hearing it too; a heartbeat handled after, sent before, moves nothing back
+  EXPECT_EQ(dut_.OnChunk(Chunk(5, 50, 0), 3, &line_, kT0 + 3'250'000), ChunkVerdict::kIngest);
+  EXPECT_FALSE(dut_.OnHeartbeat(heartbeat, kT0 + 2'000'000).has_value());
+  EXPECT_EQ(RowOf(5, 50).at("last_heard_s"), "1700000003.250");
+  // an actor whose heartbeat has not come yet: no host, but heard
+  EXPECT_EQ(dut_.OnChunk(Chunk(6, 60, 0), 3, &line_, kT0 + 4'000'000), ChunkVerdict::kIngest);
+  EXPECT_EQ(RowOf(6, 60).at("host"), "");
+  EXPECT_EQ(RowOf(6, 60).at("last_heard_s"), "1700000004.000");
+  // its heartbeat names its host; its restart is a stream of its own, and the retired
+  // incarnation's late chunk is still when it was last heard
+  heartbeat.actor_id = 6;
+  heartbeat.incarnation = 61;
+  heartbeat.hostname = "actor-host-b";
+  EXPECT_TRUE(dut_.OnHeartbeat(heartbeat, kT0 + 5'000'000).has_value());  // the restart's line
+  EXPECT_EQ(dut_.OnChunk(Chunk(6, 60, 1), 3, &line_, kT0 + 6'000'000), ChunkVerdict::kLate);
+  EXPECT_EQ(RowOf(6, 60).at("last_heard_s"), "1700000006.000");
+  EXPECT_EQ(RowOf(6, 61).at("host"), "actor-host-b");
+  EXPECT_EQ(RowOf(6, 61).at("last_heard_s"), "1700000005.000");
+
+  // the unattributed row is the learner's: its host and the time of the rows; an actor only
+  // the inbox's rejections name has neither
+  InboxCounters inbox;
+  inbox.by_actor[{7, 70}].Add(transport::RejectReason::kTruncated);
+  const std::vector<std::string> columns = ActorTable::Columns();
+  ASSERT_GE(columns.size(), 2u);
+  EXPECT_EQ(columns[columns.size() - 2], "host");
+  EXPECT_EQ(columns.back(), "last_heard_s");
+  const auto rows = dut_.Rows(inbox, kT0 + 9'001'000);
+  ASSERT_EQ(rows.size(), 5u);
+  for (const auto& row : rows) ASSERT_EQ(row.size(), columns.size());
+  EXPECT_EQ(rows[3][0], "7");
+  EXPECT_EQ(rows[3][columns.size() - 2], "");
+  EXPECT_EQ(rows[3].back(), "");
+  EXPECT_EQ(rows[4][0], "unattributed");
+  EXPECT_EQ(rows[4][columns.size() - 2], HostName());
+  EXPECT_EQ(rows[4].back(), "1700000009.001");
+}
+
 TEST_F(ActorTableTest, AResumedLearnerCountsNoLossBeforeTheFirstChunkItHears) {
   dut_.JoinStreamsMidway();
   EXPECT_EQ(Offer(Chunk(4, 40, 57)), ChunkVerdict::kIngest);

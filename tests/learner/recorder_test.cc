@@ -263,5 +263,46 @@ TEST_F(RecorderTest, TransportCsvKeepsEverySegmentsRowsAndProgressItsWallTime) {
   EXPECT_EQ(CsvTable::Read(File("progress.csv")).rows().size(), 2u);
 }
 
+TEST_F(RecorderTest, TransportCsvPadsTheHostAndLastHeardOfSegmentsFromBeforeThem) {
+  // a segment of a learner from before learner_incarnation, one from before host and
+  // last_heard_s (the committed results' files are of the first kind), then this build's
+  std::ofstream(File("transport.csv")) << "actor,incarnation,chunks,lost\n"
+                                       << "0,7,40,1\nunattributed,,0,0\n";
+  {
+    Recorder second(dir_.string(), task_, 1);
+    second.WriteTransport(11, {"actor", "incarnation", "chunks", "lost"},
+                          {{"0", "7", "60", "0"}, {"unattributed", "", "0", "0"}});
+  }
+  const std::vector<std::string> columns = {"actor", "incarnation", "chunks",
+                                            "lost",  "host",        "last_heard_s"};
+  Recorder dut(dir_.string(), task_, 1);
+  dut.WriteTransport(22, columns,
+                     {{"0", "7", "5", "0", "learner-host", "1700000003.250"},
+                      {"1", "9", "8", "2", "actor-host, rack 2", "1700000004.000"},
+                      {"unattributed", "", "0", "0", "learner-host", "1700000005.000"}});
+  const CsvTable table = CsvTable::Read(File("transport.csv"));
+  EXPECT_EQ(table.header(),
+            (std::vector<std::string>{"actor", "incarnation", "chunks", "lost", "host",
+                                      "last_heard_s", "learner_incarnation"}));
+  ASSERT_EQ(table.rows().size(), 7u);
+  EXPECT_EQ(table.rows()[0], (std::vector<std::string>{"0", "7", "40", "1", "", "", ""}));
+  EXPECT_EQ(table.rows()[2], (std::vector<std::string>{"0", "7", "60", "0", "", "", "11"}));
+  EXPECT_EQ(table.rows()[4],
+            (std::vector<std::string>{"0", "7", "5", "0", "learner-host", "1700000003.250", "22"}));
+  // a host's name holding a comma is quoted, and reads back whole
+  EXPECT_EQ(table.rows()[5][4], "actor-host, rack 2");
+  EXPECT_EQ(table.Numbers("last_heard_s")[6], 1700000005.0);
+  double chunks = 0;
+  for (double c : table.Numbers("chunks")) chunks += c;
+  EXPECT_EQ(chunks, 40 + 60 + 5 + 8);
+
+  // and the next segment reads this one's back as it wrote them
+  Recorder next(dir_.string(), task_, 1);
+  next.WriteTransport(33, columns, {});
+  const CsvTable again = CsvTable::Read(File("transport.csv"));
+  ASSERT_EQ(again.rows().size(), 7u);
+  EXPECT_EQ(again.rows(), table.rows());
+}
+
 }  // namespace
 }  // namespace cher::learner
