@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <set>
@@ -168,6 +169,8 @@ TEST(EvidenceTest, AThreeSegmentRunIsEvaluatedOnItsGridAndCountedOverEverySegmen
   const fs::path out = dir.path() / "runs";
   using Clock = std::chrono::steady_clock;
   std::vector<double> lived_s;  // how long each coordinator ran, by this test's clock
+  std::vector<double> walls_s;  // pids.json's wall_s after each
+  fs::path run;
   auto segment = [&](const std::string& command, const std::string& name,
                      const std::function<bool()>& stop_when) {
     const Clock::time_point started = Clock::now();
@@ -178,9 +181,11 @@ TEST(EvidenceTest, AThreeSegmentRunIsEvaluatedOnItsGridAndCountedOverEverySegmen
     }
     const int code = WaitExit(pid, 180);
     lived_s.push_back(std::chrono::duration<double>(Clock::now() - started).count());
+    // the run's wall time as this session left it in pids.json: every session's so far
+    const std::string pids = run.empty() ? "" : ReadFile(run / "pids.json");
+    walls_s.push_back(pids.empty() ? 0.0 : json::parse(pids).value("wall_s", 0.0));
     return code;
   };
-  fs::path run;
   // segment 1: stopped by SIGINT once past step 2 500
   EXPECT_EQ(segment(SmallRun("cher", 0, 9000) + " --out " + out.string(), "one",
                     [&] {
@@ -237,11 +242,20 @@ TEST(EvidenceTest, AThreeSegmentRunIsEvaluatedOnItsGridAndCountedOverEverySegmen
   EXPECT_EQ(summary["transport"]["chunks"].get<double>(), chunks);
   EXPECT_GE(chunks, 9000 / 50);  // every step of the run came in a chunk of 50 once at least
   EXPECT_GE(summary["restarts"]["eval"].get<int>(), 1);
-  // wall time over the three (each coordinator's start and end, ≈ 0.2 s, outside its clock)
-  const double wall_s = summary["wall_s"].get<double>();
-  const double lived = lived_s[0] + lived_s[1] + lived_s[2];
-  EXPECT_GE(wall_s, lived - 1.5) << lived_s[0] << " + " << lived_s[1] << " + " << lived_s[2];
-  EXPECT_LE(wall_s, lived);
+  // wall time over the three: each session adds its own clock to the earlier sessions' (its
+  // start and end, outside that clock, take 0.2 s on a quiet machine and over a second at a load
+  // of 10 on 2 CPUs, so each adds less than it lived but well over half of it), and the summary
+  // holds the sum; a session that counted only itself would add less than nothing or too little
+  ASSERT_EQ(walls_s.size(), 3u);
+  double before = 0;
+  for (size_t k = 0; k < 3; ++k) {
+    const double added = walls_s[k] - before;
+    EXPECT_LE(added, lived_s[k]) << "segment " << k + 1;
+    EXPECT_GE(added, 0.5 * lived_s[k])
+        << "segment " << k + 1 << ": " << walls_s[k] << " after " << before;
+    before = walls_s[k];
+  }
+  EXPECT_NEAR(summary["wall_s"].get<double>(), walls_s[2], 0.5);
   // and progress.csv's learner wall time goes on across them
   const std::vector<double> wall =
       CsvTable::Read((run / "progress.csv").string()).Numbers("wall_s");
