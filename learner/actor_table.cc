@@ -62,7 +62,8 @@ ActorTable::Stream& ActorTable::Register(int32_t actor_id, int64_t incarnation,
   return it->second;
 }
 
-std::optional<std::string> ActorTable::OnHeartbeat(const Heartbeat& hb, int64_t heard_utime) {
+std::optional<std::string> ActorTable::OnHeartbeat(const Heartbeat& hb, int64_t heard_utime,
+                                                   bool inbox_empty) {
   if (hb.role != "actor" && hb.role != "eval") return std::nullopt;
   const auto mismatch = CheckConfig(hb.env_name, hb.config_hash, hb.obs_dim, hb.context_dim,
                                     hb.goal_dim, hb.action_dim);
@@ -76,6 +77,11 @@ std::optional<std::string> ActorTable::OnHeartbeat(const Heartbeat& hb, int64_t 
   if (!hb.hostname.empty()) stream.host = hb.hostname;
   stream.last_heard_utime = std::max(stream.last_heard_utime, heard_utime);
   if (!stream.acked_from_chunk) stream.acked_actor_steps = hb.steps;
+  // a window lost whole (OnHeartbeat's comment in actor_table.h)
+  if (stream.acked_from_chunk && inbox_empty && hb.steps > stream.acked_actor_steps &&
+      heard_utime - stream.last_chunk_utime > kWindowLostAfterUs) {
+    stream.acked_actor_steps = hb.steps;
+  }
   if (mismatch && !stream.rejected) {
     stream.rejected = true;
     return "rejected actor " + std::to_string(hb.actor_id) + " (incarnation " +
@@ -135,6 +141,7 @@ ChunkVerdict ActorTable::OnChunk(const TransitionChunk& c, int64_t newest_versio
   s.steps += c.num_steps;
   stream.acked_actor_steps = c.actor_steps + c.num_steps;
   stream.acked_from_chunk = true;
+  stream.last_chunk_utime = heard_utime;
   if (s.first_version < 0) s.first_version = c.weights_version;
   s.last_version = c.weights_version;
   if (c.weights_version >= 0 && newest_version >= c.weights_version) {

@@ -55,8 +55,18 @@ class ActorTable {
   /// Checks a heartbeat's environment, dimensions and config hash; registers the actor, the host
   /// the heartbeat names and `heard_utime` (this host's clock, µs since the Unix epoch) as when
   /// it was last heard. Returns the one log line for a newly rejected actor.
+  ///
+  /// Credit moves with chunks, so an actor whose every chunk of a credit window was lost would
+  /// wait for credit forever. When its heartbeat says it acted past the last chunk heard, no
+  /// chunk has come for kWindowLostAfterUs and nothing waits in the inbox (`inbox_empty`: the
+  /// learner is not merely behind), what it sent since is taken as lost (the next chunk's
+  /// sequence number counts it) and its credit restarts from the heartbeat's step counter.
   std::optional<std::string> OnHeartbeat(const Heartbeat& heartbeat,
-                                         int64_t heard_utime = NowUtime());
+                                         int64_t heard_utime = NowUtime(),
+                                         bool inbox_empty = false);
+
+  /// How long after its last chunk an actor that acted on is taken to have lost its window.
+  static constexpr int64_t kWindowLostAfterUs = 5'000'000;
 
   /// Classifies a chunk (updating the counters) before it is ingested; whatever the verdict,
   /// its stream was heard at `heard_utime`. `newest_version` is the newest weights version
@@ -97,6 +107,7 @@ class ActorTable {
     bool heard_chunk = false;
     std::string host;              // as its latest heartbeat names it
     int64_t last_heard_utime = 0;  // its latest chunk or heartbeat, on the learner's clock
+    int64_t last_chunk_utime = 0;  // its latest ingested chunk, on the learner's clock
   };
   std::optional<std::string> CheckConfig(const std::string& env, int64_t hash, int obs, int context,
                                          int goal, int action) const;

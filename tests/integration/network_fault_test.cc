@@ -156,16 +156,21 @@ TEST(NetworkFaultTest, WithFivePercentOfSendsRefusedTheRunFinishesAndCountsEvery
   EXPECT_GT(std::stoll(progress.back().at("publish_refused")), 0);
   EXPECT_GT(RefusedIn(learner, "WEIGHTS") + RefusedIn(learner, "CONTROL"), 0) << learner;
   // an actor's refused chunk is lost to the learner like one dropped on the wire, and counted
-  // against that actor: every one but those after its last chunk that got through (no later
-  // seq shows the gap)
+  // against that actor: every one but those of the tail it made after the last chunk the learner
+  // took (no later seq shows their gap; the actor's exit line gives its steps, 10 a chunk)
   const CsvRows transport = ReadCsv(run.run_dir() + "/transport.csv");
   int64_t refused_chunks = 0;
   for (const char* id : {"0", "1"}) {
     const std::string log = run.Log(std::string("actor") + id);
     const int64_t refused_here = RefusedIn(log, "TRANSITIONS");
     const int64_t lost = Column(transport, id, "lost");
+    std::smatch exit_line;
+    ASSERT_TRUE(std::regex_search(log, exit_line, std::regex("exit 0: ([0-9]+) steps"))) << log;
+    const int64_t made = std::stoll(exit_line.str(1)) / 10;
+    const int64_t tail = made - (Column(transport, id, "chunks") + lost);
+    EXPECT_GE(tail, 0) << "actor " << id << "\n" << log;
     EXPECT_LE(lost, refused_here) << "actor " << id << "\n" << log;
-    EXPECT_GE(lost, refused_here - 2) << "actor " << id << "\n" << log;
+    EXPECT_GE(lost, refused_here - tail) << "actor " << id << ", tail " << tail << "\n" << log;
     refused_chunks += refused_here;
   }
   EXPECT_GT(refused_chunks, 0);

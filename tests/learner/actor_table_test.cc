@@ -93,6 +93,45 @@ TEST_F(ActorTableTest, CreditIsTheActorsStepsAtItsLatestChunkPlusTheWindow) {
   EXPECT_EQ(control.actor_ingested_steps[0], 10);
 }
 
+// An actor whose whole credit window was lost waits at its limit and only heartbeats come: once
+// it says it acted past the last chunk heard, nothing of it waits in the inbox and its last chunk
+// is 5 s old, its credit restarts from its own counter; the lost chunks are counted when the next
+// one arrives. Not while the inbox holds chunks (the learner is behind), nor sooner.
+TEST_F(ActorTableTest, ACreditWindowLostWholeIsGivenUpAndTheActorMovesOn) {
+  constexpr int64_t kT0 = 1'700'000'000'000'000;
+  Heartbeat heartbeat;
+  heartbeat.role = "actor";
+  heartbeat.actor_id = 3;
+  heartbeat.incarnation = 30;
+  heartbeat.env_name = config_.run.env;
+  heartbeat.config_hash = hash_;
+  const rl::TaskShape shape = config::TaskOf(config_).shape;
+  heartbeat.obs_dim = shape.obs_dim;
+  heartbeat.context_dim = shape.context_dim;
+  heartbeat.goal_dim = shape.goal_dim;
+  heartbeat.action_dim = shape.action_dim;
+  // chunks 0 and 1 (10 steps each) ingested; 2–5 lost; the actor stopped at 20 + 40 = 60
+  ASSERT_EQ(dut_.OnChunk(Chunk(3, 30, 0, 0), 3, &line_, kT0), ChunkVerdict::kIngest);
+  ASSERT_EQ(dut_.OnChunk(Chunk(3, 30, 1, 10), 3, &line_, kT0), ChunkVerdict::kIngest);
+  heartbeat.steps = 60;
+  auto credit = [&] {
+    Control control;
+    dut_.FillControl(40, &control);
+    return control.credit_steps.at(0);
+  };
+  ASSERT_EQ(credit(), 20 + 40);
+  dut_.OnHeartbeat(heartbeat, kT0 + 2'000'000, /*inbox_empty=*/true);
+  EXPECT_EQ(credit(), 60) << "given up too soon";
+  dut_.OnHeartbeat(heartbeat, kT0 + 6'000'000, /*inbox_empty=*/false);
+  EXPECT_EQ(credit(), 60) << "given up while the learner is behind";
+  dut_.OnHeartbeat(heartbeat, kT0 + 6'000'000, /*inbox_empty=*/true);
+  EXPECT_EQ(credit(), 60 + 40);
+  // it goes on: chunk 6 (steps 60–70) is ingested and 2–5 are counted lost
+  EXPECT_EQ(dut_.OnChunk(Chunk(3, 30, 6, 60), 3, &line_, kT0 + 6'100'000), ChunkVerdict::kIngest);
+  EXPECT_EQ(RowOf(3, 30).at("lost"), "4");
+  EXPECT_EQ(credit(), 70 + 40);
+}
+
 TEST_F(ActorTableTest, AnActorOfAnotherConfigIsRejectedNamingTheDifference) {
   TransitionChunk chunk = Chunk(3, 30, 0);
   chunk.obs_dim += 1;
