@@ -19,6 +19,21 @@ class ActorTableTest : public ::testing::Test {
     line_.clear();
     return dut_.OnChunk(chunk, /*newest_version=*/3, &line_);
   }
+  // a heartbeat of a training actor of this run's config
+  Heartbeat ActorHeartbeat(int32_t actor, int64_t incarnation) const {
+    Heartbeat heartbeat;
+    heartbeat.role = "actor";
+    heartbeat.actor_id = actor;
+    heartbeat.incarnation = incarnation;
+    heartbeat.env_name = config_.run.env;
+    heartbeat.config_hash = hash_;
+    const rl::TaskShape shape = config::TaskOf(config_).shape;
+    heartbeat.obs_dim = shape.obs_dim;
+    heartbeat.context_dim = shape.context_dim;
+    heartbeat.goal_dim = shape.goal_dim;
+    heartbeat.action_dim = shape.action_dim;
+    return heartbeat;
+  }
   // the transport.csv row of (actor, incarnation): column name → cell
   std::map<std::string, std::string> RowOf(int32_t actor, int64_t incarnation) const {
     const std::vector<std::string> columns = ActorTable::Columns();
@@ -70,17 +85,7 @@ TEST_F(ActorTableTest, ARestartedActorIsANewStreamAndItsFormerIncarnationsChunks
 }
 
 TEST_F(ActorTableTest, CreditIsTheActorsStepsAtItsLatestChunkPlusTheWindow) {
-  Heartbeat heartbeat;
-  heartbeat.role = "actor";
-  heartbeat.actor_id = 2;
-  heartbeat.incarnation = 20;
-  heartbeat.env_name = config_.run.env;
-  heartbeat.config_hash = hash_;
-  const rl::TaskShape shape = config::TaskOf(config_).shape;
-  heartbeat.obs_dim = shape.obs_dim;
-  heartbeat.context_dim = shape.context_dim;
-  heartbeat.goal_dim = shape.goal_dim;
-  heartbeat.action_dim = shape.action_dim;
+  Heartbeat heartbeat = ActorHeartbeat(2, 20);
   heartbeat.steps = 40;  // a resumed learner hears the actor's own counter first
   EXPECT_FALSE(dut_.OnHeartbeat(heartbeat).has_value());
   Control control;
@@ -99,17 +104,7 @@ TEST_F(ActorTableTest, CreditIsTheActorsStepsAtItsLatestChunkPlusTheWindow) {
 // one arrives. Not while the inbox holds chunks (the learner is behind), nor sooner.
 TEST_F(ActorTableTest, ACreditWindowLostWholeIsGivenUpAndTheActorMovesOn) {
   constexpr int64_t kT0 = 1'700'000'000'000'000;
-  Heartbeat heartbeat;
-  heartbeat.role = "actor";
-  heartbeat.actor_id = 3;
-  heartbeat.incarnation = 30;
-  heartbeat.env_name = config_.run.env;
-  heartbeat.config_hash = hash_;
-  const rl::TaskShape shape = config::TaskOf(config_).shape;
-  heartbeat.obs_dim = shape.obs_dim;
-  heartbeat.context_dim = shape.context_dim;
-  heartbeat.goal_dim = shape.goal_dim;
-  heartbeat.action_dim = shape.action_dim;
+  Heartbeat heartbeat = ActorHeartbeat(3, 30);
   // chunks 0 and 1 (10 steps each) ingested; 2–5 lost; the actor stopped at 20 + 40 = 60
   ASSERT_EQ(dut_.OnChunk(Chunk(3, 30, 0, 0), 3, &line_, kT0), ChunkVerdict::kIngest);
   ASSERT_EQ(dut_.OnChunk(Chunk(3, 30, 1, 10), 3, &line_, kT0), ChunkVerdict::kIngest);
@@ -148,18 +143,8 @@ TEST_F(ActorTableTest, AnActorOfAnotherConfigIsRejectedNamingTheDifference) {
 TEST_F(ActorTableTest, EachStreamKeepsTheHostItsHeartbeatsNameAndWhenItWasLastHeard) {
   // times on the learner's clock, µs since the Unix epoch
   constexpr int64_t kT0 = 1'700'000'000'000'000;
-  Heartbeat heartbeat;
-  heartbeat.role = "actor";
-  heartbeat.actor_id = 5;
-  heartbeat.incarnation = 50;
+  Heartbeat heartbeat = ActorHeartbeat(5, 50);
   heartbeat.hostname = "actor-host-a";
-  heartbeat.env_name = config_.run.env;
-  heartbeat.config_hash = hash_;
-  const rl::TaskShape shape = config::TaskOf(config_).shape;
-  heartbeat.obs_dim = shape.obs_dim;
-  heartbeat.context_dim = shape.context_dim;
-  heartbeat.goal_dim = shape.goal_dim;
-  heartbeat.action_dim = shape.action_dim;
   EXPECT_FALSE(dut_.OnHeartbeat(heartbeat, kT0 + 500'000).has_value());
   EXPECT_EQ(RowOf(5, 50).at("host"), "actor-host-a");
   EXPECT_EQ(RowOf(5, 50).at("last_heard_s"), "1700000000.500");
