@@ -7,4 +7,4 @@ set grid
 set key below noenhanced
 set format x '%.1s%c'
 set style fill transparent solid 0.2 noborder
-plot 'data/ant-four-rooms_cher_0.0050.lambda.dat' using 1:5:6 with filledcurves lc 1 notitle, 'data/ant-four-rooms_cher_0.0050.lambda.dat' using 1:2 with linespoints lw 2 pt 7 ps 0.5 lc 1 title 'ant-four-rooms cher λ=0.0050 (2 seeds)'
+plot 'data/ant-four-rooms_cher_0.0050.lambda.dat' using 1:5:6 with filledcurves lc 1 notitle, 'data/ant-four-rooms_cher_0.0050.lambda.dat' using 1:2 with linespoints lw 2 pt 7 ps 0.5 lc 1 title 'ant-four-rooms cher λ=0.0050 (3 seeds)'
