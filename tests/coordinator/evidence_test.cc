@@ -242,17 +242,18 @@ TEST(EvidenceTest, AThreeSegmentRunIsEvaluatedOnItsGridAndCountedOverEverySegmen
   EXPECT_EQ(summary["transport"]["chunks"].get<double>(), chunks);
   EXPECT_GE(chunks, 9000 / 50);  // every step of the run came in a chunk of 50 once at least
   EXPECT_GE(summary["restarts"]["eval"].get<int>(), 1);
-  // wall time over the three: each session adds its own clock to the earlier sessions' (its
-  // start and end, outside that clock, take 0.2 s on a quiet machine and over a second at a load
-  // of 10 on 2 CPUs, so each adds less than it lived but well over half of it), and the summary
-  // holds the sum; a session that counted only itself would add less than nothing or too little
+  // wall time over the three: each session adds its own clock to the earlier sessions', so what
+  // it adds is more than nothing and less than it lived (its start and end lie outside that clock:
+  // 0.2 s on a quiet machine, over half a second of a one-second session at a load of 10 on 2
+  // CPUs, so no fixed share of its life can be asked of it). A session that counted only itself
+  // would leave pids.json at its own time, and the third session (2 500 steps) lives less than
+  // the first two (6 500), so it would add less than nothing
   ASSERT_EQ(walls_s.size(), 3u);
   double before = 0;
   for (size_t k = 0; k < 3; ++k) {
     const double added = walls_s[k] - before;
     EXPECT_LE(added, lived_s[k]) << "segment " << k + 1;
-    EXPECT_GE(added, 0.5 * lived_s[k])
-        << "segment " << k + 1 << ": " << walls_s[k] << " after " << before;
+    EXPECT_GT(added, 0.0) << "segment " << k + 1 << ": " << walls_s[k] << " after " << before;
     before = walls_s[k];
   }
   EXPECT_NEAR(summary["wall_s"].get<double>(), walls_s[2], 0.5);
