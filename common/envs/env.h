@@ -125,6 +125,16 @@ class Environment {
 
   /// Episodes ended because the simulator failed (NaN state, MuJoCo reset, SUMO error).
   virtual int64_t simulator_faults() const = 0;
+
+  /// Tasks whose observation has an image (spec().image_bytes() > 0): with `on`, the steps that
+  /// follow leave Observation::image zero and DrawImage draws it when asked; resets still draw
+  /// theirs. A frame costs milliseconds of rendering and a manager reads one a period, so a
+  /// rollout asks for those alone. Tasks without an image ignore it.
+  virtual void set_images_on_request(bool on) { (void)on; }
+
+  /// Draws the image of the state the last reset or step left into obs->image (tasks with an
+  /// image; the others leave obs as it is).
+  virtual void DrawImage(Observation* obs) const { (void)obs; }
 };
 
 }  // namespace cher::envs

@@ -49,7 +49,9 @@ struct TransitionChunk {
   std::vector<float> info;              ///< num_steps × num_info
 
   /// Frames of the tasks whose manager sees an image: bytes per frame, 0 for the others (which
-  /// travel as lcmt_transition_chunk; a chunk with frames as lcmt_image_transition_chunk).
+  /// travel as lcmt_transition_chunk; a chunk with frames as lcmt_image_transition_chunk). An
+  /// actor draws those the learner reads, a period's first image and its last next image; the
+  /// others are zero.
   int32_t image_bytes = 0;
   std::vector<uint8_t> image;       ///< num_steps × image_bytes: the frame of s_t
   std::vector<uint8_t> next_image;  ///< num_steps × image_bytes: the frame of s_{t+1}

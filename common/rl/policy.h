@@ -63,6 +63,8 @@ class ActingPolicy {
   /// Whether the period of the last Act is a HAC subgoal test.
   bool subgoal_tested() const { return tested_; }
   int64_t steps_in_episode() const { return t_; }
+  /// Whether the next Act starts a period: the manager reads that step's image.
+  bool NextActStartsPeriod() const { return t_ % config_.meta_period == 0; }
   bool hierarchical() const { return config_.hierarchical(); }
 
  private:

@@ -18,7 +18,9 @@ EvaluationRollout::EvaluationRollout(envs::Environment* env, ActingPolicy* polic
       obs_(envs::Observation::For(env->spec())),
       next_(envs::Observation::For(env->spec())),
       action_f_(env->spec().action_dim()),
-      action_d_(env->spec().action_dim()) {}
+      action_d_(env->spec().action_dim()) {
+  if (policy->hierarchical()) env->set_images_on_request(true);
+}
 
 RolloutEpisode EvaluationRollout::Run(uint64_t seed, Rng& rng, const Observer& observer) {
   env_->Reset(seed, &obs_);
@@ -31,6 +33,10 @@ RolloutEpisode EvaluationRollout::Run(uint64_t seed, Rng& rng, const Observer& o
                                            rng, action_f_.data(), obs_.image.data());
     std::copy(action_f_.begin(), action_f_.end(), action_d_.begin());
     const envs::StepOutcome out = env_->Step(action_d_, &next_);
+    const bool ended = out.done || out.truncated;
+    if (!ended && policy_->hierarchical() && policy_->NextActStartsPeriod()) {
+      env_->DrawImage(&next_);
+    }
     if (observer) {
       RolloutStep step;
       step.t = episode.length;
@@ -46,7 +52,7 @@ RolloutEpisode EvaluationRollout::Run(uint64_t seed, Rng& rng, const Observer& o
     std::swap(obs_, next_);
     episode.ret += out.reward;
     ++episode.length;
-    if (out.done || out.truncated) {
+    if (ended) {
       episode.truncated = out.truncated;
       return episode;
     }
@@ -89,7 +95,9 @@ TrainingRollout::TrainingRollout(envs::Environment* env, ActingPolicy* policy,
       obs_(envs::Observation::For(env->spec())),
       next_(envs::Observation::For(env->spec())),
       action_f_(env->spec().action_dim()),
-      action_d_(env->spec().action_dim()) {}
+      action_d_(env->spec().action_dim()) {
+  if (policy->hierarchical()) env->set_images_on_request(true);
+}
 
 TrainingStep TrainingRollout::Step(ActMode mode, Rng& rng) {
   if (needs_reset_) {
@@ -105,6 +113,11 @@ TrainingStep TrainingRollout::Step(ActMode mode, Rng& rng) {
       policy_->Act(obs_f_.data(), ctx_f_.data(), mode, rng, action_f_.data(), obs_.image.data());
   std::copy(action_f_.begin(), action_f_.end(), action_d_.begin());
   const envs::StepOutcome out = env_->Step(action_d_, &next_);
+  // the replay reads a period's first image and its last next image: the next step's when it
+  // starts a period, this one's when the episode ends here
+  if (policy_->hierarchical() && (out.done || out.truncated || policy_->NextActStartsPeriod())) {
+    env_->DrawImage(&next_);
+  }
   ToFloat(next_.worker, &next_f_);
   ToFloat(next_.context, &next_ctx_f_);
   episode_return_ += out.reward;

@@ -42,7 +42,9 @@ class EvaluationRollout {
  public:
   using Observer = std::function<void(const RolloutStep&)>;
 
-  /// Both must outlive the rollout; the policy's weights are whatever was set on it.
+  /// Both must outlive the rollout; the policy's weights are whatever was set on it. Under a
+  /// hierarchical policy the environment draws only the images its manager reads, each period's
+  /// first (Environment::set_images_on_request).
   EvaluationRollout(envs::Environment* env, ActingPolicy* policy);
 
   /// One episode from reset seed `seed`, under the environment's current evaluation target.
@@ -91,6 +93,9 @@ struct TrainingStep {
 class TrainingRollout {
  public:
   /// All three must outlive the rollout; the policy acts with whatever weights are set on it.
+  /// Under a hierarchical policy the environment draws only the images the manager and the
+  /// replay read: each period's first and its last next image; the chunk's others are zero
+  /// (Environment::set_images_on_request).
   TrainingRollout(envs::Environment* env, ActingPolicy* policy, ChunkBuilder* builder);
 
   /// One environment step, after resetting the environment (seed drawn from `rng`) when no

@@ -19,8 +19,22 @@ VisualAntMazeEnv::VisualAntMazeEnv(const EnvOptions& options, GlContextMaker mak
 
 VisualAntMazeEnv::~VisualAntMazeEnv() = default;
 
+void VisualAntMazeEnv::Reset(uint64_t seed, Observation* obs) {
+  AntEnv::Reset(seed, obs);
+  // a period starts at every reset: its image is always read
+  if (images_on_request_) DrawImage(obs);
+}
+
 void VisualAntMazeEnv::WriteObservation(Observation* obs) const {
   AntEnv::WriteObservation(obs);
+  if (images_on_request_) {
+    std::fill(obs->image.begin(), obs->image.end(), uint8_t{0});
+  } else {
+    DrawImage(obs);
+  }
+}
+
+void VisualAntMazeEnv::DrawImage(Observation* obs) const {
   // h-baselines moves the camera to the torso's x, y before each physics step and renders after
   // it; here the camera looks at where the torso is after the step, which differs by at most one
   // step's motion and makes a reset's image (taken before any step there) centred too. The lookat

@@ -14,7 +14,8 @@ namespace cher::envs {
 /// Ant Maze (model, worker observation, target, goals, rewards, horizon, evaluation) with its
 /// walls coloured by grid cell (VisualAntMazeXml) and, in Observation::image, the view of a
 /// camera 15 above the ant looking straight down (+x up the image, +y to its left), drawn after
-/// every reset and step. The ant's x, y are hidden from the manager (spec().manager_hidden_obs).
+/// every reset and step (after set_images_on_request: after resets, and when DrawImage asks).
+/// The ant's x, y are hidden from the manager (spec().manager_hidden_obs).
 class VisualAntMazeEnv final : public AntEnv {
  public:
   /// The camera's height above the floor, as h-baselines' viewer distance.
@@ -27,11 +28,16 @@ class VisualAntMazeEnv final : public AntEnv {
   explicit VisualAntMazeEnv(const EnvOptions& options, GlContextMaker make_context = nullptr);
   ~VisualAntMazeEnv() override;
 
+  void Reset(uint64_t seed, Observation* obs) override;
+  void set_images_on_request(bool on) override { images_on_request_ = on; }
+  void DrawImage(Observation* obs) const override;
+
  protected:
   void WriteObservation(Observation* obs) const override;
 
  private:
   std::unique_ptr<OffscreenRenderer> renderer_;
+  bool images_on_request_ = false;
 };
 
 }  // namespace cher::envs

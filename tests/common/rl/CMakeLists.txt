@@ -9,3 +9,6 @@ cher_add_test(rl_baselines_learning_test SOURCES baselines_learning_test.cc test
   TIMEOUT 300)
 cher_add_test(rl_baselines_config_test SOURCES baselines_config_test.cc LIBS cher::config)
 cher_add_test(rl_terminal_test SOURCES terminal_test.cc test_chunks.cc LIBS cher::rl cher::support cher::envs)
+# a rollout on Visual Ant Maze draws the images its manager and replay read, and only those
+cher_add_test(rl_visual_rollout_test SOURCES visual_rollout_test.cc
+  LIBS cher::rl cher::envs_mujoco_render cher::envs_mujoco)

@@ -211,6 +211,33 @@ TEST(VisualAntMazeTest, SameStateGivesTheSameImage) {
   EXPECT_NE(first.image, second.image) << "thirty steps did not change the image";
 }
 
+TEST(VisualAntMazeTest, ImagesOnRequestAreTheImagesOfEveryStepDrawnWhereAskedAndZeroElsewhere) {
+  VisualAntMazeEnv dut{EnvOptions{}};
+  VisualAntMazeEnv every{EnvOptions{}};
+  dut.set_images_on_request(true);
+  Observation o = Observation::For(dut.spec());
+  Observation e = Observation::For(dut.spec());
+  const std::vector<uint8_t> zero(o.image.size(), 0);
+  dut.Reset(5, &o);
+  every.Reset(5, &e);
+  EXPECT_EQ(o.image, e.image) << "a reset draws its image";
+  int step = 0;
+  for (const auto& action : RandomActions(12, 6)) {
+    dut.Step(action, &o);
+    every.Step(action, &e);
+    ASSERT_EQ(o.worker, e.worker);
+    ASSERT_EQ(o.image, zero) << "step " << step << " was not asked for";
+    if (++step % 4 == 0) {
+      dut.DrawImage(&o);
+      ASSERT_EQ(o.image, e.image) << "step " << step;
+    }
+  }
+  dut.set_images_on_request(false);
+  dut.Step(RandomActions(1, 8)[0], &o);
+  every.Step(RandomActions(1, 8)[0], &e);
+  EXPECT_EQ(o.image, e.image) << "every step drawn again";
+}
+
 TEST(VisualAntMazeTest, ImageMovesWithTheAnt) {
   VisualAntMazeEnv dut{EnvOptions{}};
   Observation here = Observation::For(dut.spec());
