@@ -196,8 +196,20 @@ TEST(RuntimeTest, KilledLearnerResumesFromCheckpoint) {
     EXPECT_GE(Int(after[i], "steps"), checkpoint_step);
     EXPECT_GE(Int(after[i], "updates_worker"), checkpoint_step - 500);
   }
-  // the actors followed the new incarnation's weights (its versions restart at 1)
-  for (const auto& row : ActorRows(run)) EXPECT_GT(Int(row, "chunks"), 0);
+  // the actors followed the new incarnation's weights (its versions restart at 1): its rows count
+  // chunks (the first incarnation's rows are as it last wrote them, at a log interval that may
+  // have come before any chunk did, under load)
+  const CsvRows actors = ActorRows(run);
+  ASSERT_FALSE(actors.empty());
+  // a learner's rows follow the earlier segments' rows
+  const int64_t last = Int(actors.back(), "learner_incarnation");
+  int resumed_rows = 0;
+  for (const auto& row : actors) {
+    if (Int(row, "learner_incarnation") != last) continue;
+    EXPECT_GT(Int(row, "chunks"), 0);
+    ++resumed_rows;
+  }
+  EXPECT_EQ(resumed_rows, 2);
 }
 
 TEST(RuntimeTest, AFreshEvalActorOfAResumedRunEvaluatesOnTheEpisodesOfItsStep) {
