@@ -36,23 +36,32 @@ struct NetSize {
   int64_t column = 0;
 };
 
-// an image encoder (nn::ConvStack): parameters, output features, and per column its im2col
-// columns and output per layer, and the backward pass's patch gradients, delta and input grad
+// an image encoder (nn::ConvStack): parameters, output features, and per column its zero-padded
+// input and output per layer, and the backward pass's patch gradients, delta and input grad
 NetSize Encoder(const nn::ConvShape& shape, int64_t* features) {
   NetSize size;
   nn::ImageShape in = shape.image;
   int64_t max_cols = 0;
   int64_t max_image = in.size();
   for (const nn::ConvLayerShape& layer : shape.layers) {
+    const bool same = shape.padding == nn::Padding::kSame;
+    // the output side and the padded input's, as ConvStack makes them
     auto side = [&](int length) {
-      return shape.padding == nn::Padding::kSame ? (length + layer.stride - 1) / layer.stride
-                                                 : (length - layer.kernel) / layer.stride + 1;
+      return same ? (length + layer.stride - 1) / layer.stride
+                  : (length - layer.kernel) / layer.stride + 1;
+    };
+    auto padded = [&](int length, int out) {
+      const int reach = (out - 1) * layer.stride + layer.kernel;
+      const int low = same ? std::max(reach - length, 0) / 2 : 0;
+      return std::max(low + length, reach);
     };
     const nn::ImageShape out{side(in.height), side(in.width), layer.filters};
     const int64_t patch = int64_t{layer.kernel} * layer.kernel * in.channels;
     const int64_t cols = patch * out.height * out.width;
     size.params += layer.filters * (patch + 1);
-    size.column += cols + out.size();
+    size.column +=
+        int64_t{padded(in.height, out.height)} * padded(in.width, out.width) * in.channels +
+        out.size();
     max_cols = std::max(max_cols, cols);
     max_image = std::max(max_image, out.size());
     in = out;

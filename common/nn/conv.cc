@@ -47,6 +47,21 @@ ConvStack::ConvStack(const ConvShape& shape) : shape_(shape) {
     layer.out = {out_h, out_w, s.filters};
     layer.pad_y = pad_y;
     layer.pad_x = pad_x;
+    // the padded input holds every pixel a kernel position reads: from -pad to the last
+    // position's far edge, or the image's own, whichever is further
+    const int padded_h = std::max(pad_y + in.height, (out_h - 1) * s.stride + s.kernel);
+    const int padded_w = std::max(pad_x + in.width, (out_w - 1) * s.stride + s.kernel);
+    layer.padded = {padded_h, padded_w, in.channels};
+    internal::PatchLayout& p = layer.patches;
+    p.out_h = out_h;
+    p.out_w = out_w;
+    p.image_stride = layer.padded.size();
+    p.row_stride = int64_t{padded_w} * in.channels;
+    p.y_stride = p.row_stride * s.stride;
+    p.x_stride = int64_t{s.stride} * in.channels;
+    p.runs = s.kernel;
+    p.run = s.kernel * in.channels;
+    max_padded_ = std::max(max_padded_, layer.padded.size());
     layer.weight_offset = offset;
     layer.bias_offset = offset + s.filters * layer.patch();
     offset = layer.bias_offset + s.filters;
@@ -58,7 +73,7 @@ ConvStack::ConvStack(const ConvShape& shape) : shape_(shape) {
   }
   num_params_ = offset;
   weight_grads_t_.resize(static_cast<size_t>(max_weights_));
-  cols_.resize(layers_.size());
+  padded_.resize(layers_.size());
   outputs_.resize(layers_.size());
 }
 
@@ -88,31 +103,16 @@ std::pair<int, int> InsideColumns(int x0, int kernel, int width) {
 
 }  // namespace
 
-void ConvStack::Im2Col(const Layer& layer, const float* input, int64_t ld_input, int n,
-                       float* cols) {
-  const int c = layer.in.channels, k = layer.kernel;
-  const int64_t row = int64_t{c} * k;  // one kernel row of a patch
-  const int64_t patch = layer.patch();
-  float* col = cols;
+void ConvStack::Pad(const Layer& layer, const float* input, int64_t ld_input, int n,
+                    float* padded) {
+  const int64_t row = int64_t{layer.in.width} * layer.in.channels;
+  const int64_t padded_row = layer.patches.row_stride;
+  const int64_t skip = int64_t{layer.pad_x} * layer.in.channels;
   for (int j = 0; j < n; ++j) {
     const float* image = input + ld_input * j;
-    for (int oy = 0; oy < layer.out.height; ++oy) {
-      for (int ox = 0; ox < layer.out.width; ++ox, col += patch) {
-        const int x0 = ox * layer.stride - layer.pad_x;
-        const auto [first, last] = InsideColumns(x0, k, layer.in.width);
-        for (int ky = 0; ky < k; ++ky) {
-          const int iy = oy * layer.stride + ky - layer.pad_y;
-          float* dst = col + row * ky;
-          if (iy < 0 || iy >= layer.in.height || first == last) {
-            std::fill(dst, dst + row, 0.0f);
-            continue;
-          }
-          std::fill(dst, dst + int64_t{c} * first, 0.0f);
-          const float* src = image + int64_t{c} * (x0 + first + int64_t{layer.in.width} * iy);
-          std::copy(src, src + int64_t{c} * (last - first), dst + int64_t{c} * first);
-          std::fill(dst + int64_t{c} * last, dst + row, 0.0f);
-        }
-      }
+    float* out = padded + layer.patches.image_stride * j + padded_row * layer.pad_y + skip;
+    for (int y = 0; y < layer.in.height; ++y, image += row, out += padded_row) {
+      std::copy(image, image + row, out);
     }
   }
 }
@@ -146,7 +146,8 @@ void ConvStack::Col2Im(const Layer& layer, const float* cols, int n, float* imag
 void ConvStack::Reserve(int n) {
   if (n <= capacity_) return;
   for (size_t l = 0; l < layers_.size(); ++l) {
-    cols_[l].resize(static_cast<size_t>(layers_[l].patch() * layers_[l].positions() * n));
+    // growing keeps the images there and zeroes the new ones: every border stays zero
+    padded_[l].resize(static_cast<size_t>(layers_[l].padded.size() * n));
     outputs_[l].resize(static_cast<size_t>(layers_[l].out.size() * n));
   }
   patch_grads_.resize(static_cast<size_t>(max_cols_ * n));
@@ -165,12 +166,11 @@ const float* ConvStack::Forward(const float* params, const float* input, int64_t
   for (size_t l = 0; l < layers_.size(); ++l) {
     const Layer& layer = layers_[l];
     const int filters = layer.out.channels;
-    const auto patch = static_cast<int>(layer.patch());
     const auto columns = static_cast<int>(layer.positions() * n);
-    Im2Col(layer, x, ld, n, cols_[l].data());
-    internal::GemmNN(filters, columns, patch, params + layer.weight_offset, filters,
-                     cols_[l].data(), patch, outputs_[l].data(), filters, Epilogue::kBiasRelu,
-                     params + layer.bias_offset, 0);
+    Pad(layer, x, ld, n, padded_[l].data());
+    internal::GemmPatches(filters, columns, params + layer.weight_offset, filters,
+                          padded_[l].data(), layer.patches, outputs_[l].data(), filters,
+                          Epilogue::kBiasRelu, params + layer.bias_offset);
     x = outputs_[l].data();
     ld = layer.out.size();
   }
@@ -193,8 +193,8 @@ void ConvStack::AccumulateWeightGrads(const Layer& layer, int columns, float* we
     for (int p = 0; p < patch; ++p)
       transposed[p + int64_t{patch} * f] = weight_grads[f + int64_t{filters} * p];
   }
-  internal::GemmNTAccumulate(patch, filters, columns, cols_[l].data(), patch, delta_.data(),
-                             filters, transposed, patch);
+  internal::GemmPatchesNTAccumulate(0, patch, filters, columns, padded_[l].data(), layer.patches,
+                                    delta_.data(), filters, transposed, patch);
   for (int p = 0; p < patch; ++p) {
     for (int f = 0; f < filters; ++f)
       weight_grads[f + int64_t{filters} * p] = transposed[p + int64_t{patch} * f];
@@ -231,20 +231,21 @@ const float* ConvStack::Backward(const float* params, const float* grad_output, 
 
 void ConvStack::Infer(const float* params, const float* input, float* output) const {
   thread_local std::vector<float> scratch;
-  const auto need = static_cast<size_t>(max_cols_ + 2 * max_image_);
+  const auto need = static_cast<size_t>(max_padded_ + 2 * max_image_);
   if (scratch.size() < need) scratch.resize(need);
-  float* cols = scratch.data();
-  float* images[2] = {cols + max_cols_, cols + max_cols_ + max_image_};
+  float* padded = scratch.data();
+  float* images[2] = {padded + max_padded_, padded + max_padded_ + max_image_};
   const float* x = input;
   for (size_t l = 0; l < layers_.size(); ++l) {
     const Layer& layer = layers_[l];
     const int filters = layer.out.channels;
-    const auto patch = static_cast<int>(layer.patch());
-    Im2Col(layer, x, layer.in.size(), 1, cols);
+    // the buffer serves every layer (and every stack on this thread): its border is zeroed here
+    std::fill(padded, padded + layer.padded.size(), 0.0f);
+    Pad(layer, x, layer.in.size(), 1, padded);
     float* y = l + 1 == layers_.size() ? output : images[l % 2];
-    internal::GemmNNOnCaller(filters, static_cast<int>(layer.positions()), patch,
-                             params + layer.weight_offset, filters, cols, patch, y, filters,
-                             Epilogue::kBiasRelu, params + layer.bias_offset, 0);
+    internal::GemmPatches(filters, static_cast<int>(layer.positions()),
+                          params + layer.weight_offset, filters, padded, layer.patches, y, filters,
+                          Epilogue::kBiasRelu, params + layer.bias_offset);
     x = y;
   }
 }

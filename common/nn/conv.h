@@ -10,13 +10,17 @@
 /// frame buffer reads back); a layer's output is laid out the same way (H'·W'·F), so the last
 /// layer's output is the flattened feature vector. Each layer's weights are a column-major
 /// F × (K·K·C) matrix (row f: filter f; column c + C·(kx + K·ky)), then F biases. A convolution is
-/// one product per layer over the whole batch: im2col of the inputs (K·K·C × H'·W'·n), then
-/// W · cols, whose column-major result is already the HWC layout of every sample.
+/// one product per layer over the whole batch, W · patches, whose column-major result is already
+/// the HWC layout of every sample. The forward and the weight gradient read the patches in place
+/// from a zero-padded copy of the layer's input (a few KiB an image, where an im2col matrix,
+/// K·K·C × H'·W'·n, holds 6 floats per input float of the first visual layer), each element the
+/// same bits as the products over that matrix.
 
 #include <cstdint>
 #include <span>
 #include <vector>
 
+#include "common/nn/kernels.h"
 #include "common/util/rng.h"
 
 namespace cher::nn {
@@ -89,15 +93,18 @@ class ConvStack {
   struct Layer {
     ImageShape in, out;
     int kernel = 0, stride = 1, pad_y = 0, pad_x = 0;
+    ImageShape padded;                           // the input with its zero border
+    internal::PatchLayout patches;               // where the patches lie in `padded`
     int64_t weight_offset = 0, bias_offset = 0;  // into the caller's params
     int64_t patch() const { return int64_t{kernel} * kernel * in.channels; }
     int64_t positions() const { return int64_t{out.height} * out.width; }
   };
 
-  // cols (patch × positions·n) = the patches of n images (column p + positions·j: output
-  // position p of image j); zero outside the image
-  static void Im2Col(const Layer& layer, const float* input, int64_t ld_input, int n, float* cols);
-  // image (in.size × n) = the sum of each patch column back where Im2Col read it
+  // padded (padded.size × n) = n images of `input` (ld_input apart) inside their zero borders,
+  // which are left as they are (zero since the buffer was made)
+  static void Pad(const Layer& layer, const float* input, int64_t ld_input, int n, float* padded);
+  // image (in.size × n) = the sum of each patch column (patch × positions·n: column p +
+  // positions·j for output position p of image j) back where its patch lies in the image
   static void Col2Im(const Layer& layer, const float* cols, int n, float* image);
   void Reserve(int n);
   // weight_grads (the layer's filters × patch block) += δ·colsᵀ over the last Forward's columns
@@ -109,9 +116,10 @@ class ConvStack {
   int64_t max_cols_ = 0;     // the largest im2col matrix of one image (floats)
   int64_t max_image_ = 0;    // the largest image of one sample, input or output (floats)
   int64_t max_weights_ = 0;  // the largest layer's weights (floats)
-  // per layer, for the last Forward: its im2col patches (the weight gradient's input) and its
+  int64_t max_padded_ = 0;   // the largest padded input of one image (floats)
+  // per layer, for the last Forward: its padded input (the weight gradient's patches) and its
   // output (the ReLU's mask); kept whole, so Backward may run several times after one Forward
-  std::vector<std::vector<float>> cols_;
+  std::vector<std::vector<float>> padded_;
   std::vector<std::vector<float>> outputs_;
   std::vector<float> patch_grads_;     // dL/dpatches of the layer being back-propagated
   std::vector<float> delta_;           // dL/dz of the layer being back-propagated

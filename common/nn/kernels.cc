@@ -108,15 +108,53 @@ void Gemv(int m, int k, const float* w, int ldw, const float* x, const float* bi
   }
 }
 
-// no packing: A read in place, as the products above do
+// no packing: A read in place, as the products above do (named by namespace: the dispatching
+// ones of cher::nn::internal are found by argument too)
 void GemmNNPanels(bool, int m, int n, int k, const float* a, int lda, float*, const float* b,
                   int ldb, float* c, int ldc, Epilogue epilogue, const float* aux, int ldaux) {
-  GemmNN(m, n, k, a, lda, b, ldb, c, ldc, epilogue, aux, ldaux);
+  portable::GemmNN(m, n, k, a, lda, b, ldb, c, ldc, epilogue, aux, ldaux);
 }
 
 void GemmTNPanels(bool, int m, int n, int k, const float* a, int lda, float*, const float* b,
                   int ldb, float* c, int ldc, Epilogue epilogue, const float* aux, int ldaux) {
-  GemmTN(m, n, k, a, lda, b, ldb, c, ldc, epilogue, aux, ldaux);
+  portable::GemmTN(m, n, k, a, lda, b, ldb, c, ldc, epilogue, aux, ldaux);
+}
+
+void GemmPatches(int m, int n, const float* a, int lda, const float* input,
+                 const PatchLayout& layout, float* c, int ldc, Epilogue epilogue,
+                 const float* aux) {
+  // GemmNN's order: each column's sums over the depth, run by run
+  for (int j = 0; j < n; ++j) {
+    float* cj = c + static_cast<long>(j) * ldc;
+    const float* patch = input + layout.Start(j);
+    std::fill(cj, cj + m, 0.0f);
+    const float* ap = a;
+    for (int y = 0; y < layout.runs; ++y) {
+      const float* run = patch + layout.row_stride * y;
+      for (int r = 0; r < layout.run; ++r, ap += lda) {
+        for (int i = 0; i < m; ++i) cj[i] += ap[i] * run[r];
+      }
+    }
+  }
+  ApplyEpilogue(m, n, c, ldc, epilogue, aux, 0);
+}
+
+void GemmPatchesNTAccumulate(int first, int m, int n, int k, const float* input,
+                             const PatchLayout& layout, const float* b, int ldb, float* c,
+                             int ldc) {
+  // GemmNTAccumulate's order, A's column p read from its patch
+  for (int p = 0; p < k; ++p) {
+    const float* patch = input + layout.Start(p);
+    const float* bp = b + static_cast<long>(p) * ldb;
+    for (int j = 0; j < n; ++j) {
+      float* cj = c + static_cast<long>(j) * ldc;
+      const float s = bp[j];
+      for (int i = 0; i < m; ++i) {
+        const int r = first + i;
+        cj[i] += patch[layout.row_stride * (r / layout.run) + r % layout.run] * s;
+      }
+    }
+  }
 }
 
 }  // namespace portable
@@ -133,9 +171,14 @@ void AddRowSums(int m, int n, const float* a, int lda, float* sums) {
 namespace {
 
 const KernelSet& Chosen() {
-  static const KernelSet set = {
-      "portable",      &portable::GemmNN,       &portable::GemmTN,      &portable::GemmNTAccumulate,
-      &portable::Gemv, &portable::GemmNNPanels, &portable::GemmTNPanels};
+  static const KernelSet set = {"portable",
+                                &portable::GemmNN,
+                                &portable::GemmTN,
+                                &portable::GemmNTAccumulate,
+                                &portable::Gemv,
+                                &portable::GemmNNPanels,
+                                &portable::GemmTNPanels,
+                                &portable::GemmPatches};
   return set;
 }
 #else
@@ -169,6 +212,12 @@ void GemmNTAccumulate(int m, int n, int k, const float* a, int lda, const float*
   void GemmTNPanels(bool pack, int m, int n, int k, const float* a, int lda, float* packed,      \
                     const float* b, int ldb, float* c, int ldc, Epilogue epilogue,               \
                     const float* aux, int ldaux);                                                \
+  void GemmPatches(int m, int n, const float* a, int lda, const float* input,                    \
+                   const PatchLayout& layout, float* c, int ldc, Epilogue epilogue,              \
+                   const float* aux);                                                            \
+  void GemmPatchesNTAccumulate(int first, int m, int n, int k, const float* input,               \
+                               const PatchLayout& layout, const float* b, int ldb, float* c,     \
+                               int ldc);                                                         \
   const char* Name();                                                                            \
   }
 CHER_NN_DECLARE_KERNEL_SET(base)
@@ -181,16 +230,28 @@ namespace {
 
 // function-local statics: ready whenever the first product runs, static initialisation included
 const KernelSet& Base() {
-  static const KernelSet set = {
-      base::Name(), &base::GemmNN,       &base::GemmTN,      &base::GemmNTAccumulate,
-      &base::Gemv,  &base::GemmNNPanels, &base::GemmTNPanels};
+  static const KernelSet set = {base::Name(),
+                                &base::GemmNN,
+                                &base::GemmTN,
+                                &base::GemmNTAccumulate,
+                                &base::Gemv,
+                                &base::GemmNNPanels,
+                                &base::GemmTNPanels,
+                                &base::GemmPatches,
+                                &base::GemmPatchesNTAccumulate};
   return set;
 }
 #if CHER_NN_DISPATCH_AVX512
 const KernelSet& Avx512() {
-  static const KernelSet set = {
-      avx512::Name(), &avx512::GemmNN,       &avx512::GemmTN,      &avx512::GemmNTAccumulate,
-      &avx512::Gemv,  &avx512::GemmNNPanels, &avx512::GemmTNPanels};
+  static const KernelSet set = {avx512::Name(),
+                                &avx512::GemmNN,
+                                &avx512::GemmTN,
+                                &avx512::GemmNTAccumulate,
+                                &avx512::Gemv,
+                                &avx512::GemmNNPanels,
+                                &avx512::GemmTNPanels,
+                                &avx512::GemmPatches,
+                                &avx512::GemmPatchesNTAccumulate};
   return set;
 }
 #endif
@@ -363,6 +424,23 @@ void GemmNTAccumulate(int m, int n, int k, const float* a, int lda, const float*
 void Gemv(int m, int k, const float* w, int ldw, const float* x, const float* bias, bool relu,
           float* y) {
   Chosen().gemv(m, k, w, ldw, x, bias, relu, y);
+}
+
+void GemmPatchesNTAccumulate(int first, int m, int n, int k, const float* input,
+                             const PatchLayout& layout, const float* b, int ldb, float* c,
+                             int ldc) {
+  SplitRows(m, n, k, [&](int part, int rows) {
+    Chosen().gemm_patches_nt_accumulate(first + part, rows, n, k, input, layout, b, ldb, c + part,
+                                        ldc);
+  });
+}
+
+void GemmPatches(int m, int n, const float* a, int lda, const float* input,
+                 const PatchLayout& layout, float* c, int ldc, Epilogue epilogue,
+                 const float* aux) {
+  CHER_DEMAND(epilogue == Epilogue::kNone || epilogue == Epilogue::kBias ||
+              epilogue == Epilogue::kBiasRelu);
+  Chosen().gemm_patches(m, n, a, lda, input, layout, c, ldc, epilogue, aux);
 }
 
 const char* Bf16Unavailable() {

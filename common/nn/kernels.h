@@ -103,6 +103,39 @@ void GemmNTAccumulateBf16(int m, int n, int k, const float* a, int lda, const fl
                           float* c, int ldc, float* row_sums = nullptr,
                           const float* sums_of = nullptr, int sums_k = 0);
 
+/// Where a convolution's patches lie in its zero-padded input (conv.cc): the patch of output
+/// position q (q = ox + out_w·(oy + out_h·i) for image i) is `runs` runs of `run` floats starting
+/// at input + Start(q), run y at row_stride·y beyond the first. im2col would copy exactly these.
+struct PatchLayout {
+  int out_h = 0, out_w = 0;
+  int64_t image_stride = 0;  ///< floats from one padded image to the next
+  int64_t y_stride = 0;      ///< floats from one output row's patches to the next's (stride·row)
+  int64_t x_stride = 0;      ///< floats from one output column's patch to the next's
+  int runs = 0, run = 0;     ///< kernel rows, and floats of one (kernel · channels)
+  int64_t row_stride = 0;    ///< floats from one kernel row to the next (a padded image row)
+
+  int depth() const { return runs * run; }
+  int64_t Start(int64_t q) const {
+    const int64_t per_image = int64_t{out_h} * out_w;
+    const int64_t i = q / per_image, at = q % per_image;
+    return image_stride * i + y_stride * (at / out_w) + x_stride * (at % out_w);
+  }
+};
+
+/// C (m×n, ldc) = epilogue(A (m × layout.depth(), lda) · B) for kNone, kBias or kBiasRelu, where
+/// B's column q is the patch of output position q read from `input` in place: GemmNN over the
+/// im2col matrix of those patches, each element of C the same bits, without the matrix. On the
+/// calling thread.
+void GemmPatches(int m, int n, const float* a, int lda, const float* input,
+                 const PatchLayout& layout, float* c, int ldc, Epilogue epilogue, const float* aux);
+
+/// C (m×n, ldc) += A · Bᵀ, where A is rows [first, first + m) of the patch matrix (depth ×
+/// k: column q the patch of output position q, read from `input` in place) and B is n×k (ldb):
+/// a convolution's weight gradient dWᵀ += patches·δᵀ, GemmNTAccumulate over the im2col matrix,
+/// each element the same bits, without the matrix. Split by rows as GemmNTAccumulate is.
+void GemmPatchesNTAccumulate(int first, int m, int n, int k, const float* input,
+                             const PatchLayout& layout, const float* b, int ldb, float* c, int ldc);
+
 /// y (m) = W (m×k, ldw) · x (k) + bias, then max(·, 0) when `relu`: single-sample inference.
 void Gemv(int m, int k, const float* w, int ldw, const float* x, const float* bias, bool relu,
           float* y);
@@ -155,6 +188,8 @@ struct KernelSet {
   decltype(&Gemv) gemv;
   decltype(&GemmNNPanels) gemm_nn_panels;
   decltype(&GemmTNPanels) gemm_tn_panels;
+  decltype(&GemmPatches) gemm_patches;
+  decltype(&GemmPatchesNTAccumulate) gemm_patches_nt_accumulate;
 };
 
 /// Every kernel set in this build that this CPU can run, the one in use first (tests check each).

@@ -3,8 +3,10 @@
 // reference sums.
 #include "common/nn/kernels.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -281,6 +283,73 @@ TEST_P(KernelsTest, KeptPanelsGiveTheUnpackedProductsBits) {
             }
           }
         }
+      }
+    }
+  }
+}
+
+TEST_P(KernelsTest, PatchProductsAreTheProductsOverTheIm2colMatrixBitForBit) {
+  Rng rng(6);
+  // (kernel, stride, channels, output rows, output columns, images): the visual task's three
+  // layers among them (5, 2, 3 | 16 | 16 x 16), odd sizes around the tiles' edges
+  struct Geometry {
+    int kernel, stride, channels, out_h, out_w, images;
+  };
+  const Geometry geometries[] = {{5, 2, 3, 16, 16, 2}, {5, 2, 16, 8, 8, 3}, {5, 2, 16, 4, 4, 5},
+                                 {3, 1, 2, 5, 7, 2},   {1, 1, 4, 3, 3, 1},  {4, 3, 1, 2, 13, 2}};
+  for (const Geometry& g : geometries) {
+    PatchLayout layout;
+    layout.out_h = g.out_h;
+    layout.out_w = g.out_w;
+    const int padded_h = (g.out_h - 1) * g.stride + g.kernel + 1;  // one row to spare
+    const int padded_w = (g.out_w - 1) * g.stride + g.kernel + 2;
+    layout.row_stride = int64_t{padded_w} * g.channels;
+    layout.image_stride = layout.row_stride * padded_h;
+    layout.y_stride = layout.row_stride * g.stride;
+    layout.x_stride = int64_t{g.stride} * g.channels;
+    layout.runs = g.kernel;
+    layout.run = g.kernel * g.channels;
+    const std::vector<float> input =
+        Random(static_cast<size_t>(layout.image_stride) * g.images, rng);
+    const int n = g.out_h * g.out_w * g.images, k = layout.depth();
+    // the im2col matrix of the same patches, copied by the layout's own definition
+    std::vector<float> cols(static_cast<size_t>(k) * n);
+    for (int q = 0; q < n; ++q) {
+      for (int y = 0; y < layout.runs; ++y) {
+        for (int r = 0; r < layout.run; ++r) {
+          cols[static_cast<size_t>(q) * k + y * layout.run + r] =
+              input[layout.Start(q) + layout.row_stride * y + r];
+        }
+      }
+    }
+    for (int m : {1, 7, 16, 17, 32, 33}) {
+      const int lda = m + 1, ldc = m + 2;
+      const std::vector<float> a = Random(static_cast<size_t>(lda) * k, rng);
+      const std::vector<float> bias = Random(m, rng);
+      for (Epilogue ep : {Epilogue::kNone, Epilogue::kBias, Epilogue::kBiasRelu}) {
+        std::vector<float> want(static_cast<size_t>(ldc) * n, 7.0f), dut = want;
+        set().gemm_nn(m, n, k, a.data(), lda, cols.data(), k, want.data(), ldc, ep, bias.data(), 0);
+        set().gemm_patches(m, n, a.data(), lda, input.data(), layout, dut.data(), ldc, ep,
+                           bias.data());
+        // the same bits, rows past m left alone
+        ASSERT_EQ(dut, want) << "kernel " << g.kernel << " channels " << g.channels << " m " << m
+                             << " epilogue " << static_cast<int>(ep);
+      }
+    }
+    // the weight gradient's product: rows [first, first + rows) of the patches times δᵀ
+    for (int filters : {1, 7, 16, 17}) {
+      const int ldb = filters + 1, ldc = k + 3;
+      const std::vector<float> delta = Random(static_cast<size_t>(ldb) * n, rng);
+      const std::vector<float> c0 = Random(static_cast<size_t>(ldc) * filters, rng);
+      for (const auto& [first, rows] : {std::pair{0, k}, std::pair{k / 3, k - k / 3},
+                                        std::pair{k / 2, std::min(k - k / 2, 33)}}) {
+        std::vector<float> want = c0, dut = c0;
+        set().gemm_nt_accumulate(rows, filters, n, cols.data() + first, k, delta.data(), ldb,
+                                 want.data(), ldc);
+        set().gemm_patches_nt_accumulate(first, rows, filters, n, input.data(), layout,
+                                         delta.data(), ldb, dut.data(), ldc);
+        ASSERT_EQ(dut, want) << "kernel " << g.kernel << " channels " << g.channels << " filters "
+                             << filters << " rows " << first << "+" << rows;
       }
     }
   }
