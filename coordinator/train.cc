@@ -100,6 +100,19 @@ std::optional<std::string> LastErrorLine(const std::string& log_path) {
 
 }  // namespace
 
+std::string FinishedLearnersStopReason(const std::string& learner_log) {
+  // (a final evaluation the budget's end went without, Finish says from eval.csv)
+  static const std::string kFinishing = "finishing: ", kBudget = "step budget reached";
+  std::ifstream in(learner_log);
+  std::string line, why;
+  while (std::getline(in, line)) {
+    const size_t at = line.find(kFinishing);
+    if (at != std::string::npos) why = line.substr(at + kFinishing.size());
+  }
+  if (why.empty() || why.rfind(kBudget, 0) == 0) return "steps reached";
+  return why;
+}
+
 bool StopRequested() { return ScopedStopSignals::requested(); }
 
 std::string ExecutableDirectory() {
@@ -391,7 +404,10 @@ std::optional<Outcome> CheckRun(const Supervisor& supervisor,
     log.Line(text);
     return Outcome{End::kFailed, text};
   }
-  if (l.state == ChildState::kFinished) return Outcome{End::kFinished, "steps reached"};
+  if (l.state == ChildState::kFinished) {
+    return Outcome{End::kFinished,
+                   FinishedLearnersStopReason((run_dir / "logs" / "learner.log").string())};
+  }
   if (l.state == ChildState::kFailed) {
     const std::string learner_log = (run_dir / "logs" / "learner.log").string();
     log.Line("learner failed: " + l.last_exit_text + "; see " + learner_log);

@@ -49,6 +49,11 @@ struct TrainResult {
 TrainResult Train(const TrainRequest& request, const TrainOptions& options,
                   const SpecProvider& specs, std::ostream& out, std::ostream& err);
 
+/// The stop reason of a run whose learner exited 0, from the last "finishing: …" line of its log
+/// (logs/learner.log): "steps reached" for its step budget, else the learner's own reason (an
+/// evaluation that reached eval.stop_success); "steps reached" where the log names none.
+std::string FinishedLearnersStopReason(const std::string& learner_log);
+
 /// The directory holding this executable.
 std::string ExecutableDirectory();
 

@@ -91,6 +91,24 @@ class TrainTest : public ::testing::Test {
   std::string err_;
 };
 
+TEST(FinishedLearnersStopReasonTest, TheBudgetIsStepsReachedAndAnEarlyStopSaysWhy) {
+  TempDir dir;
+  auto reason = [&](const std::string& log) {
+    const fs::path path = dir.path() / "learner.log";
+    std::ofstream(path) << log;
+    return FinishedLearnersStopReason(path.string());
+  };
+  EXPECT_EQ(reason("[learner] resumed\n[learner] finishing: step budget reached and evaluated\n"),
+            "steps reached");
+  EXPECT_EQ(reason("[learner] finishing: step budget reached without the final evaluation: x\n"),
+            "steps reached");
+  EXPECT_EQ(reason("[learner] finishing: stop requested by signal\n[learner] resumed\n"
+                   "[learner] finishing: evaluation success 0.9 reached eval.stop_success\n"),
+            "evaluation success 0.9 reached eval.stop_success");
+  EXPECT_EQ(reason("[learner] no such line\n"), "steps reached");
+  EXPECT_EQ(FinishedLearnersStopReason((dir.path() / "none.log").string()), "steps reached");
+}
+
 TEST_F(TrainTest, FinishedRunWritesConfigSummaryAndReport) {
   const TrainResult result = RunTrain();
   ASSERT_EQ(result.exit_code, 0) << err_;
