@@ -92,6 +92,14 @@ std::optional<std::string> ActorTable::OnHeartbeat(const Heartbeat& hb, int64_t 
   return std::nullopt;
 }
 
+int64_t ActorTable::last_heard_utime() const {
+  int64_t last = 0;
+  for (const auto& [key, stream] : streams_) {
+    if (!stream.rejected) last = std::max(last, stream.last_heard_utime);
+  }
+  return last;
+}
+
 ChunkVerdict ActorTable::OnChunk(const TransitionChunk& c, int64_t newest_version,
                                  std::string* log_line, int64_t heard_utime) {
   const auto current = current_.find(c.actor_id);

@@ -90,6 +90,10 @@ class ActorTable {
                                              int64_t now_utime = NowUtime()) const;
   static std::vector<std::string> Columns();
 
+  /// When a training actor this learner takes was last heard (a chunk or a heartbeat; µs on this
+  /// host's clock): the latest over them, 0 before any was.
+  int64_t last_heard_utime() const;
+
   int64_t restarts() const { return restarts_; }
   int64_t total_lost() const;
 

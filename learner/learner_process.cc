@@ -1,5 +1,6 @@
 #include "learner/learner_process.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <optional>
 #include <thread>
@@ -9,6 +10,7 @@
 #include "common/rl/policy_file.h"
 #include "common/transport/channels.h"
 #include "common/util/check.h"
+#include "common/util/process.h"
 
 namespace cher::learner {
 
@@ -88,6 +90,7 @@ int LearnerProcess::Run() {
   PublishControl(ControlCommand::kRun, "");
   PublishHeartbeat("running");
   Clock::time_point final_started;
+  const int64_t started_utime = NowUtime();
   for (;;) {
     if (stop_requested_) {
       FinishRun("stop requested by signal", /*run_ended=*/false);
@@ -106,6 +109,7 @@ int LearnerProcess::Run() {
     CHER_THROW_UNLESS(thread_error.empty(), "LCM receive thread failed: ", thread_error);
     if (done_) return 0;
     Periodic(false);
+    if (!finishing_ && ActorsSilentTooLong(started_utime)) return kExitWillRecur;
     if (!finishing_ && core_.metrics().steps >= config_.run.steps) {
       if (!config_.eval.enabled) {
         FinishRun("step budget reached");
@@ -134,6 +138,21 @@ int LearnerProcess::Run() {
       return 0;
     }
   }
+}
+
+bool LearnerProcess::ActorsSilentTooLong(int64_t started_utime) {
+  const double limit_s = config_.learner.silent_actors_stop_s;
+  if (limit_s <= 0) return false;
+  const double silent_s =
+      1e-6 * static_cast<double>(NowUtime() - std::max(actors_.last_heard_utime(), started_utime));
+  if (silent_s <= limit_s) return false;
+  const std::string why = "no training actor heard for " + Cell(silent_s) +
+                          " s (learner.silent_actors_stop_s = " + Cell(limit_s) + ")";
+  FinishRun(why, /*run_ended=*/false);
+  // an error line, which the coordinator keeps as the run's stop reason
+  std::fprintf(stderr, "cher-learner: %s; checkpointed: resume once actors can reach it\n",
+               why.c_str());
+  return true;
 }
 
 void LearnerProcess::HandleChunk(ReceivedChunk& received) {

@@ -71,6 +71,9 @@ class LearnerProcess {
   void FinishRun(const std::string& why, bool run_ended = true);
   void WritePolicy();
   void LogScheduleChanges();
+  // Whether learner.silent_actors_stop_s has passed with no training actor heard (since the
+  // later of `started_utime` and the last one heard); if so, finishes (a checkpoint) and says why.
+  bool ActorsSilentTooLong(int64_t started_utime);
   void Log(const std::string& line) const;
 
   config::RunConfig config_;

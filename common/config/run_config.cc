@@ -276,6 +276,7 @@ void ReadLearner(Section learner, RunConfig* c) {
   learner.Get("log_interval_s", &c->learner.log_interval_s);
   learner.Get("credit_steps", &c->learner.credit_steps);
   learner.Get("ingest_queue", &c->learner.ingest_queue);
+  learner.Get("silent_actors_stop_s", &c->learner.silent_actors_stop_s);
   learner.GetAutoCount("threads", &c->learner.threads);
   learner.Finish();
 }
@@ -570,6 +571,7 @@ void Validate(const RunConfig& c, const std::string& source) {
   check.Positive("learner.log_interval_s", c.learner.log_interval_s, kMaxTimeoutS);
   check.Count("learner.credit_steps", c.learner.credit_steps, c.actor.chunk_steps, 1'000'000);
   check.Count("learner.ingest_queue", c.learner.ingest_queue, 16, 1'000'000);
+  check.Within("learner.silent_actors_stop_s", c.learner.silent_actors_stop_s, 0, kMaxTimeoutS);
   check.Count("learner.threads", c.learner.threads, 0, kMaxLearnerThreads);
   // [nn]: the precisions there are kernels for (whether this CPU runs them is Resolve's check)
   CHER_THROW_UNLESS(c.nn.precision == "fp32" || c.nn.precision == "bf16", source,

@@ -74,6 +74,10 @@ struct LearnerSection {
   /// by stale weights is worth less, and large enough to keep the pipe full.
   int64_t credit_steps = 200;
   int ingest_queue = 4096;  ///< bounded queue between LCM thread and learner
+  /// Once no training actor has been heard (a chunk or a heartbeat) for this long, the learner
+  /// checkpoints and stops, exit 3 (resume the run once actors can reach it again); 0 waits for
+  /// them however long (actors on other hosts may come back).
+  double silent_actors_stop_s = 0.0;
   /// Threads the learner's products use (cher::nn::SetThreads); 0 is "auto" until the run's
   /// coordinator resolves it (AutoLearnerThreads), and config.toml records the number used.
   int threads = 0;

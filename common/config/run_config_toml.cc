@@ -129,6 +129,11 @@ std::string ToToml(const RunConfig& c) {
       << "threads = "
       << (c.learner.threads == 0 ? std::string("\"auto\"") : std::to_string(c.learner.threads))
       << "\n";
+  // written only when set, so a config that waits (and its hash, and its journal) is as it was
+  // before there was a choice
+  if (c.learner.silent_actors_stop_s > 0) {
+    out << "silent_actors_stop_s = " << Number(c.learner.silent_actors_stop_s) << "\n";
+  }
   // written only for bf16, so every fp32 config (and its hash, and its journal) is as it was
   // before there was a choice
   if (c.nn.precision != "fp32") out << "\n[nn]\nprecision = " << Quoted(c.nn.precision) << "\n";

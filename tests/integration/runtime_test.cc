@@ -3,6 +3,7 @@
 // They check the plumbing — counts, versions, files — not learning.
 #include <signal.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -15,6 +16,7 @@
 #include "common/transport/channels.h"
 #include "common/transport/codec.h"
 #include "common/transport/lcm_transport.h"
+#include "common/util/process.h"
 #include "common/util/rng.h"
 #include "common/util/thread_pool.h"
 #include "tests/integration/eval_log.h"
@@ -210,6 +212,31 @@ TEST(RuntimeTest, KilledLearnerResumesFromCheckpoint) {
     ++resumed_rows;
   }
   EXPECT_EQ(resumed_rows, 2);
+}
+
+TEST(RuntimeTest, ALearnerWhoseActorsFallSilentStopsAfterItsLimitCheckpointedAndSaysWhy) {
+  std::string toml = Config(kOpenEndedSteps);
+  const std::string section = "[learner]\n";
+  toml.replace(toml.find(section), section.size(), section + "silent_actors_stop_s = 3\n");
+  TestRun run(toml);
+  run.Start("learner");
+  run.Start("actor0");
+  ASSERT_TRUE(run.WaitFor([&] { return LastCheckpointStep(run.Log("learner")) >= 1000; }, 90))
+      << run.Log("learner");
+  // the only actor goes (a host cut off, a crash nothing restarts): nothing is heard any more
+  run.Signal("actor0", SIGKILL);
+  EXPECT_EQ(run.Wait("actor0", 5), 128 + SIGKILL);
+  const auto killed = std::chrono::steady_clock::now();
+  // not before 3 s of silence, and soon after: exit 3, "resume once actors can reach it"
+  EXPECT_EQ(run.Wait("learner", 60), kExitWillRecur) << run.Log("learner");
+  const double waited =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count();
+  EXPECT_GE(waited, 2.0);
+  const std::string log = run.Log("learner");
+  EXPECT_NE(log.find("cher-learner: no training actor heard for "), std::string::npos) << log;
+  EXPECT_NE(log.find("(learner.silent_actors_stop_s = 3)"), std::string::npos) << log;
+  // it checkpointed on its way out, past the one the test waited for
+  EXPECT_GT(LastCheckpointStep(log), 1000) << log;
 }
 
 TEST(RuntimeTest, AFreshEvalActorOfAResumedRunEvaluatesOnTheEpisodesOfItsStep) {

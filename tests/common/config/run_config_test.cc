@@ -440,6 +440,33 @@ TEST(RunConfigTest, ResolvedTomlRoundTripsExactly) {
   EXPECT_NE(ConfigHash(other), ConfigHash(back));
 }
 
+TEST(RunConfigTest, TheSilentActorsStopIsWrittenOnlyWhenSetAndNeverNegative) {
+  support::PointTask env;
+  auto resolved = [&](const std::string& learner) {
+    RunConfig c = ParseRunConfig("[run]\nenv = \"point-task\"\n[learner]\n" + learner, "z.toml");
+    Resolve(env.spec(), &c);
+    c.run.run_id = MakeRunId(c, 1);
+    return c;
+  };
+  // the default waits, and its config.toml (and hash) is what it was before the key existed
+  const RunConfig waits = resolved("");
+  EXPECT_EQ(waits.learner.silent_actors_stop_s, 0.0);
+  EXPECT_EQ(ToToml(waits).find("silent_actors_stop_s"), std::string::npos);
+  const RunConfig stops = resolved("silent_actors_stop_s = 600\n");
+  const std::string text = ToToml(stops);
+  EXPECT_NE(text.find("silent_actors_stop_s = 600"), std::string::npos);
+  EXPECT_EQ(ParseRunConfig(text, "config.toml").learner.silent_actors_stop_s, 600.0);
+  EXPECT_NE(ConfigHash(stops), ConfigHash(waits));
+  try {
+    resolved("silent_actors_stop_s = -1\n");
+    FAIL() << "a negative limit was taken";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("'learner.silent_actors_stop_s' must be finite in [0"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(RunConfigTest, RunIdFormat) {
   RunConfig dut;
   dut.run.env = "ant-four-rooms";
