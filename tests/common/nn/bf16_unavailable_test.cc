@@ -18,7 +18,11 @@ TEST(Bf16UnavailableTest, AskingForBf16WhereItCannotRunNamesTheCpuFlag) {
   // before anything in this process has chosen the kernels
   ASSERT_EQ(setenv("CHER_NN_KERNELS", "avx2", 1), 0);
   EXPECT_FALSE(Bf16Available());
-  Mlp net(MlpShape{.input_dim = 3, .hidden = {4}, .output_dim = 1});
+  MlpShape shape;
+  shape.input_dim = 3;
+  shape.hidden = {4};
+  shape.output_dim = 1;
+  Mlp net(shape);
   try {
     net.SetPrecision(Precision::kBf16);
     ADD_FAILURE() << "bf16 was accepted";
