@@ -149,13 +149,15 @@ void GemmPatchesNTAccumulate(int first, int m, int n, int k, const float* input,
   // GemmNTAccumulate's passes and row panels, each panel copied from the patches instead of
   // from the im2col matrix: the same operands in the same order
   alignas(64) float panel[kPanelRows * kAccumulateDepth];
+  const float* patches[kAccumulateDepth];  // a pass's patches, found once for all its panels
   for (int p = 0; p < k; p += kAccumulateDepth) {
     const int depth = Min(kAccumulateDepth, k - p);
     const float* bp = b + static_cast<int64_t>(p) * ldb;
+    for (int q = 0; q < depth; ++q) patches[q] = input + layout.Start(p + q);
     for (int i = 0; i < m; i += kPanelRows) {
       const int rows = Min(kPanelRows, m - i);
       for (int q = 0; q < depth; ++q) {
-        CopyPatchRows(input + layout.Start(p + q), layout, first + i, rows, panel + q * kPanelRows);
+        CopyPatchRows(patches[q], layout, first + i, rows, panel + q * kPanelRows);
       }
       const Mask mask = Isa::FirstLanes(rows > kLanes ? rows - kLanes : rows);
       float* ci = c + i;
