@@ -142,17 +142,24 @@ TEST(NetworkFaultTest, DuplicatedChunksAreCountedAndIngestedOnce) {
   EXPECT_EQ(progress.back().at("steps"), "4000");
 }
 
-TEST(NetworkFaultTest, WithFivePercentOfSendsRefusedTheRunFinishesAndCountsEveryLostChunk) {
-  const WireFaultRule refused(transport::testing::WireFault::kRefuseSends, 5);
+class RefusedSendsTest : public ::testing::TestWithParam<int> {};
+
+// Sends the system refuses (an output-hook rule: sendmsg fails with EPERM): the run finishes and
+// every refused chunk is counted against its actor. The run is long enough for about 12 refused
+// chunks or more (a chunk every 10 steps), so that at 1 % one that refused none would not pass.
+TEST_P(RefusedSendsTest, TheRunFinishesAndCountsEveryLostChunk) {
+  const int percent = GetParam();
+  const int64_t steps = std::max<int64_t>(4000, 12000 / percent);
+  const WireFaultRule refused(transport::testing::WireFault::kRefuseSends, percent);
   ASSERT_TRUE(refused.ok()) << "nft could not add the rule (Debian's nftables)";
-  TestRun run(FineChunkedConfig(4000, 5));
+  TestRun run(FineChunkedConfig(steps, 5));
   ASSERT_NO_FATAL_FAILURE(RunToTheEnd(run));
   // the learner went on past its refused sends, said so at a bounded rate, and counted them
   const std::string learner = run.Log("learner");
   EXPECT_NE(learner.find("LCM refused "), std::string::npos) << learner;
   const CsvRows progress = ReadCsv(run.run_dir() + "/progress.csv");
   ASSERT_FALSE(progress.empty());
-  EXPECT_EQ(progress.back().at("steps"), "4000");
+  EXPECT_EQ(progress.back().at("steps"), std::to_string(steps));
   EXPECT_GT(std::stoll(progress.back().at("publish_refused")), 0);
   EXPECT_GT(RefusedIn(learner, "WEIGHTS") + RefusedIn(learner, "CONTROL"), 0) << learner;
   // an actor's refused chunk is lost to the learner like one dropped on the wire, and counted
@@ -174,9 +181,14 @@ TEST(NetworkFaultTest, WithFivePercentOfSendsRefusedTheRunFinishesAndCountsEvery
     refused_chunks += refused_here;
   }
   EXPECT_GT(refused_chunks, 0);
+  std::cout << percent << " % of sends refused: " << refused_chunks << " of " << steps / 10
+            << " chunks refused; the learner's refusals: " << progress.back().at("publish_refused")
+            << "\n";
   // the run's evaluations came through the refused sends too
   EXPECT_FALSE(ReadCsv(run.run_dir() + "/eval.csv").empty());
 }
+
+INSTANTIATE_TEST_SUITE_P(OneAndFivePercent, RefusedSendsTest, ::testing::Values(1, 5));
 
 TEST(NetworkFaultTest, AHostWhoseEverySendIsRefusedStopsAfterTheLimitSayingWhy) {
   std::string toml = SmallPointMazeConfig(100000000, 6);
