@@ -51,12 +51,17 @@ ActorProcess::ActorProcess(const config::RunConfig& config, int actor_id, bool e
       policy_(config.algo, task_, config.exploration),
       rng_(config.run.seed, eval ? rl::kEvalStream : static_cast<uint64_t>(actor_id) + 1) {
   CheckTask(env_->spec(), config.task);
-  t::SubscribeOptions options;
-  options.queue_capacity = 512;  // several weights versions of fragments between two polls
+  t::SubscribeOptions weights_options;
+  // several weights versions of fragments between two polls
+  weights_options.queue_capacity =
+      t::WeightsQueueCapacity(config.learner.weights_fragment_bytes, config.run.lcm_url);
   // the eval actor plays only the policies the learner owes evaluations on the run's grid
   transport_->Subscribe(
       t::ChannelName(config.run.run_id, eval ? t::Stream::kEvalWeights : t::Stream::kWeights),
-      [this](const std::string&, std::span<const uint8_t> bytes) { OnWeights(bytes); }, options);
+      [this](const std::string&, std::span<const uint8_t> bytes) { OnWeights(bytes); },
+      weights_options);
+  t::SubscribeOptions options;
+  options.queue_capacity = 512;
   transport_->Subscribe(
       t::ChannelName(config.run.run_id, t::Stream::kControl),
       [this](const std::string&, std::span<const uint8_t> bytes) { OnControl(bytes); }, options);

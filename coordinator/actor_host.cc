@@ -68,7 +68,7 @@ std::optional<std::string> Refusal(const config::RunConfig& config, const std::s
                                    double listen_s) {
   const std::string& url = config.run.lcm_url;
   const std::string& run_id = config.run.run_id;
-  const bool host_local = UrlTtl(url) == 0;
+  const bool host_local = transport::UrlTtl(url) == 0;
   if (!listener.learner()) {
     const std::optional<std::string> host = PidsJsonHost(config_path);
     if (host_local && host && *host != HostName()) {
@@ -245,7 +245,7 @@ int RunActorHost(const ActorHostOptions& options, std::ostream& err) {
     CHER_THROW_UNLESS(!options.ids.empty(), "no actor ids given");
     config = config::LoadRunConfig(options.config_path);
     config::TaskOf(config);
-    UrlTtl(config.run.lcm_url);
+    transport::UrlTtl(config.run.lcm_url);
   } catch (const std::exception& e) {
     say(std::string("error: ") + e.what());
     return kExitUsage;

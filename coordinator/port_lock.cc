@@ -89,24 +89,4 @@ std::string UrlWithPort(const std::string& url, int port) {
   return url.substr(0, begin) + std::to_string(port) + url.substr(end);
 }
 
-int UrlTtl(const std::string& url) {
-  const size_t query = url.find('?');
-  if (query == std::string::npos) return 0;
-  size_t at = query + 1;
-  while (at <= url.size()) {
-    const size_t end = std::min(url.find('&', at), url.size());
-    const std::string option = url.substr(at, end - at);
-    if (option.rfind("ttl=", 0) == 0) {
-      const std::string digits = option.substr(4);
-      CHER_THROW_UNLESS(!digits.empty() && digits.size() <= 3 &&
-                            digits.find_first_not_of("0123456789") == std::string::npos &&
-                            std::stoi(digits) <= 255,
-                        "LCM URL '", url, "' has ttl '", digits, "', expected 0..255");
-      return std::stoi(digits);
-    }
-    at = end + 1;
-  }
-  return 0;
-}
-
 }  // namespace cher::coordinator

@@ -47,9 +47,4 @@ int UrlPort(const std::string& url);
 /// `url` with its port replaced by `port`, options kept. @throws cher::Error for a non-udpm URL.
 std::string UrlWithPort(const std::string& url, int port);
 
-/// The multicast TTL a `udpm://` URL asks for (`ttl=N`; LCM's default, 0, when it names none):
-/// 0 keeps the run's traffic on its own host, 1 spans a LAN. @throws cher::Error for a ttl that
-/// is no number in [0, 255].
-int UrlTtl(const std::string& url);
-
 }  // namespace cher::coordinator

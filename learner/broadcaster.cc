@@ -2,6 +2,9 @@
 
 #include <unistd.h>
 
+#include <algorithm>
+#include <thread>
+
 #include "common/transport/weights.h"
 #include "common/util/process.h"
 
@@ -10,19 +13,31 @@ namespace cher::learner {
 namespace t = cher::transport;
 
 Broadcaster::Broadcaster(const config::RunConfig& config, int64_t incarnation, int64_t config_hash,
-                         t::Transport* transport)
+                         t::Transport* transport, const WeightsVersion& policy)
     : config_(config),
       incarnation_(incarnation),
       config_hash_(config_hash),
-      transport_(transport) {}
+      transport_(transport),
+      fragment_payload_(t::WeightsFragmentPayload(
+          config.learner.weights_fragment_bytes, config.run.lcm_url, policy, config.run.run_id,
+          // the longer of the two weights channels, so that a fragment fits a frame on either
+          t::ChannelName(config.run.run_id, t::Stream::kEvalWeights))),
+      resend_copies_(
+          t::WeightsResendCopies(config.learner.weights_resend_copies, config.run.lcm_url)) {
+  int64_t bytes = 0;
+  for (const auto& params : policy.net_params) bytes += 4 * static_cast<int64_t>(params.size());
+  fragments_per_version_ =
+      std::max<int64_t>(1, (bytes + fragment_payload_ - 1) / fragment_payload_);
+}
 
 int64_t Broadcaster::PublishWeights(WeightsVersion weights, int64_t learner_steps) {
   weights.learner_incarnation = incarnation_;
   weights.version = ++version_;
   weights.learner_steps = learner_steps;
   weights.config_hash = config_hash_;
-  last_fragments_ = t::SplitWeights(weights, config_.run.run_id, NowUtime());
-  ResendWeights();
+  last_fragments_ = t::SplitWeights(weights, config_.run.run_id, NowUtime(), fragment_payload_);
+  t::PublishFragments(*transport_, t::ChannelName(config_.run.run_id, t::Stream::kWeights),
+                      last_fragments_);
   return version_;
 }
 
@@ -30,12 +45,15 @@ void Broadcaster::PublishEvalWeights(WeightsVersion weights) {
   weights.learner_incarnation = incarnation_;
   weights.config_hash = config_hash_;
   t::PublishFragments(*transport_, t::ChannelName(config_.run.run_id, t::Stream::kEvalWeights),
-                      t::SplitWeights(weights, config_.run.run_id, NowUtime()));
+                      t::SplitWeights(weights, config_.run.run_id, NowUtime(), fragment_payload_));
 }
 
 void Broadcaster::ResendWeights() {
-  t::PublishFragments(*transport_, t::ChannelName(config_.run.run_id, t::Stream::kWeights),
-                      last_fragments_);
+  const std::string channel = t::ChannelName(config_.run.run_id, t::Stream::kWeights);
+  for (int copy = 0; copy < resend_copies_; ++copy) {
+    if (copy > 0) std::this_thread::sleep_for(t::kFragmentGap);
+    t::PublishFragments(*transport_, channel, last_fragments_);
+  }
 }
 
 void Broadcaster::PublishControl(ControlCommand command, const std::string& reason,

@@ -39,7 +39,7 @@ LearnerProcess::LearnerProcess(const config::RunConfig& config, const std::strin
                                      config.learner.ingest_queue)),
       core_(config.algo, config::TaskOf(config)),
       actors_(config_, config_hash_),
-      broadcaster_(config_, incarnation_, config_hash_, transport_),
+      broadcaster_(config_, incarnation_, config_hash_, transport_, core_.PolicyWeights()),
       recorder_(run_dir, config.task, config.eval.episodes),
       checkpointing_(run_dir, config.learner.checkpoint_every_steps,
                      config.learner.checkpoint_replay,
@@ -65,13 +65,19 @@ LearnerProcess::LearnerProcess(const config::RunConfig& config, const std::strin
         " owed from before the resume, the first at step " +
         std::to_string(eval_schedule_.Oldest()->learner_steps));
   }
-  last_control_ = last_heartbeat_ = last_config_ = last_log_ = last_weights_send_ = Clock::now();
+  last_control_ = last_heartbeat_ = last_config_ = last_log_ = last_weights_resend_ = Clock::now();
   recorder_.StartClock(core_.metrics().steps, core_.metrics().updates_worker);
   for (const std::string& note : config::PaperRangeNotes(config_)) Log("note: " + note);
   Log("incarnation " + std::to_string(incarnation_) + " on " + transport_->url() + ", run " +
       config.run.run_id + ", " + nn::PrecisionName(core_.worker().critic1().precision()) +
       " products" +
       (resume ? " (resumed at step " + std::to_string(core_.metrics().steps) + ")" : ""));
+  Log("weights: " + std::to_string(broadcaster_.fragments_per_version()) + " fragment" +
+      (broadcaster_.fragments_per_version() == 1 ? "" : "s") + " of " +
+      std::to_string(broadcaster_.fragment_payload()) + " B a version, " +
+      std::to_string(broadcaster_.resend_copies()) +
+      (broadcaster_.resend_copies() == 1 ? " copy" : " copies") +
+      " every resend (learner.weights_fragment_bytes, weights_resend_copies)");
 }
 
 LearnerProcess::~LearnerProcess() {
@@ -257,7 +263,6 @@ void LearnerProcess::TakeDueEvaluations() {
     WeightsVersion weights = core_.PolicyWeights();
     weights.version = broadcaster_.PublishWeights(weights, core_.metrics().steps);
     updates_at_last_weights_ = core_.metrics().updates_worker;
-    last_weights_send_ = Clock::now();
     weights.learner_incarnation = incarnation_;
     eval_schedule_.Take(std::move(weights));
     if (eval_schedule_.pending() == 1) SendOwedEvaluation(true);
@@ -315,7 +320,10 @@ void LearnerProcess::Periodic(bool force) {
   }
   if (due(last_heartbeat_, 1.0)) PublishHeartbeat(finishing_ ? "stopping" : "running");
   if (due(last_config_, 5.0)) PublishConfig();
-  if (due(last_weights_send_, config_.learner.weights_resend_s)) {
+  // on a clock of its own, which new versions do not put back: were it reset by each, a learner
+  // publishing more often than this would never resend, and an actor whose link loses part of
+  // every version would never complete one
+  if (due(last_weights_resend_, config_.learner.weights_resend_s)) {
     broadcaster_.ResendWeights();
   }
   SendOwedEvaluation(false);
@@ -328,7 +336,6 @@ void LearnerProcess::Periodic(bool force) {
 void LearnerProcess::PublishWeights() {
   broadcaster_.PublishWeights(core_.PolicyWeights(), core_.metrics().steps);
   updates_at_last_weights_ = core_.metrics().updates_worker;
-  last_weights_send_ = Clock::now();
 }
 
 void LearnerProcess::PublishControl(ControlCommand command, const std::string& reason) {

@@ -101,7 +101,7 @@ class LearnerProcess {
   bool chunks_since_control_ = false;  // ingested chunks whose credit no CONTROL has returned yet
   static constexpr double kControlPeriodS = 0.1;         // CONTROL cadence when no chunks arrive
   static constexpr double kControlAfterChunksS = 0.005;  // and soonest after chunks arrive
-  Clock::time_point last_control_, last_heartbeat_, last_config_, last_log_, last_weights_send_;
+  Clock::time_point last_control_, last_heartbeat_, last_config_, last_log_, last_weights_resend_;
   // the owed evaluation last sent, and when it was sent or one of its episodes last arrived
   int64_t eval_sent_step_ = -1;
   Clock::time_point eval_heard_at_;

@@ -14,6 +14,7 @@
 #include "common/config/learner_memory.h"
 #include "common/config/toml_text.h"
 #include "common/nn/precision.h"
+#include "common/transport/validation.h"
 #include "common/util/check.h"
 #include "common/util/rng.h"
 #include "common/util/thread_pool.h"
@@ -271,6 +272,8 @@ void ReadActor(Section actor, RunConfig* c) {
 void ReadLearner(Section learner, RunConfig* c) {
   learner.Get("weights_every_updates", &c->learner.weights_every_updates);
   learner.Get("weights_resend_s", &c->learner.weights_resend_s);
+  learner.GetAutoCount("weights_fragment_bytes", &c->learner.weights_fragment_bytes);
+  learner.GetAutoCount("weights_resend_copies", &c->learner.weights_resend_copies);
   learner.Get("checkpoint_every_steps", &c->learner.checkpoint_every_steps);
   learner.Get("checkpoint_replay", &c->learner.checkpoint_replay);
   learner.Get("log_interval_s", &c->learner.log_interval_s);
@@ -567,6 +570,16 @@ void Validate(const RunConfig& c, const std::string& source) {
   // so N past run.steps gives that one only)
   check.Count("learner.weights_every_updates", c.learner.weights_every_updates, 1, rl::kMaxSteps);
   check.Positive("learner.weights_resend_s", c.learner.weights_resend_s, 3600);
+  // a fragment too small for the largest policy's versions to fit the fragment limit is refused
+  // here rather than by the first broadcast
+  check.Count("learner.weights_fragment_bytes", c.learner.weights_fragment_bytes, 0,
+              transport::kMaxFragmentPayload);
+  CHER_THROW_UNLESS(c.learner.weights_fragment_bytes == 0 ||
+                        c.learner.weights_fragment_bytes >= transport::kMinFragmentPayload,
+                    source, ": 'learner.weights_fragment_bytes' must be \"auto\" or in [",
+                    transport::kMinFragmentPayload, ", ", transport::kMaxFragmentPayload, "], got ",
+                    c.learner.weights_fragment_bytes);
+  check.Count("learner.weights_resend_copies", c.learner.weights_resend_copies, 0, 10);
   check.Count("learner.checkpoint_every_steps", c.learner.checkpoint_every_steps, 1, rl::kMaxSteps);
   check.Positive("learner.log_interval_s", c.learner.log_interval_s, kMaxTimeoutS);
   check.Count("learner.credit_steps", c.learner.credit_steps, c.actor.chunk_steps, 1'000'000);

@@ -67,6 +67,13 @@ struct ActorSection {
 struct LearnerSection {
   int64_t weights_every_updates = 250;  ///< publish weights every this many worker updates
   double weights_resend_s = 2.0;        ///< re-send the newest version this often
+  /// Payload bytes of one weights fragment; 0 is "auto": 60 000 on a ttl=0 URL (one datagram on
+  /// the host), one Ethernet frame's worth on ttl >= 1, where a datagram of several frames is
+  /// lost whole when any of them is (transport::WeightsFragmentPayload).
+  int weights_fragment_bytes = 0;
+  /// Times each resend sends the newest version, back to back, so that an actor on a lossy link
+  /// fills the holes its first copy left; 0 is "auto": 1 on a ttl=0 URL, 3 on ttl >= 1.
+  int weights_resend_copies = 0;
   int64_t checkpoint_every_steps = 20000;
   bool checkpoint_replay = true;  ///< replay buffers inside checkpoints
   double log_interval_s = 5.0;    ///< progress.csv and METRICS cadence

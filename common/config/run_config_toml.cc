@@ -134,6 +134,13 @@ std::string ToToml(const RunConfig& c) {
   if (c.learner.silent_actors_stop_s > 0) {
     out << "silent_actors_stop_s = " << Number(c.learner.silent_actors_stop_s) << "\n";
   }
+  // likewise written only when set: "auto" decides by the URL, which the config holds
+  if (c.learner.weights_fragment_bytes > 0) {
+    out << "weights_fragment_bytes = " << c.learner.weights_fragment_bytes << "\n";
+  }
+  if (c.learner.weights_resend_copies > 0) {
+    out << "weights_resend_copies = " << c.learner.weights_resend_copies << "\n";
+  }
   // written only for bf16, so every fp32 config (and its hash, and its journal) is as it was
   // before there was a choice
   if (c.nn.precision != "fp32") out << "\n[nn]\nprecision = " << Quoted(c.nn.precision) << "\n";

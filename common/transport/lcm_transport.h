@@ -30,6 +30,11 @@ inline constexpr int64_t kRecvBufSize = 8388608;
 /// returned unchanged.
 std::string NormalizeLcmUrl(std::string_view url);
 
+/// The multicast TTL a `udpm://` URL asks for (`ttl=N`; LCM's default, 0, when it names none):
+/// 0 keeps the run's traffic on its own host, 1 spans a LAN. @throws cher::Error for a ttl that
+/// is no number in [0, 255].
+int UrlTtl(const std::string& url);
+
 /// "errno 1, Operation not permitted", or "no errno" for 0.
 std::string ErrnoText(int error);
 

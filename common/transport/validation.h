@@ -104,6 +104,9 @@ struct ExpectedDims {
 
 /// Largest fragment payload in bytes; keeps every weights datagram under LCM's fragmentation size.
 inline constexpr int32_t kMaxFragmentPayload = 60000;
+/// Smallest fragment payload a run may ask for (learner.weights_fragment_bytes): below it the
+/// fragment's own header outweighs what it carries.
+inline constexpr int32_t kMinFragmentPayload = 512;
 
 /// Hard limits on counts and sizes in received messages: far above any real run, low enough that
 /// nothing received can make a receiver allocate more than a few tens of MiB.

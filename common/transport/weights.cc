@@ -5,6 +5,7 @@
 #include <thread>
 
 #include "common/transport/codec.h"
+#include "common/transport/lcm_transport.h"
 #include "common/util/check.h"
 
 namespace cher::transport {
@@ -21,7 +22,74 @@ bool SameHeader(const WeightsFragment& a, const WeightsFragment& b) {
          a.net_params == b.net_params && a.run_id == b.run_id;
 }
 
+// an empty version still travels as one (empty) fragment so that receivers learn of it
+int64_t FragmentCount(int64_t total_bytes, int64_t max_payload) {
+  return std::max<int64_t>(1, (total_bytes + max_payload - 1) / max_payload);
+}
+
+// Every fragment's header of `weights` but its counts, sizes and checksum.
+WeightsFragment FragmentHeader(const WeightsVersion& weights, const std::string& run_id,
+                               int64_t utime) {
+  WeightsFragment header;
+  header.utime = utime;
+  header.run_id = run_id;
+  header.learner_incarnation = weights.learner_incarnation;
+  header.version = weights.version;
+  header.learner_steps = weights.learner_steps;
+  header.config_hash = weights.config_hash;
+  header.net_names = weights.net_names;
+  for (const auto& params : weights.net_params) {
+    header.net_params.push_back(static_cast<int64_t>(params.size()));
+  }
+  return header;
+}
+
+int64_t PayloadBytes(const WeightsVersion& weights) {
+  int64_t floats = 0;
+  for (const auto& params : weights.net_params) floats += static_cast<int64_t>(params.size());
+  return 4 * floats;
+}
+
+// LCM 1.3.1's header of a datagram holding a whole message: magic and sequence number
+constexpr int32_t kLcmShortHeaderBytes = 8;
+
 }  // namespace
+
+int32_t WeightsFragmentPayload(int configured, const std::string& url,
+                               const WeightsVersion& weights, const std::string& run_id,
+                               const std::string& channel) {
+  const int64_t total = PayloadBytes(weights);
+  const int64_t most = Limits{}.max_fragments;
+  if (configured > 0) {
+    CHER_THROW_UNLESS(FragmentCount(total, configured) <= most,
+                      "learner.weights_fragment_bytes = ", configured, " splits a ", total,
+                      "-byte weights version into ", FragmentCount(total, configured),
+                      " fragments, more than the ", most, " a version may have: ask for at least ",
+                      (total + most - 1) / most, " bytes, or \"auto\"");
+    return configured;
+  }
+  if (UrlTtl(url) == 0) return kMaxFragmentPayload;
+  // the header's fields are of fixed size but for its strings: the run id and net names
+  WeightsFragment header = FragmentHeader(weights, run_id, 0);
+  const auto header_bytes = static_cast<int32_t>(Encode(header).size());
+  const int32_t frame = kFrameDatagramBytes - kLcmShortHeaderBytes -
+                        static_cast<int32_t>(channel.size() + 1) - header_bytes;
+  CHER_THROW_UNLESS(frame >= kMinFragmentPayload, "a weights fragment's header on '", channel,
+                    "' leaves ", frame, " bytes of a frame for its payload");
+  return static_cast<int32_t>(
+      std::min<int64_t>(kMaxFragmentPayload, std::max<int64_t>(frame, (total + most - 1) / most)));
+}
+
+int WeightsResendCopies(int configured, const std::string& url) {
+  if (configured > 0) return configured;
+  return UrlTtl(url) == 0 ? 1 : 3;
+}
+
+int WeightsQueueCapacity(int configured, const std::string& url) {
+  // a frame-sized payload is a little more than 1 KB whatever the run's names
+  const int payload = configured > 0 ? configured : UrlTtl(url) == 0 ? kMaxFragmentPayload : 1024;
+  return 512 * ((kMaxFragmentPayload + payload - 1) / payload);
+}
 
 uint64_t Fnv1a64(std::span<const uint8_t> bytes) {
   uint64_t hash = 0xcbf29ce484222325ULL;
@@ -63,25 +131,14 @@ std::vector<WeightsFragment> SplitWeights(const WeightsVersion& weights, const s
   const auto total = static_cast<int64_t>(payload.size());
   CHER_THROW_UNLESS(total <= max_total_bytes, "weights version ", weights.version, " is ", total,
                     " bytes, expected <= ", max_total_bytes);
-  // an empty version still travels as one (empty) fragment so that receivers learn of it
-  const int64_t count = std::max<int64_t>(1, (total + max_payload - 1) / max_payload);
+  const int64_t count = FragmentCount(total, max_payload);
   CHER_THROW_UNLESS(count <= Limits{}.max_fragments, "weights version needs ", count,
                     " fragments, expected <= ", Limits{}.max_fragments);
 
-  WeightsFragment header;
-  header.utime = utime;
-  header.run_id = run_id;
-  header.learner_incarnation = weights.learner_incarnation;
-  header.version = weights.version;
-  header.learner_steps = weights.learner_steps;
-  header.config_hash = weights.config_hash;
+  WeightsFragment header = FragmentHeader(weights, run_id, utime);
   header.fragment_count = static_cast<int32_t>(count);
   header.total_bytes = total;
   header.payload_checksum = static_cast<int64_t>(Fnv1a64(payload));
-  header.net_names = weights.net_names;
-  for (const auto& params : weights.net_params) {
-    header.net_params.push_back(static_cast<int64_t>(params.size()));
-  }
 
   std::vector<WeightsFragment> fragments(static_cast<size_t>(count), header);
   for (int64_t i = 0; i < count; ++i) {
@@ -266,9 +323,14 @@ void WeightsReassembler::DropOlderThan(Key key) {
 void PublishFragments(Transport& transport, const std::string& channel,
                       const std::vector<WeightsFragment>& fragments,
                       std::chrono::microseconds gap) {
-  for (size_t i = 0; i < fragments.size(); ++i) {
-    if (i > 0) std::this_thread::sleep_for(gap);
-    transport.Publish(channel, Encode(fragments[i]));
+  size_t since_gap = 0;
+  for (const WeightsFragment& fragment : fragments) {
+    if (since_gap >= kBytesBetweenGaps) {
+      std::this_thread::sleep_for(gap);
+      since_gap = 0;
+    }
+    transport.Publish(channel, Encode(fragment));
+    since_gap += fragment.payload.size();
   }
 }
 

@@ -36,11 +36,42 @@ std::vector<WeightsFragment> SplitWeights(const WeightsVersion& weights, const s
                                           int64_t utime, int32_t max_payload = kMaxFragmentPayload,
                                           int64_t max_total_bytes = Limits{}.max_weights_bytes);
 
-/// The pause between two fragments of one version: a 1 MB version then takes about 2 ms to send
-/// and never arrives as one burst that overflows a receive buffer.
+/// Bytes of one LCM datagram that still travels in a single 1500-byte Ethernet frame: the MTU
+/// less the IPv4 (20) and UDP (8) headers. A larger datagram is split into IP fragments, and a
+/// network that loses a frame loses the whole datagram.
+inline constexpr int32_t kFrameDatagramBytes = 1472;
+
+/// The payload each fragment of versions like `weights` carries on `channel` of a run on `url`:
+/// `configured` when set (> 0; learner.weights_fragment_bytes); on a ttl=0 URL
+/// kMaxFragmentPayload (loopback carries 64 KB datagrams whole); on ttl >= 1 the largest payload
+/// whose whole datagram (LCM's 8-byte header, the channel name, the encoded fragment) fits one
+/// Ethernet frame, or, for a version that would then need more than Limits::max_fragments, the
+/// smallest payload that stays within them.
+/// @throws cher::Error when a configured payload splits the version into more than
+/// Limits::max_fragments.
+int32_t WeightsFragmentPayload(int configured, const std::string& url,
+                               const WeightsVersion& weights, const std::string& run_id,
+                               const std::string& channel);
+
+/// Copies of the newest version each resend sends back to back: `configured` when set (> 0;
+/// learner.weights_resend_copies), else 1 on a ttl=0 URL and 3 on ttl >= 1, where a version of a
+/// thousand frame-sized fragments seldom arrives whole from one copy.
+int WeightsResendCopies(int configured, const std::string& url);
+
+/// Messages an actor's WEIGHTS subscription holds between two polls: 512 fragments of 60 KB, or
+/// as many smaller ones as hold the same bytes (a version of frame-sized fragments is a thousand
+/// messages, and LCM drops what overflows a subscription's queue uncounted).
+int WeightsQueueCapacity(int configured, const std::string& url);
+
+/// The bytes after which a broadcast pauses for kFragmentGap.
+inline constexpr size_t kBytesBetweenGaps = kMaxFragmentPayload;
+
+/// The pause after every kBytesBetweenGaps bytes of fragments: a 1 MB version then takes about
+/// 2 ms to send and never arrives as one burst that overflows a receive buffer.
 inline constexpr std::chrono::microseconds kFragmentGap{100};
 
-/// Publishes `fragments` on `channel` in order, `gap` apart (the learner's weights broadcast).
+/// Publishes `fragments` on `channel` in order, pausing `gap` after each kBytesBetweenGaps bytes
+/// of payload (the learner's weights broadcast).
 /// @throws cher::Error when the transport refuses a fragment.
 void PublishFragments(Transport& transport, const std::string& channel,
                       const std::vector<WeightsFragment>& fragments,

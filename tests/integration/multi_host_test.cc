@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <regex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -185,6 +186,67 @@ TEST(MultiHostTest, AnActorHostCutOffForTenSecondsRejoinsWithItsGapCounted) {
   std::cout << "cut 10 s: actor 0 lost " << lost << " chunks, " << chunks_at_cut
             << " before the cut and " << Now(run, "0", "chunks") - chunks_at_cut << " after\n";
   EXPECT_EQ(Now(run, "1", "lost"), 0);
+}
+
+// Loses `percent` % of the frames the switch forwards, at random (nftables family bridge, in the
+// switch's namespace), until Lift: the loss of a busy or faulty LAN, which neither end sees.
+bool LoseInTheSwitch(const std::string& switch_ns, int percent) {
+  const std::string in_switch = "/usr/sbin/ip netns exec " + switch_ns + " ";
+  const std::string command =
+      in_switch + "nft add table bridge cher_loss && " + in_switch +
+      "nft add chain bridge cher_loss forward '{ type filter hook forward priority 0; }' && " +
+      in_switch + "nft add rule bridge cher_loss forward numgen random mod 100 lt " +
+      std::to_string(percent) + " drop";
+  return std::system(command.c_str()) == 0;
+}
+
+// The count an actor's exit line gives for "weights versions completed N" (-1 when none).
+int64_t VersionsCompleted(const std::string& log) {
+  std::smatch match;
+  if (!std::regex_search(log, match, std::regex("weights versions completed ([0-9]+)"))) return -1;
+  return std::stoll(match.str(1));
+}
+
+// Behind a switch losing 5 % of its frames, the remote actors still complete weights versions and
+// act on them: each fragment is one frame (not the 41 of a 60 KB datagram, lost whole when any
+// one is), and every resend, on its own clock, sends the newest version in three copies whose
+// holes the others fill. Before, a remote actor completed none at 5 % and acted on its initial
+// weights the whole run (docs/CLUSTER.md).
+TEST(MultiHostTest, BehindASwitchLosingFivePercentTheRemoteActorsCompleteWeightsVersions) {
+  const Lan lan = Hosts();
+  if (!lan.why_not.empty()) GTEST_SKIP() << lan.why_not;
+  // the paper's networks (a 545 KB version: 10 datagrams of 60 KB, 433 frames), and a version
+  // more often than a resend (every 100 updates: several a second), as in a real run
+  std::string toml = LanConfig(100000000, 11);
+  for (int level = 0; level < 2; ++level) {
+    toml.replace(toml.find("hidden = [64, 64]"), 17, "hidden = [256, 256]");
+  }
+  TestRun run(toml);
+  ASSERT_TRUE(LoseInTheSwitch(lan.switch_ns, 5)) << "nft could not add the bridge rule";
+  run.Start("learner", {}, "", lan.learner);
+  StartActorsOnTheirHosts(run, lan);
+  // each remote actor's chunks say it acts on a learned version, and then on a newer one
+  ASSERT_TRUE(run.WaitFor(
+      [&] { return Now(run, "0", "last_version") >= 1 && Now(run, "1", "last_version") >= 1; }, 60))
+      << run.Log("learner");
+  const int64_t first[2] = {Now(run, "0", "last_version"), Now(run, "1", "last_version")};
+  EXPECT_TRUE(run.WaitFor(
+      [&] {
+        return Now(run, "0", "last_version") > first[0] && Now(run, "1", "last_version") > first[1];
+      },
+      30))
+      << "acted on versions " << first[0] << " and " << first[1] << " only";
+  EXPECT_NE(run.Log("learner").find("fragments of "), std::string::npos) << run.Log("learner");
+  run.Signal("learner", SIGINT);
+  ASSERT_EQ(run.Wait("learner", 60), 0) << run.Log("learner");
+  for (const char* name : {"actor0", "actor1"}) {
+    EXPECT_EQ(run.Wait(name, 30), 0) << name << "\n" << run.Log(name);
+    EXPECT_GE(VersionsCompleted(run.Log(name)), 2) << run.Log(name);
+  }
+  std::cout << "5 % of frames lost in the switch: the remote actors completed "
+            << VersionsCompleted(run.Log("actor0")) << " and "
+            << VersionsCompleted(run.Log("actor1")) << " weights versions, staleness "
+            << Now(run, "0", "staleness") << " and " << Now(run, "1", "staleness") << "\n";
 }
 
 // The learner's host cut off from every actor for longer than they wait for a silent learner

@@ -440,30 +440,59 @@ TEST(RunConfigTest, ResolvedTomlRoundTripsExactly) {
   EXPECT_NE(ConfigHash(other), ConfigHash(back));
 }
 
-TEST(RunConfigTest, TheSilentActorsStopIsWrittenOnlyWhenSetAndNeverNegative) {
+// A point-task config with `learner` as its [learner] section, resolved as a run's would be.
+RunConfig ResolvedWithLearner(const std::string& learner) {
   support::PointTask env;
-  auto resolved = [&](const std::string& learner) {
-    RunConfig c = ParseRunConfig("[run]\nenv = \"point-task\"\n[learner]\n" + learner, "z.toml");
-    Resolve(env.spec(), &c);
-    c.run.run_id = MakeRunId(c, 1);
-    return c;
-  };
+  RunConfig c = ParseRunConfig("[run]\nenv = \"point-task\"\n[learner]\n" + learner, "z.toml");
+  Resolve(env.spec(), &c);
+  c.run.run_id = MakeRunId(c, 1);
+  return c;
+}
+
+TEST(RunConfigTest, TheSilentActorsStopIsWrittenOnlyWhenSetAndNeverNegative) {
   // the default waits, and its config.toml (and hash) is what it was before the key existed
-  const RunConfig waits = resolved("");
+  const RunConfig waits = ResolvedWithLearner("");
   EXPECT_EQ(waits.learner.silent_actors_stop_s, 0.0);
   EXPECT_EQ(ToToml(waits).find("silent_actors_stop_s"), std::string::npos);
-  const RunConfig stops = resolved("silent_actors_stop_s = 600\n");
+  const RunConfig stops = ResolvedWithLearner("silent_actors_stop_s = 600\n");
   const std::string text = ToToml(stops);
   EXPECT_NE(text.find("silent_actors_stop_s = 600"), std::string::npos);
   EXPECT_EQ(ParseRunConfig(text, "config.toml").learner.silent_actors_stop_s, 600.0);
   EXPECT_NE(ConfigHash(stops), ConfigHash(waits));
   try {
-    resolved("silent_actors_stop_s = -1\n");
+    ResolvedWithLearner("silent_actors_stop_s = -1\n");
     FAIL() << "a negative limit was taken";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("'learner.silent_actors_stop_s' must be finite in [0"),
               std::string::npos)
         << e.what();
+  }
+}
+
+TEST(RunConfigTest, TheWeightsFragmentsAreAutoUnlessSetAndWrittenOnlyWhenSet) {
+  // "auto" (0) by default and when asked, and its config.toml (and hash) is as before the keys
+  const RunConfig automatic = ResolvedWithLearner("");
+  EXPECT_EQ(automatic.learner.weights_fragment_bytes, 0);
+  EXPECT_EQ(automatic.learner.weights_resend_copies, 0);
+  EXPECT_EQ(ToToml(automatic).find("weights_fragment_bytes"), std::string::npos);
+  EXPECT_EQ(ToToml(automatic).find("weights_resend_copies"), std::string::npos);
+  const RunConfig asked =
+      ResolvedWithLearner("weights_fragment_bytes = \"auto\"\nweights_resend_copies = \"auto\"\n");
+  EXPECT_EQ(ConfigHash(asked), ConfigHash(automatic));
+  const RunConfig set =
+      ResolvedWithLearner("weights_fragment_bytes = 8000\nweights_resend_copies = 4\n");
+  const RunConfig back = ParseRunConfig(ToToml(set), "config.toml");
+  EXPECT_EQ(back.learner.weights_fragment_bytes, 8000);
+  EXPECT_EQ(back.learner.weights_resend_copies, 4);
+  for (const char* wrong : {"weights_fragment_bytes = 100\n", "weights_fragment_bytes = 60001\n",
+                            "weights_resend_copies = 11\n", "weights_fragment_bytes = -5\n"}) {
+    try {
+      ResolvedWithLearner(wrong);
+      ADD_FAILURE() << "taken: " << wrong;
+    } catch (const Error& e) {
+      const std::string key = std::string(wrong).substr(0, std::string(wrong).find(' '));
+      EXPECT_NE(std::string(e.what()).find("'learner." + key + "'"), std::string::npos) << e.what();
+    }
   }
 }
 

@@ -40,6 +40,17 @@ TEST(LcmTransportTest, NormalizeAddsReceiveBufferToUdpmOnly) {
   EXPECT_EQ(NormalizeLcmUrl("file:///tmp/x.lcm?mode=w"), "file:///tmp/x.lcm?mode=w");
 }
 
+TEST(LcmTransportTest, TheTtlIsReadFromTheUrlAndLcmsDefaultIsZero) {
+  EXPECT_EQ(UrlTtl("udpm://239.255.76.67:7667"), 0);
+  EXPECT_EQ(UrlTtl("memq://"), 0);
+  EXPECT_EQ(UrlTtl("udpm://239.255.76.67:7667?ttl=0&recv_buf_size=8388608"), 0);
+  EXPECT_EQ(UrlTtl("udpm://239.255.76.67:7667?recv_buf_size=8388608&ttl=1"), 1);
+  for (const char* wrong : {"udpm://239.255.76.67:7667?ttl=256",
+                            "udpm://239.255.76.67:7667?ttl=", "udpm://239.255.76.67:7667?ttl=1x"}) {
+    EXPECT_THROW(UrlTtl(wrong), Error) << wrong;
+  }
+}
+
 TEST(LcmTransportTest, DeliversBytesAndTimesOut) {
   LcmTransport dut("memq://");
   EXPECT_EQ(dut.url(), "memq://");

@@ -271,5 +271,65 @@ TEST(WeightsTest, PublishFragmentsSendsEveryFragmentInOrderAndPaced) {
   EXPECT_GE(elapsed, 5 * gap);
 }
 
+// Pauses come after every 60 KB of payload, not after every fragment: a version of frame-sized
+// fragments is not slowed a thousandfold.
+TEST(WeightsTest, PausesComeByTheBytesSentNotByTheFragments) {
+  Rng rng(10);
+  const WeightsVersion original = MakeVersion(5, 2, rng, {30000});  // 120 000 bytes
+  const std::vector<WeightsFragment> fragments = SplitWeights(original, kRunId, 456, 1000);
+  ASSERT_EQ(fragments.size(), 120u);
+  LcmTransport lcm("memq://");
+  const auto gap = std::chrono::milliseconds(20);
+  const auto start = std::chrono::steady_clock::now();
+  PublishFragments(lcm, "W", fragments, gap);
+  const auto elapsed = std::chrono::steady_clock::now() - start;
+  // one pause after the first 60 000 bytes; none after the last fragment
+  EXPECT_GE(elapsed, gap);
+  EXPECT_LT(elapsed, 2 * gap);
+}
+
+TEST(WeightsTest, FragmentsAreSizedByTheUrlUnlessTheConfigSaysOtherwise) {
+  Rng rng(11);
+  const WeightsVersion policy = MakeVersion(5, 1, rng, {250000, 80000});  // 1.32 MB, as Ant
+  const std::string channel = "CHER/" + std::string(kRunId) + "/EVAL_WEIGHTS";
+  const std::string host = "udpm://239.255.76.67:7667?ttl=0",
+                    lan = "udpm://239.255.76.67:7667?ttl=1";
+  EXPECT_EQ(WeightsFragmentPayload(0, host, policy, kRunId, channel), kMaxFragmentPayload);
+  EXPECT_EQ(WeightsFragmentPayload(0, "memq://", policy, kRunId, channel), kMaxFragmentPayload);
+  EXPECT_EQ(WeightsFragmentPayload(8000, lan, policy, kRunId, channel), 8000);
+  // on a LAN: the largest payload whose datagram fits one frame
+  const int32_t frame = WeightsFragmentPayload(0, lan, policy, kRunId, channel);
+  WeightsVersion numbered = policy;
+  const auto fragments = SplitWeights(numbered, kRunId, 1, frame);
+  const size_t datagram = 8 + channel.size() + 1 + Encode(fragments.front()).size();
+  EXPECT_EQ(datagram, size_t{kFrameDatagramBytes});
+  EXPECT_GT(frame, 1000);
+  // a policy a frame's payload would cut into more fragments than a version may have gets the
+  // smallest payload within them; a configured one that does is refused, naming the key
+  const WeightsVersion huge = MakeVersion(5, 1, rng, {2000000});  // 8 MB
+  const int32_t wide = WeightsFragmentPayload(0, lan, huge, kRunId, channel);
+  EXPECT_EQ(wide, (8000000 + Limits{}.max_fragments - 1) / Limits{}.max_fragments);
+  EXPECT_LE(SplitWeights(huge, kRunId, 1, wide).size(), size_t(Limits{}.max_fragments));
+  EXPECT_THROW(
+      {
+        try {
+          WeightsFragmentPayload(1000, lan, huge, kRunId, channel);
+        } catch (const Error& e) {
+          EXPECT_NE(std::string(e.what()).find("learner.weights_fragment_bytes = 1000"),
+                    std::string::npos)
+              << e.what();
+          throw;
+        }
+      },
+      Error);
+  EXPECT_EQ(WeightsResendCopies(0, host), 1);
+  EXPECT_EQ(WeightsResendCopies(0, lan), 3);
+  EXPECT_EQ(WeightsResendCopies(5, host), 5);
+  // the actor's queue holds as many bytes of fragments whatever their size
+  EXPECT_EQ(WeightsQueueCapacity(0, host), 512);
+  EXPECT_GE(WeightsQueueCapacity(0, lan) * int64_t{frame}, int64_t{512} * kMaxFragmentPayload);
+  EXPECT_GE(WeightsQueueCapacity(8000, lan) * int64_t{8000}, int64_t{512} * kMaxFragmentPayload);
+}
+
 }  // namespace
 }  // namespace cher::transport
