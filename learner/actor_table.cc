@@ -62,8 +62,7 @@ ActorTable::Stream& ActorTable::Register(int32_t actor_id, int64_t incarnation,
   return it->second;
 }
 
-std::optional<std::string> ActorTable::OnHeartbeat(const Heartbeat& hb, int64_t heard_utime,
-                                                   bool inbox_empty) {
+std::optional<std::string> ActorTable::OnHeartbeat(const Heartbeat& hb, int64_t heard_utime) {
   if (hb.role != "actor" && hb.role != "eval") return std::nullopt;
   const auto mismatch = CheckConfig(hb.env_name, hb.config_hash, hb.obs_dim, hb.context_dim,
                                     hb.goal_dim, hb.action_dim);
@@ -78,7 +77,7 @@ std::optional<std::string> ActorTable::OnHeartbeat(const Heartbeat& hb, int64_t 
   stream.last_heard_utime = std::max(stream.last_heard_utime, heard_utime);
   if (!stream.acked_from_chunk) stream.acked_actor_steps = hb.steps;
   // a window lost whole (OnHeartbeat's comment in actor_table.h)
-  if (stream.acked_from_chunk && inbox_empty && hb.steps > stream.acked_actor_steps &&
+  if (stream.acked_from_chunk && hb.steps > stream.acked_actor_steps &&
       heard_utime - stream.last_chunk_utime > kWindowLostAfterUs) {
     stream.acked_actor_steps = hb.steps;
   }

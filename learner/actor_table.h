@@ -57,13 +57,15 @@ class ActorTable {
   /// it was last heard. Returns the one log line for a newly rejected actor.
   ///
   /// Credit moves with chunks, so an actor whose every chunk of a credit window was lost would
-  /// wait for credit forever. When its heartbeat says it acted past the last chunk heard, no
-  /// chunk has come for kWindowLostAfterUs and nothing waits in the inbox (`inbox_empty`: the
-  /// learner is not merely behind), what it sent since is taken as lost (the next chunk's
-  /// sequence number counts it) and its credit restarts from the heartbeat's step counter.
+  /// wait for credit forever. When its heartbeat says it acted past the last chunk heard and no
+  /// chunk has come for kWindowLostAfterUs, what it sent since is taken as lost (the next chunk's
+  /// sequence number counts it) and its credit restarts from the heartbeat's step counter. A
+  /// learner that is merely behind is no reason to wait: heartbeats and chunks come through one
+  /// first-in first-out inbox, so every chunk the actor sent before this heartbeat has been taken
+  /// unless it was lost (before, a busy learner, whose inbox always held something, never gave a
+  /// window up, and an actor behind a lossy link stopped for good).
   std::optional<std::string> OnHeartbeat(const Heartbeat& heartbeat,
-                                         int64_t heard_utime = NowUtime(),
-                                         bool inbox_empty = false);
+                                         int64_t heard_utime = NowUtime());
 
   /// How long after its last chunk an actor that acted on is taken to have lost its window.
   static constexpr int64_t kWindowLostAfterUs = 5'000'000;

@@ -303,7 +303,7 @@ void LearnerProcess::HandleEpisode(const EpisodeSummary& episode) {
 }
 
 void LearnerProcess::HandleHeartbeat(const Heartbeat& heartbeat) {
-  if (auto line = actors_.OnHeartbeat(heartbeat, NowUtime(), inbox_->pending() == 0)) Log(*line);
+  if (auto line = actors_.OnHeartbeat(heartbeat, NowUtime())) Log(*line);
 }
 
 void LearnerProcess::Periodic(bool force) {

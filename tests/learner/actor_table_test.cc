@@ -115,11 +115,9 @@ TEST_F(ActorTableTest, ACreditWindowLostWholeIsGivenUpAndTheActorMovesOn) {
     return control.credit_steps.at(0);
   };
   ASSERT_EQ(credit(), 20 + 40);
-  dut_.OnHeartbeat(heartbeat, kT0 + 2'000'000, /*inbox_empty=*/true);
+  dut_.OnHeartbeat(heartbeat, kT0 + 2'000'000);
   EXPECT_EQ(credit(), 60) << "given up too soon";
-  dut_.OnHeartbeat(heartbeat, kT0 + 6'000'000, /*inbox_empty=*/false);
-  EXPECT_EQ(credit(), 60) << "given up while the learner is behind";
-  dut_.OnHeartbeat(heartbeat, kT0 + 6'000'000, /*inbox_empty=*/true);
+  dut_.OnHeartbeat(heartbeat, kT0 + 6'000'000);
   EXPECT_EQ(credit(), 60 + 40);
   // it goes on: chunk 6 (steps 60–70) is ingested and 2–5 are counted lost
   EXPECT_EQ(dut_.OnChunk(Chunk(3, 30, 6, 60), 3, &line_, kT0 + 6'100'000), ChunkVerdict::kIngest);
