@@ -4,8 +4,8 @@ cher_add_library(bench_row SOURCES bench_row.cc)
 cher_add_library(bench_runs SOURCES bench_runs.cc child_process.cc
   PUBLIC_DEPS cher::util PRIVATE_DEPS cher::coordinator)
 add_executable(cher-bench main.cc nn_suite.cc learner_suite.cc precision_suite.cc mujoco_suite.cc
-  traffic_suite.cc transport_suite.cc codec_suite.cc e2e_suite.cc ant_maze_messages.cc
-  peak_loops.cc)
+  traffic_suite.cc transport_suite.cc lan_suite.cc codec_suite.cc e2e_suite.cc
+  ant_maze_messages.cc chunk_traffic.cc weights_receiver.cc peak_loops.cc)
 target_link_libraries(cher-bench PRIVATE cher::bench_row cher::bench_runs cher::nn cher::rl cher::support
   cher::util cher::envs cher::envs_mujoco cher::envs_mujoco_render cher::envs_traffic cher::sumo mujoco::mujoco
   cher::config cher::transport cher::lcmtypes cher::learner_core_process cher::coordinator)

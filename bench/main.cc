@@ -23,13 +23,19 @@ namespace {
 struct Suite {
   const char* name;
   SuiteFunction run;
+  bool in_all = true;  // lan needs hosts that `all`'s private namespace does not have
 };
 
 // Every suite, in the order `all` runs them. Adding a suite: one line here.
 constexpr Suite kSuites[] = {
-    {"nn", &RunNnSuite},     {"learner", &RunLearnerSuite},     {"precision", &RunPrecisionSuite},
-    {"envs", &RunEnvsSuite}, {"transport", &RunTransportSuite}, {"codec", &RunCodecSuite},
+    {"nn", &RunNnSuite},
+    {"learner", &RunLearnerSuite},
+    {"precision", &RunPrecisionSuite},
+    {"envs", &RunEnvsSuite},
+    {"transport", &RunTransportSuite},
+    {"codec", &RunCodecSuite},
     {"e2e", &RunE2eSuite},
+    {"lan", &RunLanSuite, /*in_all=*/false},
 };
 
 void Usage(std::FILE* out) {
@@ -59,7 +65,8 @@ void Usage(std::FILE* out) {
       "                 threads_speedup row (where more threads stop paying: learner.threads'\n"
       "                 cap for auto)\n"
       "transport and e2e talk LCM between processes: they need a multicast route, and are\n"
-      "best run in a private network namespace (bench/run does: tests/netns_run.sh)\n");
+      "best run in a private network namespace (bench/run does: tests/netns_run.sh); lan\n"
+      "runs across the hosts of tests/net_hosts.sh (bench/run does; `all` leaves it out)\n");
 }
 
 [[noreturn]] void BadArguments(const std::string& reason) {
@@ -158,7 +165,9 @@ int Main(int argc, char** argv) {
     } else if (!arg.empty() && arg[0] == '-') {
       BadArguments("unknown option '" + std::string(arg) + "'");
     } else if (arg == "all") {
-      for (const Suite& suite : kSuites) selected.push_back(&suite);
+      for (const Suite& suite : kSuites) {
+        if (suite.in_all) selected.push_back(&suite);
+      }
     } else {
       const Suite* found = nullptr;
       for (const Suite& suite : kSuites) {

@@ -38,6 +38,12 @@ std::vector<BenchRow> RunTrafficSuite(const BenchOptions& options);
 /// and weights broadcast latency (bench/transport_suite.cc). Needs a multicast route.
 std::vector<BenchRow> RunTransportSuite(const BenchOptions& options);
 
+/// LCM between the hosts of tests/net_hosts.sh at 0, 1, 5 and 20 % frame loss in their switch:
+/// Ant Maze chunk traffic and what is lost of it, and the weights broadcast a LAN run sends, as
+/// actors on the other hosts receive it (bench/lan_suite.cc). Needs those hosts (root); `all`
+/// leaves it out, `bench/run BUILD lan` makes them.
+std::vector<BenchRow> RunLanSuite(const BenchOptions& options);
+
 /// Encoding and safely decoding an Ant Maze chunk and a weights fragment, beside lcm-gen's
 /// generated coder on the same bytes (bench/codec_suite.cc).
 std::vector<BenchRow> RunCodecSuite(const BenchOptions& options);

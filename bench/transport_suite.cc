@@ -11,7 +11,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -21,8 +20,10 @@
 #include "bench/ant_maze_messages.h"
 #include "bench/bench_runs.h"
 #include "bench/child_process.h"
+#include "bench/chunk_traffic.h"
 #include "bench/suites.h"
 #include "bench/timing.h"
+#include "bench/weights_receiver.h"
 #include "common/config/run_config.h"
 #include "common/envs/registry.h"
 #include "common/rl/learner_core.h"
@@ -49,23 +50,12 @@ constexpr int kWeightsVersions = 200;
 constexpr std::chrono::milliseconds kWeightsPeriod{25};
 
 // Child: publishes chunks as actor `actor_id` as fast as it can for kPublishSeconds once told to
-// go, encoding each one as cher-actor does, then reports how many it sent.
-int PublishChunks(int actor_id, TransitionChunk chunk, int from_parent, int to_parent) {
+// go, then reports how many it sent.
+int PublishFlatOut(int actor_id, const TransitionChunk& chunk, int from_parent, int to_parent) {
   t::LcmTransport lcm(kUrl);
-  chunk.actor_id = actor_id;
-  chunk.actor_incarnation = 1000 + actor_id;
-  const std::string channel = t::ChannelName(kRunId, t::Stream::kTransitions);
   WriteAll(to_parent, "ready\n");
   ReadLineFrom(from_parent);  // go
-  const auto end = Clock::now() + std::chrono::duration<double>(kPublishSeconds);
-  int64_t sent = 0;
-  while (Clock::now() < end) {
-    chunk.seq = sent;
-    chunk.actor_steps = (sent + 1) * chunk.num_steps;
-    chunk.utime = NowUtime();
-    lcm.Publish(channel, t::Encode(chunk));
-    ++sent;
-  }
+  const int64_t sent = PublishChunks(lcm, kRunId, chunk, actor_id, kPublishSeconds, 0.0);
   WriteAll(to_parent, std::to_string(sent) + "\n");
   return 0;
 }
@@ -79,123 +69,34 @@ ChunkTraffic MeasureChunkTraffic(const TransitionChunk& prototype, int actors) {
   std::vector<std::unique_ptr<ForkedChild>> children;
   for (int a = 0; a < actors; ++a) {
     children.push_back(std::make_unique<ForkedChild>(
-        [&prototype, a](int in, int out) { return PublishChunks(a, prototype, in, out); }));
+        [&prototype, a](int in, int out) { return PublishFlatOut(a, prototype, in, out); }));
   }
   for (auto& child : children) {
     CHER_THROW_UNLESS(child->ReadLine() == "ready", "a chunk publisher did not start");
   }
   t::LcmTransport lcm(kUrl);
-  learner::Inbox inbox(&lcm, kRunId,
-                       t::ExpectedDims{prototype.obs_dim, prototype.context_dim, prototype.goal_dim,
-                                       prototype.action_dim},
-                       config::LearnerSection{}.ingest_queue);
-  inbox.Start();
+  const auto inbox = StartInbox(&lcm, kRunId, prototype);
   std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the subscription is live
-
-  ChunkTraffic traffic;
-  std::map<int32_t, int64_t> next_seq;
-  int64_t out_of_order = 0;
   for (auto& child : children) child->Send("go\n");
-  const auto start = Clock::now();
-  auto last_arrival = start;
   // until the publishers are done and nothing more arrives for 300 ms
-  while (Clock::now() - start < std::chrono::duration<double>(kPublishSeconds) ||
-         Clock::now() - last_arrival < std::chrono::milliseconds(300)) {
-    auto item = inbox.Pop(20);
-    if (!item) continue;
-    if (auto* chunk = std::get_if<learner::ReceivedChunk>(&*item)) {
-      last_arrival = Clock::now();
-      ++traffic.received;
-      traffic.bytes += static_cast<int64_t>(chunk->bytes.size());
-      int64_t& expected = next_seq[chunk->chunk.actor_id];
-      if (chunk->chunk.seq < expected) ++out_of_order;
-      expected = std::max(expected, chunk->chunk.seq + 1);
-    }
-  }
-  traffic.seconds = std::chrono::duration<double>(last_arrival - start).count();
-  inbox.Stop();
+  const ChunkArrivals arrivals = DrainChunks(*inbox, kPublishSeconds, 300);
+  inbox->Stop();
+  ChunkTraffic traffic;
+  traffic.received = arrivals.received;
+  traffic.bytes = arrivals.bytes;
+  traffic.seconds = arrivals.seconds;
   for (auto& child : children) {
     traffic.sent += std::stoll(child->ReadLine());
     CHER_THROW_UNLESS(child->Wait() == 0, "a chunk publisher failed");
   }
-  const learner::InboxCounters counters = inbox.counters();
+  const learner::InboxCounters counters = inbox->counters();
   traffic.overflow = counters.overflow;
   traffic.rejected = counters.unattributed.total();
   for (const auto& [who, counts] : counters.by_actor) traffic.rejected += counts.total();
-  CHER_THROW_UNLESS(out_of_order == 0 && traffic.rejected == 0, "chunk traffic: ", out_of_order,
-                    " chunks out of order, ", traffic.rejected, " rejected");
+  CHER_THROW_UNLESS(arrivals.out_of_order == 0 && traffic.rejected == 0,
+                    "chunk traffic: ", arrivals.out_of_order, " chunks out of order, ",
+                    traffic.rejected, " rejected");
   return traffic;
-}
-
-// Child: an actor's receiving side. Steps the environment with the policy and, between steps,
-// applies each newly completed weights version, recording publish → applied in microseconds.
-int ApplyWeights(const config::RunConfig& config, int to_parent) {
-  const auto env = envs::MakeEnvironment(config.run.env, config.env);
-  const rl::TaskSpec task = config::TaskOf(config);
-  rl::ActingPolicy policy(config.algo, task, config.exploration);
-  t::LcmTransport lcm(kUrl);
-  t::WeightsReassembler reassembler(t::WeightsReassembler::Options{});
-  std::optional<WeightsVersion> pending;
-  int64_t pending_utime = 0;
-  t::Expectations expect;
-  expect.run_id = kRunId;
-  t::SubscribeOptions options;
-  options.queue_capacity = 512;  // as cher-actor
-  lcm.Subscribe(
-      t::ChannelName(kRunId, t::Stream::kWeights),
-      [&](const std::string&, std::span<const uint8_t> bytes) {
-        auto fragment = t::Decode<WeightsFragment>(bytes, expect);
-        CHER_THROW_UNLESS(fragment.ok(), "weights fragment: ", fragment.error().message);
-        if (auto version = reassembler.Add(fragment.value())) {
-          pending = std::move(*version);
-          pending_utime = fragment.value().utime;  // every fragment carries the publish time
-        }
-      },
-      options);
-  WriteAll(to_parent, "ready\n");
-
-  envs::Observation obs = envs::Observation::For(env->spec());
-  envs::Observation next = envs::Observation::For(env->spec());
-  std::vector<float> obs_f, ctx_f, next_f, action_f(task.shape.action_dim);
-  std::vector<double> action_d(action_f.size());
-  Rng rng(3);
-  env->Reset(rng.NextU64(), &obs);
-  policy.BeginEpisode();
-  std::vector<int64_t> latencies_us;
-  const auto give_up = Clock::now() + std::chrono::seconds(30);
-  while (static_cast<int>(latencies_us.size()) < kWeightsVersions && Clock::now() < give_up) {
-    while (lcm.HandleTimeout(0)) {
-    }
-    if (pending) {
-      policy.SetWeights(*pending);
-      latencies_us.push_back(NowUtime() - pending_utime);
-      pending.reset();
-    }
-    obs_f.assign(obs.worker.begin(), obs.worker.end());
-    ctx_f.assign(obs.context.begin(), obs.context.end());
-    policy.Act(obs_f.data(), ctx_f.data(), rl::ActMode::kNoisy, rng, action_f.data());
-    std::copy(action_f.begin(), action_f.end(), action_d.begin());
-    const envs::StepOutcome out = env->Step(action_d, &next);
-    next_f.assign(next.worker.begin(), next.worker.end());
-    policy.Advance(obs_f.data(), next_f.data());
-    if (out.done || out.truncated) {
-      env->Reset(rng.NextU64(), &obs);
-      policy.BeginEpisode();
-    } else {
-      std::swap(obs, next);
-    }
-  }
-  std::string line;
-  for (int64_t us : latencies_us) line += std::to_string(us) + " ";
-  WriteAll(to_parent, line + "\n");
-  return 0;
-}
-
-double Percentile(std::vector<int64_t> values, double p) {
-  CHER_THROW_UNLESS(!values.empty(), "no weights version arrived");
-  std::sort(values.begin(), values.end());
-  const size_t index = std::min(values.size() - 1, static_cast<size_t>(p * values.size()));
-  return static_cast<double>(values[index]);
 }
 
 // The bare environment loop: steps with uniform random actions, resetting at episode ends.
@@ -275,7 +176,9 @@ std::vector<BenchRow> RunTransportSuite(const BenchOptions& options) {
     std::fprintf(stderr, "cher-bench transport: %d publisher process(es), %.0f s, %zu B chunks\n",
                  publishers, kPublishSeconds, chunk_bytes);
     const ChunkTraffic traffic = MeasureChunkTraffic(prototype, publishers);
-    const std::string suffix = "_" + std::to_string(publishers) + "publishers";
+    // (built from a named count: GCC 12 warns falsely of an overlapping copy in "_" + to_string)
+    const std::string count = std::to_string(publishers);
+    const std::string suffix = "_" + count + "publishers";
     const double lost = static_cast<double>(traffic.sent - traffic.received);
     std::fprintf(stderr, "  sent %lld, received %lld, queue overflow %lld\n",
                  static_cast<long long>(traffic.sent), static_cast<long long>(traffic.received),
@@ -292,7 +195,12 @@ std::vector<BenchRow> RunTransportSuite(const BenchOptions& options) {
 
   std::fprintf(stderr, "cher-bench transport: %d weights versions every %lld ms\n",
                kWeightsVersions, static_cast<long long>(kWeightsPeriod.count()));
-  ForkedChild receiver([&config](int, int out) { return ApplyWeights(config, out); });
+  ForkedChild receiver([&config](int, int out) {
+    const WeightsReceipts receipts =
+        ReceiveWeights(config, kUrl, kWeightsVersions, 30.0, [out] { WriteAll(out, "ready\n"); });
+    WriteAll(out, ToLine(receipts) + "\n");
+    return 0;
+  });
   CHER_THROW_UNLESS(receiver.ReadLine() == "ready", "the weights receiver did not start");
   rl::LearnerCore core(config.algo, config::TaskOf(config));
   WeightsVersion weights = core.PolicyWeights();
@@ -309,14 +217,7 @@ std::vector<BenchRow> RunTransportSuite(const BenchOptions& options) {
     weights_bytes = static_cast<size_t>(fragments.front().total_bytes);
     t::PublishFragments(lcm, channel, fragments);
   }
-  std::vector<int64_t> latencies;
-  const std::string line = receiver.ReadLine();
-  for (size_t pos = 0; pos < line.size();) {
-    const size_t end = line.find(' ', pos);
-    if (end == std::string::npos || end == pos) break;
-    latencies.push_back(std::stoll(line.substr(pos, end - pos)));
-    pos = end + 1;
-  }
+  const std::vector<int64_t> latencies = Latencies(FromLine(receiver.ReadLine()));
   CHER_THROW_UNLESS(receiver.Wait() == 0, "the weights receiver failed");
   std::fprintf(stderr, "  %zu of %d versions applied\n", latencies.size(), kWeightsVersions);
   rows.push_back(
