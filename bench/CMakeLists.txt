@@ -23,7 +23,7 @@ if(NOT CHER_ARCH STREQUAL "portable" AND CHER_COMPILER_HAS_AVX512BF16)
   target_sources(cher-bench PRIVATE $<TARGET_OBJECTS:cher_bench_peak_avx512>)
   target_compile_definitions(cher-bench PRIVATE CHER_BENCH_PEAK_AVX512=1)
 endif()
-# the Ring Road's reference policies on a run's evaluation episodes (docs/RESULTS.md)
-add_executable(cher-ring-baselines ring_baselines_main.cc)
-target_link_libraries(cher-ring-baselines PRIVATE cher::envs_traffic cher::rl cher::util
+# the traffic tasks' reference policies on a run's evaluation episodes (docs/RESULTS.md)
+add_executable(cher-traffic-baselines traffic_baselines_main.cc)
+target_link_libraries(cher-traffic-baselines PRIVATE cher::envs cher::envs_traffic cher::rl cher::util
   CLI11::CLI11)
