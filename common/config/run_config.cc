@@ -570,8 +570,8 @@ void Validate(const RunConfig& c, const std::string& source) {
   // so N past run.steps gives that one only)
   check.Count("learner.weights_every_updates", c.learner.weights_every_updates, 1, rl::kMaxSteps);
   check.Positive("learner.weights_resend_s", c.learner.weights_resend_s, 3600);
-  // a fragment too small for the largest policy's versions to fit the fragment limit is refused
-  // here rather than by the first broadcast
+  // (whether the run's policy then fits Limits::max_fragments is the learner's check when it
+  // starts: transport::WeightsFragmentPayload)
   check.Count("learner.weights_fragment_bytes", c.learner.weights_fragment_bytes, 0,
               transport::kMaxFragmentPayload);
   CHER_THROW_UNLESS(c.learner.weights_fragment_bytes == 0 ||

@@ -79,9 +79,11 @@ void PublishFragments(Transport& transport, const std::string& channel,
 
 /// What a WeightsReassembler has seen, for the counters actors report.
 struct ReassemblyStats {
-  int64_t versions_completed = 0;   ///< versions assembled, verified and returned
-  int64_t versions_dropped = 0;     ///< incomplete versions given up for a newer one
-  int64_t stale_fragments = 0;      ///< fragments of a version older than the current one
+  int64_t versions_completed = 0;  ///< versions assembled, verified and returned
+  int64_t versions_dropped = 0;    ///< incomplete versions given up for a newer one
+  /// fragments of a version no newer than the current one: a resend of the version held, or
+  /// one older
+  int64_t stale_fragments = 0;
   int64_t duplicate_fragments = 0;  ///< fragments already held
   int64_t rejected_fragments = 0;   ///< fragments failing CheckMessage or their version's header
   int64_t checksum_failures = 0;    ///< complete versions whose size or checksum was wrong
