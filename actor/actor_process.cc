@@ -12,6 +12,7 @@
 #include "common/rl/rollout.h"
 #include "common/transport/channels.h"
 #include "common/transport/codec.h"
+#include "common/transport/frame_fit.h"
 #include "common/util/check.h"
 #include "common/util/process.h"
 
@@ -69,11 +70,20 @@ ActorProcess::ActorProcess(const config::RunConfig& config, int actor_id, bool e
   header.actor_id = actor_id_;
   header.actor_incarnation = incarnation_;
   header.image_bytes = env_->spec().image_bytes();
-  builder_ =
-      std::make_unique<rl::ChunkBuilder>(header, env_->spec().info_names, config.actor.chunk_steps);
+  header.info_names = env_->spec().info_names;
+  // on a LAN, chunks of one frame each: a chunk of several is lost whole with any of them
+  const int chunk_steps =
+      t::ChunkStepsForUrl(header, config.actor.chunk_steps, config.run.lcm_url,
+                          t::ChannelName(config.run.run_id, t::Stream::kTransitions));
+  builder_ = std::make_unique<rl::ChunkBuilder>(header, env_->spec().info_names, chunk_steps);
   last_control_time_ = last_heartbeat_ = Clock::now();
   Log(std::string(eval ? "eval actor" : "actor " + std::to_string(actor_id)) + ", incarnation " +
       std::to_string(incarnation_) + ", env " + config.run.env + ", on " + transport_->url());
+  if (!eval && chunk_steps != config.actor.chunk_steps) {
+    Log("chunks of " + std::to_string(builder_->chunk_steps()) +
+        " steps, one Ethernet frame each (actor.chunk_steps " +
+        std::to_string(config.actor.chunk_steps) + " on a ttl=0 URL)");
+  }
 }
 
 void ActorProcess::Log(const std::string& line) const {

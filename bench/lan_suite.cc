@@ -40,6 +40,7 @@
 #include "common/rl/learner_core.h"
 #include "common/transport/channels.h"
 #include "common/transport/codec.h"
+#include "common/transport/frame_fit.h"
 #include "common/transport/lcm_transport.h"
 #include "common/transport/weights.h"
 #include "common/util/check.h"
@@ -58,7 +59,7 @@ constexpr char kLanUrl[] = "udpm://239.255.76.67:7692?ttl=1&recv_buf_size=838860
 constexpr char kRunId[] = "bench-lan-s0-000000";
 constexpr int kLossPercents[] = {0, 1, 5, 20};
 constexpr double kChunkSeconds = 3.0;
-constexpr int kChunksPerSecondPerHost = 200;  // 3.8 MB/s an actor host, 10× an Ant Maze actor's
+constexpr int kChunksPerSecondPerHost = 200;  // of one frame each: about an Ant Maze actor's rate
 constexpr double kWeightsSeconds = 20.0;
 constexpr std::chrono::milliseconds kVersionPeriod{500};
 // IPv4 carries 1480 bytes of a UDP datagram (its 8-byte header included) in each 1500-byte frame
@@ -313,12 +314,18 @@ std::vector<BenchRow> RunLanSuite(const BenchOptions&) {
   const Lan lan = HostsOrThrow();
   config::RunConfig config = AntMazeConfig(kRunId);
   config.run.lcm_url = kLanUrl;
+  // chunks of the steps a LAN actor sends (cher-actor: transport::ChunkStepsForUrl)
+  const std::string channel = t::ChannelName(kRunId, t::Stream::kTransitions);
+  TransitionChunk header = PrototypeChunk(config);
+  config.actor.chunk_steps =
+      t::ChunkStepsForUrl(header, config.actor.chunk_steps, kLanUrl, channel);
   const TransitionChunk prototype = PrototypeChunk(config);
   const int64_t datagram =
-      8 + static_cast<int64_t>(t::ChannelName(kRunId, t::Stream::kTransitions).size() + 1 +
-                               t::Encode(prototype).size());
+      t::DatagramBytes(channel, static_cast<int64_t>(t::Encode(prototype).size()));
   const int64_t frames_per_chunk = (datagram + 8 + kIpPayloadPerFrame - 1) / kIpPayloadPerFrame;
   std::vector<BenchRow> rows;
+  rows.push_back({"lan_chunk_steps_ant-maze", static_cast<double>(prototype.num_steps),
+                  std::nullopt, Unit::kCount});
   rows.push_back({"lan_chunk_frames_ant-maze", static_cast<double>(frames_per_chunk), std::nullopt,
                   Unit::kCount});
   for (const int percent : kLossPercents) {

@@ -50,9 +50,6 @@ int64_t PayloadBytes(const WeightsVersion& weights) {
   return 4 * floats;
 }
 
-// LCM 1.3.1's header of a datagram holding a whole message: magic and sequence number
-constexpr int32_t kLcmShortHeaderBytes = 8;
-
 }  // namespace
 
 int32_t WeightsFragmentPayload(int configured, const std::string& url,
@@ -71,9 +68,8 @@ int32_t WeightsFragmentPayload(int configured, const std::string& url,
   if (UrlTtl(url) == 0) return kMaxFragmentPayload;
   // the header's fields are of fixed size but for its strings: the run id and net names
   WeightsFragment header = FragmentHeader(weights, run_id, 0);
-  const auto header_bytes = static_cast<int32_t>(Encode(header).size());
-  const int32_t frame = kFrameDatagramBytes - kLcmShortHeaderBytes -
-                        static_cast<int32_t>(channel.size() + 1) - header_bytes;
+  const auto frame = static_cast<int32_t>(
+      kFrameDatagramBytes - DatagramBytes(channel, static_cast<int64_t>(Encode(header).size())));
   CHER_THROW_UNLESS(frame >= kMinFragmentPayload, "a weights fragment's header on '", channel,
                     "' leaves ", frame, " bytes of a frame for its payload");
   return static_cast<int32_t>(

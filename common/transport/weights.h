@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "common/messages/messages.h"
+#include "common/transport/frame_fit.h"
 #include "common/transport/transport.h"
 #include "common/transport/validation.h"
 
@@ -35,11 +36,6 @@ std::vector<uint8_t> PackWeights(const WeightsVersion& weights);
 std::vector<WeightsFragment> SplitWeights(const WeightsVersion& weights, const std::string& run_id,
                                           int64_t utime, int32_t max_payload = kMaxFragmentPayload,
                                           int64_t max_total_bytes = Limits{}.max_weights_bytes);
-
-/// Bytes of one LCM datagram that still travels in a single 1500-byte Ethernet frame: the MTU
-/// less the IPv4 (20) and UDP (8) headers. A larger datagram is split into IP fragments, and a
-/// network that loses a frame loses the whole datagram.
-inline constexpr int32_t kFrameDatagramBytes = 1472;
 
 /// The payload each fragment of versions like `weights` carries on `channel` of a run on `url`:
 /// `configured` when set (> 0; learner.weights_fragment_bytes); on a ttl=0 URL

@@ -85,6 +85,16 @@ int64_t Column(const CsvRows& rows, const std::string& actor, const std::string&
   return sum;
 }
 
+// The steps per chunk an actor's log says it sends ("chunks of N steps, one Ethernet frame
+// each"), or 0 when it says none.
+int ChunkStepsSaid(const std::string& log) {
+  std::smatch match;
+  if (!std::regex_search(log, match, std::regex("chunks of ([0-9]+) steps, one Ethernet frame"))) {
+    return 0;
+  }
+  return std::stoi(match.str(1));
+}
+
 TEST(MultiHostTest, ActorsOnTwoOtherHostsFeedTheLearnerOverTtlOne) {
   const Lan lan = Hosts();
   if (!lan.why_not.empty()) GTEST_SKIP() << lan.why_not;
@@ -98,18 +108,29 @@ TEST(MultiHostTest, ActorsOnTwoOtherHostsFeedTheLearnerOverTtlOne) {
   for (const char* name : {"actor0", "actor1", "eval"}) {
     EXPECT_EQ(run.Wait(name, 30), 0) << name << "\n" << run.Log(name);
   }
+  // on the LAN each actor sends chunks of one Ethernet frame, fewer steps than actor.chunk_steps
+  // (50), and says how many
+  const int chunk = ChunkStepsSaid(run.Log("actor0"));
+  ASSERT_GT(chunk, 0) << run.Log("actor0");
+  EXPECT_LT(chunk, 50);
+  EXPECT_EQ(ChunkStepsSaid(run.Log("actor1")), chunk) << run.Log("actor1");
+  // the budget is reached by whole chunks
   const CsvRows progress = ReadCsv(run.run_dir() + "/progress.csv");
   ASSERT_FALSE(progress.empty());
-  EXPECT_EQ(progress.back().at("steps"), "4000");
+  EXPECT_GE(std::stoll(progress.back().at("steps")), 4000);
+  EXPECT_LT(std::stoll(progress.back().at("steps")), 4000 + chunk);
 
   // both remote actors' chunks reached the learner, none lost on the bridge and none rejected
   // (the copies hash as the learner's config); a loaded machine may drop a datagram or two
   const CsvRows transport = ReadCsv(run.run_dir() + "/transport.csv");
   int64_t steps = 0;
   for (const char* id : {"0", "1"}) {
-    EXPECT_GT(Column(transport, id, "chunks"), 10) << "actor " << id;
+    const int64_t chunks = Column(transport, id, "chunks");
+    EXPECT_GT(chunks, 10) << "actor " << id;
     EXPECT_LE(Column(transport, id, "lost"), 2) << "actor " << id;
     EXPECT_EQ(Column(transport, id, "rejected_config"), 0) << "actor " << id;
+    // no chunk holds more than `chunk` steps
+    EXPECT_LE(Column(transport, id, "steps"), chunks * chunk) << "actor " << id;
     steps += Column(transport, id, "steps");
   }
   EXPECT_GE(steps, 4000);
@@ -180,9 +201,11 @@ TEST(MultiHostTest, AnActorHostCutOffForTenSecondsRejoinsWithItsGapCounted) {
   size_t incarnations = 0;
   const int64_t lost = Now(run, "0", "lost", &incarnations);
   EXPECT_EQ(incarnations, 1u) << "the cut actor was restarted, not healed";
-  // what it sent into the cut: at most its credit's worth (credit_steps 200, chunks of 50) and
-  // the chunk in flight; none where it was waiting for credit when the cut came
-  EXPECT_LE(lost, 200 / 50 + 1);
+  // what it sent into the cut: at most its credit's worth (credit_steps 200, in chunks of one
+  // frame) and the chunk in flight; none where it was waiting for credit when the cut came
+  const int chunk = ChunkStepsSaid(run.Log("actor0"));
+  ASSERT_GT(chunk, 0) << run.Log("actor0");
+  EXPECT_LE(lost, 200 / chunk + 1);
   std::cout << "cut 10 s: actor 0 lost " << lost << " chunks, " << chunks_at_cut
             << " before the cut and " << Now(run, "0", "chunks") - chunks_at_cut << " after\n";
   EXPECT_EQ(Now(run, "1", "lost"), 0);
