@@ -2,7 +2,6 @@
 
 #include <unistd.h>
 
-#include <algorithm>
 #include <thread>
 
 #include "common/transport/weights.h"
@@ -22,13 +21,9 @@ Broadcaster::Broadcaster(const config::RunConfig& config, int64_t incarnation, i
           config.learner.weights_fragment_bytes, config.run.lcm_url, policy, config.run.run_id,
           // the longer of the two weights channels, so that a fragment fits a frame on either
           t::ChannelName(config.run.run_id, t::Stream::kEvalWeights))),
+      fragments_per_version_(t::WeightsFragmentCount(policy, fragment_payload_)),
       resend_copies_(
-          t::WeightsResendCopies(config.learner.weights_resend_copies, config.run.lcm_url)) {
-  int64_t bytes = 0;
-  for (const auto& params : policy.net_params) bytes += 4 * static_cast<int64_t>(params.size());
-  fragments_per_version_ =
-      std::max<int64_t>(1, (bytes + fragment_payload_ - 1) / fragment_payload_);
-}
+          t::WeightsResendCopies(config.learner.weights_resend_copies, config.run.lcm_url)) {}
 
 int64_t Broadcaster::PublishWeights(WeightsVersion weights, int64_t learner_steps) {
   weights.learner_incarnation = incarnation_;

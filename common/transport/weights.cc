@@ -76,6 +76,10 @@ int32_t WeightsFragmentPayload(int configured, const std::string& url,
       std::min<int64_t>(kMaxFragmentPayload, std::max<int64_t>(frame, (total + most - 1) / most)));
 }
 
+int64_t WeightsFragmentCount(const WeightsVersion& weights, int32_t max_payload) {
+  return FragmentCount(PayloadBytes(weights), max_payload);
+}
+
 int WeightsResendCopies(int configured, const std::string& url) {
   if (configured > 0) return configured;
   return UrlTtl(url) == 0 ? 1 : 3;
@@ -100,10 +104,8 @@ std::vector<uint8_t> PackWeights(const WeightsVersion& weights) {
   CHER_THROW_UNLESS(weights.net_names.size() == weights.net_params.size(), "weights version has ",
                     weights.net_names.size(), " net names but ", weights.net_params.size(),
                     " parameter vectors");
-  size_t floats = 0;
-  for (const auto& params : weights.net_params) floats += params.size();
   std::vector<uint8_t> payload;
-  payload.reserve(floats * 4);
+  payload.reserve(static_cast<size_t>(PayloadBytes(weights)));
   for (const auto& params : weights.net_params) {
     for (const float value : params) {
       const auto bits = std::bit_cast<uint32_t>(value);

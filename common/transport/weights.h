@@ -49,6 +49,9 @@ int32_t WeightsFragmentPayload(int configured, const std::string& url,
                                const WeightsVersion& weights, const std::string& run_id,
                                const std::string& channel);
 
+/// The fragments a version of `weights`' shape takes at `max_payload` bytes each (one at least).
+int64_t WeightsFragmentCount(const WeightsVersion& weights, int32_t max_payload);
+
 /// Copies of the newest version each resend sends back to back: `configured` when set (> 0;
 /// learner.weights_resend_copies), else 1 on a ttl=0 URL and 3 on ttl >= 1, where a version of a
 /// thousand frame-sized fragments seldom arrives whole from one copy.
