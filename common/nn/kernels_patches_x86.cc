@@ -1,7 +1,8 @@
 // The x86 products over a convolution's patches read in place (kernels.h: GemmPatches,
-// GemmPatchesNTAccumulate): the tiles of kernels_x86_tiles.h with B, or A's panels, taken from
-// the patches of a zero-padded image instead of an im2col matrix, the same operations in the same
-// order. Compiled once per kernel set, as kernels_x86.cc is, and under the same rule.
+// GemmPatchesNTAccumulate): the tiles of kernels_x86_tiles.h with B taken from the patches of a
+// zero-padded image instead of an im2col matrix, and the weight gradient's tiles loading their
+// rows from there too, the same operations on each element in the same order. Compiled once per
+// kernel set, as kernels_x86.cc is, and under the same rule.
 #include "common/nn/kernels_x86_tiles.h"
 
 #if CHER_NN_AVX2
@@ -109,20 +110,98 @@ void PatchGemm(int m, int n, const float* a, int lda, const float* input, const 
   }
 }
 
-// Rows [first, first + rows) of the patch at `patch`, in depth order, into dst.
-inline void CopyPatchRows(const float* patch, const PatchLayout& layout, int first, int rows,
-                          float* dst) {
-  const int end = first + rows;
-  int y = first / layout.run, x = first % layout.run;
-  for (int r = first; r < end; ++y, x = 0) {
-    const int count = Min(layout.run - x, end - r);
-    const float* src = patch + layout.row_stride * y + x;
-    // whole vectors, then the rest (a masked store of the rest measured slower on this CPU)
-    int i = 0;
-    for (; i + kLanes <= count; i += kLanes) Isa::Store(dst + i, Isa::Load(src + i));
-    for (; i < count; ++i) dst[i] = src[i];
-    dst += count;
-    r += count;
+// One vector of a patch: `mask`'s lanes of consecutive rows inside one kernel row, `offset`
+// floats from the patch's start, and `row`, its first row's place in C.
+struct RunVector {
+  int64_t offset = 0;
+  int row = 0;
+  Mask mask{};
+};
+
+// How many run vectors a weight-gradient tile holds and how many of C's columns (filters): the
+// most accumulators that leave registers for the vectors and a broadcast.
+constexpr int kGradVecs = kLanes == 16 ? 3 : 2;
+constexpr int kGradCols = kLanes == 16 ? 8 : 4;
+
+// C's kVecs run vectors by kCols columns += the patches' rows · B's, over `depth` patches
+// (patches[q] is output position q's) and B's columns b[j + q·ldb]. Every element starts from C
+// and adds its products in the order of q, as Tile's kAccumulate does over an im2col panel, so
+// the same bits, with each vector loaded from the padded image where it lies.
+template <int kVecs, int kCols>
+inline void PatchGradTile(int depth, const float* const* patches, const RunVector* vecs,
+                          const float* b, int ldb, float* c, int ldc) {
+  V acc[kVecs][kCols];
+#pragma GCC unroll 16
+  for (int v = 0; v < kVecs; ++v) {
+#pragma GCC unroll 16
+    for (int j = 0; j < kCols; ++j) {
+      acc[v][j] = Isa::LoadMasked(c + vecs[v].row + static_cast<int64_t>(j) * ldc, vecs[v].mask);
+    }
+  }
+  for (int q = 0; q < depth; ++q, b += ldb) {
+    V av[kVecs];
+#pragma GCC unroll 16
+    for (int v = 0; v < kVecs; ++v)
+      av[v] = Isa::LoadMasked(patches[q] + vecs[v].offset, vecs[v].mask);
+#pragma GCC unroll 16
+    for (int j = 0; j < kCols; ++j) {
+      const V bj = Isa::Broadcast(b + j);
+#pragma GCC unroll 16
+      for (int v = 0; v < kVecs; ++v) acc[v][j] = Isa::Fma(av[v], bj, acc[v][j]);
+    }
+  }
+#pragma GCC unroll 16
+  for (int v = 0; v < kVecs; ++v) {
+#pragma GCC unroll 16
+    for (int j = 0; j < kCols; ++j) {
+      Isa::StoreMasked(c + vecs[v].row + static_cast<int64_t>(j) * ldc, vecs[v].mask, acc[v][j]);
+    }
+  }
+}
+
+// PatchGradTile with `cols` (1 .. kGradCols) columns, dispatched to its instantiation.
+template <int kVecs, int kCols = 1>
+inline void PatchGradTileOf(int cols, int depth, const float* const* patches, const RunVector* vecs,
+                            const float* b, int ldb, float* c, int ldc) {
+  if constexpr (kCols <= kGradCols) {
+    if (cols == kCols) {
+      PatchGradTile<kVecs, kCols>(depth, patches, vecs, b, ldb, c, ldc);
+    } else {
+      PatchGradTileOf<kVecs, kCols + 1>(cols, depth, patches, vecs, b, ldb, c, ldc);
+    }
+  }
+}
+
+// The vectors of one pass's tiles across all n columns, in tiles as equal as kGradCols allows.
+template <int kVecs>
+void PatchGradRowBlock(int n, int depth, const float* const* patches, const RunVector* vecs,
+                       const float* b, int ldb, float* c, int ldc) {
+  const int tiles = (n + kGradCols - 1) / kGradCols;
+  const int narrow = n / tiles, wide_tiles = n % tiles;
+  for (int t = 0, j = 0; t < tiles; ++t) {
+    const int cols = narrow + (t < wide_tiles ? 1 : 0);
+    PatchGradTileOf<kVecs>(cols, depth, patches, vecs, b + j, ldb,
+                           c + static_cast<int64_t>(j) * ldc, ldc);
+    j += cols;
+  }
+}
+
+// The lanes of the run vector that starts at patch row r: up to one vector, to the end of its
+// kernel row, and to `end`.
+inline int RunVectorLanes(int r, int end, const PatchLayout& layout) {
+  return Min(Min(kLanes, layout.run - r % layout.run), end - r);
+}
+
+// PatchGradRowBlock with `count` (1 .. kGradVecs) vectors, dispatched to its instantiation.
+template <int kVecs = 1>
+inline void PatchGradRowBlockOf(int count, int n, int depth, const float* const* patches,
+                                const RunVector* vecs, const float* b, int ldb, float* c, int ldc) {
+  if constexpr (kVecs <= kGradVecs) {
+    if (count == kVecs) {
+      PatchGradRowBlock<kVecs>(n, depth, patches, vecs, b, ldb, c, ldc);
+    } else {
+      PatchGradRowBlockOf<kVecs + 1>(count, n, depth, patches, vecs, b, ldb, c, ldc);
+    }
   }
 }
 
@@ -146,34 +225,26 @@ void GemmPatches(int m, int n, const float* a, int lda, const float* input,
 void GemmPatchesNTAccumulate(int first, int m, int n, int k, const float* input,
                              const PatchLayout& layout, const float* b, int ldb, float* c,
                              int ldc) {
-  // GemmNTAccumulate's passes and row panels, each panel copied from the patches instead of
-  // from the im2col matrix: the same operands in the same order
-  alignas(64) float panel[kPanelRows * kAccumulateDepth];
-  const float* patches[kAccumulateDepth];  // a pass's patches, found once for all its panels
+  // GemmNTAccumulate's passes over the depth, with each tile's rows loaded from the patches in
+  // place instead of from a panel copied out of them (that copy was a quarter of this product's
+  // time): a tile's vectors each lie inside one kernel row of the padded image, so every load is
+  // contiguous there
+  const int end = first + m;
+  const float* patches[kAccumulateDepth];  // a pass's patches, found once for all its tiles
   for (int p = 0; p < k; p += kAccumulateDepth) {
     const int depth = Min(kAccumulateDepth, k - p);
     const float* bp = b + static_cast<int64_t>(p) * ldb;
     for (int q = 0; q < depth; ++q) patches[q] = input + layout.Start(p + q);
-    for (int i = 0; i < m; i += kPanelRows) {
-      const int rows = Min(kPanelRows, m - i);
-      for (int q = 0; q < depth; ++q) {
-        CopyPatchRows(patches[q], layout, first + i, rows, panel + q * kPanelRows);
+    for (int r = first; r < end;) {
+      RunVector vecs[kGradVecs];
+      int count = 0;
+      for (; count < kGradVecs && r < end; ++count) {
+        const int lanes = RunVectorLanes(r, end, layout);
+        vecs[count] = {layout.row_stride * (r / layout.run) + r % layout.run, r - first,
+                       Isa::FirstLanes(lanes)};
+        r += lanes;
       }
-      const Mask mask = Isa::FirstLanes(rows > kLanes ? rows - kLanes : rows);
-      float* ci = c + i;
-      if (rows == kPanelRows) {
-        RowBlock<2, false, true, Mode::kAccumulate>(n, depth, panel, kPanelRows, bp, ldb, ci, ldc,
-                                                    nullptr, 0, mask);
-      } else if (rows > kLanes) {
-        RowBlock<2, true, true, Mode::kAccumulate>(n, depth, panel, kPanelRows, bp, ldb, ci, ldc,
-                                                   nullptr, 0, mask);
-      } else if (rows == kLanes) {
-        RowBlock<1, false, true, Mode::kAccumulate>(n, depth, panel, kPanelRows, bp, ldb, ci, ldc,
-                                                    nullptr, 0, mask);
-      } else {
-        RowBlock<1, true, true, Mode::kAccumulate>(n, depth, panel, kPanelRows, bp, ldb, ci, ldc,
-                                                   nullptr, 0, mask);
-      }
+      PatchGradRowBlockOf(count, n, depth, patches, vecs, bp, ldb, c, ldc);
     }
   }
 }
