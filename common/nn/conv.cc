@@ -65,7 +65,6 @@ ConvStack::ConvStack(const ConvShape& shape) : shape_(shape) {
     layer.weight_offset = offset;
     layer.bias_offset = offset + s.filters * layer.patch();
     offset = layer.bias_offset + s.filters;
-    max_cols_ = std::max(max_cols_, layer.patch() * layer.positions());
     max_weights_ = std::max(max_weights_, layer.patch() * s.filters);
     max_image_ = std::max(max_image_, layer.out.size());
     layers_.push_back(layer);
@@ -73,6 +72,12 @@ ConvStack::ConvStack(const ConvShape& shape) : shape_(shape) {
   }
   num_params_ = offset;
   weight_grads_t_.resize(static_cast<size_t>(max_weights_));
+  int64_t packed = 0;
+  for (const Layer& layer : layers_) {
+    packed = std::max(
+        packed, internal::PackedPanelsSize(static_cast<int>(layer.patch()), layer.out.channels));
+  }
+  packed_weights_.resize(static_cast<size_t>(packed));
   padded_.resize(layers_.size());
   outputs_.resize(layers_.size());
 }
@@ -143,6 +148,11 @@ void ConvStack::Col2Im(const Layer& layer, const float* cols, int n, float* imag
   }
 }
 
+int ConvStack::BlockImages(const Layer& layer, int n) {
+  const int64_t per_image = layer.patch() * layer.positions();
+  return static_cast<int>(std::clamp<int64_t>(kPatchGradsBlockFloats / per_image, 1, n));
+}
+
 void ConvStack::Reserve(int n) {
   if (n <= capacity_) return;
   for (size_t l = 0; l < layers_.size(); ++l) {
@@ -150,7 +160,11 @@ void ConvStack::Reserve(int n) {
     padded_[l].resize(static_cast<size_t>(layers_[l].padded.size() * n));
     outputs_[l].resize(static_cast<size_t>(layers_[l].out.size() * n));
   }
-  patch_grads_.resize(static_cast<size_t>(max_cols_ * n));
+  int64_t patch_grads = 0;
+  for (const Layer& layer : layers_) {
+    patch_grads = std::max(patch_grads, layer.patch() * layer.positions() * BlockImages(layer, n));
+  }
+  patch_grads_.resize(static_cast<size_t>(patch_grads));
   delta_.resize(static_cast<size_t>(max_image_ * n));
   below_.resize(static_cast<size_t>(max_image_ * n));
   capacity_ = n;
@@ -220,10 +234,19 @@ const float* ConvStack::Backward(const float* params, const float* grad_output, 
       internal::AddRowSums(filters, columns, delta_.data(), filters, grads + layer.bias_offset);
     }
     if (l == 0 && !input_grads) return nullptr;
-    // the patches' gradients Wᵀ·δ, summed back per pixel
-    internal::GemmTN(patch, columns, filters, params + layer.weight_offset, filters, delta_.data(),
-                     filters, patch_grads_.data(), patch, Epilogue::kNone, nullptr, 0);
-    Col2Im(layer, patch_grads_.data(), n, below_.data());
+    // the patches' gradients Wᵀ·δ, a block of images at a time, each block summed back per
+    // pixel while it is still in cache (the whole batch's is 13 MB for the second visual layer);
+    // every element the same bits as one product over the batch, and each image's sums the same
+    const int block = BlockImages(layer, n);
+    const int64_t positions = layer.positions();
+    for (int j = 0; j < n; j += block) {
+      const int images = std::min(block, n - j);
+      internal::GemmTNPanels(j == 0, patch, static_cast<int>(positions * images), filters,
+                             params + layer.weight_offset, filters, packed_weights_.data(),
+                             delta_.data() + filters * positions * j, filters, patch_grads_.data(),
+                             patch, Epilogue::kNone, nullptr, 0);
+      Col2Im(layer, patch_grads_.data(), images, below_.data() + layer.in.size() * j);
+    }
     upstream = below_.data();
   }
   return below_.data();

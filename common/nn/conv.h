@@ -107,13 +107,15 @@ class ConvStack {
   // positions·j for output position p of image j) back where its patch lies in the image
   static void Col2Im(const Layer& layer, const float* cols, int n, float* image);
   void Reserve(int n);
+  // how many images' patch gradients go through Col2Im at once: about kPatchGradsBlockFloats
+  static constexpr int64_t kPatchGradsBlockFloats = 64 * 1024;
+  static int BlockImages(const Layer& layer, int n);
   // weight_grads (the layer's filters × patch block) += δ·colsᵀ over the last Forward's columns
   void AccumulateWeightGrads(const Layer& layer, int columns, float* weight_grads);
 
   ConvShape shape_;
   std::vector<Layer> layers_;
   int64_t num_params_ = 0;
-  int64_t max_cols_ = 0;     // the largest im2col matrix of one image (floats)
   int64_t max_image_ = 0;    // the largest image of one sample, input or output (floats)
   int64_t max_weights_ = 0;  // the largest layer's weights (floats)
   int64_t max_padded_ = 0;   // the largest padded input of one image (floats)
@@ -121,7 +123,8 @@ class ConvStack {
   // output (the ReLU's mask); kept whole, so Backward may run several times after one Forward
   std::vector<std::vector<float>> padded_;
   std::vector<std::vector<float>> outputs_;
-  std::vector<float> patch_grads_;     // dL/dpatches of the layer being back-propagated
+  std::vector<float> patch_grads_;     // dL/dpatches of a block of images of the layer
+  std::vector<float> packed_weights_;  // the layer's Wᵀ panels, packed by a block's product
   std::vector<float> delta_;           // dL/dz of the layer being back-propagated
   std::vector<float> below_;           // dL/d(its input)
   std::vector<float> weight_grads_t_;  // a layer's weight gradient transposed (patch × filters)
