@@ -30,18 +30,21 @@ int64_t DenseParams(int64_t input, const std::vector<int>& hidden, int64_t outpu
   return params + (input + 1) * output;
 }
 
-// floats of one network: its parameters, and its workspaces per batch column
+// floats of one network: its parameters, its workspaces per batch column, and those of a size
+// the batch leaves alone
 struct NetSize {
   int64_t params = 0;
   int64_t column = 0;
+  int64_t fixed = 0;
 };
 
-// an image encoder (nn::ConvStack): parameters, output features, and per column its zero-padded
-// input and output per layer, and the backward pass's patch gradients, delta and input grad
+// an image encoder (nn::ConvStack): parameters, output features, per column its zero-padded
+// input and output per layer and the backward pass's delta and input grad, and the patch
+// gradients of a block of images and a layer's packed weights
 NetSize Encoder(const nn::ConvShape& shape, int64_t* features) {
   NetSize size;
   nn::ImageShape in = shape.image;
-  int64_t max_cols = 0;
+  int64_t max_cols = 0, max_packed = 0;
   int64_t max_image = in.size();
   for (const nn::ConvLayerShape& layer : shape.layers) {
     const bool same = shape.padding == nn::Padding::kSame;
@@ -62,11 +65,14 @@ NetSize Encoder(const nn::ConvShape& shape, int64_t* features) {
     size.column +=
         int64_t{padded(in.height, out.height)} * padded(in.width, out.width) * in.channels +
         out.size();
-    max_cols = std::max(max_cols, cols);
+    const int64_t block = std::max<int64_t>(nn::ConvStack::kPatchGradsBlockFloats / cols, 1);
+    max_cols = std::max(max_cols, block * cols);
+    max_packed = std::max(max_packed, (patch + 31) / 32 * 32 * layer.filters);
     max_image = std::max(max_image, out.size());
     in = out;
   }
-  size.column += max_cols + 2 * max_image;
+  size.column += 2 * max_image;
+  size.fixed = max_cols + max_packed;
   *features = in.size();
   return size;
 }
@@ -105,7 +111,7 @@ LevelSize Level(int64_t state, int64_t action, const std::vector<int>& hidden,
   const double nets = 2.0 * actor.params + 4.0 * critic.params;
   const double trained = 1.0 * actor.params + 2.0 * critic.params;
   LevelSize size;
-  size.held = 4 * nets + 2 * trained;
+  size.held = 4 * nets + 2 * trained + 2.0 * actor.fixed + 4.0 * critic.fixed;
   size.saved = nets + 2 * trained;
   // the networks' workspaces, and Td3's next action, critic inputs, targets and loss gradients
   size.column = 2.0 * actor.column + 4.0 * critic.column + 2 * state + 4 * action + 4;

@@ -148,6 +148,7 @@ void ConvStack::Col2Im(const Layer& layer, const float* cols, int n, float* imag
   }
 }
 
+// how many images' patch gradients go through Col2Im at once
 int ConvStack::BlockImages(const Layer& layer, int n) {
   const int64_t per_image = layer.patch() * layer.positions();
   return static_cast<int>(std::clamp<int64_t>(kPatchGradsBlockFloats / per_image, 1, n));

@@ -58,6 +58,10 @@ struct ConvShape {
 
 class ConvStack {
  public:
+  /// Backward takes a layer's input gradient this many floats of patch gradients at a time (or
+  /// one image's, when more): a block of whole images, summed back while it is in cache.
+  static constexpr int64_t kPatchGradsBlockFloats = 64 * 1024;
+
   /// @throws cher::Error for non-positive sizes or a layer whose output would be empty.
   explicit ConvStack(const ConvShape& shape);
 
@@ -107,8 +111,6 @@ class ConvStack {
   // positions·j for output position p of image j) back where its patch lies in the image
   static void Col2Im(const Layer& layer, const float* cols, int n, float* image);
   void Reserve(int n);
-  // how many images' patch gradients go through Col2Im at once: about kPatchGradsBlockFloats
-  static constexpr int64_t kPatchGradsBlockFloats = 64 * 1024;
   static int BlockImages(const Layer& layer, int n);
   // weight_grads (the layer's filters × patch block) += δ·colsᵀ over the last Forward's columns
   void AccumulateWeightGrads(const Layer& layer, int columns, float* weight_grads);
