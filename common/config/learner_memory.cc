@@ -67,7 +67,8 @@ NetSize Encoder(const nn::ConvShape& shape, int64_t* features) {
         out.size();
     const int64_t block = std::max<int64_t>(nn::ConvStack::kPatchGradsBlockFloats / cols, 1);
     max_cols = std::max(max_cols, block * cols);
-    max_packed = std::max(max_packed, (patch + 31) / 32 * 32 * layer.filters);
+    max_packed = std::max(max_packed,
+                          nn::internal::PackedPanelsSize(static_cast<int>(patch), layer.filters));
     max_image = std::max(max_image, out.size());
     in = out;
   }
