@@ -16,9 +16,11 @@ using support::EvalPoint;
 using support::InProcessDriver;
 using support::PointTask;
 
-double TrainOnPointTask(Algo algo, int64_t steps) {
+double TrainOnPointTask(Algo algo, int64_t steps, nn::Precision precision) {
   RlConfig config;
   config.algo = algo;
+  config.worker.precision = precision;
+  config.manager.precision = precision;
   config.seed = 5;
   config.worker.hidden = {64, 64};
   config.manager.hidden = {64, 64};

@@ -38,8 +38,9 @@ std::vector<TransitionChunk> PointChunks(int count, int steps, int actor_id, int
 
 /// Trains `algo` on PointTask through the in-process driver ((64, 64) networks, seed 5, 1 000
 /// random steps, 10 evaluations) and returns the best of the last three evaluations' success
-/// rates, printing the learning curve (steps vs success) for the record.
-double TrainOnPointTask(Algo algo, int64_t steps);
+/// rates, printing the learning curve (steps vs success) for the record. Every network multiplies
+/// at `precision`.
+double TrainOnPointTask(Algo algo, int64_t steps, nn::Precision precision = nn::Precision::kFp32);
 
 /// A small config for fast tests: (32, 32) networks, batch 16, learning from 64 transitions.
 RlConfig SmallConfig(Algo algo);
