@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <sstream>
+#include <utility>
 #include <vector>
 
 #include <toml++/toml.h>
@@ -67,10 +68,11 @@ std::vector<Claim> ReadClaims(const std::string& file) {
   return out;
 }
 
-// the side's values of `measure`: the final evaluation's ("final X", the common episodes)
-// where its runs have one, else their own ("eval X"); return_mean100 as it is
-MeasureOverSeeds Values(const Side& side, const std::string& measure, const std::string& root,
-                        const std::string& claim, std::vector<RunSnapshot>* keep) {
+// the side's measures that answer `measure`: return_mean100 as it is; the final evaluation's
+// ("final X", the common episodes) where its runs have one, and their own ("eval X")
+std::vector<MeasureOverSeeds> Candidates(const Side& side, const std::string& measure,
+                                         const std::string& root, const std::string& claim,
+                                         std::vector<RunSnapshot>* keep) {
   const fs::path dir = fs::path(root) / side.sweep;
   CHER_THROW_UNLESS(fs::is_directory(dir), "ledger claim '", claim, "': no sweep ", dir.string());
   keep->clear();
@@ -82,13 +84,29 @@ MeasureOverSeeds Values(const Side& side, const std::string& measure, const std:
                     " holds no run of '", side.configuration, "'");
   ConfigurationRuns config{side.configuration, {}};
   for (const RunSnapshot& r : *keep) config.runs.push_back(&r);
-  for (MeasureOverSeeds& m : MeasuresOf(config)) {
+  std::vector<MeasureOverSeeds> out;
+  for (MeasureOverSeeds& m : MeasuresOf(config, /*with_own=*/true)) {
     if (m.measure == measure || m.measure == "final " + measure || m.measure == "eval " + measure) {
-      return m;
+      out.push_back(std::move(m));
     }
   }
-  CHER_THROW_UNLESS(false, "ledger claim '", claim, "': '", side.configuration, "' in ",
+  CHER_THROW_UNLESS(!out.empty(), "ledger claim '", claim, "': '", side.configuration, "' in ",
                     dir.string(), " has no measure '", measure, "'");
+  return out;
+}
+
+// the first of a's candidates that b has from the same episodes (the common ones before each
+// run's own)
+std::pair<MeasureOverSeeds, MeasureOverSeeds> SameEpisodes(const std::vector<MeasureOverSeeds>& a,
+                                                           const std::vector<MeasureOverSeeds>& b,
+                                                           const std::string& claim) {
+  for (const MeasureOverSeeds& x : a) {
+    for (const MeasureOverSeeds& y : b) {
+      if (x.measure == y.measure && x.episodes == y.episodes) return {x, y};
+    }
+  }
+  CHER_THROW_UNLESS(false, "ledger claim '", claim, "': its two sides share no episodes for '",
+                    a.front().measure, "'");
   return {};
 }
 
@@ -115,8 +133,10 @@ std::string LedgerTable(const std::string& ledger_file, const std::string& root)
       continue;
     }
     std::vector<RunSnapshot> a_runs, b_runs;
-    const MeasureOverSeeds a = Values(c.a, c.measure, root, c.quote, &a_runs);
-    const MeasureOverSeeds b = Values(c.b, c.measure, root, c.quote, &b_runs);
+    const std::vector<MeasureOverSeeds> a_measures =
+        Candidates(c.a, c.measure, root, c.quote, &a_runs);  // a's errors before b's
+    const auto [a, b] =
+        SameEpisodes(a_measures, Candidates(c.b, c.measure, root, c.quote, &b_runs), c.quote);
     const PairComparison p = ComparePair(a.values, b.values);
     const std::string left_out =
         a.diverged + b.diverged > 0

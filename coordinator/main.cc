@@ -267,17 +267,21 @@ struct SweepCommand {
 };
 
 struct ReportCommand {
-  std::string dir;
+  std::vector<std::string> dirs;
+  std::string out;
   CLI::App* app = nullptr;
 
   void Add(CLI::App& parent) {
     app = parent.add_subcommand("report", "plots and a table for a run or a sweep");
-    app->add_option("DIR", dir, "a run or sweep directory")
+    app->add_option("DIR", dirs,
+                    "a run or sweep directory; several (two sweeps to compare) report their "
+                    "runs together, into --out")
         ->required()
         ->check(CLI::ExistingDirectory);
+    app->add_option("--out", out, "the folder to write the report into (default: DIR/report)");
   }
   int Run() const {
-    std::cout << "report: " << WriteReport(dir) << "\n";
+    std::cout << "report: " << WriteReport(dirs, out) << "\n";
     return 0;
   }
 };

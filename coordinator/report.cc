@@ -315,6 +315,8 @@ std::string ConfigurationLabel(const RunSnapshot& run) {
   } else if (run.fixed_lambda && run.algo == "cher") {
     label += " λ=" + Decimal(*run.fixed_lambda, 4);
   }
+  // fp32, the default, is every run's but those that chose otherwise
+  if (run.precision != "fp32") label += " " + run.precision;
   return label;
 }
 
@@ -510,11 +512,23 @@ void WriteCaveats(const std::vector<RunSnapshot>& runs, const std::vector<std::s
 
 namespace {
 
-std::string WriteReportOf(const std::string& dir) {
-  const std::vector<std::string> run_dirs = FindRunDirs(dir);
-  CHER_THROW_UNLESS(!run_dirs.empty(), "'", dir, "' holds no run (no config.toml in it or its ",
-                    "subdirectories)");
-  const bool single = IsRunDir(dir);
+std::string WriteReportOf(const std::vector<std::string>& dirs, const fs::path& report) {
+  CHER_THROW_UNLESS(!dirs.empty(), "a report needs a run or sweep directory");
+  std::vector<std::string> run_dirs;
+  std::map<std::string, std::string> first_dir_of;  // a run's folder name: the first to hold it
+  for (const std::string& dir : dirs) {
+    const std::vector<std::string> found = FindRunDirs(dir);
+    CHER_THROW_UNLESS(!found.empty(), "'", dir, "' holds no run (no config.toml in it or its ",
+                      "subdirectories)");
+    for (const std::string& run : found) {
+      const std::string name = fs::path(run).lexically_normal().filename().string();
+      const auto [it, added] = first_dir_of.emplace(name, run);
+      CHER_THROW_UNLESS(added, "the run ", name, " is in ", it->second, " and in ", run,
+                        ": give each run once");
+      run_dirs.push_back(run);
+    }
+  }
+  const bool single = dirs.size() == 1 && IsRunDir(dirs.front());
   std::vector<RunSnapshot> runs;
   std::vector<std::string> unreadable;
   const RunsByEnv by_env = GroupRuns(run_dirs, single, &runs, &unreadable);
@@ -522,7 +536,6 @@ std::string WriteReportOf(const std::string& dir) {
   CHER_THROW_UNLESS(!single || unreadable.empty(), "cannot read the run ", unreadable.front());
   // a folder that cannot be written (a read-only run directory, a file named report) is said
   // once, here, before any figure
-  const fs::path report = fs::path(dir) / "report";
   std::error_code ec;
   fs::create_directories(report / "data", ec);
   if (!ec && ::access((report / "data").c_str(), W_OK) != 0) {
@@ -531,7 +544,11 @@ std::string WriteReportOf(const std::string& dir) {
   CHER_THROW_UNLESS(!ec, "cannot write the report into ", report.string(), ": ", ec.message());
 
   std::ostringstream md;
-  md << "# cher report: " << fs::path(dir).lexically_normal().filename().string() << "\n\n";
+  std::string title;
+  for (const std::string& dir : dirs) {
+    title += (title.empty() ? "" : " + ") + fs::path(dir).lexically_normal().filename().string();
+  }
+  md << "# cher report: " << title << "\n\n";
   md << (single ? "One run.\n\n"
                 : std::to_string(runs.size()) +
                       " runs; curves are the mean over seeds, bands the minimum to the "
@@ -569,12 +586,19 @@ std::string WriteReportOf(const std::string& dir) {
 
 }  // namespace
 
-std::string WriteReport(const std::string& dir) {
+std::string WriteReport(const std::string& dir) { return WriteReport({dir}, ""); }
+
+std::string WriteReport(const std::vector<std::string>& dirs, const std::string& out) {
+  CHER_THROW_UNLESS(!dirs.empty(), "a report needs a run or sweep directory");
+  CHER_THROW_UNLESS(dirs.size() == 1 || !out.empty(), "a report of ", dirs.size(),
+                    " directories needs --out, the folder to write it into");
+  const fs::path report = out.empty() ? fs::path(dirs.front()) / "report" : fs::path(out);
   try {
-    return WriteReportOf(dir);
+    return WriteReportOf(dirs, report);
   } catch (const fs::filesystem_error& e) {
     // what the file system refused is an error with its path, never an abort
-    CHER_THROW_UNLESS(false, "report of ", dir, ": ", e.what());
+    CHER_THROW_UNLESS(false, "report of ", dirs.front(), dirs.size() > 1 ? " and the others" : "",
+                      ": ", e.what());
   }
   return {};
 }

@@ -23,7 +23,15 @@ namespace cher::coordinator {
 /// the report lists them and leaves them out).
 std::string WriteReport(const std::string& dir);
 
-/// The label of a run's configuration: "env algo" plus "λ=…", "δ=…" or "ρ=…" where set.
+/// The report of the runs of every directory of `dirs` together (a run, or a folder of runs: two
+/// sweeps to set side by side), written into `out` (README.md there), or into DIR/report when
+/// `out` is empty and `dirs` is one directory. Configurations are told apart by their label
+/// (ConfigurationLabel), whichever directory their runs are in. @throws cher::Error as the other,
+/// and when several directories come without `out` or two hold a run of the same name.
+std::string WriteReport(const std::vector<std::string>& dirs, const std::string& out);
+
+/// The label of a run's configuration: "env algo" plus "λ=…", "δ=…" or "ρ=…" where set, and its
+/// precision ("bf16") where it is not fp32.
 std::string ConfigurationLabel(const RunSnapshot& run);
 
 /// Mean and standard deviation of `values` at common step bins: values[i] is one run's series of

@@ -7,6 +7,7 @@
 #include <functional>
 #include <optional>
 #include <sstream>
+#include <tuple>
 
 #include "common/util/check.h"
 #include "common/util/csv.h"
@@ -19,52 +20,81 @@ namespace {
 
 using Field = std::function<std::optional<double>(const RunSnapshot&)>;
 
-// the final-evaluation measures: from final_eval.csv when every run has the same set, else
-// from each run's own final evaluation in eval.csv
-std::vector<std::pair<std::string, Field>> FinalMeasures(
-    const std::vector<const RunSnapshot*>& runs, std::string* episodes) {
-  std::vector<std::pair<std::string, Field>> measures;
-  if (runs.empty()) return measures;
-  const RunSnapshot& first = *runs.front();
-  bool common = first.final_eval.has_value();
+using Measures = std::vector<std::tuple<std::string, std::string, Field>>;
+
+const char kOwnEpisodes[] = "each run's own, at its final step (eval.csv)";
+
+// whether every run has a final evaluation on the same common episodes (final_eval.csv)
+bool CommonFinalEval(const std::vector<const RunSnapshot*>& runs) {
+  if (runs.empty() || !runs.front()->final_eval) return false;
+  const FinalEvalSummary& first = *runs.front()->final_eval;
   for (const RunSnapshot* r : runs) {
-    common &= r->final_eval && r->final_eval->episode_set == first.final_eval->episode_set &&
-              r->final_eval->episodes_per_target == first.final_eval->episodes_per_target;
-  }
-  if (common) {
-    *episodes = first.final_eval->episode_set + ", " +
-                std::to_string(first.final_eval->episodes_per_target) +
-                " per target (final_eval.csv)";
-    if (first.has_success) {
-      measures.emplace_back("final success",
-                            [](const RunSnapshot& r) { return r.final_eval->success; });
+    if (!r->final_eval || r->final_eval->episode_set != first.episode_set ||
+        r->final_eval->episodes_per_target != first.episodes_per_target) {
+      return false;
     }
-    measures.emplace_back("final return", [](const RunSnapshot& r) {
-      return std::optional<double>(r.final_eval->ret);
-    });
-    for (size_t k = 0; k < first.final_eval->extras.size(); ++k) {
-      measures.emplace_back("final " + first.final_eval->extras[k].first,
-                            [k](const RunSnapshot& r) {
-                              return std::optional<double>(r.final_eval->extras[k].second);
-                            });
-    }
-    return measures;
   }
-  *episodes = "each run's own, at its final step (eval.csv)";
+  return true;
+}
+
+// the final-evaluation measures of final_eval.csv, the common episodes (CommonFinalEval)
+Measures CommonFinalMeasures(const RunSnapshot& first) {
+  const std::string episodes = first.final_eval->episode_set + ", " +
+                               std::to_string(first.final_eval->episodes_per_target) +
+                               " per target (final_eval.csv)";
+  Measures measures;
+  if (first.has_success) {
+    measures.emplace_back("final success", episodes,
+                          [](const RunSnapshot& r) { return r.final_eval->success; });
+  }
+  measures.emplace_back("final return", episodes, [](const RunSnapshot& r) {
+    return std::optional<double>(r.final_eval->ret);
+  });
+  for (size_t k = 0; k < first.final_eval->extras.size(); ++k) {
+    measures.emplace_back("final " + first.final_eval->extras[k].first, episodes,
+                          [k](const RunSnapshot& r) {
+                            return std::optional<double>(r.final_eval->extras[k].second);
+                          });
+  }
+  return measures;
+}
+
+// the measures of each run's own final evaluation, eval.csv's row at its final step
+Measures OwnFinalMeasures(const RunSnapshot& first) {
   auto own = [](std::optional<double> RunSnapshot::*field) {
     return [field](const RunSnapshot& r) {
       return r.has_final_eval ? r.*field : std::optional<double>();
     };
   };
-  if (first.has_success) measures.emplace_back("eval success", own(&RunSnapshot::eval_success));
-  measures.emplace_back("eval return", own(&RunSnapshot::eval_return));
+  Measures measures;
+  if (first.has_success) {
+    measures.emplace_back("eval success", kOwnEpisodes, own(&RunSnapshot::eval_success));
+  }
+  measures.emplace_back("eval return", kOwnEpisodes, own(&RunSnapshot::eval_return));
   for (size_t k = 0; k < first.eval_extras.size(); ++k) {
-    measures.emplace_back("eval " + first.eval_extras[k].first, [k](const RunSnapshot& r) {
-      return r.has_final_eval && k < r.eval_extras.size() ? r.eval_extras[k].second
-                                                          : std::optional<double>();
-    });
+    measures.emplace_back(
+        "eval " + first.eval_extras[k].first, kOwnEpisodes, [k](const RunSnapshot& r) {
+          return r.has_final_eval && k < r.eval_extras.size() ? r.eval_extras[k].second
+                                                              : std::optional<double>();
+        });
   }
   return measures;
+}
+
+// the runs of `config` that did not diverge, in seed order, and how many did
+std::vector<const RunSnapshot*> KeptRuns(const ConfigurationRuns& config, int* diverged) {
+  std::vector<const RunSnapshot*> kept;
+  *diverged = 0;
+  for (const RunSnapshot* r : config.runs) {
+    if (r->diverged.empty()) {
+      kept.push_back(r);
+    } else {
+      ++*diverged;
+    }
+  }
+  std::sort(kept.begin(), kept.end(),
+            [](const RunSnapshot* a, const RunSnapshot* b) { return a->seed < b->seed; });
+  return kept;
 }
 
 // " (partial: 2 of 3 runs unfinished)" for a configuration some of whose kept runs go on
@@ -101,28 +131,27 @@ std::string StepsAndWall(const ConfigurationRuns& config) {
 
 }  // namespace
 
-std::vector<MeasureOverSeeds> MeasuresOf(const ConfigurationRuns& config) {
-  std::vector<const RunSnapshot*> kept;
+std::vector<MeasureOverSeeds> MeasuresOf(const ConfigurationRuns& config, bool with_own) {
   int diverged = 0;
-  for (const RunSnapshot* r : config.runs) {
-    if (r->diverged.empty()) {
-      kept.push_back(r);
-    } else {
-      ++diverged;
+  const std::vector<const RunSnapshot*> kept = KeptRuns(config, &diverged);
+  Measures measures = {{"return_mean100", "the last 100 training episodes",
+                        [](const RunSnapshot& r) { return r.return_mean100; }}};
+  if (!kept.empty()) {
+    const bool common = CommonFinalEval(kept);
+    if (common) {
+      const Measures finals = CommonFinalMeasures(*kept.front());
+      measures.insert(measures.end(), finals.begin(), finals.end());
+    }
+    if (!common || with_own) {
+      const Measures own = OwnFinalMeasures(*kept.front());
+      measures.insert(measures.end(), own.begin(), own.end());
     }
   }
-  std::sort(kept.begin(), kept.end(),
-            [](const RunSnapshot* a, const RunSnapshot* b) { return a->seed < b->seed; });
-  std::string final_episodes;
-  std::vector<std::pair<std::string, Field>> measures = {
-      {"return_mean100", [](const RunSnapshot& r) { return r.return_mean100; }}};
-  const auto finals = FinalMeasures(kept, &final_episodes);
-  measures.insert(measures.end(), finals.begin(), finals.end());
   std::vector<MeasureOverSeeds> out;
-  for (const auto& [name, field] : measures) {
+  for (const auto& [name, episodes, field] : measures) {
     MeasureOverSeeds m;
     m.measure = name;
-    m.episodes = name == "return_mean100" ? "the last 100 training episodes" : final_episodes;
+    m.episodes = episodes;
     m.diverged = diverged;
     for (const RunSnapshot* r : kept) {
       if (const std::optional<double> v = field(*r); v && std::isfinite(*v)) {
@@ -161,6 +190,16 @@ void WriteFinalTables(const std::map<std::string, std::vector<ConfigurationRuns>
   std::ostringstream comparisons;
   std::vector<std::string> diverged;
   for (const auto& [env, configs] : by_env) {
+    // where some configurations of the task were evaluated on the common episodes and others
+    // only on their own, every one also shows its own, so that the pair has episodes to compare
+    int with_common = 0, without = 0;
+    for (const ConfigurationRuns& config : configs) {
+      int diverged = 0;
+      const std::vector<const RunSnapshot*> kept = KeptRuns(config, &diverged);
+      if (kept.empty()) continue;  // every run diverged: nothing of it is compared
+      ++(CommonFinalEval(kept) ? with_common : without);
+    }
+    const bool with_own = with_common > 0 && without > 0;
     std::vector<std::vector<MeasureOverSeeds>> measures;
     for (const ConfigurationRuns& config : configs) {
       for (const RunSnapshot* r : config.runs) {
@@ -168,20 +207,30 @@ void WriteFinalTables(const std::map<std::string, std::vector<ConfigurationRuns>
           diverged.push_back(r->run_id + " (" + config.label + "): " + r->diverged);
         }
       }
-      measures.push_back(MeasuresOf(config));
+      measures.push_back(MeasuresOf(config, with_own));
       const std::string shown = config.label + Partial(config);
       const std::string steps_and_wall = StepsAndWall(config);
       for (const MeasureOverSeeds& m : measures.back()) {
         const SeedInterval s = SummarizeSeedInterval(m.values);
         std::string per_seed, seeds, values;
         for (size_t i = 0; i < m.values.size(); ++i) {
-          per_seed += (i ? ", " : "") + std::string("s") + std::to_string(m.seeds[i]) + " " +
-                      Decimal(m.values[i]);
-          seeds += (i ? ";" : "") + std::to_string(m.seeds[i]);
-          values += (i ? ";" : "") + Cell(m.values[i]);
+          if (i > 0) {
+            per_seed.append(", ");
+            seeds.append(";");
+            values.append(";");
+          }
+          per_seed.append("s").append(std::to_string(m.seeds[i])).append(" ");
+          per_seed.append(Decimal(m.values[i]));
+          seeds.append(std::to_string(m.seeds[i]));
+          values.append(Cell(m.values[i]));
         }
-        const std::string interval =
-            s.has_interval ? "[" + Decimal(s.low) + ", " + Decimal(s.high) + "]" : "-";
+        std::string interval = "-";
+        if (s.has_interval)
+          interval.assign("[")
+              .append(Decimal(s.low))
+              .append(", ")
+              .append(Decimal(s.high))
+              .append("]");
         md << "| " << shown << " | " << m.measure << " | " << m.episodes << " | " << s.n << " | "
            << per_seed << " | " << Decimal(s.mean) << " | " << Decimal(s.iqm) << " | " << interval
            << " | " << s.method << " | " << m.diverged << " | " << steps_and_wall << " |\n";

@@ -34,11 +34,15 @@ struct MeasureOverSeeds {
 
 /// Each measure of `config` over its runs that did not diverge: return_mean100, then the final
 /// evaluation — from final_eval.csv (the common episodes) when every run has one of the same
-/// set, else from eval.csv's final row (each run's own episodes), said in `episodes`.
-std::vector<MeasureOverSeeds> MeasuresOf(const ConfigurationRuns& config);
+/// set, else from eval.csv's final row (each run's own episodes), said in `episodes`. With
+/// `with_own`, eval.csv's final row follows the common episodes' measures too: what a
+/// configuration evaluated both ways has in common with one evaluated only on its own.
+std::vector<MeasureOverSeeds> MeasuresOf(const ConfigurationRuns& config, bool with_own = false);
 
 /// Writes the "Final performance over seeds" and "Comparisons" sections into `md`, and
-/// final.csv and comparisons.csv into `report_dir`, for the configurations of each task.
+/// final.csv and comparisons.csv into `report_dir`, for the configurations of each task. Where
+/// only some configurations of a task have the common final evaluation, every one of that task
+/// also shows its own (MeasuresOf's `with_own`), and the pairs are compared on those.
 void WriteFinalTables(const std::map<std::string, std::vector<ConfigurationRuns>>& by_env,
                       const std::filesystem::path& report_dir, std::ostream& md);
 

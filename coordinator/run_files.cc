@@ -16,6 +16,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/nn/precision.h"
 #include "common/util/check.h"
 #include "common/util/csv.h"
 #include "common/util/process.h"
@@ -230,6 +231,7 @@ RunSnapshot ReadRunSnapshot(const std::string& dir) {
     s.fixed_lambda = 0.0;
   }
   s.coop_ratio = c.cooperation.coop_ratio;
+  s.precision = nn::PrecisionName(c.algo.worker.precision);
   s.notes = config::PaperRangeNotes(c);
 
   // A finished run's files are complete: a row cut mid-write or a field that is no number is

@@ -47,7 +47,8 @@ struct RunSnapshot {
   std::optional<double> fixed_lambda;  ///< cher with fixed λ
   std::optional<double> delta;         ///< cher with dynamic λ
   std::optional<double> coop_ratio;
-  bool finished = false;  ///< summary.json exists
+  std::string precision = "fp32";  ///< how its learner's networks multiplied (nn.precision)
+  bool finished = false;           ///< summary.json exists
   std::optional<double> steps;
   std::optional<double> steps_per_s;
   std::optional<double> return_mean100;

@@ -16,6 +16,8 @@ namespace fs = std::filesystem;
 using testing::ReadFile;
 using testing::TempDir;
 using testing::WriteFile;
+using testing::WriteFinalEval;
+using testing::WriteRun;
 
 TEST(LedgerTest, TheLedgerBelowIsTheCommittedResults) {
   // the table in docs/RESULTS.md, redrawn from results/: a figure that drifts from the runs
@@ -39,6 +41,28 @@ TEST(LedgerTest, VerdictsFollowTheDirectionAndThePermutationP) {
   EXPECT_EQ(Verdict("at least", -0.2, 0.10), "not contradicted");
   EXPECT_EQ(Verdict("at least", 0.2, 0.01), "not contradicted");
   EXPECT_EQ(Verdict("at least", -0.2, 0.01), "contradicted");
+}
+
+TEST(LedgerTest, TwoSweepsAreComparedOnTheEpisodesBothPlayed) {
+  // the new sweep's runs were evaluated on the common episodes too, the old one's only on their
+  // own: the claim is tested on their own, never the common episodes against the others
+  TempDir dir;
+  for (int seed : {0, 1}) {
+    const std::string name = "point-maze-hrl-s" + std::to_string(seed);
+    WriteRun(dir.path() / "old" / (name + "-aaaaaa"), "hrl", seed, 0);
+    const fs::path run = dir.path() / "new" / (name + "-bbbbbb");
+    WriteRun(run, "hrl", seed, 0, "[nn]\nprecision = \"bf16\"\n");
+    WriteFinalEval(run, 0.1, -2.0);
+  }
+  WriteFile(dir.path() / "ledger.toml",
+            "[[claim]]\nquote = \"q\"\nwhere = \"§1\"\ntask = \"t\"\nsection = \"s\"\n"
+            "measure = \"success\"\ndirection = \"at least\"\na_sweep = \"new\"\n"
+            "a = \"point-maze hrl bf16\"\nb_sweep = \"old\"\nb = \"point-maze hrl\"\n");
+  const std::string table = LedgerTable((dir.path() / "ledger.toml").string(), dir.str());
+  EXPECT_NE(table.find("| eval success (each run's own, at its final step (eval.csv)) | "
+                       "point-maze hrl bf16 2 / point-maze hrl 2 | 0.000 |"),
+            std::string::npos)
+      << table;
 }
 
 TEST(LedgerTest, AClaimOnWhatIsNotThereIsAnErrorNamingIt) {

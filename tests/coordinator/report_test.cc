@@ -18,31 +18,12 @@ namespace fs = std::filesystem;
 using testing::ReadFile;
 using testing::TempDir;
 using testing::WriteFile;
+using testing::WriteFinalEval;
+using testing::WriteRun;
 
 bool IsPng(const fs::path& path) {
   const std::string bytes = ReadFile(path);
   return bytes.size() > 1000 && bytes.substr(1, 3) == "PNG";
-}
-
-// a run directory with a config and curves that depend on the seed
-void WriteRun(const fs::path& run, const std::string& algo, int seed, double delta) {
-  fs::create_directories(run);
-  std::string config = "[run]\nenv = \"point-maze\"\nalgo = \"" + algo +
-                       "\"\nsteps = 1000\nseed = " + std::to_string(seed) + "\nrun_id = \"" +
-                       run.filename().string() + "\"\n[eval]\nevery_steps = 250\n";
-  if (delta != 0) config += "[algo]\ndelta = " + std::to_string(delta) + "\n";
-  WriteFile(run / "config.toml", config);
-  std::string progress = "steps,return_mean100,lambda,q_worker\n";
-  std::string eval = "steps,weights_version,episodes,success_rate,average_return\n";
-  for (int i = 1; i <= 4; ++i) {
-    const int steps = 250 * i + seed;  // learner steps at evaluation differ a little by seed
-    progress += std::to_string(steps) + "," + std::to_string(-10 + i + seed) + "," +
-                std::to_string(0.01 * i) + "," + std::to_string(-5 + i) + "\n";
-    eval += std::to_string(steps) + "," + std::to_string(i) + ",5," +
-            std::to_string(0.2 * i + 0.1 * seed) + "," + std::to_string(-4 + i) + "\n";
-  }
-  WriteFile(run / "progress.csv", progress);
-  WriteFile(run / "eval.csv", eval);
 }
 
 TEST(ReportTest, MeanAndStdOverRunsAtCommonSteps) {
@@ -381,6 +362,56 @@ TEST(ReportTest, TheCommittedVisualAntMazeRowIsRedrawnOverStepsAndWallClockTime)
       << md;
   EXPECT_NE(md.find("| 1000008 | 0.467 |"), std::string::npos) << md;  // CHER
   EXPECT_NE(md.find("| 1000008 | 0.633 |"), std::string::npos) << md;  // HIRO
+}
+
+TEST(ReportTest, TwoSweepsReportTogetherTheirPrecisionsApartOnTheEpisodesBothHave) {
+  // fp32 runs evaluated only on their own episodes, bf16 runs on the common ones as well
+  TempDir dir;
+  const fs::path fp32 = dir.path() / "fp32", bf16 = dir.path() / "bf16";
+  WriteRun(fp32 / "point-maze-hrl-s0-aaaaaa", "hrl", 0, 0);
+  WriteRun(fp32 / "point-maze-hrl-s1-bbbbbb", "hrl", 1, 0);
+  for (int seed : {0, 1}) {
+    const fs::path run = bf16 / ("point-maze-hrl-s" + std::to_string(seed) + "-cccccc");
+    WriteRun(run, "hrl", seed, 0, "[nn]\nprecision = \"bf16\"\n");
+    WriteFinalEval(run, 0.5 + 0.2 * seed, -2.0);
+  }
+  const fs::path out = dir.path() / "side-by-side";
+  const std::string readme = WriteReport({fp32.string(), bf16.string()}, out.string());
+  EXPECT_EQ(readme, (out / "README.md").string());
+  EXPECT_TRUE(IsPng(out / "point-maze_eval_success.png"));
+  const std::string md = ReadFile(readme);
+  EXPECT_NE(md.find("# cher report: fp32 + bf16\n"), std::string::npos) << md;
+  const std::string bf16_label = "| point-maze hrl bf16 (partial: 2 of 2 runs unfinished) | ";
+  EXPECT_NE(md.find(bf16_label + "final success | common-v1, 2 per target (final_eval.csv) | 2 | "
+                                 "s0 0.500, s1 0.700 |"),
+            std::string::npos)
+      << md;
+  // the fp32 runs have only their own final evaluations: the bf16 runs' own are shown too, and
+  // the two configurations compared on those, never on episodes only one of them played
+  EXPECT_NE(md.find(bf16_label + "eval success | each run's own, at its final step (eval.csv) | 2 "
+                                 "| s0 0.800, s1 0.900 |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| point-maze hrl | point-maze hrl bf16 | eval success | 2 / 2 | 0.000 |"),
+            std::string::npos)
+      << md;
+  EXPECT_EQ(md.find("| point-maze hrl bf16 | final success"), std::string::npos) << md;
+
+  // alone, the bf16 sweep has every run on the common episodes and shows only those
+  WriteReport(bf16.string());
+  const std::string alone = ReadFile(bf16 / "report" / "README.md");
+  EXPECT_NE(alone.find(bf16_label + "final success"), std::string::npos) << alone;
+  EXPECT_EQ(alone.find(bf16_label + "eval success"), std::string::npos) << alone;
+
+  // several directories need --out; a run given twice is refused, naming it
+  EXPECT_THROW(WriteReport({fp32.string(), bf16.string()}, ""), Error);
+  try {
+    WriteReport({fp32.string(), (fp32 / "point-maze-hrl-s0-aaaaaa").string()}, out.string());
+    FAIL() << "a run given twice";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("point-maze-hrl-s0-aaaaaa is in"), std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(ReportTest, EmptyDirectoryIsAnError) {

@@ -41,6 +41,41 @@ inline void WriteFile(const std::filesystem::path& path, const std::string& text
   std::ofstream(path) << text;
 }
 
+/// A run directory of point-maze with a config (δ where `delta` is not 0, then `extra_config`'s
+/// TOML) and curves that depend on the seed: progress.csv and eval.csv at steps 250·i + seed,
+/// i = 1…4, its last evaluation its final one (success 0.8 + 0.1·seed, return 0).
+inline void WriteRun(const std::filesystem::path& run, const std::string& algo, int seed,
+                     double delta, const std::string& extra_config = "") {
+  std::filesystem::create_directories(run);
+  std::string config = "[run]\nenv = \"point-maze\"\nalgo = \"" + algo +
+                       "\"\nsteps = 1000\nseed = " + std::to_string(seed) + "\nrun_id = \"" +
+                       run.filename().string() + "\"\n[eval]\nevery_steps = 250\n";
+  if (delta != 0) config += "[algo]\ndelta = " + std::to_string(delta) + "\n";
+  WriteFile(run / "config.toml", config + extra_config);
+  std::string progress = "steps,return_mean100,lambda,q_worker\n";
+  std::string eval = "steps,weights_version,episodes,success_rate,average_return\n";
+  for (int i = 1; i <= 4; ++i) {
+    const int steps = 250 * i + seed;  // learner steps at evaluation differ a little by seed
+    progress += std::to_string(steps) + "," + std::to_string(-10 + i + seed) + "," +
+                std::to_string(0.01 * i) + "," + std::to_string(-5 + i) + "\n";
+    eval += std::to_string(steps) + "," + std::to_string(i) + ",5," +
+            std::to_string(0.2 * i + 0.1 * seed) + "," + std::to_string(-4 + i) + "\n";
+  }
+  WriteFile(run / "progress.csv", progress);
+  WriteFile(run / "eval.csv", eval);
+}
+
+/// A final_eval.csv of common-v1 in `run`: two episodes of one target, each of success `success`
+/// and return `ret`, by the policy of step 1000.
+inline void WriteFinalEval(const std::filesystem::path& run, double success, double ret) {
+  std::string csv = "episode,target,episode_seed,episode_set,policy_steps,success,return\n";
+  for (int e = 0; e < 2; ++e) {
+    csv += std::to_string(e) + ",0," + std::to_string(100 + e) + ",common-v1,1000," +
+           std::to_string(success) + "," + std::to_string(ret) + "\n";
+  }
+  WriteFile(run / "final_eval.csv", csv);
+}
+
 inline int CountLines(const std::filesystem::path& path) {
   std::ifstream in(path);
   int n = 0;
