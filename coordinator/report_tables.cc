@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <optional>
 #include <sstream>
 #include <tuple>
@@ -289,6 +290,61 @@ void WriteFinalTables(const std::map<std::string, std::vector<ConfigurationRuns>
   }
   CHER_THROW_UNLESS(final_csv.good() && pairs_csv.good(), "cannot write the report's tables in ",
                     report_dir.string());
+}
+
+void WriteAllHumanTables(const std::map<std::string, std::vector<ConfigurationRuns>>& by_env,
+                         const std::vector<std::string>& dirs, std::ostream& md) {
+  std::ostringstream rows;
+  for (const auto& [env, configs] : by_env) {
+    const RunSnapshot* evaluated = nullptr;
+    for (const ConfigurationRuns& config : configs) {
+      for (const RunSnapshot* r : config.runs) {
+        if (!evaluated && r->final_eval) evaluated = r;
+      }
+    }
+    if (!evaluated) continue;
+    const FinalEvalSummary& runs_eval = *evaluated->final_eval;
+    const std::string name = "all-human-" + env + "-" + runs_eval.episode_set + ".csv";
+    for (const std::string& dir : dirs) {
+      const fs::path path = fs::path(dir) / name;
+      if (!fs::is_regular_file(path)) continue;
+      const CsvTable table = CsvTable::Read(path.string());
+      CHER_THROW_UNLESS(!table.empty() && table.Find("episode_set") && table.Find("target"),
+                        path.string(), " holds no episodes");
+      const size_t set = *table.Find("episode_set");
+      std::map<double, int> per_target;
+      for (double target : table.Numbers("target")) ++per_target[target];
+      for (const auto& row : table.rows()) {
+        CHER_THROW_UNLESS(row[set] == runs_eval.episode_set, path.string(), " holds episodes of ",
+                          row[set], ", the runs' final evaluation ", runs_eval.episode_set);
+      }
+      for (const auto& [target, count] : per_target) {
+        CHER_THROW_UNLESS(count == runs_eval.episodes_per_target, path.string(), ": ", count,
+                          " episode(s) of target ", target,
+                          " where the runs' final evaluation has ", runs_eval.episodes_per_target);
+      }
+      const std::string episodes = runs_eval.episode_set + ", " +
+                                   std::to_string(runs_eval.episodes_per_target) + " per target (" +
+                                   name + ")";
+      std::vector<std::string> measures = {"return"};
+      for (const auto& [extra, value] : runs_eval.extras) measures.push_back(extra);
+      for (const std::string& measure : measures) {
+        CHER_THROW_UNLESS(table.Find(measure), path.string(), " has no column '", measure, "'");
+        const std::vector<double> values = table.Numbers(measure);
+        double sum = 0;
+        for (double v : values) sum += v;
+        rows << "| " << env << " | final " << measure << " | " << episodes << " | " << values.size()
+             << " | " << Decimal(sum / static_cast<double>(values.size())) << " |\n";
+      }
+    }
+  }
+  if (rows.str().empty()) return;
+  md << "\n## All-human driving on the same episodes\n\n"
+        "The final evaluation's episodes with every vehicle driven by the simulator's own model "
+        "and none by a policy (`cher-actor --final-eval RUN --as-human`): the mean over its "
+        "episodes of each final measure, to set beside the configurations' above.\n\n"
+        "| task | measure | episodes | episodes played | mean |\n|---|---|---|---|---|\n"
+     << rows.str();
 }
 
 }  // namespace cher::coordinator

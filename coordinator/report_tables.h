@@ -46,4 +46,13 @@ std::vector<MeasureOverSeeds> MeasuresOf(const ConfigurationRuns& config, bool w
 void WriteFinalTables(const std::map<std::string, std::vector<ConfigurationRuns>>& by_env,
                       const std::filesystem::path& report_dir, std::ostream& md);
 
+/// The all-human reference of each task whose runs have a common final evaluation, where one of
+/// `dirs` holds it: `all-human-<env>-<episode set>.csv` (`cher-actor --final-eval RUN --as-human
+/// --final-out FILE`: the same episodes, every vehicle driven by the simulator's own model). Writes
+/// the mean over its episodes of the return and of each of the runs' final measures into `md`.
+/// @throws cher::Error naming the file when it holds other episodes than the runs' final
+/// evaluation (another set, or another count per target) or lacks one of those measures.
+void WriteAllHumanTables(const std::map<std::string, std::vector<ConfigurationRuns>>& by_env,
+                         const std::vector<std::string>& dirs, std::ostream& md);
+
 }  // namespace cher::coordinator

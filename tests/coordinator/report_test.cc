@@ -414,6 +414,53 @@ TEST(ReportTest, TwoSweepsReportTogetherTheirPrecisionsApartOnTheEpisodesBothHav
   }
 }
 
+TEST(ReportTest, TheCommittedHighwayRunsAreRedrawnBesideTheAllHumanHighway) {
+  // campaign row 8 as far as it has run: its runs' final evaluations, and the same 20 episodes
+  // driven all human (results/paper-highway/all-human-highway-common-v1.csv)
+  TempDir dir;
+  const std::string md = RedrawCommitted(
+      dir, "paper-highway", {"highway_space_time", "highway_eval_episode_speed_mean_mps"});
+  for (const char* row : {"| highway | final return | common-v1, 20 per target "
+                          "(all-human-highway-common-v1.csv) | 20 | 7216.163 |",
+                          "| highway | final episode_speed_mean_mps | common-v1, 20 per target "
+                          "(all-human-highway-common-v1.csv) | 20 | 6.972 |",
+                          "| highway | final episode_speed_std_mps | common-v1, 20 per target "
+                          "(all-human-highway-common-v1.csv) | 20 | 4.942 |"}) {
+    EXPECT_NE(md.find(row), std::string::npos) << row << "\n" << md;
+  }
+  EXPECT_NE(md.find("## All-human driving on the same episodes"), std::string::npos) << md;
+}
+
+TEST(ReportTest, AnAllHumanReferenceOfOtherEpisodesIsRefusedNamingIt) {
+  TempDir dir;
+  for (int seed : {0, 1}) {
+    const fs::path run = dir.path() / ("point-maze-hrl-s" + std::to_string(seed) + "-aaaaaa");
+    WriteRun(run, "hrl", seed, 0);
+    WriteFinalEval(run, 0.5, -2.0);  // two episodes of common-v1
+  }
+  const fs::path reference = dir.path() / "all-human-point-maze-common-v1.csv";
+  WriteFile(reference,
+            "episode,target,episode_seed,episode_set,policy_steps,success,return\n"
+            "0,0,100,common-v1,1000,1,-1.5\n1,0,101,common-v1,1000,0,-2.5\n");
+  EXPECT_NE(ReadFile(WriteReport(dir.str()))
+                .find("| point-maze | final return | common-v1, 2 per target "
+                      "(all-human-point-maze-common-v1.csv) | 2 | -2.000 |"),
+            std::string::npos);
+  // one episode short of the runs' final evaluation
+  WriteFile(reference,
+            "episode,target,episode_seed,episode_set,policy_steps,success,return\n"
+            "0,0,100,common-v1,1000,1,-1.5\n");
+  try {
+    WriteReport(dir.str());
+    FAIL() << "a reference of 1 episode against the runs' 2";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("all-human-point-maze-common-v1.csv: 1 episode(s) of "
+                                         "target 0 where the runs' final evaluation has 2"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(ReportTest, EmptyDirectoryIsAnError) {
   TempDir dir;
   EXPECT_THROW(WriteReport(dir.str()), Error);
