@@ -107,13 +107,8 @@ JournalConfig ReadJournalConfig(transport::LogReader& reader, const std::string&
 class Replayer {
  public:
   Replayer(const std::string& journal, const JournalConfig& jc, std::optional<int64_t> until_step,
-           ReplayResult* result, std::ostream* progress, int64_t progress_every)
-      : journal_(journal),
-        jc_(jc),
-        until_step_(until_step),
-        result_(result),
-        progress_(progress),
-        progress_every_(progress_every) {
+           ReplayResult* result)
+      : journal_(journal), jc_(jc), until_step_(until_step), result_(result) {
     const std::string& run = jc.config.run.run_id;
     transitions_ = t::ChannelName(run, t::Stream::kTransitions);
     ingest_ = t::ChannelName(run, t::Stream::kIngest);
@@ -162,22 +157,6 @@ class Replayer {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - learn_start).count();
     ++result_->chunks;
     last_chunk_ = std::move(chunk).value();
-    if (progress_ && metrics().steps >= next_progress_) WriteProgressRow();
-  }
-
-  // the rebuilt learner's losses and values now, named as progress.csv names them
-  void WriteProgressRow() {
-    const rl::LearnerMetrics& m = metrics();
-    if (next_progress_ == 0) {
-      *progress_ << "steps,updates_worker,updates_manager,critic_loss_worker,actor_loss_worker,"
-                    "critic_loss_manager,actor_loss_manager,q_worker_critic,q_worker,lambda\n";
-    }
-    *progress_ << m.steps << "," << m.updates_worker << "," << m.updates_manager << ","
-               << m.critic_loss_worker << "," << m.actor_loss_worker << "," << m.critic_loss_manager
-               << "," << m.actor_loss_manager << "," << m.q_worker_critic << "," << m.q_worker
-               << "," << m.lambda << "\n";
-    progress_->flush();  // a long replay's rows can be read while it runs
-    next_progress_ = (m.steps / progress_every_ + 1) * progress_every_;
   }
 
   // @returns whether `until_step` is reached
@@ -272,36 +251,19 @@ class Replayer {
   std::unique_ptr<rl::LearnerCore> core_;
   std::optional<TransitionChunk> last_chunk_;
   int64_t updates_before_ = 0;
-  std::ostream* progress_;
-  const int64_t progress_every_;
-  int64_t next_progress_ = 0;
 };
 
 }  // namespace
 
 ReplayResult ReplayJournal(const std::string& journal, const std::string& out_dir,
-                           std::optional<int64_t> until_step, int threads,
-                           const ReplayOptions& options) {
+                           std::optional<int64_t> until_step, int threads) {
   CHER_THROW_UNLESS(threads >= 0, "replay threads must be at least 1 (0: the run's), got ",
                     threads);
-  CHER_THROW_UNLESS(options.progress_every > 0, "replay progress rows every ",
-                    options.progress_every, " steps: must be at least 1");
   const std::string checkpoint = rl::CheckpointPaths(out_dir).latest;
   CHER_THROW_UNLESS(!fs::exists(checkpoint), "--out ", out_dir,
                     " already holds a checkpoint; a replay never overwrites one");
   transport::LogReader reader(journal);
-  JournalConfig jc = ReadJournalConfig(reader, journal);
-  if (options.precision) {
-    nn::CheckPrecisionAvailable(*options.precision);
-    jc.config.algo.worker.precision = jc.config.algo.manager.precision = *options.precision;
-    jc.config.nn.precision = nn::PrecisionName(*options.precision);
-  }
-  std::ofstream progress;
-  if (!options.progress_csv.empty()) {
-    progress.open(options.progress_csv);
-    CHER_THROW_UNLESS(progress.good(), "cannot write the replay's progress to ",
-                      options.progress_csv);
-  }
+  const JournalConfig jc = ReadJournalConfig(reader, journal);
 
   ReplayResult result;
   result.run_id = jc.config.run.run_id;
@@ -310,8 +272,7 @@ ReplayResult ReplayJournal(const std::string& journal, const std::string& out_di
   result.threads = threads > 0 ? threads : std::min(run_threads, AvailableCpus());
   nn::SetThreads(result.threads);
 
-  Replayer replayer(journal, jc, until_step, &result,
-                    options.progress_csv.empty() ? nullptr : &progress, options.progress_every);
+  Replayer replayer(journal, jc, until_step, &result);
   const bool reached = replayer.Run(reader);
   CHER_THROW_UNLESS(reached || !reader.damage(), journal, " is damaged at byte ",
                     reader.damage() ? reader.damage()->offset : 0, ": ",
@@ -326,9 +287,7 @@ ReplayResult ReplayJournal(const std::string& journal, const std::string& out_di
   std::ostringstream out;
   core.Save(out, jc.config.learner.checkpoint_replay);
   WriteFileAtomically(checkpoint, rl::EncodeCheckpoint(out.str(), ""));
-  // the run's config as journaled, or, at another precision, the config the replay trained by
-  WriteFileAtomically(out_dir + "/config.toml",
-                      options.precision ? config::ToToml(jc.config) : jc.message.config_toml);
+  WriteFileAtomically(out_dir + "/config.toml", jc.message.config_toml);
   WriteFileAtomically(out_dir + "/params.txt", rl::ToText(result.params));
   return result;
 }

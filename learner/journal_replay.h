@@ -15,7 +15,6 @@
 #include <optional>
 #include <string>
 
-#include "common/nn/precision.h"
 #include "common/rl/params_hash.h"
 
 namespace cher::learner {
@@ -37,18 +36,6 @@ struct ReplayResult {
   rl::ParamsHash params;  ///< hash of the rebuilt learner's parameters
 };
 
-/// What a replay may do besides rebuilding the run's learner.
-struct ReplayOptions {
-  /// Train at this precision instead of the run's nn.precision: what the run's own data gives
-  /// at another arithmetic. The ingest records' counts still hold; the weights are then not the
-  /// run's, and out_dir/config.toml says which precision gave them.
-  std::optional<nn::Precision> precision;
-  /// Where to write the rebuilt learner's losses and values (LearnerMetrics) every
-  /// `progress_every` steps, as a CSV; none when empty.
-  std::string progress_csv;
-  int64_t progress_every = 10000;
-};
-
 /// Replays `journal` into `out_dir` (created; must not hold a checkpoint already): writes
 /// out_dir/config.toml (the journal's config), out_dir/checkpoints/latest.ckpt (the rebuilt
 /// learner) and out_dir/params.txt (its parameter hash). With `until_step`, stops after the
@@ -58,7 +45,6 @@ struct ReplayOptions {
 /// state the journal never reaches, the journal is damaged before its end, or it disagrees with
 /// the rebuilt learner.
 ReplayResult ReplayJournal(const std::string& journal, const std::string& out_dir,
-                           std::optional<int64_t> until_step, int threads = 0,
-                           const ReplayOptions& options = {});
+                           std::optional<int64_t> until_step, int threads = 0);
 
 }  // namespace cher::learner

@@ -45,16 +45,6 @@ int main(int argc, char** argv) {
                  "with --replay: the threads its products use (default: the run's "
                  "learner.threads, at most the CPUs available); the weights are the same for any")
       ->check(CLI::Range(1, 1024));
-  std::string precision, progress;
-  app.add_option("--precision", precision,
-                 "with --replay: train at this precision (fp32, bf16) instead of the run's: what "
-                 "its data gives at another arithmetic (the weights are then not the run's)");
-  app.add_option("--progress", progress,
-                 "with --replay: write the rebuilt learner's losses and values to this CSV");
-  int64_t progress_every = 10000;
-  app.add_option("--progress-every", progress_every,
-                 "with --progress: environment steps between its rows (default 10000)")
-      ->check(CLI::PositiveNumber);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -77,20 +67,13 @@ int main(int argc, char** argv) {
   }
   if (!replay_journal.empty()) {
     if (replay_out.empty() || !config_path.empty() || !run_dir.empty() || resume) {
-      std::fprintf(
-          stderr,
-          "cher-learner: --replay takes --out DIR [--until-step N] [--threads N] [--precision P] "
-          "[--progress CSV] only\n");
+      std::fprintf(stderr, "cher-learner: --replay takes --out DIR [--until-step N] only\n");
       return cher::kExitUsage;
     }
     try {
-      cher::learner::ReplayOptions options;
-      if (!precision.empty()) options.precision = cher::nn::ParsePrecision(precision);
-      options.progress_csv = progress;
-      options.progress_every = progress_every;
       const auto result = cher::learner::ReplayJournal(
           replay_journal, replay_out,
-          until_step >= 0 ? std::optional<int64_t>(until_step) : std::nullopt, threads, options);
+          until_step >= 0 ? std::optional<int64_t>(until_step) : std::nullopt, threads);
       std::printf(
           "replayed %lld chunks (%lld ingest records checked, %lld resumes) of run %s: %lld "
           "steps, %lld worker updates at %d thread%s, %s products\n%s",
@@ -106,11 +89,10 @@ int main(int argc, char** argv) {
     }
   }
   if (config_path.empty() || run_dir.empty() || until_step >= 0 || !replay_out.empty() ||
-      threads != 0 || !precision.empty() || !progress.empty()) {
+      threads != 0) {
     std::fprintf(stderr,
-                 "cher-learner: training needs --config and --run-dir (--out, --until-step, "
-                 "--threads, --precision and --progress go with --replay; a run's threads are its "
-                 "learner.threads, its precision its nn.precision)\n");
+                 "cher-learner: training needs --config and --run-dir (--out, --until-step and "
+                 "--threads go with --replay; a run's threads are its learner.threads)\n");
     return cher::kExitUsage;
   }
   cher::DieWithParent();

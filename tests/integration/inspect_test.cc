@@ -11,9 +11,7 @@
 #include <map>
 #include <regex>
 #include <sstream>
-#include <string>
 #include <thread>
-#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -338,32 +336,6 @@ TEST(InspectTest, ABf16RunsJournalReplaysToItsWeightsAtOneAndTwoThreads) {
   const std::string config_text((std::istreambuf_iterator<char>(config_file)),
                                 std::istreambuf_iterator<char>());
   EXPECT_NE(config_text.find("[nn]\nprecision = \"bf16\"\n"), std::string::npos) << config_text;
-
-  // the same data at fp32: other weights, a config that says fp32, and the rebuilt learner's
-  // losses and values every 500 steps
-  const std::string fp32_out = dir + "/replay-fp32";
-  const std::string fp32 =
-      RunCommand(Bin("cher-learner") + " --replay " + dir + "/journal.lcm --out " + fp32_out +
-                     " --precision fp32 --progress " + fp32_out + ".csv --progress-every 500",
-                 &code);
-  ASSERT_EQ(code, 0) << fp32;
-  EXPECT_NE(fp32.find(", fp32 products"), std::string::npos) << fp32;
-  EXPECT_NE(ParamsLine(fp32), ParamsLine(live)) << fp32;
-  std::ifstream fp32_config(fp32_out + "/config.toml");
-  const std::string fp32_text((std::istreambuf_iterator<char>(fp32_config)),
-                              std::istreambuf_iterator<char>());
-  EXPECT_EQ(fp32_text.find("bf16"), std::string::npos) << fp32_text;
-  std::ifstream progress(fp32_out + ".csv");
-  std::string header, row;
-  ASSERT_TRUE(std::getline(progress, header));
-  EXPECT_EQ(header.rfind("steps,updates_worker,", 0), 0u) << header;
-  std::vector<int64_t> steps;
-  while (std::getline(progress, row)) steps.push_back(std::stoll(row.substr(0, row.find(','))));
-  ASSERT_GE(steps.size(), 4u);  // 2 000 steps: the first chunk's row, then one every 500
-  for (size_t i = 1; i < steps.size(); ++i) {
-    EXPECT_GE(steps[i], static_cast<int64_t>(500 * i)) << i;
-    EXPECT_LT(steps[i - 1], static_cast<int64_t>(500 * i)) << i;
-  }
 }
 
 }  // namespace
