@@ -431,6 +431,38 @@ TEST(ReportTest, TheCommittedHighwayRunsAreRedrawnBesideTheAllHumanHighway) {
   EXPECT_NE(md.find("## All-human driving on the same episodes"), std::string::npos) << md;
 }
 
+TEST(ReportTest, TheCommittedBf16RunsAreRedrawnBesideRow3sFp32Runs) {
+  // issue 40 item 4: row 3's configuration at bf16 beside row 3 (results/paper-ant-gather-code),
+  // as results/paper-ant-gather-code-bf16/report-vs-fp32 was drawn
+  TempDir dir;
+  std::vector<std::string> sweeps;
+  for (const char* sweep : {"paper-ant-gather-code", "paper-ant-gather-code-bf16"}) {
+    const fs::path copy = dir.path() / sweep;
+    fs::copy(std::string(CHER_SOURCE_DIR "/results/") + sweep, copy, fs::copy_options::recursive);
+    sweeps.push_back(copy.string());
+  }
+  const std::string md = ReadFile(WriteReport(sweeps, (dir.path() / "side-by-side").string()));
+  // two of the three bf16 worker critics left their bound 0, none of row 3's
+  for (const char* run : {"* ant-gather-cher-s0-629ef9 (ant-gather cher λ=0.0100 bf16): q_worker "
+                          "is 98.3 at step 591700",
+                          "* ant-gather-cher-s2-57bab6 (ant-gather cher λ=0.0100 bf16): q_worker "
+                          "is 135.0 at step 978850"}) {
+    EXPECT_NE(md.find(run), std::string::npos) << run << "\n" << md;
+  }
+  EXPECT_EQ(FinalRow(md, "ant-gather cher λ=0.0100", "return_mean100").at(4),
+            "s0 4.150, s1 2.840, s2 3.740")
+      << md;
+  const auto bf16 = FinalRow(md, "ant-gather cher λ=0.0100 bf16", "return_mean100");
+  ASSERT_EQ(bf16.size(), 12u) << md;
+  EXPECT_EQ(bf16[4], "s1 2.750");
+  EXPECT_EQ(bf16[9], "2");  // diverged, left out
+  // compared on the episodes both played: each run's own final evaluation
+  EXPECT_NE(md.find("| ant-gather cher λ=0.0100 | ant-gather cher λ=0.0100 bf16 | eval return | "
+                    "3 / 1 | 1.600 |"),
+            std::string::npos)
+      << md;
+}
+
 TEST(ReportTest, AnAllHumanReferenceOfOtherEpisodesIsRefusedNamingIt) {
   TempDir dir;
   for (int seed : {0, 1}) {

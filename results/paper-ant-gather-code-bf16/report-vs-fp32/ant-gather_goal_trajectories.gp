@@ -1,0 +1,14 @@
+set terminal pngcairo size 1120,620
+set output 'ant-gather_goal_trajectories.png'
+set datafile separator ','
+set grid
+set key below noenhanced
+set multiplot layout 1,2
+set size ratio -1
+set xlabel 'x'
+set ylabel 'y'
+set title 'ant-gather cher λ=0.0100 s0 (policy of step 1000000)' noenhanced
+plot '../../paper-ant-gather-code/ant-gather-cher-s0-d71616/trajectories/layout.csv' skip 1 using ((strcol(1) eq 'wall') ? ($2+$4)/2 : 1/0):(($3+$5)/2):(($4-$2)/2):(($5-$3)/2) with boxxyerror fs solid 1.0 fc rgb '#555566' notitle, '../../paper-ant-gather-code/ant-gather-cher-s0-d71616/trajectories/layout.csv' skip 1 using ((strcol(1) eq 'apple') ? $2 : 1/0):3 with points pt 7 ps 1.5 lc rgb '#2ca02c' title 'apple', '../../paper-ant-gather-code/ant-gather-cher-s0-d71616/trajectories/layout.csv' skip 1 using ((strcol(1) eq 'bomb') ? $2 : 1/0):3 with points pt 7 ps 1.5 lc rgb '#d62728' title 'bomb', '../../paper-ant-gather-code/ant-gather-cher-s0-d71616/trajectories/final.csv' skip 1 using 2:3 with lines lw 2 lc 1 title 'episode: path (return 5.0, goals missed by 2.18)', '../../paper-ant-gather-code/ant-gather-cher-s0-d71616/trajectories/final.csv' skip 1 using (($6 > 0) ? $4 : 1/0):5 with points pt 6 ps 1 lc 1 title 'episode: manager goals'
+set title 'ant-gather cher λ=0.0100 bf16 s0 (policy of step 1000000)' noenhanced
+plot '../ant-gather-cher-s0-629ef9/trajectories/layout.csv' skip 1 using ((strcol(1) eq 'wall') ? ($2+$4)/2 : 1/0):(($3+$5)/2):(($4-$2)/2):(($5-$3)/2) with boxxyerror fs solid 1.0 fc rgb '#555566' notitle, '../ant-gather-cher-s0-629ef9/trajectories/layout.csv' skip 1 using ((strcol(1) eq 'apple') ? $2 : 1/0):3 with points pt 7 ps 1.5 lc rgb '#2ca02c' title 'apple', '../ant-gather-cher-s0-629ef9/trajectories/layout.csv' skip 1 using ((strcol(1) eq 'bomb') ? $2 : 1/0):3 with points pt 7 ps 1.5 lc rgb '#d62728' title 'bomb', '../ant-gather-cher-s0-629ef9/trajectories/final.csv' skip 1 using 2:3 with lines lw 2 lc 1 title 'episode: path (return 0.0, goals missed by 0.51)', '../ant-gather-cher-s0-629ef9/trajectories/final.csv' skip 1 using (($6 > 0) ? $4 : 1/0):5 with points pt 6 ps 1 lc 1 title 'episode: manager goals'
+unset multiplot
