@@ -168,6 +168,10 @@ int PrintStatus(const std::string& dir, std::ostream& out) {
       processes +=
           " (the learner has written no progress for " + FormatDuration(*s.progress_age_s) + ")";
     }
+    // what the report would leave out, said while the run goes on
+    if (!s.diverged.empty()) {
+      processes += std::string(processes.empty() ? "" : " ") + "(diverged: " + s.diverged + ")";
+    }
     const std::string steps = Decimal(s.steps, 0) + "/" + std::to_string(s.target_steps);
     const std::optional<double> eta = s.coordinator_alive && !silent ? s.eta_s() : std::nullopt;
     std::snprintf(line, sizeof line, "%-36s %-9s %-22s %12s %8s %9s %6s %8s  %s\n",

@@ -58,14 +58,20 @@ std::vector<std::string> LinesFrom(const std::string& text, const std::string& f
   return lines;
 }
 
+// what `status RUN` prints for one run directory
+std::string StatusOf(const fs::path& run) {
+  std::ostringstream out;
+  EXPECT_EQ(PrintStatus(run.string(), out), 1);
+  return out.str();
+}
+
 TEST(StatusActorsTest, ARunDirectoryListsEveryActorIncarnationItsLearnerHearsAfterItsRunLine) {
   TempDir dir;
   const fs::path run = dir.path() / "run";
   WriteRun(run);
-  std::ostringstream before;
-  ASSERT_EQ(PrintStatus(run.string(), before), 1);
   // no transport.csv yet: the listing is the run's line alone
-  EXPECT_EQ(before.str().find("actors heard"), std::string::npos) << before.str();
+  const std::string before = StatusOf(run);
+  EXPECT_EQ(before.find("actors heard"), std::string::npos) << before;
 
   WriteFile(run / "transport.csv", kTransportNow);
   // written a minute ago: "last seen" is the learner's clock's difference plus the file's age
@@ -75,7 +81,7 @@ TEST(StatusActorsTest, ARunDirectoryListsEveryActorIncarnationItsLearnerHearsAft
   ASSERT_EQ(PrintStatus(run.string(), out), 1);
   const std::string text = out.str();
   // what it printed before comes first, unchanged
-  ASSERT_EQ(text.substr(0, before.str().size()), before.str());
+  ASSERT_EQ(text.substr(0, before.size()), before);
   const std::vector<std::string> lines = LinesFrom(text, "actors heard");
   ASSERT_EQ(lines.size(), 5u) << text;
   EXPECT_EQ(
@@ -143,6 +149,21 @@ TEST(StatusActorsTest, ATransportCsvWithOnlyTheUnattributedRowSaysNoneYet) {
   const std::vector<std::string> lines = LinesFrom(out.str(), "actors heard");
   ASSERT_EQ(lines.size(), 1u) << out.str();
   EXPECT_NE(lines[0].find("): none yet"), std::string::npos) << lines[0];
+}
+
+TEST(StatusTest, ARunWhoseWorkerCriticLeftItsBoundIsSaidToHaveDiverged) {
+  // CHER's worker rewards are <= 0: a q_worker of +5 at step 500 is past its bound 0
+  TempDir dir;
+  const fs::path run = dir.path() / "point-maze-cher-s0-bbbbbb";
+  WriteRun(run);
+  const std::string before = StatusOf(run);
+  EXPECT_EQ(before.find("diverged"), std::string::npos) << before;
+  WriteFile(run / "progress.csv",
+            "steps,return_mean100,lambda,q_worker\n250,-9,0.01,-4\n500,-8,0.01,5\n");
+  const std::string after = StatusOf(run);
+  EXPECT_NE(after.find("(diverged: q_worker is 5.0 at step 500, beyond its bound 0"),
+            std::string::npos)
+      << after;
 }
 
 TEST(SummaryTransportTest, TotalsSumTheCountsOfEverySegmentAndNeitherHostsNorTimes) {
