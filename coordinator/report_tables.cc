@@ -292,6 +292,57 @@ void WriteFinalTables(const std::map<std::string, std::vector<ConfigurationRuns>
                     report_dir.string());
 }
 
+void WriteBestPerTarget(const std::map<std::string, std::vector<ConfigurationRuns>>& by_env,
+                        std::ostream& md) {
+  std::ostringstream rows;
+  for (const auto& [env, configs] : by_env) {
+    for (const ConfigurationRuns& config : configs) {
+      int diverged = 0;
+      const std::vector<const RunSnapshot*> kept = KeptRuns(config, &diverged);
+      if (kept.empty() || !kept.front()->has_success || kept.front()->eval_targets.empty()) {
+        continue;
+      }
+      const std::vector<std::vector<double>>& targets = kept.front()->eval_targets;
+      for (size_t t = 0; t < targets.size(); ++t) {
+        // one target's success is the run's success rate
+        const std::string column =
+            targets.size() > 1 ? "success_t" + std::to_string(t) : std::string("success_rate");
+        std::string per_seed;
+        double sum = 0;
+        int n = 0;
+        for (const RunSnapshot* r : kept) {
+          const CsvTable eval = CsvTable::Read((fs::path(r->dir) / "eval.csv").string());
+          if (eval.empty() || !eval.Find(column)) continue;
+          const std::vector<double> success = eval.Numbers(column), steps = eval.Numbers("steps");
+          size_t best = 0;
+          for (size_t i = 1; i < success.size(); ++i) {
+            if (success[i] > success[best]) best = i;  // the first step it was reached
+          }
+          per_seed.append(per_seed.empty() ? "" : ", ").append("s").append(std::to_string(r->seed));
+          per_seed.append(" ").append(Decimal(success[best]));
+          if (success[best] > 0) per_seed.append(" (").append(Decimal(steps[best], 0)).append(")");
+          sum += success[best];
+          ++n;
+        }
+        if (n == 0) continue;
+        rows << "| " << config.label << Partial(config) << " | (" << Decimal(targets[t][0], 0)
+             << ", " << Decimal(targets[t][1], 0) << ") | " << n << " | " << per_seed << " | "
+             << Decimal(sum / n) << " |\n";
+      }
+    }
+  }
+  if (rows.str().empty()) return;
+  md << "\n## Best evaluation per target over training\n\n"
+        "The highest success each run's evaluations reached at each target, and the first step "
+        "it did (in parentheses; none where it stayed 0): HIRO's protocol, which reports its best "
+        "policy. It is "
+        "optimistic, the best of many evaluations of a few episodes each; the final evaluations "
+        "above are the figures to compare. Diverged runs are left out.\n\n"
+        "| configuration | target | n | per seed: best (step) | mean of the bests |\n"
+        "|---|---|---|---|---|\n"
+     << rows.str();
+}
+
 void WriteAllHumanTables(const std::map<std::string, std::vector<ConfigurationRuns>>& by_env,
                          const std::vector<std::string>& dirs, std::ostream& md) {
   std::ostringstream rows;

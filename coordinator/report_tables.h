@@ -46,6 +46,12 @@ std::vector<MeasureOverSeeds> MeasuresOf(const ConfigurationRuns& config, bool w
 void WriteFinalTables(const std::map<std::string, std::vector<ConfigurationRuns>>& by_env,
                       const std::filesystem::path& report_dir, std::ostream& md);
 
+/// For each task with evaluation targets, the best success each kept run's evaluations reached
+/// at each target over training and the first step they did (HIRO's protocol: the best policy;
+/// optimistic, the best of many evaluations of a few episodes each), into `md`.
+void WriteBestPerTarget(const std::map<std::string, std::vector<ConfigurationRuns>>& by_env,
+                        std::ostream& md);
+
 /// The all-human reference of each task whose runs have a common final evaluation, where one of
 /// `dirs` holds it: `all-human-<env>-<episode set>.csv` (`cher-actor --final-eval RUN --as-human
 /// --final-out FILE`: the same episodes, every vehicle driven by the simulator's own model). Writes

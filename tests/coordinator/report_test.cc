@@ -348,6 +348,15 @@ TEST(ReportTest, TheCommittedAntMazeRowIsRedrawnWithItsSuccessRates) {
   EXPECT_EQ(md.find("95 % interval"), std::string::npos) << md;
   // the paper's three Ant Maze panels, one per evaluation target
   EXPECT_NE(md.find("evaluation success at target (0, 16)"), std::string::npos) << md;
+  // the best evaluation at each target (HIRO's protocol): only CHER s2 ever reached (0, 16)
+  EXPECT_NE(md.find("| ant-maze cher λ=0.0050 | (0, 16) | 3 | s0 0.000, s1 0.000, s2 0.300 "
+                    "(1300000) | 0.100 |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| ant-maze hrl | (16, 0) | 3 | s0 1.000 (800000), s1 1.000 (1100000), s2 "
+                    "0.900 (1150000) | 0.967 |"),
+            std::string::npos)
+      << md;
 }
 
 TEST(ReportTest, TheCommittedVisualAntMazeRowIsRedrawnOverStepsAndWallClockTime) {
