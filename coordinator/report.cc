@@ -512,8 +512,8 @@ void WriteCaveats(const std::vector<RunSnapshot>& runs, const std::vector<std::s
 
 namespace {
 
+// `dirs` is not empty (WriteReport)
 std::string WriteReportOf(const std::vector<std::string>& dirs, const fs::path& report) {
-  CHER_THROW_UNLESS(!dirs.empty(), "a report needs a run or sweep directory");
   std::vector<std::string> run_dirs;
   std::map<std::string, std::string> first_dir_of;  // a run's folder name: the first to hold it
   for (const std::string& dir : dirs) {

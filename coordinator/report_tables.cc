@@ -303,6 +303,10 @@ void WriteBestPerTarget(const std::map<std::string, std::vector<ConfigurationRun
         continue;
       }
       const std::vector<std::vector<double>>& targets = kept.front()->eval_targets;
+      std::vector<CsvTable> evals;  // each run's eval.csv, read once for all its targets
+      for (const RunSnapshot* r : kept) {
+        evals.push_back(CsvTable::Read((fs::path(r->dir) / "eval.csv").string()));
+      }
       for (size_t t = 0; t < targets.size(); ++t) {
         // one target's success is the run's success rate
         const std::string column =
@@ -310,8 +314,9 @@ void WriteBestPerTarget(const std::map<std::string, std::vector<ConfigurationRun
         std::string per_seed;
         double sum = 0;
         int n = 0;
-        for (const RunSnapshot* r : kept) {
-          const CsvTable eval = CsvTable::Read((fs::path(r->dir) / "eval.csv").string());
+        for (size_t k = 0; k < kept.size(); ++k) {
+          const RunSnapshot* r = kept[k];
+          const CsvTable& eval = evals[k];
           if (eval.empty() || !eval.Find(column)) continue;
           const std::vector<double> success = eval.Numbers(column), steps = eval.Numbers("steps");
           size_t best = 0;
@@ -335,8 +340,8 @@ void WriteBestPerTarget(const std::map<std::string, std::vector<ConfigurationRun
   md << "\n## Best evaluation per target over training\n\n"
         "The highest success each run's evaluations reached at each target, and the first step "
         "it did (in parentheses; none where it stayed 0): HIRO's protocol, which reports its best "
-        "policy. It is "
-        "optimistic, the best of many evaluations of a few episodes each; the final evaluations "
+        "policy. It is optimistic, the best of many evaluations of a few episodes each; the final "
+        "evaluations "
         "above are the figures to compare. Diverged runs are left out.\n\n"
         "| configuration | target | n | per seed: best (step) | mean of the bests |\n"
         "|---|---|---|---|---|\n"
