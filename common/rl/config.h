@@ -94,8 +94,9 @@ struct RlConfig {
   // one that carries the effect (docs/FIDELITY.md); "paper" differentiates the theorem.
   CooperativeGradientForm cg_form = CooperativeGradientForm::kCode;
 
-  // HIRO (paper appendix D): goal candidates scored per sampled meta-period
-  int hiro_candidates = 10;  ///< original, s_{t+k} − s_t, and the rest Gaussian around it
+  // HIRO (paper appendix D): goal candidates scored per sampled meta-period. The authors' call
+  // passes 8 where the paper's table says 10; the figures were made with 8 (docs/FIDELITY.md).
+  int hiro_candidates = 8;  ///< original, s_{t+k} − s_t, and the rest Gaussian around it
   /// σ of the stored worker actions as a fraction of the half-range (the actors' exploration
   /// noise; the run config copies exploration.noise here).
   double hiro_action_noise = 0.1;

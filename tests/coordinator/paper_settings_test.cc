@@ -36,6 +36,10 @@ const std::map<std::string, PaperCooperation> kPaper = {
 // include its figures' 91.7 % and the no-cooperation 0
 const std::set<std::string> kStudies = {"ant-gather-coop.toml"};
 
+// the authors' HIRO call, hbaselines/goal_conditioned/base.py:587 at 5c5522b: `k=8` candidate
+// goals (the paper's table says 10)
+constexpr int kAuthorsHiroCandidates = 8;
+
 TEST(PaperSettingsTest, EveryTaskDefaultIsThePapers) {
   for (const auto& [env, paper] : kPaper) {
     const envs::EnvSpec spec = RegistrySpec(env, {});
@@ -64,6 +68,7 @@ TEST(PaperSettingsTest, EveryShippedConfigResolvesToThePapersLambda) {
     EXPECT_EQ(c.algo.learning_starts, c.exploration.random_steps) << entry.path();
     EXPECT_TRUE(c.algo.worker_bootstraps_at_termination) << entry.path();
     EXPECT_FALSE(c.algo.worker_samples_period_end) << entry.path();
+    EXPECT_EQ(c.algo.hiro_candidates, kAuthorsHiroCandidates) << entry.path();
     ++checked;
   }
   // 6 environments × 5 algorithms, and visual-ant-maze × the two built for its frames
