@@ -2,9 +2,9 @@
 // shapes, at 1 and 2 nn threads (or the counts --learner-threads names), beside the same math in
 // PyTorch at the same number of intra-op threads (bench/torch_learner.py); where the CPU runs bf16,
 // both again with the networks' passes at bf16 (…_b128_bf16_<N>threads, the peer under
-// torch.autocast to bfloat16). With 2 CPUs, also what
-// sharing a network's parameters between two cores costs on this machine (shared_params_rewrite_*,
-// local_params_rewrite_*).
+// torch.autocast to bfloat16). HIRO's relabelling of one manager batch (hiro_relabel_b128). With 2
+// CPUs, also what sharing a network's parameters between two cores costs on this machine
+// (shared_params_rewrite_*, local_params_rewrite_*).
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -18,6 +18,7 @@
 #include "bench/timing.h"
 #include "common/nn/precision.h"
 #include "common/nn/threads.h"
+#include "common/rl/hiro.h"
 #include "common/rl/learner_core.h"
 #include "common/util/check.h"
 #include "common/util/thread_pool.h"
@@ -209,6 +210,41 @@ void AddParamsRewriteRows(const std::string& prefix, std::vector<BenchRow>* rows
   rows->push_back({prefix + "local_params_rewrite_320KiB", us(own), std::nullopt, Unit::kUs});
 }
 
+// HIRO's off-policy correction of one manager batch of 128 whole periods (8 candidate goals × 10
+// steps through the Ant worker's actor, at 1 nn thread), in ms: what HIRO's manager update costs
+// beyond HRL's, every 10 steps. No reference: ours alone. Passes over several periods at once
+// (160 to all 10 240 columns) were tried on 2026-12-25 beside two campaign runs: 0.6-1.2× the
+// pass per period, no clear gain, so Relabel keeps one pass per period.
+void AddHiroRelabelRow(const BenchOptions& options, std::vector<BenchRow>* rows) {
+  std::fprintf(stderr, "cher-bench learner: hiro_relabel_b128\n");
+  nn::SetThreads(1);
+  rl::RlConfig config;
+  config.algo = rl::Algo::kHiro;
+  config.batch_size = 128;
+  rl::LearnerCore core(config, AntTask());
+  Fill(core, 20000);
+  const rl::TaskSpec& task = core.task();
+  std::vector<float> sigma(task.shape.action_dim);
+  for (size_t d = 0; d < sigma.size(); ++d) {
+    sigma[d] = static_cast<float>(config.hiro_action_noise * 0.5 *
+                                  (task.action_high[d] - task.action_low[d]));
+  }
+  rl::HiroRelabeler relabeler(task.shape, task.goals, config.meta_period, config.hiro_candidates,
+                              sigma);
+  rl::ManagerBatch stored;
+  core.replay().SampleManager(config.batch_size, core.rng(), &stored, /*whole_periods=*/true);
+  nn::Mlp& actor = core.worker().actor();
+  const rl::WorkerPolicy policy = [&actor](const nn::Matrix& state, nn::Matrix* action) {
+    *action = actor.Forward(state);
+  };
+  rl::ManagerBatch batch = stored;
+  const double seconds = MedianSecondsPerCall(options, [&] {
+    batch.goal = stored.goal;
+    relabeler.Relabel(&batch, policy, core.rng());
+  });
+  rows->push_back({"hiro_relabel_b128", 1e3 * seconds, std::nullopt, Unit::kMs});
+}
+
 std::vector<BenchRow> RunLearnerSuite(const BenchOptions& options) {
   std::vector<BenchRow> rows;
   const int cpus = AvailableCpus();
@@ -237,6 +273,7 @@ std::vector<BenchRow> RunLearnerSuite(const BenchOptions& options) {
                       Row(rows, "worker_update_b128_1threads").ours, Unit::kPerS});
     }
   }
+  AddHiroRelabelRow(options, &rows);
   if (cpus >= 2) {
     std::fprintf(stderr, "cher-bench learner: shared_params_rewrite_320KiB\n");
     AddParamsRewriteRows("", &rows);
