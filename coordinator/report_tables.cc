@@ -38,11 +38,17 @@ bool CommonFinalEval(const std::vector<const RunSnapshot*>& runs) {
   return true;
 }
 
+// which final episodes a measure is of: "common-v1, 100 per target (final_eval.csv)", or
+// "common-v1, 20 episodes (…)" on a task with no targets (the traffic tasks)
+std::string FinalEpisodesLabel(const RunSnapshot& run, const std::string& file) {
+  const FinalEvalSummary& eval = *run.final_eval;
+  return eval.episode_set + ", " + std::to_string(eval.episodes_per_target) +
+         (eval.has_targets ? " per target (" : " episodes (") + file + ")";
+}
+
 // the final-evaluation measures of final_eval.csv, the common episodes (CommonFinalEval)
 Measures CommonFinalMeasures(const RunSnapshot& first) {
-  const std::string episodes = first.final_eval->episode_set + ", " +
-                               std::to_string(first.final_eval->episodes_per_target) +
-                               " per target (final_eval.csv)";
+  const std::string episodes = FinalEpisodesLabel(first, "final_eval.csv");
   Measures measures;
   if (first.has_success) {
     measures.emplace_back("final success", episodes,
@@ -379,9 +385,7 @@ void WriteAllHumanTables(const std::map<std::string, std::vector<ConfigurationRu
                           " episode(s) of target ", target,
                           " where the runs' final evaluation has ", runs_eval.episodes_per_target);
       }
-      const std::string episodes = runs_eval.episode_set + ", " +
-                                   std::to_string(runs_eval.episodes_per_target) + " per target (" +
-                                   name + ")";
+      const std::string episodes = FinalEpisodesLabel(*evaluated, name);
       std::vector<std::string> measures = {"return"};
       for (const auto& [extra, value] : runs_eval.extras) measures.push_back(extra);
       for (const std::string& measure : measures) {

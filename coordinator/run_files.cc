@@ -193,6 +193,7 @@ std::optional<FinalEvalSummary> ReadFinalEval(const std::string& dir,
   std::map<double, int> per_target;
   for (double target : table.Numbers("target")) ++per_target[target];
   out.episodes_per_target = per_target.empty() ? 0 : per_target.begin()->second;
+  out.has_targets = !per_target.empty() && per_target.begin()->first >= 0;
   for (size_t i = 0; i < table.rows().size(); ++i) {
     CHER_THROW_UNLESS(table.rows()[i][set] == out.episode_set && policy_steps[i] == policy_steps[0],
                       path.string(), " mixes episode sets or policies (row ", i + 1, ")");

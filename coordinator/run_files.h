@@ -29,6 +29,7 @@ struct ProcessEntry {
 struct FinalEvalSummary {
   std::string episode_set;  ///< "common-v1"
   int episodes_per_target = 0;
+  bool has_targets = false;  ///< false on a task without targets: its target column is −1
   int64_t policy_steps = 0;
   std::optional<double> success;  ///< mean over every episode; none on a task without success
   double ret = 0.0;               ///< mean return

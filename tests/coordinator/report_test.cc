@@ -429,11 +429,11 @@ TEST(ReportTest, TheCommittedHighwayRunsAreRedrawnBesideTheAllHumanHighway) {
   TempDir dir;
   const std::string md = RedrawCommitted(
       dir, "paper-highway", {"highway_space_time", "highway_eval_episode_speed_mean_mps"});
-  for (const char* row : {"| highway | final return | common-v1, 20 per target "
+  for (const char* row : {"| highway | final return | common-v1, 20 episodes "
                           "(all-human-highway-common-v1.csv) | 20 | 7216.163 |",
-                          "| highway | final episode_speed_mean_mps | common-v1, 20 per target "
+                          "| highway | final episode_speed_mean_mps | common-v1, 20 episodes "
                           "(all-human-highway-common-v1.csv) | 20 | 6.972 |",
-                          "| highway | final episode_speed_std_mps | common-v1, 20 per target "
+                          "| highway | final episode_speed_std_mps | common-v1, 20 episodes "
                           "(all-human-highway-common-v1.csv) | 20 | 4.942 |"}) {
     EXPECT_NE(md.find(row), std::string::npos) << row << "\n" << md;
   }
