@@ -447,17 +447,22 @@ class EnvSection {
         Curves("progress.csv", "q_worker", false), deltas);
   }
 
-  // per configuration, its lowest seed's trace (cher-actor --trace), side by side
+  // per configuration, the trace (cher-actor --trace) of its lowest seed that did not diverge,
+  // else of its lowest seed, labelled diverged: the trained policy the tables speak of
   void WriteTraces() {
     std::vector<TracedRun> traced;
     for (const Group& g : groups_) {
       const RunSnapshot* lowest = nullptr;
+      const auto before = [](const RunSnapshot& a, const RunSnapshot& b) {
+        return a.diverged.empty() != b.diverged.empty() ? a.diverged.empty() : a.seed < b.seed;
+      };
       for (const RunSnapshot& run : g.runs) {
-        if (HasTrace(run.dir) && (!lowest || run.seed < lowest->seed)) lowest = &run;
+        if (HasTrace(run.dir) && (!lowest || before(run, *lowest))) lowest = &run;
       }
       if (lowest) {
-        traced.push_back({single_ ? lowest->run_id : g.label + " s" + std::to_string(lowest->seed),
-                          lowest->dir});
+        const std::string label =
+            single_ ? lowest->run_id : g.label + " s" + std::to_string(lowest->seed);
+        traced.push_back({lowest->diverged.empty() ? label : label + ", diverged", lowest->dir});
       }
     }
     if (traced.empty()) return;

@@ -299,6 +299,10 @@ TEST(ReportTest, TheCommittedAntGatherRowIsRedrawnWithItsGoalTrajectories) {
        {"ant-gather-cher-s0-ed1f05", "ant-gather-cher-s1-430346", "ant-gather-hrl-s1-1ff125"}) {
     EXPECT_NE(md.find(std::string("* ") + run), std::string::npos) << run << "\n" << md;
   }
+  // every CHER seed diverged: the figure still shows the lowest, and says it diverged
+  const std::string gp = ReadFile(dir.path() / "paper-ant-gather-period-end" / "report" /
+                                  "ant-gather_goal_trajectories.gp");
+  EXPECT_NE(gp.find("ant-gather cher λ=0.0100 s0, diverged"), std::string::npos) << gp;
 }
 
 TEST(ReportTest, TheCommittedAntGatherRowWithTheAuthorsSamplerIsRedrawn) {
@@ -317,6 +321,13 @@ TEST(ReportTest, TheCommittedAntGatherRowWithTheAuthorsSamplerIsRedrawn) {
                     "step 597950"),
             std::string::npos)
       << md;
+  // the goal-trajectory figure shows the trained policy the tables speak of: CHER's lowest seed
+  // that did not diverge (s1), HRL's s0
+  const std::string gp =
+      ReadFile(dir.path() / "paper-ant-gather" / "report" / "ant-gather_goal_trajectories.gp");
+  EXPECT_NE(gp.find("ant-gather cher λ=0.0100 s1"), std::string::npos) << gp;
+  EXPECT_EQ(gp.find("ant-gather cher λ=0.0100 s0"), std::string::npos) << gp;
+  EXPECT_NE(gp.find("ant-gather hrl s0"), std::string::npos) << gp;
 }
 
 TEST(ReportTest, TheCommittedAntGatherRowWithTheAuthorsGradientIsRedrawn) {
