@@ -575,6 +575,7 @@ std::string WriteReportOf(const std::vector<std::string>& dirs, const fs::path& 
     }
     WriteFinalTables(tables, report, md);
     WriteBestPerTarget(tables, md);
+    WriteLearnerCost(tables, md);
     WriteAllHumanTables(tables, dirs, md);
   }
   WriteCaveats(runs, unreadable, md);

@@ -354,6 +354,49 @@ void WriteBestPerTarget(const std::map<std::string, std::vector<ConfigurationRun
      << rows.str();
 }
 
+void WriteLearnerCost(const std::map<std::string, std::vector<ConfigurationRuns>>& by_env,
+                      std::ostream& md) {
+  std::ostringstream rows;
+  for (const auto& [env, configs] : by_env) {
+    for (const ConfigurationRuns& config : configs) {
+      std::vector<const RunSnapshot*> runs;
+      for (const RunSnapshot* r : config.runs) {
+        if (r->finished && r->learner_cpu_s && r->steps && *r->steps > 0) runs.push_back(r);
+      }
+      if (runs.empty()) continue;
+      std::sort(runs.begin(), runs.end(),
+                [](const RunSnapshot* a, const RunSnapshot* b) { return a->seed < b->seed; });
+      std::string per_seed;
+      double cpu = 0, wall = 0;
+      int walls = 0;
+      for (const RunSnapshot* r : runs) {
+        const double per_k = 1000 * *r->learner_cpu_s / *r->steps;
+        per_seed.append(per_seed.empty() ? "" : ", ").append("s").append(std::to_string(r->seed));
+        per_seed.append(" ").append(Decimal(per_k));
+        cpu += per_k;
+        if (r->wall_s) {
+          wall += 1000 * *r->wall_s / *r->steps;
+          ++walls;
+        }
+      }
+      rows << "| " << config.label << " | " << runs.size() << " | " << per_seed << " | "
+           << Decimal(cpu / static_cast<double>(runs.size())) << " | "
+           << (walls ? Decimal(wall / walls) : std::string("-")) << " |\n";
+    }
+  }
+  if (rows.str().empty()) return;
+  md << "\n## What a step cost the learner\n\n"
+        "Each finished run's learner CPU seconds (user and system, every thread, over its "
+        "segments: progress.csv's `learner_cpu_s`) per 1 000 environment steps, and the mean wall "
+        "seconds per 1 000 steps beside it. The CPU time is what the configuration's updates "
+        "cost whatever shared the machine; the wall time also counts the other runs and work "
+        "beside it. Diverged runs are in: a step's cost does not depend on what it learned.\n\n"
+        "| configuration | n | per seed: learner CPU s per 1 000 steps | mean | wall s per 1 000 "
+        "steps, mean |\n"
+        "|---|---|---|---|---|\n"
+     << rows.str();
+}
+
 void WriteAllHumanTables(const std::map<std::string, std::vector<ConfigurationRuns>>& by_env,
                          const std::vector<std::string>& dirs, std::ostream& md) {
   std::ostringstream rows;

@@ -52,6 +52,11 @@ void WriteFinalTables(const std::map<std::string, std::vector<ConfigurationRuns>
 void WriteBestPerTarget(const std::map<std::string, std::vector<ConfigurationRuns>>& by_env,
                         std::ostream& md);
 
+/// Each configuration's learner CPU seconds and wall seconds per 1 000 environment steps over
+/// its finished runs whose progress.csv has learner_cpu_s, per seed and as a mean, into `md`.
+void WriteLearnerCost(const std::map<std::string, std::vector<ConfigurationRuns>>& by_env,
+                      std::ostream& md);
+
 /// The all-human reference of each task whose runs have a common final evaluation, where one of
 /// `dirs` holds it: `all-human-<env>-<episode set>.csv` (`cher-actor --final-eval RUN --as-human
 /// --final-out FILE`: the same episodes, every vehicle driven by the simulator's own model). Writes

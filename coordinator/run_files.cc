@@ -255,6 +255,7 @@ RunSnapshot ReadRunSnapshot(const std::string& dir) {
   s.silent_after_s = 3 * c.learner.log_interval_s;
   s.return_mean100 = progress.Last("return_mean100");
   s.lambda = progress.Last("lambda");
+  s.learner_cpu_s = progress.Last("learner_cpu_s");
   const CsvTable eval = read_csv("eval.csv");
   if (summary) CheckAgainstSummary(root, *summary, eval, progress, c.run.steps);
   s.eval_success = eval.Last("success_rate");
@@ -401,6 +402,8 @@ void WriteSummaryJson(const std::string& run_dir, const config::RunConfig& confi
   out["precision"] = config.nn.precision;  // runs of one comparison share it
   // the learner's sends the system refused; the actors' refused chunks are the transport's lost
   out["publish_refused_learner"] = Optional(progress.Last("publish_refused"));
+  // the learner's CPU seconds over its segments (none from a build before the column)
+  out["learner_cpu_s"] = Optional(progress.Last("learner_cpu_s"));
   // the final evaluation is the one at the final step (or, for a run that stopped early on its
   // success, the evaluation that stopped it); a run without it says so
   const std::optional<size_t> final_row = FinalEvalRow(eval, progress, config.run.steps);

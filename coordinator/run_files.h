@@ -57,6 +57,8 @@ struct RunSnapshot {
   std::optional<double> eval_success;  ///< newest eval.csv row
   std::optional<double> eval_return;
   std::optional<double> wall_s;  ///< from summary.json, else pids.json
+  /// progress.csv's last learner_cpu_s: the learner's CPU seconds (none before the column).
+  std::optional<double> learner_cpu_s;
   /// Seconds since the learner last wrote progress.csv (none before its first row).
   std::optional<double> progress_age_s;
   /// After how long without a progress row the learner counts as silent: three of its log

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "common/util/check.h"
+#include "common/util/process.h"
 
 namespace cher::learner {
 
@@ -18,7 +19,10 @@ const std::vector<std::string>& ProgressColumns() {
       // bounds by what the rewards allow
       "q_worker_critic", "q_manager",
       // the learner's sends the system refused (a full send queue, a firewall), over the segments
-      "publish_refused"};
+      "publish_refused",
+      // the learner process's CPU seconds over the segments, every thread: what a run's updates
+      // cost, whatever else shared the machine (wall_s counts that too)
+      "learner_cpu_s"};
   return columns;
 }
 
@@ -31,7 +35,8 @@ Recorder::Recorder(const std::string& run_dir, const envs::EnvSpec& task, int ev
       eval_(run_dir + "/eval.csv", EvalColumns(task)),
       earlier_transport_(CsvTable::Read(run_dir + "/transport.csv")),
       start_(Clock::now()),
-      time_at_last_row_(start_) {
+      time_at_last_row_(start_),
+      cpu_start_(ProcessCpuSeconds()) {
   for (double step : CsvTable::Read(run_dir + "/eval.csv").Numbers("steps")) {
     if (std::isfinite(step)) recorded_eval_steps_.insert(static_cast<int64_t>(step));
   }
@@ -48,6 +53,8 @@ int64_t Recorder::SupersedeAfter(int64_t steps) {
   const CsvTable kept = CsvTable::Read(run_dir_ + "/progress.csv");
   const std::optional<double> wall = kept.Last("wall_s");
   wall_before_ = wall && std::isfinite(*wall) ? *wall : 0.0;
+  const std::optional<double> cpu = kept.Last("learner_cpu_s");
+  cpu_before_ = cpu && std::isfinite(*cpu) ? *cpu : 0.0;
   const std::optional<double> refused = kept.Last("publish_refused");
   refused_before_ = refused && std::isfinite(*refused) ? static_cast<int64_t>(*refused) : 0;
   return moved;
@@ -147,6 +154,7 @@ void Recorder::WriteEvalRow(const Evaluation& evaluation, const EvalSum& sum) {
 
 void Recorder::StartClock(int64_t steps, int64_t updates_worker) {
   start_ = time_at_last_row_ = Clock::now();
+  cpu_start_ = ProcessCpuSeconds();
   steps_at_last_row_ = steps;
   updates_at_last_row_ = updates_worker;
 }
@@ -192,7 +200,8 @@ ProgressFigures Recorder::WriteProgress(const rl::LearnerMetrics& m, int64_t wei
        Cell(last_eval_return_),
        Cell(m.q_worker_critic),
        Cell(q_manager),
-       Cell(refused_before_ + publish_refused)});
+       Cell(refused_before_ + publish_refused),
+       Cell(cpu_before_ + ProcessCpuSeconds() - cpu_start_)});
   progress_.Flush();
   episodes_.Flush();
   return figures;

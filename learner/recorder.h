@@ -68,7 +68,8 @@ class Recorder {
   /// The grid steps eval.csv has a row for (rows superseded by a resume excluded).
   const std::set<int64_t>& recorded_eval_steps() const { return recorded_eval_steps_; }
 
-  /// Starts the clocks of progress.csv (its wall_s and rates) at the core's counters now.
+  /// Starts the clocks of progress.csv (its wall_s, learner_cpu_s and rates) at the core's
+  /// counters now.
   void StartClock(int64_t steps, int64_t updates_worker);
 
   /// Writes one progress.csv row and flushes the tables; the rates are since the row before
@@ -134,7 +135,9 @@ class Recorder {
   CsvTable earlier_transport_;  // transport.csv as the run's earlier segments left it
   double wall_before_ = 0.0;    // the learner wall time of the segments this one continues
   int64_t refused_before_ = 0;  // and their refused sends
+  double cpu_before_ = 0.0;     // and the learner CPU time they used
   Clock::time_point start_, time_at_last_row_;
+  double cpu_start_ = 0.0;  // this process's CPU time when the clocks started
   int64_t steps_at_last_row_ = 0, updates_at_last_row_ = 0;
 };
 

@@ -62,6 +62,9 @@ int64_t NewIncarnation();
 /// This process's resident memory in MiB (from /proc/self/statm).
 double ResidentMb();
 
+/// The CPU time this process has used, user and system, over all its threads, in seconds.
+double ProcessCpuSeconds();
+
 /// The host's name, or "unknown".
 std::string HostName();
 

@@ -124,6 +124,39 @@ TEST(ReportTest, LambdaIsDrawnOnALogAxisWhereItSpansDecadesWithoutTheRunsThatHav
   EXPECT_EQ(md.find("λ over time"), std::string::npos) << md;
 }
 
+TEST(ReportTest, WhatAStepCostTheLearnerIsTabledForTheFinishedRunsThatMeasuredIt) {
+  TempDir dir;
+  // HRL s0: 50 CPU s over 1 000 steps in 60 s of wall; HIRO s0 and s1: 80 and 100 CPU s; an
+  // unfinished HIRO s2 and a finished HRL s1 from before the column are left out
+  const auto run = [&dir](const std::string& name, const std::string& algo, int seed,
+                          const std::string& cpu, bool finished) {
+    const fs::path path = dir.path() / name;
+    WriteRun(path, algo, seed, 0);
+    WriteFile(path / "progress.csv", "steps,return_mean100,lambda,q_worker" +
+                                         std::string(cpu.empty() ? "" : ",learner_cpu_s") +
+                                         "\n500,-5,0,-3" + (cpu.empty() ? "" : ",1") +
+                                         "\n1000,-5,0,-3" + (cpu.empty() ? "" : "," + cpu) + "\n");
+    if (finished) WriteFile(path / "summary.json", "{\"wall_s\": 60}");
+  };
+  run("point-maze-hrl-s0-aaaaaa", "hrl", 0, "50", true);
+  run("point-maze-hrl-s1-bbbbbb", "hrl", 1, "", true);
+  run("point-maze-hiro-s0-cccccc", "hiro", 0, "80", true);
+  run("point-maze-hiro-s1-dddddd", "hiro", 1, "100", true);
+  run("point-maze-hiro-s2-eeeeee", "hiro", 2, "120", false);
+  const std::string md = ReadFile(WriteReport(dir.str()));
+  EXPECT_NE(md.find("## What a step cost the learner"), std::string::npos) << md;
+  EXPECT_NE(md.find("| point-maze hrl | 1 | s0 50.000 | 50.000 | 60.000 |"), std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| point-maze hiro | 2 | s0 80.000, s1 100.000 | 90.000 | 60.000 |"),
+            std::string::npos)
+      << md;
+  // no run that measured it: no table
+  TempDir before;
+  WriteRun(before.path() / "point-maze-hrl-s0-aaaaaa", "hrl", 0, 0);
+  WriteFile(before.path() / "point-maze-hrl-s0-aaaaaa" / "summary.json", "{\"wall_s\": 60}");
+  EXPECT_EQ(ReadFile(WriteReport(before.str())).find("What a step cost"), std::string::npos);
+}
+
 TEST(ReportTest, EvaluationsAreDrawnOverTheLearnersWallClockTimeToo) {
   TempDir dir;
   const fs::path fast = dir.path() / "point-maze-cher-s0-aaaaaa";

@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "common/util/csv.h"
+#include "common/util/process.h"
 #include "support/point_task.h"
 #include "tests/common/util/temp_dir.h"
 
@@ -174,6 +175,24 @@ TEST_F(RecorderTest, AProgressRowCarriesTheCountersTheEpisodesAndTheLastEvaluati
   EXPECT_EQ(table.Last("replay_size"), 1800);
 }
 
+TEST_F(RecorderTest, AProgressRowCountsTheCpuTimeTheLearnerSpentSinceItsClockStarted) {
+  Recorder dut(dir_.string(), task_, 1);
+  dut.StartClock(0, 0);
+  rl::LearnerMetrics metrics;
+  dut.WriteProgress(metrics, 1, 0);
+  // 0.2 s of this thread's work: the process's CPU time grows by about that much
+  const double from = ProcessCpuSeconds();
+  volatile double sink = 0;
+  while (ProcessCpuSeconds() - from < 0.2) sink = sink + 1;
+  metrics.steps = 100;
+  dut.WriteProgress(metrics, 2, 100);
+  const std::vector<double> cpu = CsvTable::Read(File("progress.csv")).Numbers("learner_cpu_s");
+  ASSERT_EQ(cpu.size(), 2u);
+  EXPECT_GE(cpu[0], 0.0);
+  EXPECT_LT(cpu[0], 1.0);  // from the clock's start: nothing was done before the first row
+  EXPECT_GE(cpu[1] - cpu[0], 0.2);
+}
+
 TEST_F(RecorderTest, ACheckpointedRecorderContinuesItsOpenEpisodes) {
   std::stringstream saved;
   {
@@ -236,9 +255,10 @@ TEST_F(RecorderTest, TransportCsvKeepsEverySegmentsRowsAndProgressItsWallTime) {
     std::string header, row;
     for (const std::string& column : ProgressColumns()) {
       header += (header.empty() ? "" : ",") + column;
-      row += std::string(row.empty() ? "" : ",") + (column == "steps"    ? "1000"
-                                                    : column == "wall_s" ? "40.5"
-                                                                         : "0");
+      row += std::string(row.empty() ? "" : ",") + (column == "steps"           ? "1000"
+                                                    : column == "wall_s"        ? "40.5"
+                                                    : column == "learner_cpu_s" ? "12.5"
+                                                                                : "0");
     }
     progress << header << "\n" << row << "\n";
   }
@@ -258,8 +278,9 @@ TEST_F(RecorderTest, TransportCsvKeepsEverySegmentsRowsAndProgressItsWallTime) {
   rl::LearnerMetrics metrics;
   metrics.steps = 1100;
   dut.WriteProgress(metrics, 1, 100);
-  // the second segment's wall time goes on from the first's, not from 0
+  // the second segment's wall and CPU time go on from the first's, not from 0
   EXPECT_GE(*CsvTable::Read(File("progress.csv")).Last("wall_s"), 40.5);
+  EXPECT_GE(*CsvTable::Read(File("progress.csv")).Last("learner_cpu_s"), 12.5);
   EXPECT_EQ(CsvTable::Read(File("progress.csv")).rows().size(), 2u);
 }
 
