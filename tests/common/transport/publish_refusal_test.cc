@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
@@ -33,7 +34,10 @@ bool RefuseSends(int percent, FILE* report) {
 }
 
 // 4 000 publishes on two channels with 5 % refused: every one either arrives or is counted, the
-// count near 5 %, and Publish never throws.
+// count near 5 %, and Publish never throws. The publisher waits for its receiver to catch up every
+// 20 sends: LCM's reading thread shares the two cores with whatever else runs, and a publisher
+// that races ahead of it overflows the socket's buffer (UdpRcvbufErrors), a loss that is neither
+// a refusal nor this test's subject.
 int FivePercentRefused(FILE* report) {
   if (!testing::LoopbackMulticast(report) || !RefuseSends(5, report)) return 3;
   try {
@@ -46,8 +50,13 @@ int FivePercentRefused(FILE* report) {
     for (int i = 0; i < kSends; ++i) {
       dut.Publish(i % 4 == 0 ? "CHER/r/WEIGHTS" : "CHER/r/TRANSITIONS",
                   std::vector<uint8_t>(i % 4 == 0 ? 20000 : 500, 1));
-      if (i % 20 == 0) {
-        while (dut.HandleTimeout(0)) {
+      if (i % 20 == 19) {
+        // caught up when every send so far arrived or was counted; one that did neither leaves
+        // the count short and the check below fails after the wait
+        const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+        while (received + dut.refusals().total < i + 1 &&
+               std::chrono::steady_clock::now() < deadline) {
+          dut.HandleTimeout(10);
         }
       }
     }
