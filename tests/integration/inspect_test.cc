@@ -59,10 +59,6 @@ bool LiveShowsLearner(const std::string& path, const std::vector<std::string>& p
   return false;
 }
 
-double NowS() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
-
 std::string Bin(const std::string& name) { return std::string(CHER_BIN_DIR) + "/" + name; }
 
 // `cher-inspect log --json`: its exit status says whether the log was read to its end
@@ -122,11 +118,7 @@ TEST(InspectTest, LoggedRunIsSummarisedWatchedAndReplayed) {
   run.StartProgram("live", {Bin("cher-inspect"), "live", "--run", dir, "--seconds", "200"},
                    dir + "/live.txt");
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  std::map<std::string, double> started_s;
-  for (const char* name : {"learner", "actor0", "actor1", "eval"}) {
-    started_s[name] = NowS();
-    run.Start(name);
-  }
+  for (const char* name : {"learner", "actor0", "actor1", "eval"}) run.Start(name);
   ASSERT_TRUE(run.WaitFor(
       [&] {
         for (const auto& row : ReadCsv(dir + "/transport.csv")) {
@@ -275,7 +267,20 @@ TEST(InspectTest, LoggedRunIsSummarisedWatchedAndReplayed) {
   EXPECT_EQ(code, 1) << torn;
   EXPECT_NE(torn.find("is damaged at byte"), std::string::npos) << torn;
 
-  // the live view showed every process within 2 s of its start
+  // the live view showed every process within 2 s of its first heartbeat on the bus (the bus
+  // log's receive time): the view's own lag, not how long a loaded machine takes to start one
+  const std::string heartbeats_csv = dir + "/heartbeats.csv";
+  RunCommand(Bin("cher-inspect") + " log " + dir + "/log.lcm --export " +
+                 transport::ChannelName(run_id, transport::Stream::kHeartbeat) + " --csv > " +
+                 heartbeats_csv,
+             &code);
+  ASSERT_EQ(code, 0);
+  std::map<std::string, double> first_heartbeat_s;
+  for (const auto& row : ReadCsv(heartbeats_csv)) {
+    const std::string who =
+        row.at("role") == "actor" ? "actor" + row.at("actor_id") : row.at("role");
+    first_heartbeat_s.try_emplace(who, std::stod(row.at("log_utime")) * 1e-6);
+  }
   std::ifstream live_file(dir + "/live.txt");
   std::map<std::string, double> first_seen_s;
   bool learner_metrics = false, counted_rejection = false;
@@ -296,7 +301,8 @@ TEST(InspectTest, LoggedRunIsSummarisedWatchedAndReplayed) {
   }
   for (const char* name : {"actor0", "actor1", "eval"}) {
     ASSERT_TRUE(first_seen_s.count(name)) << name << " never shown:\n" << run.Log("live");
-    EXPECT_LE(first_seen_s[name] - started_s[name], 2.0) << name;
+    ASSERT_TRUE(first_heartbeat_s.count(name)) << name << " sent no heartbeat";
+    EXPECT_LE(first_seen_s[name] - first_heartbeat_s[name], 2.0) << name;
   }
   EXPECT_TRUE(learner_metrics);
   EXPECT_TRUE(counted_rejection);
