@@ -88,6 +88,17 @@ Measures OwnFinalMeasures(const RunSnapshot& first) {
   return measures;
 }
 
+void SortBySeed(std::vector<const RunSnapshot*>* runs) {
+  std::sort(runs->begin(), runs->end(),
+            [](const RunSnapshot* a, const RunSnapshot* b) { return a->seed < b->seed; });
+}
+
+// one entry of a per-seed cell, "s0 0.8", after the entries before it
+void AppendSeedValue(std::string* per_seed, uint64_t seed, const std::string& value) {
+  per_seed->append(per_seed->empty() ? "" : ", ").append("s").append(std::to_string(seed));
+  per_seed->append(" ").append(value);
+}
+
 // the runs of `config` that did not diverge, in seed order, and how many did
 std::vector<const RunSnapshot*> KeptRuns(const ConfigurationRuns& config, int* diverged) {
   std::vector<const RunSnapshot*> kept;
@@ -99,8 +110,7 @@ std::vector<const RunSnapshot*> KeptRuns(const ConfigurationRuns& config, int* d
       ++*diverged;
     }
   }
-  std::sort(kept.begin(), kept.end(),
-            [](const RunSnapshot* a, const RunSnapshot* b) { return a->seed < b->seed; });
+  SortBySeed(&kept);
   return kept;
 }
 
@@ -222,12 +232,10 @@ void WriteFinalTables(const std::map<std::string, std::vector<ConfigurationRuns>
         std::string per_seed, seeds, values;
         for (size_t i = 0; i < m.values.size(); ++i) {
           if (i > 0) {
-            per_seed.append(", ");
             seeds.append(";");
             values.append(";");
           }
-          per_seed.append("s").append(std::to_string(m.seeds[i])).append(" ");
-          per_seed.append(Decimal(m.values[i]));
+          AppendSeedValue(&per_seed, m.seeds[i], Decimal(m.values[i]));
           seeds.append(std::to_string(m.seeds[i]));
           values.append(Cell(m.values[i]));
         }
@@ -329,8 +337,7 @@ void WriteBestPerTarget(const std::map<std::string, std::vector<ConfigurationRun
           for (size_t i = 1; i < success.size(); ++i) {
             if (success[i] > success[best]) best = i;  // the first step it was reached
           }
-          per_seed.append(per_seed.empty() ? "" : ", ").append("s").append(std::to_string(r->seed));
-          per_seed.append(" ").append(Decimal(success[best]));
+          AppendSeedValue(&per_seed, r->seed, Decimal(success[best]));
           if (success[best] > 0) per_seed.append(" (").append(Decimal(steps[best], 0)).append(")");
           sum += success[best];
           ++n;
@@ -364,15 +371,13 @@ void WriteLearnerCost(const std::map<std::string, std::vector<ConfigurationRuns>
         if (r->finished && r->learner_cpu_s && r->steps && *r->steps > 0) runs.push_back(r);
       }
       if (runs.empty()) continue;
-      std::sort(runs.begin(), runs.end(),
-                [](const RunSnapshot* a, const RunSnapshot* b) { return a->seed < b->seed; });
+      SortBySeed(&runs);
       std::string per_seed;
       double cpu = 0, wall = 0;
       int walls = 0;
       for (const RunSnapshot* r : runs) {
         const double per_k = 1000 * *r->learner_cpu_s / *r->steps;
-        per_seed.append(per_seed.empty() ? "" : ", ").append("s").append(std::to_string(r->seed));
-        per_seed.append(" ").append(Decimal(per_k));
+        AppendSeedValue(&per_seed, r->seed, Decimal(per_k));
         cpu += per_k;
         if (r->wall_s) {
           wall += 1000 * *r->wall_s / *r->steps;
