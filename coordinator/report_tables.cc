@@ -366,27 +366,33 @@ void WriteLearnerCost(const std::map<std::string, std::vector<ConfigurationRuns>
   std::ostringstream rows;
   for (const auto& [env, configs] : by_env) {
     for (const ConfigurationRuns& config : configs) {
-      std::vector<const RunSnapshot*> runs;
+      // a step's CPU time depends on how many threads shared its updates, so runs of one
+      // configuration with different counts are never averaged together
+      std::map<int, std::vector<const RunSnapshot*>> by_threads;
       for (const RunSnapshot* r : config.runs) {
-        if (r->finished && r->learner_cpu_s && r->steps && *r->steps > 0) runs.push_back(r);
-      }
-      if (runs.empty()) continue;
-      SortBySeed(&runs);
-      std::string per_seed;
-      double cpu = 0, wall = 0;
-      int walls = 0;
-      for (const RunSnapshot* r : runs) {
-        const double per_k = 1000 * *r->learner_cpu_s / *r->steps;
-        AppendSeedValue(&per_seed, r->seed, Decimal(per_k));
-        cpu += per_k;
-        if (r->wall_s) {
-          wall += 1000 * *r->wall_s / *r->steps;
-          ++walls;
+        if (r->finished && r->learner_cpu_s && r->steps && *r->steps > 0) {
+          by_threads[r->learner_threads].push_back(r);
         }
       }
-      rows << "| " << config.label << " | " << runs.size() << " | " << per_seed << " | "
-           << Decimal(cpu / static_cast<double>(runs.size())) << " | "
-           << (walls ? Decimal(wall / walls) : std::string("-")) << " |\n";
+      for (auto& [threads, runs] : by_threads) {
+        SortBySeed(&runs);
+        std::string per_seed;
+        double cpu = 0, wall = 0;
+        int walls = 0;
+        for (const RunSnapshot* r : runs) {
+          const double per_k = 1000 * *r->learner_cpu_s / *r->steps;
+          AppendSeedValue(&per_seed, r->seed, Decimal(per_k));
+          cpu += per_k;
+          if (r->wall_s) {
+            wall += 1000 * *r->wall_s / *r->steps;
+            ++walls;
+          }
+        }
+        rows << "| " << config.label << " | " << (threads == 0 ? "auto" : std::to_string(threads))
+             << " | " << runs.size() << " | " << per_seed << " | "
+             << Decimal(cpu / static_cast<double>(runs.size())) << " | "
+             << (walls ? Decimal(wall / walls) : std::string("-")) << " |\n";
+      }
     }
   }
   if (rows.str().empty()) return;
@@ -395,10 +401,12 @@ void WriteLearnerCost(const std::map<std::string, std::vector<ConfigurationRuns>
         "segments: progress.csv's `learner_cpu_s`) per 1 000 environment steps, and the mean wall "
         "seconds per 1 000 steps beside it. The CPU time is what the configuration's updates "
         "cost whatever shared the machine; the wall time also counts the other runs and work "
-        "beside it. Diverged runs are in: a step's cost does not depend on what it learned.\n\n"
-        "| configuration | n | per seed: learner CPU s per 1 000 steps | mean | wall s per 1 000 "
-        "steps, mean |\n"
-        "|---|---|---|---|---|\n"
+        "beside it. Runs are grouped by their learner threads (config.toml's `learner.threads`): "
+        "the same updates cost a different CPU time on another thread count, so only rows of one "
+        "count compare. Diverged runs are in: a step's cost does not depend on what it learned.\n\n"
+        "| configuration | learner threads | n | per seed: learner CPU s per 1 000 steps | mean | "
+        "wall s per 1 000 steps, mean |\n"
+        "|---|---|---|---|---|---|\n"
      << rows.str();
 }
 

@@ -233,6 +233,7 @@ RunSnapshot ReadRunSnapshot(const std::string& dir) {
   }
   s.coop_ratio = c.cooperation.coop_ratio;
   s.precision = nn::PrecisionName(c.algo.worker.precision);
+  s.learner_threads = c.learner.threads;
   s.notes = config::PaperRangeNotes(c);
 
   // A finished run's files are complete: a row cut mid-write or a field that is no number is

@@ -49,7 +49,9 @@ struct RunSnapshot {
   std::optional<double> delta;         ///< cher with dynamic λ
   std::optional<double> coop_ratio;
   std::string precision = "fp32";  ///< how its learner's networks multiplied (nn.precision)
-  bool finished = false;           ///< summary.json exists
+  /// learner.threads from its config.toml (0: "auto", which a run resolves before writing it).
+  int learner_threads = 0;
+  bool finished = false;  ///< summary.json exists
   std::optional<double> steps;
   std::optional<double> steps_per_s;
   std::optional<double> return_mean100;

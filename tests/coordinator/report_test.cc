@@ -126,28 +126,33 @@ TEST(ReportTest, LambdaIsDrawnOnALogAxisWhereItSpansDecadesWithoutTheRunsThatHav
 
 TEST(ReportTest, WhatAStepCostTheLearnerIsTabledForTheFinishedRunsThatMeasuredIt) {
   TempDir dir;
-  // HRL s0: 50 CPU s over 1 000 steps in 60 s of wall; HIRO s0 and s1: 80 and 100 CPU s; an
-  // unfinished HIRO s2 and a finished HRL s1 from before the column are left out
+  // HRL s0: 50 CPU s over 1 000 steps in 60 s of wall; HIRO s0 and s1: 80 and 100 CPU s on one
+  // learner thread and s3 130 on two, a row of its own; an unfinished HIRO s2 and a finished
+  // HRL s1 from before the column are left out
   const auto run = [&dir](const std::string& name, const std::string& algo, int seed,
-                          const std::string& cpu, bool finished) {
+                          const std::string& cpu, bool finished, int threads) {
     const fs::path path = dir.path() / name;
-    WriteRun(path, algo, seed, 0);
+    WriteRun(path, algo, seed, 0, "[learner]\nthreads = " + std::to_string(threads) + "\n");
     WriteFile(path / "progress.csv", "steps,return_mean100,lambda,q_worker" +
                                          std::string(cpu.empty() ? "" : ",learner_cpu_s") +
                                          "\n500,-5,0,-3" + (cpu.empty() ? "" : ",1") +
                                          "\n1000,-5,0,-3" + (cpu.empty() ? "" : "," + cpu) + "\n");
     if (finished) WriteFile(path / "summary.json", "{\"wall_s\": 60}");
   };
-  run("point-maze-hrl-s0-aaaaaa", "hrl", 0, "50", true);
-  run("point-maze-hrl-s1-bbbbbb", "hrl", 1, "", true);
-  run("point-maze-hiro-s0-cccccc", "hiro", 0, "80", true);
-  run("point-maze-hiro-s1-dddddd", "hiro", 1, "100", true);
-  run("point-maze-hiro-s2-eeeeee", "hiro", 2, "120", false);
+  run("point-maze-hrl-s0-aaaaaa", "hrl", 0, "50", true, 1);
+  run("point-maze-hrl-s1-bbbbbb", "hrl", 1, "", true, 1);
+  run("point-maze-hiro-s0-cccccc", "hiro", 0, "80", true, 1);
+  run("point-maze-hiro-s1-dddddd", "hiro", 1, "100", true, 1);
+  run("point-maze-hiro-s2-eeeeee", "hiro", 2, "120", false, 1);
+  run("point-maze-hiro-s3-ffffff", "hiro", 3, "130", true, 2);
   const std::string md = ReadFile(WriteReport(dir.str()));
   EXPECT_NE(md.find("## What a step cost the learner"), std::string::npos) << md;
-  EXPECT_NE(md.find("| point-maze hrl | 1 | s0 50.000 | 50.000 | 60.000 |"), std::string::npos)
+  EXPECT_NE(md.find("| point-maze hrl | 1 | 1 | s0 50.000 | 50.000 | 60.000 |"), std::string::npos)
       << md;
-  EXPECT_NE(md.find("| point-maze hiro | 2 | s0 80.000, s1 100.000 | 90.000 | 60.000 |"),
+  EXPECT_NE(md.find("| point-maze hiro | 1 | 2 | s0 80.000, s1 100.000 | 90.000 | 60.000 |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| point-maze hiro | 2 | 1 | s3 130.000 | 130.000 | 60.000 |"),
             std::string::npos)
       << md;
   // no run that measured it: no table
