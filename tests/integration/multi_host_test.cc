@@ -286,7 +286,11 @@ TEST(MultiHostTest, ALearnerCutOffFromEveryActorWaitsAndTakesTheActorsStartedAga
   TestRun run(toml);
   run.Start("learner", {}, "", lan.learner);
   const std::vector<std::string> copies = StartActorsOnTheirHosts(run, lan);
-  ASSERT_TRUE(run.WaitFor([&] { return Now(run, "0", "chunks") >= 10; }, 60)) << run.Log("learner");
+  // both actors must have found the learner before the cut: one still starting says instead that
+  // no learner answered, which is another behaviour (a slow start on a loaded machine did that)
+  ASSERT_TRUE(run.WaitFor(
+      [&] { return Now(run, "0", "chunks") >= 10 && Now(run, "1", "chunks") >= 10; }, 60))
+      << run.Log("learner");
 
   ASSERT_TRUE(CutOff(lan.switch_ns, "p-learner", true)) << "nft could not add the bridge rule";
   for (const char* name : {"actor0", "actor1"}) {
